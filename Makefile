@@ -1,0 +1,31 @@
+# Entry points of undulate. Every target bootstraps .venv from pyproject.toml if it is absent.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test sweep freq bench clean-venv
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/undulate simulate --config configs/experiments/simulate.yaml
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+sweep: $(STAMP)
+	$(BIN)/undulate sweep-stiffness --config configs/experiments/sweep_stiffness.yaml --out results/sweep-stiffness
+
+freq: $(STAMP)
+	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/sweep-frequency
+
+bench: $(STAMP)
+	$(BIN)/python -m undulate.bench
+
+clean-venv:
+	rm -rf $(VENV)
