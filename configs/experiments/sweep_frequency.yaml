@@ -1,0 +1,28 @@
+# Drive-frequency sweep (the paper's figures 12 and 13).
+substrates: [cardboard, panel]
+omega:
+  start_rad_s: 1.0
+  stop_rad_s: 50.0
+  step_rad_s: 0.66          # the paper's grid step
+joint_sets:                 # stiffness distributions (tail -> head)
+  - [1, 1, 1]
+  - [2, 2, 2]
+  - [3, 3, 3]
+  - [4, 4, 4]
+  - [5, 5, 5]
+  - [3, 5, 4]
+  - [5, 1, 5]
+actuation: default        # omega is replaced by each grid value
+body: default             # configs/body/default.yaml, or a path
+gravity_m_s2: 9.81        # [m/s^2]
+protocol:
+  n_periods: 20           # drive periods integrated (estimated)
+  n_avg: 5                # periods in the averaging window (estimated)
+  samples_per_period: 100 # output samples per period
+  convergence_tol: 0.01   # max relative change of the last two per-period displacements [-]
+solver:
+  integrator: solve_ivp
+  method: DOP853
+  rtol: 1.0e-8
+  atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
+  max_wall_s: 120         # [s] time limit per run

@@ -1,0 +1,17 @@
+# The paper's stiffness grid: every material on every passive joint (5^3 = 125 points per substrate).
+substrates: [cardboard, cloth, panel, pomc]
+materials: [1, 2, 3, 4, 5]   # stiffness labels (or names/paths); combinations run over these
+actuation: default        # configs/actuation/default.yaml, or a path
+body: default             # configs/body/default.yaml, or a path
+gravity_m_s2: 9.81        # [m/s^2]
+protocol:
+  n_periods: 20           # drive periods integrated (estimated)
+  n_avg: 5                # periods in the averaging window (estimated)
+  samples_per_period: 100 # output samples per period
+  convergence_tol: 0.01   # max relative change of the last two per-period displacements [-]
+solver:
+  integrator: solve_ivp
+  method: DOP853
+  rtol: 1.0e-8
+  atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
+  max_wall_s: 120         # [s] time limit per run

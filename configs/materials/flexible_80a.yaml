@@ -1,0 +1,10 @@
+# Joint material 'Flexible 80A' (shared/design/parameters.md).
+name: flexible_80a
+label: 5                          # stiffness rank, 1 = softest
+stiffness_N_m_per_rad: 0.2        # published
+stiffness_source: published
+damping_N_m_s_per_rad: 6.93e-05      # estimated: b = 2 zeta sqrt(k I), zeta = 0.1, I = m l^2/3 = 6e-7 kg m^2
+damping_source: estimated
+provenance:
+  source: published
+  note: "Flexible 80A; k from the paper's cantilever tests, b estimated (zeta = 0.1, 2 g / 30 mm specimen)"

@@ -1,0 +1,657 @@
+"""Configuration: pydantic models of every YAML file, name resolution and dotted overrides.
+
+Every number carries its unit in its field name (SI throughout). Models forbid unknown keys,
+reject NaN/inf and do not coerce strings to numbers. A reference to a substrate, material,
+actuation or body is either a shipped name (``configs/<kind>/<name>.yaml``) or a path to a
+``.yaml`` file, so files written by ``undulate characterize`` plug in directly.
+
+This module knows nothing about numpy kernels; :mod:`undulate.assemble` turns a validated
+experiment into kernel arrays.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from undulate.errors import ConfigError
+
+CONFIG_ROOT = Path(os.environ.get("UNDULATE_CONFIG_DIR", Path(__file__).resolve().parent.parent / "configs"))
+SHIPPED_KINDS = ("substrates", "materials", "actuation", "body", "experiments")
+
+Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
+
+
+class Model(BaseModel):
+    """Base of all config models: strict, immutable, no unknown keys, finite numbers only."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+
+class Provenance(Model):
+    """Where a set of values comes from."""
+
+    source: Tag = Field("estimated", description="published | derived | estimated | measured | fitted")
+    note: str = ""
+    data_file: str | None = None
+    data_sha256: str | None = None
+    created_by: str | None = None
+    fit_statistics: dict[str, float] | None = None
+
+
+# --------------------------------------------------------------------------- friction laws
+Mu = Annotated[float, Field(ge=0.0, le=10.0, description="friction coefficient [-]")]
+
+
+class ConstantLaw(Model):
+    """``mu(v) = mu0``."""
+
+    law: Literal["constant"]
+    mu0: Mu
+    source: Tag = "estimated"
+    uncertainty: dict[str, float] | None = None
+
+
+class LinearLaw(Model):
+    """``mu(v) = mu0 + slope v`` (clipped at zero), v in m/s."""
+
+    law: Literal["linear"]
+    mu0: Mu
+    slope_s_per_m: float = Field(ge=-1e3, le=1e3, description="d mu / d v [s/m]")
+    source: Tag = "estimated"
+    uncertainty: dict[str, float] | None = None
+
+
+class ExpPlateauLaw(Model):
+    """``mu(v) = mu_inf - (mu_inf - mu0) exp(-v / v_c)``."""
+
+    law: Literal["exp_plateau"]
+    mu0: Mu
+    mu_inf: Mu
+    v_c_m_s: float = Field(gt=0.0, le=100.0, description="characteristic speed [m/s]")
+    source: Tag = "estimated"
+    uncertainty: dict[str, float] | None = None
+
+
+class TableLaw(Model):
+    """PCHIP interpolation of measured ``(speed, mu)`` points, held constant outside the data."""
+
+    law: Literal["table"]
+    speed_m_s: list[Annotated[float, Field(ge=0.0, le=100.0)]] = Field(min_length=2, max_length=1000)
+    mu: list[Mu] = Field(min_length=2, max_length=1000)
+    source: Tag = "measured"
+    uncertainty: dict[str, float] | None = None
+
+    @model_validator(mode="after")
+    def _check_table(self) -> "TableLaw":
+        if len(self.speed_m_s) != len(self.mu):
+            raise ValueError(
+                f"speed_m_s and mu must have the same length (got {len(self.speed_m_s)} and {len(self.mu)})"
+            )
+        if any(b <= a for a, b in zip(self.speed_m_s, self.speed_m_s[1:])):
+            raise ValueError("speed_m_s must be strictly increasing")
+        return self
+
+
+FrictionLaw = Annotated[
+    Union[ConstantLaw, LinearLaw, ExpPlateauLaw, TableLaw], Field(discriminator="law")
+]
+
+
+def mu_max(law: FrictionLaw, speed_max_m_s: float = 0.0) -> float:
+    """Largest friction coefficient of a law (model.md §7, the Froude number's ``mu_n,max``).
+
+    For a ``linear`` law the value at ``speed_max_m_s`` (the largest speed reached) is used.
+    """
+    if isinstance(law, ConstantLaw):
+        return law.mu0
+    if isinstance(law, LinearLaw):
+        return max(law.mu0, law.mu0 + law.slope_s_per_m * speed_max_m_s, 0.0)
+    if isinstance(law, ExpPlateauLaw):
+        return max(law.mu0, law.mu_inf)
+    return max(law.mu)
+
+
+class Substrate(Model):
+    """A substrate: anisotropic, speed-dependent dry friction (model.md §5)."""
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    normal: FrictionLaw
+    tangential: FrictionLaw
+    eps_m2_s2: float = Field(1e-3, gt=0.0, le=1.0, description="sign regularisation [(m/s)^2]")
+    eps_source: Tag = "published"
+    provenance: Provenance = Provenance()
+
+
+# --------------------------------------------------------------------------- joints
+class Material(Model):
+    """A joint material: torsional spring-damper (model.md §4)."""
+
+    name: str = Field(min_length=1)
+    label: int | None = Field(None, ge=1, le=5, description="stiffness rank 1 (softest) .. 5")
+    stiffness_N_m_per_rad: float = Field(gt=0.0, le=1e3)
+    damping_N_m_s_per_rad: float = Field(ge=0.0, le=1e2)
+    stiffness_source: Tag = "published"
+    damping_source: Tag = "estimated"
+    uncertainty: dict[str, float] | None = None
+    provenance: Provenance = Provenance()
+
+
+# --------------------------------------------------------------------------- actuation
+class TrapezoidWave(Model):
+    """``w(s) = tanh(beta sin s) / tanh(beta)``."""
+
+    shape: Literal["trapezoid"]
+    beta: float = Field(3.0, gt=0.0, le=50.0, description="sharpness [-]")
+
+
+class SineWave(Model):
+    """``w(s) = sin s``."""
+
+    shape: Literal["sine"]
+
+
+class TableWave(Model):
+    """A measured waveform: one period of uniformly spaced samples.
+
+    Give either ``file`` (CSV with columns ``phase_rad,angle_rad``, resolved relative to the
+    config file) or the two lists inline. The resolved config always holds the samples inline.
+    """
+
+    shape: Literal["table"]
+    file: str | None = None
+    phase_rad: list[float] | None = None
+    angle_rad: list[float] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _load_file(cls, data: Any, info: ValidationInfo) -> Any:
+        if isinstance(data, dict) and data.get("file") is not None and data.get("angle_rad") is None:
+            base = Path((info.context or {}).get("base_dir", "."))
+            path = Path(data["file"])
+            path = path if path.is_absolute() else base / path
+            phase, angle = _read_waveform_csv(path)
+            data = {**data, "file": None, "phase_rad": phase, "angle_rad": angle}
+        return data
+
+    @model_validator(mode="after")
+    def _check_samples(self) -> "TableWave":
+        if self.phase_rad is None or self.angle_rad is None:
+            raise ValueError("a table waveform needs 'file' or both 'phase_rad' and 'angle_rad'")
+        if len(self.phase_rad) != len(self.angle_rad) or len(self.angle_rad) < 8:
+            raise ValueError("phase_rad and angle_rad need the same length, at least 8 samples")
+        if any(b <= a for a, b in zip(self.phase_rad, self.phase_rad[1:])):
+            raise ValueError("phase_rad must be strictly increasing")
+        span = self.phase_rad[-1] - self.phase_rad[0]
+        if not (0.5 * 2 * math.pi < span < 2 * math.pi):
+            raise ValueError("phase_rad must cover one period [0, 2 pi) (last sample before 2 pi)")
+        mean = sum(self.angle_rad) / len(self.angle_rad)
+        if max(abs(a - mean) for a in self.angle_rad) == 0.0:
+            raise ValueError("angle_rad is constant: a waveform needs an oscillation")
+        return self
+
+
+def _read_waveform_csv(path: Path) -> tuple[list[float], list[float]]:
+    if not path.is_file():
+        raise ValueError(f"waveform file not found: {path}")
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows or not {"phase_rad", "angle_rad"} <= set(rows[0]):
+        raise ValueError(f"{path}: needs columns phase_rad,angle_rad")
+    try:
+        return [float(r["phase_rad"]) for r in rows], [float(r["angle_rad"]) for r in rows]
+    except ValueError as exc:
+        raise ValueError(f"{path}: non-numeric value ({exc})") from None
+
+
+Waveform = Annotated[Union[TrapezoidWave, SineWave, TableWave], Field(discriminator="shape")]
+
+
+class Actuation(Model):
+    """Head servo: ``phi(t) = A w(omega t)`` (model.md §3)."""
+
+    mode: Literal["absolute", "relative"] = "absolute"
+    amplitude_rad: float = Field(ge=-math.pi / 2, le=math.pi / 2, description="A [rad]")
+    omega_rad_s: float = Field(gt=0.0, le=1000.0, description="drive angular frequency [rad/s]")
+    waveform: Waveform = TrapezoidWave(shape="trapezoid", beta=3.0)
+    provenance: Provenance = Provenance()
+
+
+# --------------------------------------------------------------------------- body
+Positive = Annotated[float, Field(gt=0.0, le=1e3)]
+
+
+class Body(Model):
+    """The chain of links (model.md §1). Give totals (uniform split) or per-link lists."""
+
+    n_links: int = Field(5, ge=3, le=50)
+    total_length_m: Positive | None = None
+    total_mass_kg: Positive | None = None
+    link_lengths_m: list[Positive] | None = None
+    link_masses_kg: list[Positive] | None = None
+    link_inertias_kg_m2: list[Positive] | None = Field(
+        None, description="centroidal inertias; default uniform rod m l^2 / 12"
+    )
+    provenance: Provenance = Provenance()
+
+    @model_validator(mode="after")
+    def _check_body(self) -> "Body":
+        for name, total, per_link in (
+            ("length", self.total_length_m, self.link_lengths_m),
+            ("mass", self.total_mass_kg, self.link_masses_kg),
+        ):
+            if (total is None) == (per_link is None):
+                raise ValueError(f"give exactly one of total_{name}_* or link_{name}*s_* (per-link list)")
+        for name in ("link_lengths_m", "link_masses_kg", "link_inertias_kg_m2"):
+            values = getattr(self, name)
+            if values is not None and len(values) != self.n_links:
+                raise ValueError(f"{name} has {len(values)} entries; n_links is {self.n_links}")
+        return self
+
+    def lengths_m(self) -> list[float]:
+        if self.link_lengths_m is not None:
+            return list(self.link_lengths_m)
+        return [self.total_length_m / self.n_links] * self.n_links  # type: ignore[operator]
+
+    def masses_kg(self) -> list[float]:
+        if self.link_masses_kg is not None:
+            return list(self.link_masses_kg)
+        return [self.total_mass_kg / self.n_links] * self.n_links  # type: ignore[operator]
+
+    def inertias_kg_m2(self) -> list[float]:
+        if self.link_inertias_kg_m2 is not None:
+            return list(self.link_inertias_kg_m2)
+        return [m * l * l / 12.0 for m, l in zip(self.masses_kg(), self.lengths_m())]
+
+
+# --------------------------------------------------------------------------- run settings
+class Protocol(Model):
+    """How long to run and what window to average (parameters.md, run protocol)."""
+
+    n_periods: int = Field(20, ge=2, le=100_000, description="drive periods to integrate")
+    n_avg: int = Field(5, ge=2, le=100_000, description="periods in the averaging window")
+    samples_per_period: int = Field(100, ge=8, le=100_000, description="output samples per period")
+    convergence_tol: float = Field(
+        0.01, gt=0.0, le=1.0, description="max relative change of per-period displacement [-]"
+    )
+
+    @model_validator(mode="after")
+    def _check_window(self) -> "Protocol":
+        if self.n_avg > self.n_periods:
+            raise ValueError(f"n_avg ({self.n_avg}) must not exceed n_periods ({self.n_periods})")
+        return self
+
+
+class Solver(Model):
+    """Integrator settings. ``rtol``/``atol`` have solve_ivp's meaning on the SI state."""
+
+    integrator: Literal["solve_ivp", "compiled"] = "solve_ivp"
+    method: Literal["RK45", "DOP853", "RK23", "LSODA", "Radau", "BDF"] = "DOP853"
+    rtol: float = Field(1e-8, ge=1e-13, le=1e-2)
+    atol: float = Field(1e-10, ge=1e-16, le=1e-2)
+    max_wall_s: float = Field(120.0, gt=0.0, le=1e6, description="time limit per run [s]")
+
+
+class RunSettings(Model):
+    """What every experiment shares: drive, body, gravity, protocol, solver."""
+
+    actuation: Actuation
+    body: Body
+    gravity_m_s2: float = Field(9.81, gt=0.0, le=100.0)
+    protocol: Protocol = Protocol()
+    solver: Solver = Solver()
+
+    @field_validator("actuation", "body", mode="before")
+    @classmethod
+    def _resolve_ref(cls, value: Any, info: ValidationInfo) -> Any:
+        kind = {"actuation": "actuation", "body": "body"}[info.field_name]  # type: ignore[index]
+        return resolve_reference(kind, value, info)
+
+
+class Experiment(RunSettings):
+    """One simulation (``configs/experiments/simulate.yaml``)."""
+
+    substrate: Substrate
+    joints: list[Material] = Field(
+        min_length=1, description="passive joints from tail to head: labels, names or inline"
+    )
+
+    @field_validator("substrate", mode="before")
+    @classmethod
+    def _resolve_substrate(cls, value: Any, info: ValidationInfo) -> Any:
+        return resolve_reference("substrates", value, info)
+
+    @field_validator("joints", mode="before")
+    @classmethod
+    def _resolve_joints(cls, value: Any, info: ValidationInfo) -> Any:
+        if not isinstance(value, list):
+            return value
+        return [resolve_material(v, info) for v in value]
+
+    @model_validator(mode="after")
+    def _check_joint_count(self) -> "Experiment":
+        if len(self.joints) != self.body.n_links - 2:
+            raise ValueError(
+                f"joints lists {len(self.joints)} materials; a body of {self.body.n_links} links "
+                f"has {self.body.n_links - 2} passive joints"
+            )
+        return self
+
+
+class OmegaGrid(Model):
+    """Drive-frequency grid ``start, start + step, ... <= stop`` [rad/s]."""
+
+    start_rad_s: float = Field(1.0, gt=0.0, le=1000.0)
+    stop_rad_s: float = Field(50.0, gt=0.0, le=1000.0)
+    step_rad_s: float = Field(0.66, gt=0.0, le=1000.0)
+
+    @model_validator(mode="after")
+    def _check_grid(self) -> "OmegaGrid":
+        if self.stop_rad_s < self.start_rad_s:
+            raise ValueError("stop_rad_s must be >= start_rad_s")
+        if self.count() > 10_000:
+            raise ValueError(f"the grid has {self.count()} frequencies; at most 10000 are allowed")
+        return self
+
+    def count(self) -> int:
+        return int(math.floor((self.stop_rad_s - self.start_rad_s) / self.step_rad_s + 1e-9)) + 1
+
+    def values(self) -> list[float]:
+        return [round(self.start_rad_s + i * self.step_rad_s, 12) for i in range(self.count())]
+
+
+class _SweepBase(RunSettings):
+    substrates: list[Substrate] = Field(min_length=1)
+
+    @field_validator("substrates", mode="before")
+    @classmethod
+    def _resolve_substrates(cls, value: Any, info: ValidationInfo) -> Any:
+        if not isinstance(value, list):
+            return value
+        return [resolve_reference("substrates", v, info) for v in value]
+
+    def substrate(self, name: str) -> Substrate:
+        for s in self.substrates:
+            if s.name == name:
+                return s
+        raise ConfigError(
+            f"substrate: {name!r} is not in this sweep; allowed: {', '.join(s.name for s in self.substrates)}"
+        )
+
+
+class StiffnessSweep(_SweepBase):
+    """Every combination of ``materials`` over the passive joints, per substrate."""
+
+    materials: list[Material] = Field(min_length=1, max_length=20)
+
+    @field_validator("materials", mode="before")
+    @classmethod
+    def _resolve_materials(cls, value: Any, info: ValidationInfo) -> Any:
+        if not isinstance(value, list):
+            return value
+        return [resolve_material(v, info) for v in value]
+
+    @model_validator(mode="after")
+    def _check_size(self) -> "StiffnessSweep":
+        n = len(self.materials) ** (self.body.n_links - 2)
+        if n > 1_000_000:
+            raise ValueError(f"the grid has {n} points per substrate; at most 1000000 are allowed")
+        return self
+
+
+class FrequencySweep(_SweepBase):
+    """Drive frequencies x stiffness distributions x substrates."""
+
+    omega: OmegaGrid = OmegaGrid()
+    joint_sets: list[list[Material]] = Field(min_length=1)
+
+    @field_validator("joint_sets", mode="before")
+    @classmethod
+    def _resolve_sets(cls, value: Any, info: ValidationInfo) -> Any:
+        if not isinstance(value, list):
+            return value
+        return [[resolve_material(v, info) for v in js] if isinstance(js, list) else js for js in value]
+
+    @model_validator(mode="after")
+    def _check_sets(self) -> "FrequencySweep":
+        for i, js in enumerate(self.joint_sets):
+            if len(js) != self.body.n_links - 2:
+                raise ValueError(
+                    f"joint_sets[{i}] has {len(js)} materials; the body needs {self.body.n_links - 2}"
+                )
+        return self
+
+
+# --------------------------------------------------------------------------- resolution
+def shipped_names(kind: str) -> list[str]:
+    """Names of the shipped configs of one kind (``substrates``, ``materials``, ...)."""
+    folder = CONFIG_ROOT / kind
+    return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """Read one YAML mapping; a missing file or broken YAML raises :class:`ConfigError`."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{path}: broken YAML{where}: {problem}") from None
+    if doc is None:
+        doc = {}
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{path}: the top level must be a mapping of fields, got {type(doc).__name__}")
+    return doc
+
+
+def _reference_path(kind: str, name: str, base_dir: Path) -> Path:
+    if name.endswith((".yaml", ".yml")) or os.sep in name or "/" in name:
+        path = Path(name).expanduser()
+        candidates = [path] if path.is_absolute() else [Path.cwd() / path, base_dir / path]
+        for c in candidates:
+            if c.is_file():
+                return c
+        raise ValueError(f"{kind[:-1] if kind.endswith('s') else kind} file not found: {name}")
+    path = CONFIG_ROOT / kind / f"{name}.yaml"
+    if not path.is_file():
+        allowed = ", ".join(shipped_names(kind)) or "(none shipped)"
+        singular = {"substrates": "substrate", "materials": "material"}.get(kind, kind)
+        raise ValueError(f"unknown {singular} {name!r}; allowed: {allowed}, or a path to a .yaml file")
+    return path
+
+
+def _load_reference(kind: str, name: str, info: ValidationInfo | None) -> dict[str, Any]:
+    base_dir = Path(((info.context if info else None) or {}).get("base_dir", "."))
+    path = _reference_path(kind, name, base_dir)
+    try:
+        return read_yaml(path)
+    except ConfigError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def resolve_reference(kind: str, value: Any, info: ValidationInfo | None) -> Any:
+    """A shipped name or a path becomes the referenced document; anything else passes through."""
+    if isinstance(value, str):
+        return _load_reference(kind, value, info)
+    return value
+
+
+def _materials_by_label() -> dict[int, str]:
+    labels: dict[int, str] = {}
+    for name in shipped_names("materials"):
+        label = read_yaml(CONFIG_ROOT / "materials" / f"{name}.yaml").get("label")
+        if isinstance(label, int):
+            labels[label] = name
+    return labels
+
+
+def resolve_material(value: Any, info: ValidationInfo | None) -> Any:
+    """A stiffness label (int), a material name or path, or an inline mapping."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int):
+        labels = _materials_by_label()
+        if value not in labels:
+            allowed = ", ".join(str(k) for k in sorted(labels))
+            raise ValueError(f"unknown stiffness label {value}; allowed labels: {allowed}")
+        return _load_reference("materials", labels[value], info)
+    return resolve_reference("materials", value, info)
+
+
+# --------------------------------------------------------------------------- overrides
+REFERENCE_KINDS = {
+    "substrate": "substrates",
+    "substrates": "substrates",
+    "actuation": "actuation",
+    "body": "body",
+    "joints": "materials",
+    "materials": "materials",
+    "joint_sets": "materials",
+}
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``"actuation.omega_rad_s=12"`` -> ``(["actuation", "omega_rad_s"], 12)``; the value is YAML."""
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected key.path=value")
+    key, raw = text.split("=", 1)
+    path = key.strip().split(".")
+    if not all(path):
+        raise ConfigError(f"--set {text!r}: empty part in key path {key!r}")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        raise ConfigError(f"--set {text!r}: value {raw!r} is not valid YAML") from None
+    return path, value
+
+
+def apply_overrides(doc: dict[str, Any], overrides: list[str], base_dir: Path) -> dict[str, Any]:
+    """Apply dotted ``key.path=value`` overrides to a raw document (returns a new document).
+
+    A path that goes through a reference (``substrate.normal.mu0`` where ``substrate`` is a
+    name, ``joints.0.damping_N_m_s_per_rad`` where the joint is a label) first inlines the
+    referenced file, so any field of a resolved config can be set.
+    """
+    doc = json.loads(json.dumps(doc))  # deep copy of plain YAML data
+    for text in overrides:
+        path, value = parse_override(text)
+        node: Any = doc
+        for part in path[:-1]:
+            child = _get_child(node, part, text)
+            kind = REFERENCE_KINDS.get(path[0])
+            if kind and isinstance(child, (str, int)) and not isinstance(child, bool):
+                child = _inline_reference(kind, child, base_dir, text)
+            elif child is None:
+                child = {}
+            _set_child(node, part, child, text)
+            node = child
+        _set_child(node, path[-1], value, text)
+    return doc
+
+
+class _Context:
+    """Stands in for pydantic's ValidationInfo when resolving outside validation."""
+
+    def __init__(self, base_dir: Path) -> None:
+        self.context = {"base_dir": str(base_dir)}
+
+
+def _inline_reference(kind: str, ref: str | int, base_dir: Path, text: str) -> Any:
+    info: Any = _Context(base_dir)
+    try:
+        return resolve_material(ref, info) if kind == "materials" else resolve_reference(kind, ref, info)
+    except ValueError as exc:
+        raise ConfigError(f"--set {text!r}: {exc}") from None
+
+
+def _get_child(node: Any, part: str, text: str) -> Any:
+    if isinstance(node, dict):
+        return node.get(part)
+    if isinstance(node, list):
+        index = _index(node, part, text)
+        return node[index]
+    raise ConfigError(f"--set {text!r}: cannot descend into {part!r} (its parent is a {type(node).__name__})")
+
+
+def _set_child(node: Any, part: str, value: Any, text: str) -> None:
+    if isinstance(node, dict):
+        node[part] = value
+    elif isinstance(node, list):
+        node[_index(node, part, text)] = value
+    else:
+        raise ConfigError(f"--set {text!r}: cannot set {part!r} on a {type(node).__name__}")
+
+
+def _index(node: list[Any], part: str, text: str) -> int:
+    if not part.lstrip("-").isdigit() or not -len(node) <= int(part) < len(node):
+        raise ConfigError(f"--set {text!r}: {part!r} is not an index of a list of {len(node)} items")
+    return int(part)
+
+
+# --------------------------------------------------------------------------- loading
+def format_validation_error(exc: ValidationError, source: str) -> str:
+    """Flatten a pydantic error to ``field.path: message (got value)`` lines."""
+    lines = []
+    for err in exc.errors(include_url=False):
+        loc = ".".join(str(p) for p in err["loc"] if not _is_union_tag(p)) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        got = err.get("input")
+        shown = "" if isinstance(got, (dict, list)) or err["type"] == "missing" else f" (got {_short(got)})"
+        lines.append(f"  {loc}: {msg}{shown}")
+    head = f"invalid configuration {source}" if source else "invalid configuration"
+    return head + ":\n" + "\n".join(dict.fromkeys(lines))
+
+
+def _is_union_tag(part: Any) -> bool:
+    return isinstance(part, str) and part in {"constant", "linear", "exp_plateau", "table", "trapezoid", "sine"}
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def validate(model: type[Model], doc: dict[str, Any], source: str = "", base_dir: Path | None = None) -> Any:
+    """Validate a raw document; any problem becomes one :class:`ConfigError`."""
+    try:
+        return model.model_validate(doc, context={"base_dir": str(base_dir or Path.cwd())})
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, source)) from None
+    except RecursionError:
+        raise ConfigError(f"invalid configuration {source}: document nested too deeply") from None
+
+
+def load_config(model: type[Model], path: str | Path, overrides: list[str] | None = None) -> Any:
+    """Read a YAML file, apply ``--set`` overrides, resolve references and validate."""
+    path = Path(path)
+    doc = read_yaml(path)
+    doc = apply_overrides(doc, overrides or [], path.parent)
+    return validate(model, doc, source=f"({path})", base_dir=path.parent)
+
+
+def config_hash(config: BaseModel) -> str:
+    """Content hash (sha256, hex) of a resolved config, independent of key order."""
+    text = json.dumps(config.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
