@@ -1,0 +1,239 @@
+"""A readable reference right-hand side: Newton-Euler with the joint forces as unknowns.
+
+Independent of the fast kernel (different derivation, plain numpy, no packed parameter vector).
+For every link ``i`` (zero-based, tail first), with ``f_j`` the force link ``j`` exerts on link
+``j + 1`` through joint ``j`` (``f_{-1} = f_{N-1} = 0``, the ends are free):
+
+    m_i a_i = F_i + f_{i-1} - f_i
+    J_i ddtheta_i = (p_{i-1} - c_i) x f_{i-1} - (p_i - c_i) x f_i + torques_i
+
+and the joints hold together: the acceleration of joint point ``p_j`` computed from link ``j``
+equals the one computed from link ``j + 1``. The servo adds one unknown couple ``tau`` and one
+equation (the prescribed head angle, or the prescribed joint angle). All unknowns (centre
+accelerations, angular accelerations, joint forces, tau) come from one dense linear solve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+
+@dataclass
+class Law:
+    kind: str  # constant | linear | exp_plateau | table
+    values: tuple
+
+    def mu(self, v: float) -> float:
+        if self.kind == "constant":
+            return self.values[0]
+        if self.kind == "linear":
+            return max(self.values[0] + self.values[1] * v, 0.0)
+        if self.kind == "exp_plateau":
+            mu0, mu_inf, vc = self.values
+            return mu_inf - (mu_inf - mu0) * np.exp(-v / vc)
+        x, y = self.values
+        return float(PchipInterpolator(x, y)(np.clip(v, x[0], x[-1])))
+
+
+@dataclass
+class Model:
+    lengths: np.ndarray
+    masses: np.ndarray
+    inertias: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    amplitude: float
+    omega: float
+    wave: str  # trapezoid | sine | table
+    beta: float
+    relative: bool
+    normal: Law
+    tangential: Law
+    eps: float
+    g: float
+    wave_table: tuple | None = None  # (phase, angle) samples for wave == "table"
+
+    def waveform(self, s: float) -> tuple[float, float, float]:
+        """w, w', w'' by direct formulas (trapezoid, sine) or scipy's periodic spline."""
+        if self.wave == "sine":
+            return np.sin(s), np.cos(s), -np.sin(s)
+        if self.wave == "trapezoid":
+            b = self.beta
+            # w = tanh(b sin s)/tanh b; differentiate via sech^2 = 1 - tanh^2
+            u = b * np.sin(s)
+            w = np.tanh(u) / np.tanh(b)
+            du = b * np.cos(s)
+            ddu = -b * np.sin(s)
+            sech2 = 1 / np.cosh(u) ** 2
+            dw = sech2 * du / np.tanh(b)
+            ddw = (sech2 * ddu - 2 * sech2 * np.tanh(u) * du**2) / np.tanh(b)
+            return w, dw, ddw
+        phase, angle = self.wave_table
+        x = np.append(phase, phase[0] + 2 * np.pi)
+        y = np.append(angle, angle[0])
+        spl = CubicSpline(x, y, bc_type="periodic")
+        fine = np.linspace(x[0], x[-1], 200001)
+        mean = spl.integrate(x[0], x[-1]) / (2 * np.pi)
+        vals = spl(fine) - mean
+        # rising zero crossing and scale by brute force on a fine grid, then refine the root
+        idx = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0][0]
+        from scipy.optimize import brentq
+
+        s0 = brentq(lambda z: spl(z) - mean, fine[idx], fine[idx + 1], xtol=1e-15)
+        scale = np.max(np.abs(vals))
+        z = x[0] + (s + s0 - x[0]) % (2 * np.pi)
+        return (spl(z) - mean) / scale, spl(z, 1) / scale, spl(z, 2) / scale
+
+    def phi(self, t: float) -> tuple[float, float, float]:
+        w, dw, ddw = self.waveform(self.omega * t)
+        return self.amplitude * w, self.amplitude * self.omega * dw, self.amplitude * self.omega**2 * ddw
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> float:
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, float]:
+    """Full accelerations ``(ddu1, ddu2, ddtheta_1..N)`` and the servo couple ``tau``."""
+    N = len(model.lengths)
+    nf = N + 1
+    u, du = y[:2], y[nf : nf + 2]
+    th = np.empty(N)
+    dth = np.empty(N)
+    th[: N - 1] = y[2:nf]
+    dth[: N - 1] = y[nf + 2 :]
+    phi, dphi, ddphi = model.phi(t)
+    if model.relative:
+        th[N - 1] = th[N - 2] + phi
+        dth[N - 1] = dth[N - 2] + dphi
+    else:
+        th[N - 1] = phi
+        dth[N - 1] = dphi
+    tang = np.stack([np.cos(th), np.sin(th)], axis=1)
+    norm = np.stack([-np.sin(th), np.cos(th)], axis=1)
+
+    # positions and velocities by walking the chain
+    joint = [np.array(u, dtype=float)]
+    joint_vel = [np.array(du, dtype=float)]
+    centre, centre_vel = [], []
+    for i in range(N):
+        centre.append(joint[-1] + 0.5 * model.lengths[i] * tang[i])
+        centre_vel.append(joint_vel[-1] + 0.5 * model.lengths[i] * dth[i] * norm[i])
+        joint.append(joint[-1] + model.lengths[i] * tang[i])
+        joint_vel.append(joint_vel[-1] + model.lengths[i] * dth[i] * norm[i])
+
+    # friction at the centres
+    friction = []
+    for i in range(N):
+        vt = centre_vel[i] @ tang[i]
+        vn = centre_vel[i] @ norm[i]
+        sgn = lambda f: f / np.sqrt(f * f + model.eps)  # noqa: E731
+        F = -model.g * model.masses[i] * (
+            model.tangential.mu(abs(vt)) * sgn(vt) * tang[i] + model.normal.mu(abs(vn)) * sgn(vn) * norm[i]
+        )
+        friction.append(F)
+
+    # joint torques on each link (spring-dampers on passive joints 0..N-3)
+    torques = np.zeros(N)
+    for j in range(N - 2):
+        tq = -model.stiffness[j] * (th[j + 1] - th[j]) - model.damping[j] * (dth[j + 1] - dth[j])
+        torques[j + 1] += tq
+        torques[j] -= tq
+
+    # unknowns: a_c (2N), ddth (N), joint forces f_j (2(N-1)), tau (1)
+    n_unk = 2 * N + N + 2 * (N - 1) + 1
+    ia = lambda i: 2 * i  # noqa: E731
+    ith = lambda i: 2 * N + i  # noqa: E731
+    jf = lambda j: 3 * N + 2 * j  # noqa: E731
+    itau = n_unk - 1
+    A = np.zeros((n_unk, n_unk))
+    b = np.zeros(n_unk)
+    row = 0
+    for i in range(N):
+        # m a = F + f_{i-1} - f_i
+        for d in range(2):
+            A[row, ia(i) + d] = model.masses[i]
+            if i > 0:
+                A[row, jf(i - 1) + d] = -1.0
+            if i < N - 1:
+                A[row, jf(i) + d] = 1.0
+            b[row] = friction[i][d]
+            row += 1
+        # J ddth = r_back x f_{i-1} - r_front x f_i + torque (+ servo couple)
+        r_back = joint[i] - centre[i]
+        r_front = joint[i + 1] - centre[i]
+        A[row, ith(i)] = model.inertias[i]
+        if i > 0:  # - r_back x f_{i-1}
+            A[row, jf(i - 1)] = -r_back[0] * 0 + r_back[1]
+            A[row, jf(i - 1) + 1] = -r_back[0]
+        if i < N - 1:  # + r_front x f_i
+            A[row, jf(i)] = -r_front[1]
+            A[row, jf(i) + 1] = r_front[0]
+        if i == N - 1:
+            A[row, itau] = -1.0
+        if i == N - 2 and model.relative:
+            A[row, itau] = 1.0
+        b[row] = torques[i]
+        row += 1
+    for j in range(N - 1):
+        # a_c(j) + l_j/2 (ddth_j n_j - dth_j^2 t_j) = a_c(j+1) - l_{j+1}/2 (ddth_{j+1} n_{j+1} - dth_{j+1}^2 t_{j+1})
+        lj, lk = model.lengths[j], model.lengths[j + 1]
+        for d in range(2):
+            A[row, ia(j) + d] = 1.0
+            A[row, ith(j)] = 0.5 * lj * norm[j][d]
+            A[row, ia(j + 1) + d] = -1.0
+            A[row, ith(j + 1)] = 0.5 * lk * norm[j + 1][d]
+            b[row] = 0.5 * lj * dth[j] ** 2 * tang[j][d] + 0.5 * lk * dth[j + 1] ** 2 * tang[j + 1][d]
+            row += 1
+    # servo constraint
+    A[row, ith(N - 1)] = 1.0
+    if model.relative:
+        A[row, ith(N - 2)] = -1.0
+    b[row] = ddphi
+    row += 1
+    assert row == n_unk
+    x = np.linalg.solve(A, b)
+    ddth = x[2 * N : 3 * N]
+    # tail tip acceleration from link 0's centre
+    a0 = x[0:2]
+    ddu = a0 - 0.5 * model.lengths[0] * (ddth[0] * norm[0] - dth[0] ** 2 * tang[0])
+    return np.concatenate([ddu, ddth]), float(x[itau])
+
+
+def reference_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
+    nf = len(y) // 2
+    ddq, _ = newton_euler(model, t, y)
+    return np.concatenate([y[nf:], ddq[:nf]])
+
+
+def energy_and_momenta(model: Model, t: float, y: np.ndarray) -> tuple[float, np.ndarray, float]:
+    """Mechanical energy (kinetic + spring), linear momentum, angular momentum about the origin."""
+    N = len(model.lengths)
+    nf = N + 1
+    th = np.empty(N)
+    dth = np.empty(N)
+    th[: N - 1] = y[2:nf]
+    dth[: N - 1] = y[nf + 2 :]
+    phi, dphi, _ = model.phi(t)
+    th[N - 1] = th[N - 2] + phi if model.relative else phi
+    dth[N - 1] = dth[N - 2] + dphi if model.relative else dphi
+    pos = np.array(y[:2], dtype=float)
+    vel = np.array(y[nf : nf + 2], dtype=float)
+    T = V = H = 0.0
+    P = np.zeros(2)
+    for i in range(N):
+        t_i = np.array([np.cos(th[i]), np.sin(th[i])])
+        n_i = np.array([-np.sin(th[i]), np.cos(th[i])])
+        c = pos + 0.5 * model.lengths[i] * t_i
+        v = vel + 0.5 * model.lengths[i] * dth[i] * n_i
+        T += 0.5 * model.masses[i] * v @ v + 0.5 * model.inertias[i] * dth[i] ** 2
+        P += model.masses[i] * v
+        H += model.masses[i] * cross(c, v) + model.inertias[i] * dth[i]
+        pos = pos + model.lengths[i] * t_i
+        vel = vel + model.lengths[i] * dth[i] * n_i
+    for j in range(N - 2):
+        V += 0.5 * model.stiffness[j] * (th[j + 1] - th[j]) ** 2
+    return T + V, P, H
