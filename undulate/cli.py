@@ -41,6 +41,18 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+) -> None:
+    """Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise."""
+    if version:
+        from undulate import __version__
+
+        typer.echo(f"undulate {__version__}")
+        raise typer.Exit(0)
+
+
 def echo(text: str = "") -> None:
     typer.echo(text)
 

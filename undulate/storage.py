@@ -69,3 +69,54 @@ def _json_safe(value: Any) -> Any:
     if hasattr(value, "item") and callable(value.item) and getattr(value, "ndim", 1) == 0:
         return _json_safe(value.item())
     return value
+
+
+def write_parquet(path: str | Path, frame: Any, metadata: dict[str, Any] | None = None) -> Path:
+    """Write a DataFrame as Parquet atomically; ``metadata`` goes into the file's key-value
+    metadata under ``undulate`` (JSON), next to pandas' own."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    if metadata:
+        meta = dict(table.schema.metadata or {})
+        meta[b"undulate"] = json.dumps(_json_safe(metadata), sort_keys=True).encode()
+        table = table.replace_schema_metadata(meta)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+    return Path(path)
+
+
+def read_parquet_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``undulate`` metadata block of a Parquet file ({} if absent)."""
+    import pyarrow.parquet as pq
+
+    meta = pq.read_schema(path).metadata or {}
+    raw = meta.get(b"undulate")
+    return json.loads(raw) if raw else {}
+
+
+def new_run_dir(root: str | Path, kind: str, config_hash: str) -> Path:
+    """A fresh folder ``root/kind/<UTC time>-<hash8>`` (never an existing one)."""
+    import datetime as dt
+
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
+    base = Path(root) / kind / f"{stamp}-{config_hash[:8]}"
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}-{n}")
+    return path
+
+
+def ensure_writable_dir(path: str | Path) -> Path:
+    """Create ``path`` if needed and prove it is writable, before any work is done."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe.", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise StorageError(f"output directory {path} is not writable: {exc.strerror or exc}") from None
+    return path

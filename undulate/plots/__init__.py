@@ -1,0 +1,1 @@
+"""Figures: DataFrames in, files out. matplotlib is imported inside the functions (Agg backend)."""

@@ -1,0 +1,107 @@
+"""Integrate one run: the solve_ivp wrapper with its NaN guard and time limit -> Trajectory."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from undulate.config import Experiment
+from undulate.errors import IntegrationError
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A sampled run. Full coordinates include the prescribed head angle (model.md §2).
+
+    Attributes: ``t_s`` (samples,), ``q``/``dq``/``ddq`` (samples, N + 2) in m, rad and their
+    rates, ``tau_N_m`` (samples,) the servo couple, link ``lengths_m`` and ``masses_kg`` (N,),
+    the number of right-hand-side evaluations and the integrator that made it.
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    tau_N_m: np.ndarray
+    lengths_m: np.ndarray
+    masses_kg: np.ndarray
+    n_rhs_evals: int
+    integrator: str
+    integration_wall_s: float
+
+    @property
+    def n_links(self) -> int:
+        return int(self.lengths_m.size)
+
+
+def sample_times(omega_rad_s: float, n_periods: int, samples_per_period: int) -> np.ndarray:
+    """Output times: ``samples_per_period`` per drive period, both ends included [s]."""
+    period = 2.0 * math.pi / omega_rad_s
+    t = np.arange(n_periods * samples_per_period + 1) * (period / samples_per_period)
+    t[-1] = n_periods * period
+    return t
+
+
+def initial_state(n_links: int) -> np.ndarray:
+    """Straight along +x, tail tip at the origin, at rest but for the prescribed coordinate."""
+    return np.zeros(2 * (n_links + 1))
+
+
+class _TimeLimit(Exception):
+    pass
+
+
+def integrate(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, *, method: str, rtol: float,
+              atol: float, max_wall_s: float) -> tuple[np.ndarray, int]:
+    """Integrate the kernel with solve_ivp; return the sampled states ``(samples, 2N + 2)``.
+
+    Raises :class:`IntegrationError` on solver failure, non-finite states or the time limit.
+    """
+    from scipy.integrate import solve_ivp
+
+    from undulate.physics.rhs import rhs
+
+    deadline = time.perf_counter() + max_wall_s
+    calls = [0]
+
+    def fun(t: float, y: np.ndarray) -> np.ndarray:
+        calls[0] += 1
+        if calls[0] % 2000 == 0 and time.perf_counter() > deadline:
+            raise _TimeLimit
+        return rhs(t, y, p)
+
+    try:
+        sol = solve_ivp(fun, (float(t_eval[0]), float(t_eval[-1])), y0, method=method, t_eval=t_eval,
+                        rtol=rtol, atol=atol)
+    except _TimeLimit:
+        raise IntegrationError(f"time limit: stopped after {max_wall_s:g} s (solver.max_wall_s)") from None
+    if not sol.success:
+        raise IntegrationError(f"solver failed ({method}): {sol.message}")
+    ys = sol.y.T
+    if ys.shape[0] != t_eval.size or not np.all(np.isfinite(ys)):
+        raise IntegrationError(f"solver produced non-finite states ({method})")
+    return ys, int(sol.nfev)
+
+
+def simulate(experiment: Experiment) -> Trajectory:
+    """Run one experiment from rest and return its sampled trajectory."""
+    from undulate.assemble import pack_parameters
+    from undulate.physics.rhs import sample_outputs
+
+    p = pack_parameters(body=experiment.body, joints=list(experiment.joints), actuation=experiment.actuation,
+                        substrate=experiment.substrate, gravity_m_s2=experiment.gravity_m_s2)
+    proto, solver = experiment.protocol, experiment.solver
+    t_eval = sample_times(experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
+    start = time.perf_counter()
+    ys, nfev = integrate(p, initial_state(experiment.body.n_links), t_eval, method=solver.method,
+                         rtol=solver.rtol, atol=solver.atol, max_wall_s=solver.max_wall_s)
+    wall = time.perf_counter() - start
+    q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
+    return Trajectory(
+        t_s=t_eval, q=q, dq=dq, ddq=ddq, tau_N_m=tau,
+        lengths_m=np.asarray(experiment.body.lengths_m()), masses_kg=np.asarray(experiment.body.masses_kg()),
+        n_rhs_evals=nfev, integrator=f"solve_ivp:{solver.method}", integration_wall_s=wall,
+    )
