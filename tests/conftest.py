@@ -15,7 +15,7 @@ SIMULATE_YAML = ROOT / "configs" / "experiments" / "simulate.yaml"
 
 @pytest.fixture(autouse=True)
 def _raise_on_float_errors():
-    old = np.seterr(all="raise")
+    old = np.seterr(all="raise", under="ignore")  # underflow is benign (scipy nextafter at t = 0)
     yield
     np.seterr(**old)
 

@@ -25,8 +25,8 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    BeforeValidator,
     ValidationInfo,
-    field_validator,
     model_validator,
 )
 
@@ -309,41 +309,34 @@ class Solver(Model):
     max_wall_s: float = Field(120.0, gt=0.0, le=1e6, description="time limit per run [s]")
 
 
+def _reference(kind: str) -> BeforeValidator:
+    return BeforeValidator(lambda value, info: resolve_reference(kind, value, info))
+
+
+# Fields that take a shipped name, a path to a .yaml file, or the inline document.
+SubstrateRef = Annotated[Substrate, _reference("substrates")]
+ActuationRef = Annotated[Actuation, _reference("actuation")]
+BodyRef = Annotated[Body, _reference("body")]
+MaterialRef = Annotated[Material, BeforeValidator(lambda value, info: resolve_material(value, info))]
+
+
 class RunSettings(Model):
     """What every experiment shares: drive, body, gravity, protocol, solver."""
 
-    actuation: Actuation
-    body: Body
-    gravity_m_s2: float = Field(9.81, gt=0.0, le=100.0)
+    actuation: ActuationRef
+    body: BodyRef
+    gravity_m_s2: float = Field(9.81, gt=0.0, le=100.0, description="[m/s^2]")
     protocol: Protocol = Protocol()
     solver: Solver = Solver()
-
-    @field_validator("actuation", "body", mode="before")
-    @classmethod
-    def _resolve_ref(cls, value: Any, info: ValidationInfo) -> Any:
-        kind = {"actuation": "actuation", "body": "body"}[info.field_name]  # type: ignore[index]
-        return resolve_reference(kind, value, info)
 
 
 class Experiment(RunSettings):
     """One simulation (``configs/experiments/simulate.yaml``)."""
 
-    substrate: Substrate
-    joints: list[Material] = Field(
+    substrate: SubstrateRef
+    joints: list[MaterialRef] = Field(
         min_length=1, description="passive joints from tail to head: labels, names or inline"
     )
-
-    @field_validator("substrate", mode="before")
-    @classmethod
-    def _resolve_substrate(cls, value: Any, info: ValidationInfo) -> Any:
-        return resolve_reference("substrates", value, info)
-
-    @field_validator("joints", mode="before")
-    @classmethod
-    def _resolve_joints(cls, value: Any, info: ValidationInfo) -> Any:
-        if not isinstance(value, list):
-            return value
-        return [resolve_material(v, info) for v in value]
 
     @model_validator(mode="after")
     def _check_joint_count(self) -> "Experiment":
@@ -378,14 +371,7 @@ class OmegaGrid(Model):
 
 
 class _SweepBase(RunSettings):
-    substrates: list[Substrate] = Field(min_length=1)
-
-    @field_validator("substrates", mode="before")
-    @classmethod
-    def _resolve_substrates(cls, value: Any, info: ValidationInfo) -> Any:
-        if not isinstance(value, list):
-            return value
-        return [resolve_reference("substrates", v, info) for v in value]
+    substrates: list[SubstrateRef] = Field(min_length=1)
 
     def substrate(self, name: str) -> Substrate:
         for s in self.substrates:
@@ -399,14 +385,7 @@ class _SweepBase(RunSettings):
 class StiffnessSweep(_SweepBase):
     """Every combination of ``materials`` over the passive joints, per substrate."""
 
-    materials: list[Material] = Field(min_length=1, max_length=20)
-
-    @field_validator("materials", mode="before")
-    @classmethod
-    def _resolve_materials(cls, value: Any, info: ValidationInfo) -> Any:
-        if not isinstance(value, list):
-            return value
-        return [resolve_material(v, info) for v in value]
+    materials: list[MaterialRef] = Field(min_length=1, max_length=20)
 
     @model_validator(mode="after")
     def _check_size(self) -> "StiffnessSweep":
@@ -420,14 +399,7 @@ class FrequencySweep(_SweepBase):
     """Drive frequencies x stiffness distributions x substrates."""
 
     omega: OmegaGrid = OmegaGrid()
-    joint_sets: list[list[Material]] = Field(min_length=1)
-
-    @field_validator("joint_sets", mode="before")
-    @classmethod
-    def _resolve_sets(cls, value: Any, info: ValidationInfo) -> Any:
-        if not isinstance(value, list):
-            return value
-        return [[resolve_material(v, info) for v in js] if isinstance(js, list) else js for js in value]
+    joint_sets: list[list[MaterialRef]] = Field(min_length=1)
 
     @model_validator(mode="after")
     def _check_sets(self) -> "FrequencySweep":
@@ -440,6 +412,29 @@ class FrequencySweep(_SweepBase):
 
 
 # --------------------------------------------------------------------------- resolution
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads ``1e-8`` (no dot) as a float, as users expect."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    __import__("re").compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        __import__("re").X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str) -> Any:
+    """``yaml.safe_load`` with the float fix of :class:`_Loader`."""
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+
+
 def shipped_names(kind: str) -> list[str]:
     """Names of the shipped configs of one kind (``substrates``, ``materials``, ...)."""
     folder = CONFIG_ROOT / kind
@@ -453,7 +448,7 @@ def read_yaml(path: Path) -> dict[str, Any]:
     except OSError as exc:
         raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
     try:
-        doc = yaml.safe_load(text)
+        doc = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -541,7 +536,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not all(path):
         raise ConfigError(f"--set {text!r}: empty part in key path {key!r}")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = parse_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError:
         raise ConfigError(f"--set {text!r}: value {raw!r} is not valid YAML") from None
     return path, value
@@ -611,12 +606,63 @@ def _index(node: list[Any], part: str, text: str) -> int:
 
 
 # --------------------------------------------------------------------------- loading
-def format_validation_error(exc: ValidationError, source: str) -> str:
-    """Flatten a pydantic error to ``field.path: message (got value)`` lines."""
+_BOUND_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
+
+
+def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if unknown)."""
+    import annotated_types as at
+
+    cls: Any = root
+    info = None
+    for part in loc:
+        fields = getattr(cls, "model_fields", None)
+        if isinstance(part, int) or fields is None:
+            continue
+        if part not in fields:
+            # a union tag ('exp_plateau', 'trapezoid'): pick the member class it names
+            members = _model_classes(info.annotation) if info else []
+            tagged = [m for m in members if any(f"'{part}'" in repr(m.model_fields[t].annotation)
+                                                for t in ("law", "shape") if t in m.model_fields)]
+            cls = tagged[0] if tagged else None
+            continue
+        info = fields[part]
+        found = _model_classes(info.annotation)
+        cls = found[0] if len(found) == 1 else None
+    if info is None:
+        return ""
+    metadata = list(info.metadata) + [m for a in _walk_types(info.annotation) for m in getattr(a, "__metadata__", ())]
+    lo = next((f"{m.gt:g} < " for m in metadata if isinstance(m, at.Gt)), None) or next(
+        (f"{m.ge:g} <= " for m in metadata if isinstance(m, at.Ge)), "")
+    hi = next((f" < {m.lt:g}" for m in metadata if isinstance(m, at.Lt)), None) or next(
+        (f" <= {m.le:g}" for m in metadata if isinstance(m, at.Le)), "")
+    return f"; allowed: {lo}value{hi}" if lo or hi else ""
+
+
+def _model_classes(annotation: Any) -> list[type[BaseModel]]:
+    return [a for a in _walk_types(annotation) if isinstance(a, type) and issubclass(a, BaseModel)]
+
+
+def _walk_types(annotation: Any) -> list[Any]:
+    import typing
+
+    out = [annotation]
+    for arg in typing.get_args(annotation):
+        out.extend(_walk_types(arg))
+    return out
+
+
+def format_validation_error(exc: ValidationError, source: str, model: type[BaseModel] | None = None) -> str:
+    """Flatten a pydantic error to ``field.path: message; allowed: ... (got value)`` lines."""
     lines = []
     for err in exc.errors(include_url=False):
         loc = ".".join(str(p) for p in err["loc"] if not _is_union_tag(p)) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] in _BOUND_ERRORS and model is not None:
+            try:
+                msg += _field_bounds(model, tuple(err["loc"]))
+            except Exception:  # the range is a courtesy; never let it hide the error
+                pass
         got = err.get("input")
         shown = "" if isinstance(got, (dict, list)) or err["type"] == "missing" else f" (got {_short(got)})"
         lines.append(f"  {loc}: {msg}{shown}")
@@ -638,7 +684,7 @@ def validate(model: type[Model], doc: dict[str, Any], source: str = "", base_dir
     try:
         return model.model_validate(doc, context={"base_dir": str(base_dir or Path.cwd())})
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, source)) from None
+        raise ConfigError(format_validation_error(exc, source, model)) from None
     except RecursionError:
         raise ConfigError(f"invalid configuration {source}: document nested too deeply") from None
 
