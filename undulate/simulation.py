@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from undulate.config import Experiment
+from undulate.config import Experiment, Solver
 from undulate.errors import IntegrationError
 
 
@@ -54,12 +54,20 @@ class _TimeLimit(Exception):
     pass
 
 
-def integrate(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, *, method: str, rtol: float,
-              atol: float, max_wall_s: float) -> tuple[np.ndarray, int]:
-    """Integrate the kernel with solve_ivp; return the sampled states ``(samples, 2N + 2)``.
+def integrate(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver) -> tuple[np.ndarray, int, str]:
+    """Integrate the kernel from ``t_eval[0]``; return the states sampled at ``t_eval``
+    ``(samples, 2N + 2)``, the number of right-hand-side evaluations and the integrator's name.
 
     Raises :class:`IntegrationError` on solver failure, non-finite states or the time limit.
     """
+    ys, nfev = integrate_solve_ivp(p, y0, t_eval, method=solver.method, rtol=solver.rtol,
+                                   atol=solver.atol, max_wall_s=solver.max_wall_s)
+    return ys, nfev, f"solve_ivp:{solver.method}"
+
+
+def integrate_solve_ivp(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, *, method: str, rtol: float,
+                        atol: float, max_wall_s: float) -> tuple[np.ndarray, int]:
+    """solve_ivp around the jitted kernel (the reference path)."""
     from scipy.integrate import solve_ivp
 
     from undulate.physics.rhs import rhs
@@ -93,15 +101,14 @@ def simulate(experiment: Experiment) -> Trajectory:
 
     p = pack_parameters(body=experiment.body, joints=list(experiment.joints), actuation=experiment.actuation,
                         substrate=experiment.substrate, gravity_m_s2=experiment.gravity_m_s2)
-    proto, solver = experiment.protocol, experiment.solver
+    proto = experiment.protocol
     t_eval = sample_times(experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
     start = time.perf_counter()
-    ys, nfev = integrate(p, initial_state(experiment.body.n_links), t_eval, method=solver.method,
-                         rtol=solver.rtol, atol=solver.atol, max_wall_s=solver.max_wall_s)
+    ys, nfev, integrator = integrate(p, initial_state(experiment.body.n_links), t_eval, solver)
     wall = time.perf_counter() - start
     q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
     return Trajectory(
         t_s=t_eval, q=q, dq=dq, ddq=ddq, tau_N_m=tau,
         lengths_m=np.asarray(experiment.body.lengths_m()), masses_kg=np.asarray(experiment.body.masses_kg()),
-        n_rhs_evals=nfev, integrator=f"solve_ivp:{solver.method}", integration_wall_s=wall,
+        n_rhs_evals=nfev, integrator=integrator, integration_wall_s=wall,
     )
