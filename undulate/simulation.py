@@ -104,7 +104,7 @@ def simulate(experiment: Experiment) -> Trajectory:
     proto = experiment.protocol
     t_eval = sample_times(experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
     start = time.perf_counter()
-    ys, nfev, integrator = integrate(p, initial_state(experiment.body.n_links), t_eval, solver)
+    ys, nfev, integrator = integrate(p, initial_state(experiment.body.n_links), t_eval, experiment.solver)
     wall = time.perf_counter() - start
     q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
     return Trajectory(
