@@ -384,7 +384,7 @@ def fit_stiffness(
 class DampingFit:
     """Free-decay analysis (model.md §4).
 
-    ``peak_*``/``trough_*`` are the (parabola-refined) extrema of the cycles used, in the trace
+    ``peak_*``/``trough_*`` are the (sinusoid-refined) extrema of the cycles used, in the trace
     after removing ``offset``; ``amplitudes`` are the peak-to-peak amplitudes ``a_1 .. a_{n+1}``
     (each peak minus the trough after it). ``log_decrement`` is the two-point value over
     ``cycles`` oscillations; ``log_decrement_fit`` the slope of ``ln a_i`` against ``i`` (the
@@ -427,20 +427,29 @@ class DampingFit:
         return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
 
 
-def _refine_extremum(t: np.ndarray, y: np.ndarray, i: int, half: int, sign: float) -> tuple[float, float]:
-    """Vertex of a least-squares parabola through the samples around index ``i``."""
-    lo, hi = max(0, i - half), min(y.size, i + half + 1)
-    if hi - lo < 3:
+def _refine_extremum(
+    t: np.ndarray, y: np.ndarray, i: int, omega: float, sign: float
+) -> tuple[float, float]:
+    """Time and value of the extremum near sample ``i`` from a local least-squares sinusoid.
+
+    ``y ~ c0 + c1 cos(omega s) + c2 sin(omega s)``, ``s = t - t_i``, over a quarter period each
+    side: every sample of the half-cycle contributes, so the value is far less noisy (and less
+    biased upwards by picking the largest noisy sample) than the sample itself. The decay within
+    the window scales every cycle alike and so cancels in amplitude ratios.
+    """
+    quarter = 0.5 * math.pi / omega
+    sel = np.abs(t - t[i]) <= quarter
+    if sel.sum() < 5:
         return float(t[i]), float(y[i])
-    scale = float(t[hi - 1] - t[lo]) or 1.0
-    s = (t[lo:hi] - t[i]) / scale
-    a, b, c = np.linalg.lstsq(np.column_stack([s * s, s, np.ones_like(s)]), y[lo:hi], rcond=None)[0]
-    if not sign * a < 0:  # not curved the right way: keep the sample
+    s = t[sel] - t[i]
+    design = np.column_stack([np.ones_like(s), np.cos(omega * s), np.sin(omega * s)])
+    c0, c1, c2 = np.linalg.lstsq(design, y[sel], rcond=None)[0]
+    radius = math.hypot(c1, c2)
+    phase = math.atan2(c2, c1) if sign > 0 else math.atan2(-c2, -c1)
+    shift = phase / omega
+    if not abs(shift) <= quarter:
         return float(t[i]), float(y[i])
-    sv = -b / (2 * a)
-    if not s[0] <= sv <= s[-1]:
-        return float(t[i]), float(y[i])
-    return float(t[i] + sv * scale), float(c - b * b / (4 * a))
+    return float(t[i] + shift), float(c0 + sign * radius)
 
 
 def _cycles_from_extrema(
@@ -485,7 +494,8 @@ def fit_damping(
 
     The rest offset (median of the last 20 % of the trace) is removed; peaks and troughs are
     found with :func:`scipy.signal.find_peaks` at a prominence of
-    ``max(3 % of the trace's range, 8 noise sigma)`` and refined by a local parabola.
+    ``max(2 % of the trace's range, 8 noise sigma)`` and refined by a local least-squares
+    sinusoid over half a period.
 
     Parameters
     ----------
@@ -521,7 +531,7 @@ def fit_damping(
     d2 = y[2:] - 2 * y[1:-1] + y[:-2]
     sigma_d2 = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
     sigma = min(sigma_d2, float(np.std(tail)))
-    prominence = min(max(0.03 * p2p_range, 8.0 * sigma), 0.25 * p2p_range)
+    prominence = min(max(0.02 * p2p_range, 8.0 * sigma), 0.25 * p2p_range)
     peaks, _ = find_peaks(y, prominence=prominence)
     troughs, _ = find_peaks(-y, prominence=prominence)
     idx_p, idx_t = _cycles_from_extrema(t, y, peaks, troughs)
@@ -535,9 +545,9 @@ def fit_damping(
         raise DataError(
             f"only {samples_per_period:.1f} samples per oscillation; record at a higher frame rate (>= 6)"
         )
-    half = max(1, int(round(0.06 * samples_per_period)))
-    pk = np.array([_refine_extremum(t, y, i, half, +1.0) for i in idx_p])
-    tr = np.array([_refine_extremum(t, y, i, half, -1.0) for i in idx_t])
+    omega_guess = 2 * math.pi * (len(idx_p) - 1) / float(t[idx_p[-1]] - t[idx_p[0]])
+    pk = np.array([_refine_extremum(t, y, i, omega_guess, +1.0) for i in idx_p])
+    tr = np.array([_refine_extremum(t, y, i, omega_guess, -1.0) for i in idx_t])
     amplitudes_all = pk[:, 1] - tr[:, 1]
     available = amplitudes_all.size - 1
     n = available if cycles is None else int(cycles)

@@ -1,0 +1,133 @@
+"""``undulate characterize``: joint materials and substrates from bench-test data.
+
+Thin typer commands over :mod:`undulate.characterize` (imported inside each command, so
+``undulate --help`` stays instant). An :class:`~undulate.errors.UndulateError` becomes one
+``error: ...`` line on stderr and its exit code (2 for unusable data), never a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+from enum import Enum
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import typer
+
+app = typer.Typer(
+    name="characterize",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    help="Fit joint materials and substrates from bench-test CSV data (model.md §4, §5).",
+)
+
+
+class Direction(str, Enum):
+    normal = "normal"
+    tangential = "tangential"
+
+
+class Law(str, Enum):
+    constant = "constant"
+    linear = "linear"
+    exp_plateau = "exp_plateau"
+
+
+def _reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
+    """The pattern of ``undulate.cli.reports_errors`` (not imported: it would be circular)."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from undulate.errors import UndulateError
+
+        try:
+            return func(*args, **kwargs)
+        except UndulateError as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(exc.exit_code) from None
+
+    return wrapper
+
+
+DataArg = typer.Argument(..., help="Bench-data CSV (header row, SI units).", show_default=False)
+NameOption = typer.Option(None, "--name", help="Name in the YAML and its file name (default: the data file stem).")
+OutOption = typer.Option(None, "--out", "-o", help="Output folder (default results/characterize/<kind>-<stem>/).")
+
+
+@app.command()
+@_reports_errors
+def stiffness(
+    data: Path = DataArg,
+    length: float = typer.Option(..., "--length", help="Specimen free length l [m].", show_default=False),
+    damping: float = typer.Option(
+        0.0, "--damping", help="Damping to write into the material [N m s/rad]; 0 = not measured."
+    ),
+    name: Optional[str] = NameOption,
+    out: Optional[Path] = OutOption,
+) -> None:
+    """Cantilever test (columns force_N,deflection_m[,specimen]) -> material YAML.
+
+    k = F l^2 / (3 v(l)) from a least-squares fit of force against deflection through the origin.
+    """
+    from undulate.characterize import characterize_stiffness
+
+    result = characterize_stiffness(
+        data_path=data, length_m=length, damping_N_m_s_per_rad=damping, name=name, out_dir=out
+    )
+    typer.echo(result.report())
+
+
+@app.command()
+@_reports_errors
+def damping(
+    data: Path = DataArg,
+    mass: float = typer.Option(..., "--mass", help="Specimen mass m [kg] (I = m l^2 / 3).", show_default=False),
+    length: float = typer.Option(..., "--length", help="Specimen length l [m].", show_default=False),
+    stiffness_: Optional[float] = typer.Option(
+        None, "--stiffness", help="Specimen stiffness k [N m/rad] (default: the --into material's)."
+    ),
+    into: Optional[str] = typer.Option(
+        None, "--into", help="Material (shipped name or .yaml path) whose damping is replaced; written to --out."
+    ),
+    cycles: Optional[int] = typer.Option(None, "--cycles", help="Cycles n of the decrement (default: all)."),
+    name: Optional[str] = NameOption,
+    out: Optional[Path] = OutOption,
+) -> None:
+    """Free-decay trace (time_s plus displacement_m or angle_rad) -> material YAML.
+
+    delta = (1/n) ln(a_1/a_{n+1}), zeta = delta / sqrt(4 pi^2 + delta^2), b = 2 zeta sqrt(k I).
+    """
+    from undulate.characterize import characterize_damping
+
+    result = characterize_damping(
+        data_path=data, mass_kg=mass, length_m=length, stiffness_N_m_per_rad=stiffness_,
+        into=into, cycles=cycles, name=name, out_dir=out,
+    )
+    typer.echo(result.report())
+
+
+@app.command()
+@_reports_errors
+def friction(
+    data: Path = DataArg,
+    direction: Direction = typer.Option(..., "--direction", help="Which friction law the data measures.",
+                                        show_default=False),
+    base: str = typer.Option(
+        "cardboard", "--base", help="Substrate (shipped name or .yaml path) whose other direction is kept."
+    ),
+    law: Optional[Law] = typer.Option(None, "--law", help="Force this law (default: lowest AIC)."),
+    name: Optional[str] = NameOption,
+    out: Optional[Path] = OutOption,
+) -> None:
+    """Pulling tests (speed_m_s,force_N,weight_N or speed_m_s,mu) -> substrate YAML.
+
+    Fits constant, linear and exp_plateau laws to the per-speed mean mu and keeps the best.
+    """
+    from undulate.characterize import characterize_friction
+
+    result = characterize_friction(
+        data_path=data, direction=direction.value, base=base,
+        law=law.value if law is not None else None, name=name, out_dir=out,
+    )
+    typer.echo(result.report())
