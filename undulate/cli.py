@@ -71,6 +71,59 @@ def simulate(
     echo(result.report())
 
 
+def _sweep(kind: str, config: Path, set_: Optional[list[str]], substrate: Optional[list[str]], n_jobs: int,
+           out: Optional[Path], backend: str, scheduler: Optional[str], retry_failed: bool) -> None:
+    from undulate.sweeps import PointsFailed, sweep_from_config
+
+    result = sweep_from_config(kind=kind, config_path=config, overrides=set_ or [], substrates=substrate,
+                               out_dir=out, n_jobs=n_jobs, backend=backend, scheduler=scheduler,
+                               retry_failed=retry_failed, command=sys.argv)
+    echo(result.report())
+    if result.n_failed:
+        raise PointsFailed(f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
+                           "(re-run with --retry-failed to try them again)")
+
+
+SubstrateOption = typer.Option(None, "--substrate", "-s", help="Only this substrate (repeatable). Default: all in the config.")
+JobsOption = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes (local backend).")
+BackendOption = typer.Option("local", "--backend", help="local (joblib processes) or dask (dask.distributed).")
+SchedulerOption = typer.Option(None, "--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.5:8786.")
+RetryOption = typer.Option(False, "--retry-failed", help="Recompute points stored as failed.")
+OutOption = typer.Option(None, "--out", "-o", help="Sweep folder (default results/<command>/<config hash>; re-running resumes).")
+
+
+@app.command("sweep-stiffness")
+@reports_errors
+def sweep_stiffness(
+    config: Path = typer.Option(CONFIG_DIR / "sweep_stiffness.yaml", "--config", "-c", help="Sweep YAML."),
+    set_: Optional[list[str]] = SetOption,
+    substrate: Optional[list[str]] = SubstrateOption,
+    n_jobs: int = JobsOption,
+    out: Optional[Path] = OutOption,
+    backend: str = BackendOption,
+    scheduler: Optional[str] = SchedulerOption,
+    retry_failed: bool = RetryOption,
+) -> None:
+    """Every combination of joint materials over the passive joints, per substrate."""
+    _sweep("sweep-stiffness", config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
+
+
+@app.command("sweep-frequency")
+@reports_errors
+def sweep_frequency(
+    config: Path = typer.Option(CONFIG_DIR / "sweep_frequency.yaml", "--config", "-c", help="Sweep YAML."),
+    set_: Optional[list[str]] = SetOption,
+    substrate: Optional[list[str]] = SubstrateOption,
+    n_jobs: int = JobsOption,
+    out: Optional[Path] = OutOption,
+    backend: str = BackendOption,
+    scheduler: Optional[str] = SchedulerOption,
+    retry_failed: bool = RetryOption,
+) -> None:
+    """Drive-frequency grid x stiffness distributions x substrates; speed peaks per curve."""
+    _sweep("sweep-frequency", config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -120,3 +120,21 @@ def ensure_writable_dir(path: str | Path) -> Path:
     except OSError as exc:
         raise StorageError(f"output directory {path} is not writable: {exc.strerror or exc}") from None
     return path
+
+
+# Column-name suffix -> unit, longest suffix first. Columns without a unit suffix are
+# dimensionless numbers, labels, flags or text; ``column_units`` says which.
+UNIT_SUFFIXES = (
+    ("_N_m_per_rad", "N m/rad"), ("_N_m_s_per_rad", "N m s/rad"), ("_mm_s", "mm/s"), ("_rad_s", "rad/s"),
+    ("_m_s", "m/s"), ("_N_m", "N m"), ("_mm", "mm"), ("_rad", "rad"), ("_W", "W"), ("_m", "m"), ("_s", "s"),
+)
+DIMENSIONLESS = {"froude", "cost_of_transport", "mu_n_max", "convergence_rel_change", "prominence"}
+
+
+def column_units(columns: list[str]) -> dict[str, str]:
+    """The unit of every column, from its name ('1' dimensionless, '' for labels, text and flags)."""
+    units = {}
+    for col in columns:
+        unit = next((u for suffix, u in UNIT_SUFFIXES if col.endswith(suffix)), None)
+        units[col] = unit if unit is not None else ("1" if col in DIMENSIONLESS else "")
+    return units

@@ -1,0 +1,185 @@
+"""Sweeps on small grids: schema, worker independence, failed points, resumption, figures, lock."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from undulate import sweeps
+from undulate.cli import app
+from undulate.errors import IntegrationError, StorageError
+
+ROOT = Path(__file__).resolve().parents[2]
+SHORT = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2", "--set", "protocol.samples_per_period=25"]
+SMALL_STIFFNESS = [*SHORT, "--set", "materials=[1, 5]", "--substrate", "cardboard"]  # 2 x 2 x 2 = 8 points
+
+
+def run_cli(*args: str) -> tuple[int, str]:
+    result = CliRunner().invoke(app, list(args))
+    return result.exit_code, result.output
+
+
+def stiffness(out: Path, *extra: str, n_jobs: int = 2) -> pd.DataFrame:
+    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", str(n_jobs), "--out", str(out), *extra)
+    assert code == 0, output
+    return pd.read_parquet(out / "points.parquet")
+
+
+@pytest.fixture(scope="module")
+def reference_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ref") / "sweep"
+    stiffness(out, n_jobs=1)
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference_table(reference_dir) -> pd.DataFrame:
+    return pd.read_parquet(reference_dir / "points.parquet")
+
+
+def test_table_schema_and_units(reference_table, reference_dir):
+    t = reference_table
+    assert len(t) == 8 and list(t["point"]) == list(range(8))
+    for col in ("substrate", "k1_label", "k2_stiffness_N_m_per_rad", "k3_material", "speed_mm_s", "net_speed_mm_s",
+                "drift_rad", "amplitude_link1_mm", "wavelength_mm", "froude", "tau_mean_abs_N_m",
+                "power_mean_positive_W", "cost_of_transport", "status", "message", "n_rhs_evals", "wall_time_s",
+                "config_hash", "rank", "law_k1_le_k2_gt_k3", "integrator"):
+        assert col in t.columns, col
+    assert set(t["status"]) <= {"ok", "not_converged", "failed"}
+    assert t["config_hash"].is_unique
+    assert sorted(t["rank"].dropna()) == list(range(1, 9))
+    assert t.loc[t["combination"] == "(1,5,1)", "law_k1_le_k2_gt_k3"].item()
+    assert not t.loc[t["combination"] == "(5,5,5)", "law_k1_le_k2_gt_k3"].item()
+    from undulate.storage import read_parquet_metadata
+
+    meta = read_parquet_metadata(reference_dir / "points.parquet")
+    assert meta["units"]["speed_mm_s"] == "mm/s" and meta["units"]["k1_stiffness_N_m_per_rad"] == "N m/rad"
+    assert meta["units"]["froude"] == "1" and meta["sweep_hash"] == t["sweep_hash"].iloc[0]
+
+
+def test_summary_table(reference_table, reference_dir):
+    out = reference_dir
+    summary = pd.read_parquet(out / "summary.parquet")
+    t = reference_table
+    valid = t[t["status"] != "failed"]
+    best = valid.loc[valid["speed_mm_s"].idxmax()]
+    row = summary.iloc[0]
+    assert row["optimum"] == best["combination"] and row["optimum_speed_mm_s"] == best["speed_mm_s"]
+    uniform = valid[valid["combination"].isin(["(1,1,1)", "(5,5,5)"])]
+    assert row["best_uniform_speed_mm_s"] == uniform["speed_mm_s"].max()
+    assert row["gain_over_uniform_pct"] == pytest.approx(100 * (row["optimum_speed_mm_s"] / row["best_uniform_speed_mm_s"] - 1))
+    for name in ("cube_cardboard.png", "heatmaps_cardboard.png", "uniform.png"):
+        assert (out / name).stat().st_size > 10_000
+
+
+def test_n_jobs_does_not_change_the_table(reference_table, tmp_path):
+    parallel = stiffness(tmp_path / "par", n_jobs=2)
+    pd.testing.assert_frame_equal(sweeps.comparable(parallel), sweeps.comparable(reference_table))
+
+
+def test_rerun_is_instant_and_identical(reference_table, tmp_path):
+    out = tmp_path / "again"
+    first = stiffness(out, n_jobs=1)
+    start = time.perf_counter()
+    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--out", str(out))
+    assert code == 0 and "computed 0, reused 8" in output
+    assert time.perf_counter() - start < 5.0
+    pd.testing.assert_frame_equal(sweeps.comparable(pd.read_parquet(out / "points.parquet")), sweeps.comparable(first))
+
+
+def test_failing_point_becomes_a_row(monkeypatch, tmp_path):
+    from undulate import simulation  # run_point imports simulate at call time, in this process for n_jobs=1
+
+    original = simulation.simulate
+
+    def flaky(exp):
+        if [m.label for m in exp.joints] == [5, 1, 5]:
+            raise IntegrationError("solver failed (DOP853): deliberately broken point")
+        return original(exp)
+
+    monkeypatch.setattr(simulation, "simulate", flaky)
+    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", "1", "--out", str(tmp_path / "f"))
+    assert code == 3 and "1 of 8 points failed" in output and "Traceback" not in output
+    t = pd.read_parquet(tmp_path / "f" / "points.parquet")
+    bad = t[t["combination"] == "(5,1,5)"].iloc[0]
+    assert bad["status"] == "failed" and "deliberately broken" in bad["message"] and pd.isna(bad["speed_mm_s"])
+    assert (t["status"] != "failed").sum() == 7
+
+
+def test_time_limit_fails_points_and_the_sweep_completes(tmp_path):
+    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--set", "solver.max_wall_s=0.0001",
+                           "--set", "protocol.n_periods=400", "--n-jobs", "1", "--out", str(tmp_path / "t"))
+    assert code == 3 and "8 of 8 points failed" in output
+    t = pd.read_parquet(tmp_path / "t" / "points.parquet")
+    assert (t["status"] == "failed").all() and t["message"].str.contains("time limit").all()
+
+
+def test_killed_sweep_resumes_to_the_same_table(tmp_path):
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "undulate.cli", "sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]",
+            "--substrate", "cardboard", "--n-jobs", "2", "--out", str(out)]
+    proc = subprocess.Popen(args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    stored = list((out / "points").glob("*.json"))
+    assert 3 <= len(stored) < 27, "the kill must land mid-run"
+    assert not (out / "points.parquet").exists()
+    for f in stored:  # nothing half-written
+        json.loads(f.read_text())
+    assert not list((out / "points").glob(".*.tmp"))
+
+    code, output = run_cli("sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard",
+                           "--n-jobs", "2", "--out", str(out))
+    assert code == 0, output
+    assert f"reused {len(stored)}" in output
+    resumed = pd.read_parquet(out / "points.parquet")
+    code, _ = run_cli("sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard",
+                      "--n-jobs", "2", "--out", str(tmp_path / "clean"))
+    clean = pd.read_parquet(tmp_path / "clean" / "points.parquet")
+    pd.testing.assert_frame_equal(sweeps.comparable(resumed), sweeps.comparable(clean))
+
+
+def test_second_sweep_on_the_same_folder_is_refused(tmp_path):
+    out = tmp_path / "locked"
+    out.mkdir()
+    with sweeps.folder_lock(out):
+        code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--out", str(out))
+    assert code == 2 and "another undulate sweep" in output and "Traceback" not in output
+    with pytest.raises(StorageError):
+        with sweeps.folder_lock(out), sweeps.folder_lock(out):
+            pass
+
+
+def test_frequency_sweep_small_grid(tmp_path):
+    out = tmp_path / "freq"
+    code, output = run_cli("sweep-frequency", *SHORT, "--set", "omega={start_rad_s: 10.0, stop_rad_s: 20.0, step_rad_s: 5.0}",
+                           "--set", "joint_sets=[[3, 5, 4], [1, 1, 1]]", "--substrate", "panel", "--out", str(out))
+    assert code == 0, output
+    t = pd.read_parquet(out / "points.parquet")
+    assert len(t) == 6 and sorted(set(t["omega_rad_s"])) == [10.0, 15.0, 20.0]
+    # runs scale with periods: every point integrates the same number of drive periods
+    assert (t["period_s"] * 4).round(12).tolist() == (4 * 2 * 3.141592653589793 / t["omega_rad_s"]).round(12).tolist()
+    peaks = pd.read_parquet(out / "peaks.parquet")
+    assert list(peaks.columns) == ["substrate", "combination", "omega_rad_s", "speed_mm_s", "prominence_mm_s", "is_curve_maximum"]
+    for _, pk in peaks.iterrows():  # a peak is higher than both neighbours on its curve
+        curve = t[t["combination"] == pk["combination"]].sort_values("omega_rad_s").reset_index()
+        i = curve.index[curve["omega_rad_s"] == pk["omega_rad_s"]][0]
+        assert curve["speed_mm_s"][i] > max(curve["speed_mm_s"][i - 1], curve["speed_mm_s"][i + 1])
+    assert (out / "speed_vs_omega.png").stat().st_size > 10_000
+
+
+def test_unknown_substrate_option_is_a_clean_error(tmp_path):
+    code, output = run_cli("sweep-stiffness", "--substrate", "granite", "--out", str(tmp_path / "x"))
+    assert code == 2 and "granite" in output and "allowed: cardboard, cloth, panel, pomc" in output
