@@ -124,6 +124,15 @@ def sweep_frequency(
     _sweep("sweep-frequency", config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
 
 
+@app.command()
+@reports_errors
+def show(run_dir: Path = typer.Argument(..., help="A folder written by simulate or a sweep.")) -> None:
+    """Print what a run was: config summary, status counts, best point, files."""
+    from undulate.show import describe_run
+
+    echo(describe_run(run_dir))
+
+
 def main() -> None:
     """Console-script entry point."""
     app()
