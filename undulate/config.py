@@ -12,6 +12,7 @@ experiment into kernel arrays.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import json
 import math
@@ -458,7 +459,15 @@ def read_yaml(path: Path) -> dict[str, Any]:
         doc = {}
     if not isinstance(doc, dict):
         raise ConfigError(f"{path}: the top level must be a mapping of fields, got {type(doc).__name__}")
-    return doc
+    return _plain(doc, str(path))
+
+
+def _plain(value: Any, where: str) -> Any:
+    """Plain JSON-like data: dates become strings; self-referencing anchors are refused."""
+    try:
+        return json.loads(json.dumps(value, default=str))
+    except (ValueError, RecursionError):
+        raise ConfigError(f"{where}: self-referencing YAML anchors are not supported") from None
 
 
 def _reference_path(kind: str, name: str, base_dir: Path) -> Path:
@@ -493,10 +502,11 @@ def resolve_reference(kind: str, value: Any, info: ValidationInfo | None) -> Any
     return value
 
 
-def _materials_by_label() -> dict[int, str]:
+@functools.lru_cache(maxsize=4)
+def _materials_by_label(root: Path = CONFIG_ROOT) -> dict[int, str]:
     labels: dict[int, str] = {}
     for name in shipped_names("materials"):
-        label = read_yaml(CONFIG_ROOT / "materials" / f"{name}.yaml").get("label")
+        label = read_yaml(root / "materials" / f"{name}.yaml").get("label")
         if isinstance(label, int):
             labels[label] = name
     return labels
@@ -539,7 +549,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         value = parse_yaml(raw) if raw.strip() else ""
     except yaml.YAMLError:
         raise ConfigError(f"--set {text!r}: value {raw!r} is not valid YAML") from None
-    return path, value
+    return path, _plain(value, f"--set {text!r}")
 
 
 def apply_overrides(doc: dict[str, Any], overrides: list[str], base_dir: Path) -> dict[str, Any]:
@@ -656,7 +666,7 @@ def format_validation_error(exc: ValidationError, source: str, model: type[BaseM
     """Flatten a pydantic error to ``field.path: message; allowed: ... (got value)`` lines."""
     lines = []
     for err in exc.errors(include_url=False):
-        loc = ".".join(str(p) for p in err["loc"] if not _is_union_tag(p)) or "(top level)"
+        loc = ".".join(_loc_part(p) for p in err["loc"] if not _is_union_tag(p)) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] in _BOUND_ERRORS and model is not None:
             try:
@@ -668,6 +678,11 @@ def format_validation_error(exc: ValidationError, source: str, model: type[BaseM
         lines.append(f"  {loc}: {msg}{shown}")
     head = f"invalid configuration {source}" if source else "invalid configuration"
     return head + ":\n" + "\n".join(dict.fromkeys(lines))
+
+
+def _loc_part(part: Any) -> str:
+    text = str(part)
+    return text if text.isprintable() and text.strip() == text and text else repr(text)
 
 
 def _is_union_tag(part: Any) -> bool:
