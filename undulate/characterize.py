@@ -26,9 +26,10 @@ import io
 import math
 import re
 import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 
@@ -48,7 +49,11 @@ COLUMN_SETS: dict[str, tuple[tuple[str, ...], ...]] = {
     "damping": (("time_s", "displacement_m"), ("time_s", "angle_rad")),
     "friction": (("speed_m_s", "force_N", "weight_N"), ("speed_m_s", "mu")),
 }
-TEXT_COLUMNS: dict[str, tuple[str, ...]] = {"stiffness": ("specimen",), "damping": (), "friction": ()}
+TEXT_COLUMNS: dict[str, tuple[str, ...]] = {
+    "stiffness": ("specimen",),
+    "damping": (),
+    "friction": (),
+}
 FORMATS = {
     "stiffness": "force_N,deflection_m[,specimen]",
     "damping": "time_s plus displacement_m or angle_rad",
@@ -137,7 +142,9 @@ def _read_bytes(path: Path) -> bytes:
             what = "is a directory, not a file" if path.is_dir() else "not found"
             raise DataError(f"data file {path}: {what}")
         if path.stat().st_size > MAX_FILE_BYTES:
-            raise DataError(f"{path}: larger than {MAX_FILE_BYTES // 1_000_000} MB; not a bench-data file")
+            raise DataError(
+                f"{path}: larger than {MAX_FILE_BYTES // 1_000_000} MB; not a bench-data file"
+            )
         return path.read_bytes()
     except OSError as exc:
         raise DataError(f"cannot read data file {path}: {exc.strerror or exc}") from None
@@ -150,7 +157,8 @@ def _decode(path: Path, raw: bytes) -> str:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise DataError(
-            f"{path}: not UTF-8 text (undecodable byte at offset {exc.start}); expected a CSV text file"
+            f"{path}: not UTF-8 text (undecodable byte at offset {exc.start}); expected a CSV "
+            "text file"
         ) from None
 
 
@@ -211,7 +219,9 @@ def _number(path: Path, line: int, col: str, cell: str) -> float:
     if not math.isfinite(value):
         raise DataError(f"{path}, line {line}, column {col}: non-finite value {text!r}")
     if abs(value) > MAX_ABS_VALUE:
-        raise DataError(f"{path}, line {line}, column {col}: {text} is out of range (|value| > 1e12)")
+        raise DataError(
+            f"{path}, line {line}, column {col}: {text} is out of range (|value| > 1e12)"
+        )
     return value
 
 
@@ -325,7 +335,9 @@ def fit_stiffness(
     length_m = _positive_option("--length", length_m)
     f = np.asarray(force_N, dtype=np.float64)
     v = np.asarray(deflection_m, dtype=np.float64)
-    where = lines or (lambda mask: ", ".join(str(int(i) + 1) for i in np.flatnonzero(mask)[:5]) + " (rows)")
+    where = lines or (
+        lambda mask: ", ".join(str(int(i) + 1) for i in np.flatnonzero(mask)[:5]) + " (rows)"
+    )
     if f.shape != v.shape or f.ndim != 1:
         raise DataError("force and deflection must be 1-D arrays of the same length")
     if f.size < 3:
@@ -337,7 +349,9 @@ def fit_stiffness(
             "(measured from the unloaded position, in metres)"
         )
     if np.unique(v).size < 2:
-        raise DataError("too few distinct deflections for a stiffness fit: need at least 2 load levels")
+        raise DataError(
+            "too few distinct deflections for a stiffness fit: need at least 2 load levels"
+        )
     c, c_se, r2 = _through_origin(v, f)
     if not c > 0:
         raise DataError(f"the force does not increase with deflection (fitted slope {c:.3g} N/m)")
@@ -353,12 +367,15 @@ def fit_stiffness(
                 notes.append(f"specimen {label!r}: fewer than 2 load levels, not fitted on its own")
                 continue
             cs, cs_se, r2s = _through_origin(v[sel], f[sel])
-            specimens.append(SpecimenStiffness(label, int(sel.sum()), cs * scale, cs_se * scale, r2s))
+            specimens.append(
+                SpecimenStiffness(label, int(sel.sum()), cs * scale, cs_se * scale, r2s)
+            )
         if len(specimens) >= 2:
             ks = np.array([s.stiffness_N_m_per_rad for s in specimens])
             spread = float(np.std(ks, ddof=1))
             notes.append(
-                f"specimen-to-specimen spread {spread:.2g} N m/rad ({100 * spread / (c * scale):.1f} %); "
+                f"specimen-to-specimen spread {spread:.2g} N m/rad "
+                f"({100 * spread / (c * scale):.1f} %); "
                 "the standard error of k does not include it"
             )
     if math.isfinite(r2) and r2 < 0.95:
@@ -423,8 +440,18 @@ class DampingFit:
     notes: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
+        """Every field, with the signal's unit (m or rad) in the names of signal-valued ones."""
+        unit = "rad" if self.signal_column == "angle_rad" else "m"
+        rename = {
+            "offset": f"rest_offset_{unit}",
+            "peak_values": f"peak_values_{unit}",
+            "trough_values": f"trough_values_{unit}",
+            "amplitudes": f"peak_to_peak_amplitudes_{unit}",
+        }
+        return {
+            rename.get(k, k): (v.tolist() if isinstance(v, np.ndarray) else v)
+            for k, v in asdict(self).items()
+        }
 
 
 def _refine_extremum(
@@ -492,7 +519,8 @@ def fit_damping(
 ) -> DampingFit:
     """Damping of a joint specimen from a free-decay trace (model.md §4).
 
-    The rest offset (median of the last 20 % of the trace) is removed; peaks and troughs are
+    The rest offset (first the median of the last 20 % of the trace, then fitted to the
+    extrema with the decay envelope) is removed; peaks and troughs are
     found with :func:`scipy.signal.find_peaks` at a prominence of
     ``max(2 % of the trace's range, 8 noise sigma)`` and refined by a local least-squares
     sinusoid over half a period.
@@ -510,7 +538,7 @@ def fit_damping(
 
     k = _positive_option("--stiffness", stiffness_N_m_per_rad)
     m = _positive_option("--mass", mass_kg)
-    l = _positive_option("--length", length_m)
+    length = _positive_option("--length", length_m)
     t = np.asarray(time_s, dtype=np.float64)
     x = np.asarray(signal, dtype=np.float64)
     if t.shape != x.shape or t.ndim != 1:
@@ -520,7 +548,7 @@ def fit_damping(
     if not np.all(np.diff(t) > 0):
         i = int(np.flatnonzero(~(np.diff(t) > 0))[0])
         raise DataError(f"time_s must be strictly increasing (row {i + 2} of the data is not)")
-    tail = x[int(0.8 * x.size):]
+    tail = x[int(0.8 * x.size) :]
     offset = float(np.median(tail))
     y = x - offset
     p2p_range = float(y.max() - y.min())
@@ -543,7 +571,8 @@ def fit_damping(
     samples_per_period = (idx_p[-1] - idx_p[0]) / (len(idx_p) - 1)
     if samples_per_period < 6:
         raise DataError(
-            f"only {samples_per_period:.1f} samples per oscillation; record at a higher frame rate (>= 6)"
+            f"only {samples_per_period:.1f} samples per oscillation; record at a higher frame "
+            "rate (>= 6)"
         )
     omega_guess = 2 * math.pi * (len(idx_p) - 1) / float(t[idx_p[-1]] - t[idx_p[0]])
     pk = np.array([_refine_extremum(t, y, i, omega_guess, +1.0) for i in idx_p])
@@ -554,7 +583,9 @@ def fit_damping(
     if n < 2:
         raise DataError(f"--cycles must be at least 2 (got {n})")
     if n > available:
-        raise DataError(f"--cycles {n}: the trace has only {available} full cycles between detected peaks")
+        raise DataError(
+            f"--cycles {n}: the trace has only {available} full cycles between detected peaks"
+        )
     a = amplitudes_all[: n + 1]
     pk, tr = pk[: n + 1], tr[: n + 1]
     if not np.all(a > 0):
@@ -574,21 +605,36 @@ def fit_damping(
     ratio_se = math.hypot(sigma_a / a[0], sigma_a / a[-1])
     if not ratio > max(0.01, 2.0 * ratio_se) or not delta_fit > 0:
         raise DataError(
-            f"the trace does not decay: peak-to-peak amplitude {a[0]:.3g} -> {a[-1]:.3g} over {n} cycles "
-            f"(ln ratio {ratio:.3g} ± {ratio_se:.2g}); a free-decay test needs a decaying oscillation"
+            f"the trace does not decay: peak-to-peak amplitude {a[0]:.3g} -> {a[-1]:.3g} over {n} "
+            "cycles "
+            f"(ln ratio {ratio:.3g} ± {ratio_se:.2g}); a free-decay test needs a decaying "
+            "oscillation"
         )
     delta, delta_se = ratio / n, ratio_se / n
     zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
     zeta_se = 4 * math.pi**2 / (4 * math.pi**2 + delta**2) ** 1.5 * delta_se
-    inertia = m * l * l / 3.0
+    inertia = m * length * length / 3.0
     root = math.sqrt(k * inertia)
     # damped period from the peak (and trough) times: slope against the cycle number
     times = np.concatenate([pk[:, 0], tr[:, 0]])
-    design_t = np.column_stack([np.ones(2 * a.size), np.concatenate([i, i]), np.r_[np.zeros(a.size), np.ones(a.size)]])
+    design_t = np.column_stack(
+        [np.ones(2 * a.size), np.concatenate([i, i]), np.r_[np.zeros(a.size), np.ones(a.size)]]
+    )
     coef_t, *_ = np.linalg.lstsq(design_t, times, rcond=None)
     resid_t = times - design_t @ coef_t
     cov_t = np.linalg.inv(design_t.T @ design_t) * float(np.sum(resid_t**2)) / (times.size - 3)
     period, period_se = float(coef_t[1]), math.sqrt(max(float(cov_t[1, 1]), 0.0))
+    # rest offset fitted to the extrema: e_j = o +- C exp(-delta (t_j - t_1) / T), linear in (o, C);
+    # the median of the tail is biased while the oscillation is still alive at the end
+    decay = np.exp(-delta_fit * (times - times[0]) / period)
+    signs = np.r_[np.ones(a.size), -np.ones(a.size)]
+    values = np.concatenate([pk[:, 1], tr[:, 1]])
+    (shift, _), *_ = np.linalg.lstsq(
+        np.column_stack([np.ones_like(decay), signs * decay]), values, rcond=None
+    )
+    offset += float(shift)
+    pk[:, 1] -= shift
+    tr[:, 1] -= shift
     omega_d = 2 * math.pi / period
     omega_n = omega_d / math.sqrt(1 - zeta**2)
     omega_model = math.sqrt(k / inertia)
@@ -600,8 +646,10 @@ def fit_damping(
         )
     if not 0.7 < omega_n / omega_model < 1.3:
         notes.append(
-            f"measured natural frequency {omega_n:.4g} rad/s differs from sqrt(k/I) = {omega_model:.4g} "
-            "rad/s by more than 30 %: check --stiffness, --mass, --length (I = m l^2/3 ignores tip masses)"
+            f"measured natural frequency {omega_n:.4g} rad/s differs from sqrt(k/I) = "
+            f"{omega_model:.4g} "
+            "rad/s by more than 30 %: check --stiffness, --mass, --length (I = m l^2/3 ignores "
+            "tip masses)"
         )
     return DampingFit(
         signal_column=signal_column,
@@ -622,7 +670,7 @@ def fit_damping(
         damping_ratio_se=zeta_se,
         stiffness_N_m_per_rad=k,
         mass_kg=m,
-        length_m=l,
+        length_m=length,
         inertia_kg_m2=inertia,
         damping_N_m_s_per_rad=2 * zeta * root,
         damping_se_N_m_s_per_rad=2 * zeta_se * root,
@@ -653,7 +701,9 @@ def law_mu(law: str, params: dict[str, float], speed_m_s: np.ndarray) -> np.ndar
         return params["mu0"] + params["slope_s_per_m"] * v
     if law == "exp_plateau":
         with np.errstate(under="ignore"):
-            return params["mu_inf"] - (params["mu_inf"] - params["mu0"]) * np.exp(-v / params["v_c_m_s"])
+            return params["mu_inf"] - (params["mu_inf"] - params["mu0"]) * np.exp(
+                -v / params["v_c_m_s"]
+            )
     raise DataError(f"unknown friction law {law!r}; allowed: {', '.join(LAWS)}")
 
 
@@ -664,7 +714,12 @@ def _model(law: str) -> Callable[..., np.ndarray]:
 
 @dataclass(frozen=True)
 class LawFit:
-    """One law fitted to the per-speed means. ``fitted`` is False with a ``message`` if not."""
+    """One law fitted to the per-speed means. ``fitted`` is False with a ``message`` if not.
+
+    ``se`` are curve_fit's standard errors (covariance scaled by the residual variance); with
+    few speeds they follow a t distribution with ``dof = n_speeds - n_params`` (e.g. 5 for an
+    exp_plateau fit to 8 speeds: 95 % intervals are +-2.6 SE).
+    """
 
     law: str
     fitted: bool
@@ -673,6 +728,7 @@ class LawFit:
     rss: float = math.nan
     r2: float = math.nan
     aic: float = math.nan
+    dof: int = 0
     message: str = ""
 
     @property
@@ -736,11 +792,18 @@ def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
     elif law == "linear":
         bounds = ([0.0, -1e3], [10.0, 1e3])
         slope = (hi_mu - lo_mu) / (vmax - float(v.min())) if vmax > v.min() else 0.0
-        starts = [[float(np.clip(lo_mu - slope * float(v.min()), 0.0, 10.0)), float(np.clip(slope, -1e3, 1e3))]]
+        starts = [
+            [
+                float(np.clip(lo_mu - slope * float(v.min()), 0.0, 10.0)),
+                float(np.clip(slope, -1e3, 1e3)),
+            ]
+        ]
     else:
         vc_lo, vc_hi = max(1e-3 * vmin, 1e-9), min(100.0, 100.0 * vmax)
         bounds = ([0.0, 0.0, vc_lo], [10.0, 10.0, vc_hi])
-        guesses = np.geomspace(max(0.2 * vmin, vc_lo), min(2.0 * vmax, vc_hi), 6) if vmax > 0 else [1.0]
+        guesses = (
+            np.geomspace(max(0.2 * vmin, vc_lo), min(2.0 * vmax, vc_hi), 6) if vmax > 0 else [1.0]
+        )
         starts = [[np.clip(lo_mu, 0, 10), np.clip(hi_mu, 0, 10), float(g)] for g in guesses]
     lower, upper = np.array(bounds[0]), np.array(bounds[1])
     best: tuple[float, np.ndarray, np.ndarray] | None = None
@@ -754,8 +817,14 @@ def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
                 warnings.simplefilter("error", OptimizeWarning)
                 warnings.simplefilter("error", RuntimeWarning)
                 popt, pcov = curve_fit(_model(law), v, mu, p0=x0, bounds=bounds, maxfev=2000)
-        except (RuntimeError, ValueError, OptimizeWarning, RuntimeWarning, FloatingPointError,
-                np.linalg.LinAlgError) as exc:
+        except (
+            RuntimeError,
+            ValueError,
+            OptimizeWarning,
+            RuntimeWarning,
+            FloatingPointError,
+            np.linalg.LinAlgError,
+        ) as exc:
             message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             continue
         with np.errstate(all="ignore"):
@@ -768,13 +837,25 @@ def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
     if best is None:
         return LawFit(law, False, message=f"fit failed ({message})")
     rss, popt, pcov = best
-    se = np.sqrt(np.diag(pcov)) if np.all(np.isfinite(np.diag(pcov))) and np.all(np.diag(pcov) >= 0) else None
+    se = (
+        np.sqrt(np.diag(pcov))
+        if np.all(np.isfinite(np.diag(pcov))) and np.all(np.diag(pcov) >= 0)
+        else None
+    )
     if se is None or not np.all(np.isfinite(se)):
-        return LawFit(law, False, message="parameters not identifiable from these speeds (singular covariance)")
+        return LawFit(
+            law,
+            False,
+            message="parameters not identifiable from these speeds (singular covariance)",
+        )
     r2 = _r2(mu, mu - _model(law)(v, *popt))
     rss_floor = max(rss, n * 1e-24)  # a perfect fit must not give AIC = -inf
     aic = n * math.log(rss_floor / n) + 2 * p
-    at_bound = [nm for nm, val, lo, hi in zip(names, popt, lower, upper) if nm != "mu0" and (val <= lo * (1 + 1e-6) or val >= hi * (1 - 1e-6))]
+    at_bound = [
+        nm
+        for nm, val, lo, hi in zip(names, popt, lower, upper)
+        if nm != "mu0" and (val <= lo * (1 + 1e-6) or val >= hi * (1 - 1e-6))
+    ]
     msg = f"{', '.join(at_bound)} at its bound" if at_bound else ""
     return LawFit(
         law,
@@ -784,29 +865,41 @@ def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
         rss=rss,
         r2=r2,
         aic=aic,
+        dof=n - p,
         message=msg,
     )
 
 
 def friction_samples(data: BenchData) -> np.ndarray:
-    """``mu`` per sample: the ``mu`` column, or ``force_N / weight_N`` (checked)."""
+    """``mu`` per sample: the ``mu`` column, or ``force_N / weight_N`` (checked: 0 <= mu <= 10)."""
     cols = data.columns
     if "mu" in cols:
         mu = cols["mu"]
-        bad = mu < 0
+        what = "mu"
+    else:
+        force, weight = cols["force_N"], cols["weight_N"]
+        bad = ~(weight > 0)
         if bad.any():
-            raise DataError(f"{data.path}: negative mu at line(s) {data.lines(bad)}")
-        return mu
-    force, weight = cols["force_N"], cols["weight_N"]
-    bad = ~(weight > 0)
+            raise DataError(f"{data.path}: non-positive weight_N at line(s) {data.lines(bad)}")
+        bad = force < 0
+        if bad.any():
+            raise DataError(
+                f"{data.path}: negative force_N at line(s) {data.lines(bad)} (give the magnitude "
+                "of the pulling force)"
+            )
+        with np.errstate(all="ignore"):
+            mu = force / weight
+        what = "force_N / weight_N"
+    bad = mu < 0
     if bad.any():
-        raise DataError(f"{data.path}: non-positive weight_N at line(s) {data.lines(bad)}")
-    bad = force < 0
+        raise DataError(f"{data.path}: negative {what} at line(s) {data.lines(bad)}")
+    bad = ~(mu <= 10.0)
     if bad.any():
         raise DataError(
-            f"{data.path}: negative force_N at line(s) {data.lines(bad)} (give the magnitude of the pulling force)"
+            f"{data.path}: friction coefficient {what} above 10 at line(s) {data.lines(bad)}; "
+            "check the units"
         )
-    return force / weight
+    return mu
 
 
 @_numerics("friction fit")
@@ -830,7 +923,8 @@ def fit_friction(speed_m_s: np.ndarray, mu: np.ndarray, *, law: str | None = Non
     speeds, inverse, counts = np.unique(v, return_inverse=True, return_counts=True)
     if speeds.size < 3:
         raise DataError(
-            f"too few speeds for a friction fit: {speeds.size} distinct speed_m_s value(s), need at least 3"
+            f"too few speeds for a friction fit: {speeds.size} distinct speed_m_s value(s), need "
+            "at least 3"
         )
     sums = np.bincount(inverse, weights=m)
     means = sums / counts
@@ -854,10 +948,14 @@ def fit_friction(speed_m_s: np.ndarray, mu: np.ndarray, *, law: str | None = Non
         elif f.message:
             notes.append(f"{f.law}: {f.message}")
     if speeds.max() > 5:
-        notes.append(f"speeds up to {speeds.max():.3g} m/s: unusually fast; speed_m_s must be in m/s")
+        notes.append(
+            f"speeds up to {speeds.max():.3g} m/s: unusually fast; speed_m_s must be in m/s"
+        )
     bf = fits[best]
     if best == "linear" and bf.params["mu0"] + bf.params["slope_s_per_m"] * speeds.max() < 0:
-        notes.append("the linear law goes below zero within the data; the simulator clips it at zero")
+        notes.append(
+            "the linear law goes below zero within the data; the simulator clips it at zero"
+        )
     return FrictionFit(v, m, speeds, means, stds, counts, fits, best, law is not None, tuple(notes))
 
 
@@ -880,7 +978,10 @@ class CharacterizeResult:
         notes = getattr(self.fit, "notes", ())
         lines += [f"  note: {n}" for n in notes]
         model = "material" if self.kind in ("stiffness", "damping") else "substrate"
-        lines.append(f"wrote {self.yaml_path} ({model}), {self.figure_path.name}, {self.json_path.name} in {self.yaml_path.parent}")
+        lines.append(
+            f"wrote {self.yaml_path} ({model}), {self.figure_path.name}, {self.json_path.name} in "
+            f"{self.yaml_path.parent}"
+        )
         return "\n".join(lines)
 
 
@@ -888,19 +989,28 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
 
 
 def _output_name(name: str | None, data_path: Path) -> str:
-    name = data_path.stem if name is None else name
+    """``--name``, or the data file stem made safe (other characters become ``_``)."""
+    if name is None:
+        name = re.sub(r"[^A-Za-z0-9_.+-]", "_", data_path.stem).lstrip("._+-")[:100] or "fitted"
     if not _NAME.match(name) or len(name) > 100:
         raise DataError(
-            f"--name {name!r}: use letters, digits and _ . + - (it becomes the file name <name>.yaml)"
+            f"--name {name!r}: use letters, digits and _ . + - (it becomes the file name "
+            "<name>.yaml)"
         )
     return name
 
 
 def _out_dir(out_dir: str | Path | None, kind: str, data_path: Path) -> Path:
-    return Path(out_dir) if out_dir is not None else Path("results") / "characterize" / f"{kind}-{data_path.stem}"
+    return (
+        Path(out_dir)
+        if out_dir is not None
+        else Path("results") / "characterize" / f"{kind}-{data_path.stem}"
+    )
 
 
-def _provenance(data: BenchData, command: str, stats: dict[str, float], note: str = "") -> dict[str, Any]:
+def _provenance(
+    data: BenchData, command: str, stats: dict[str, float], note: str = ""
+) -> dict[str, Any]:
     return {
         "source": "fitted",
         "note": note,
@@ -961,17 +1071,30 @@ def characterize_stiffness(
 
     data_path = Path(data_path)
     name = _output_name(name, data_path)
+    length_m = _positive_option("--length", length_m)
     if not (math.isfinite(damping_N_m_s_per_rad) and damping_N_m_s_per_rad >= 0):
-        raise DataError(f"--damping must be a non-negative finite number (got {damping_N_m_s_per_rad})")
+        raise DataError(
+            f"--damping must be a non-negative finite number (got {damping_N_m_s_per_rad})"
+        )
     data = read_bench_csv(data_path, "stiffness")
     cols = data.columns
     fit = fit_stiffness(
-        cols["force_N"], cols["deflection_m"], length_m=length_m,
-        specimen=cols.get("specimen"), lines=data.lines,
+        cols["force_N"],
+        cols["deflection_m"],
+        length_m=length_m,
+        specimen=cols.get("specimen"),
+        lines=data.lines,
     )
     damping_given = damping_N_m_s_per_rad > 0
-    command = _command("stiffness", data_path, [("--length", length_m),
-                       ("--damping", damping_N_m_s_per_rad if damping_given else None), ("--name", name)])
+    command = _command(
+        "stiffness",
+        data_path,
+        [
+            ("--length", length_m),
+            ("--damping", damping_N_m_s_per_rad if damping_given else None),
+            ("--name", name),
+        ],
+    )
     stats = {"r2": fit.r2, "n_points": float(fit.n_points)}
     doc = {
         "name": name,
@@ -982,8 +1105,11 @@ def characterize_stiffness(
         "damping_source": "measured" if damping_given else "estimated",
         "uncertainty": {"stiffness_N_m_per_rad": _sig(fit.stiffness_se_N_m_per_rad, 3)},
         "provenance": _provenance(
-            data, command, stats,
-            note=f"cantilever test, l = {fit.length_m:g} m, k = F l^2 / (3 v(l)) fitted through the origin",
+            data,
+            command,
+            stats,
+            note=f"cantilever test, l = {fit.length_m:g} m, k = F l^2 / (3 v(l)) fitted through "
+            "the origin",
         ),
     }
     _validated(Material, doc, "material")
@@ -995,34 +1121,56 @@ def characterize_stiffness(
         "run `undulate characterize damping ... --into` this file to measure it"
     )
     header = (
-        f"Joint material '{name}' fitted by `undulate characterize stiffness` from {data.path.as_posix()}.\n"
-        f"k = {_pm(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)} N m/rad (R^2 = {fit.r2:.4f}, "
+        f"Joint material '{name}' fitted by `undulate characterize stiffness` from "
+        f"{data.path.as_posix()}.\n"
+        f"k = {_pm(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)} N m/rad (R^2 = "
+        f"{fit.r2:.4f}, "
         f"{fit.n_points} points).\n{damping_line}"
     )
     yaml_path = write_yaml(out / f"{name}.yaml", doc, header=header)
     figure = plot_stiffness(
         out / "stiffness.png",
-        deflection_m=cols["deflection_m"], force_N=cols["force_N"], specimen=cols.get("specimen"),
+        deflection_m=cols["deflection_m"],
+        force_N=cols["force_N"],
+        specimen=cols.get("specimen"),
         slope_N_per_m=fit.slope_N_per_m,
-        specimen_slopes={s.specimen: s.stiffness_N_m_per_rad * 3 / fit.length_m**2 for s in fit.specimens},
-        label=f"fit: k = {_pm(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)} N m/rad, R² = {fit.r2:.4f}",
+        specimen_slopes={
+            s.specimen: s.stiffness_N_m_per_rad * 3 / fit.length_m**2 for s in fit.specimens
+        },
+        label=f"fit: k = {_pm(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)} N m/rad, "
+        f"R² = {fit.r2:.4f}",
         title=f"Cantilever test: {name} (l = {1000 * fit.length_m:g} mm)",
     )
-    json_path = write_json(out / "fit.json", {
-        "kind": "stiffness", "data_file": data.path.as_posix(), "data_sha256": data.sha256,
-        "created_by": command, **fit.to_dict(),
-    })
+    json_path = write_json(
+        out / "fit.json",
+        {
+            "kind": "stiffness",
+            "data_file": data.path.as_posix(),
+            "data_sha256": data.sha256,
+            "created_by": command,
+            **fit.to_dict(),
+        },
+    )
     summary = [
         f"stiffness of '{name}' from {data.path.as_posix()} ({fit.n_points} points"
         + (f", {len(fit.specimens)} specimens)" if fit.specimens else ")"),
-        f"  k = {_pm(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)} N m/rad   "
-        f"R^2 = {fit.r2:.4f}   (l = {fit.length_m:g} m)",
+        (
+            f"  k = {_pm(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)} N m/rad   "
+            f"R^2 = {fit.r2:.4f}   (l = {fit.length_m:g} m)"
+        ),
     ]
     if fit.specimens:
-        summary.append("  per specimen: " + ", ".join(
-            f"{s.specimen} {_pm(s.stiffness_N_m_per_rad, s.stiffness_se_N_m_per_rad)}" for s in fit.specimens))
+        summary.append(
+            "  per specimen: "
+            + ", ".join(
+                f"{s.specimen} {_pm(s.stiffness_N_m_per_rad, s.stiffness_se_N_m_per_rad)}"
+                for s in fit.specimens
+            )
+        )
     summary.append(f"  {damping_line}")
-    return CharacterizeResult("stiffness", name, fit, doc, yaml_path, figure, json_path, tuple(summary))
+    return CharacterizeResult(
+        "stiffness", name, fit, doc, yaml_path, figure, json_path, tuple(summary)
+    )
 
 
 def characterize_damping(
@@ -1047,41 +1195,75 @@ def characterize_damping(
     from undulate.storage import write_json, write_yaml
 
     data_path = Path(data_path)
+    mass_kg = _positive_option("--mass", mass_kg)
+    length_m = _positive_option("--length", length_m)
+    if stiffness_N_m_per_rad is not None:
+        stiffness_N_m_per_rad = _positive_option("--stiffness", stiffness_N_m_per_rad)
     base = _load_material(into) if into is not None else None
     if stiffness_N_m_per_rad is None:
         if base is None:
-            raise DataError("give the specimen stiffness with --stiffness K, or a material with --into")
+            raise DataError(
+                "give the specimen stiffness with --stiffness K, or a material with --into"
+            )
         stiffness_N_m_per_rad = base.stiffness_N_m_per_rad
-    elif base is not None and not math.isclose(stiffness_N_m_per_rad, base.stiffness_N_m_per_rad, rel_tol=1e-6):
+    elif base is not None and not math.isclose(
+        stiffness_N_m_per_rad, base.stiffness_N_m_per_rad, rel_tol=1e-6
+    ):
         raise DataError(
             f"--stiffness {stiffness_N_m_per_rad:g} differs from the stiffness of {into} "
-            f"({base.stiffness_N_m_per_rad:g} N m/rad); omit --stiffness to use the material's value"
+            f"({base.stiffness_N_m_per_rad:g} N m/rad); omit --stiffness to use the material's "
+            "value"
         )
     name = _output_name(name if name is not None or base is None else base.name, data_path)
     data = read_bench_csv(data_path, "damping")
     column = "displacement_m" if "displacement_m" in data.columns else "angle_rad"
     fit = fit_damping(
-        data.columns["time_s"], data.columns[column], stiffness_N_m_per_rad=stiffness_N_m_per_rad,
-        mass_kg=mass_kg, length_m=length_m, cycles=cycles, signal_column=column,
+        data.columns["time_s"],
+        data.columns[column],
+        stiffness_N_m_per_rad=stiffness_N_m_per_rad,
+        mass_kg=mass_kg,
+        length_m=length_m,
+        cycles=cycles,
+        signal_column=column,
     )
-    command = _command("damping", data_path, [
-        ("--stiffness", stiffness_N_m_per_rad if into is None else None), ("--mass", mass_kg),
-        ("--length", length_m), ("--into", into), ("--cycles", cycles), ("--name", name)])
+    command = _command(
+        "damping",
+        data_path,
+        [
+            ("--stiffness", stiffness_N_m_per_rad if into is None else None),
+            ("--mass", mass_kg),
+            ("--length", length_m),
+            ("--into", into),
+            ("--cycles", cycles),
+            ("--name", name),
+        ],
+    )
     stats = {
-        "log_decrement": fit.log_decrement, "log_decrement_fit": fit.log_decrement_fit,
-        "damping_ratio": fit.damping_ratio, "r2_log_fit": fit.log_fit_r2, "cycles": float(fit.cycles),
+        "log_decrement": fit.log_decrement,
+        "log_decrement_fit": fit.log_decrement_fit,
+        "damping_ratio": fit.damping_ratio,
+        "r2_log_fit": fit.log_fit_r2,
+        "cycles": float(fit.cycles),
         "damped_frequency_hz": fit.damped_frequency_hz,
     }
-    note = (f"free decay over {fit.cycles} cycles; b = 2 zeta sqrt(k I), I = m l^2/3 "
-            f"(m = {fit.mass_kg:g} kg, l = {fit.length_m:g} m, k = {fit.stiffness_N_m_per_rad:g} N m/rad)")
+    note = (
+        f"free decay over {fit.cycles} cycles; b = 2 zeta sqrt(k I), I = m l^2/3 "
+        f"(m = {fit.mass_kg:g} kg, l = {fit.length_m:g} m, k = {fit.stiffness_N_m_per_rad:g} N "
+        "m/rad)"
+    )
     uncertainty = {"damping_N_m_s_per_rad": _sig(fit.damping_se_N_m_s_per_rad, 3)}
     if base is not None:
         doc = base.model_dump(mode="json")
         old = base.provenance
-        note += f"; other fields from {into}" + (f" (stiffness data {old.data_file}, sha256 {old.data_sha256})"
-                                                   if old.data_file else "")
+        note += f"; other fields from {into}" + (
+            f" (stiffness data {old.data_file}, sha256 {old.data_sha256})" if old.data_file else ""
+        )
         uncertainty = {**(base.uncertainty or {}), **uncertainty}
-        doc.update(name=name, damping_N_m_s_per_rad=_sig(fit.damping_N_m_s_per_rad), damping_source="fitted")
+        doc.update(
+            name=name,
+            damping_N_m_s_per_rad=_sig(fit.damping_N_m_s_per_rad),
+            damping_source="fitted",
+        )
     else:
         doc = {
             "name": name,
@@ -1097,34 +1279,58 @@ def characterize_damping(
     out = _out_dir(out_dir, "damping", data_path)
     header = (
         f"Joint material '{name}': damping fitted by `undulate characterize damping` from "
-        f"{data.path.as_posix()}.\nb = {_pm(fit.damping_N_m_s_per_rad, fit.damping_se_N_m_s_per_rad)} N m s/rad "
+        f"{data.path.as_posix()}.\nb = "
+        f"{_pm(fit.damping_N_m_s_per_rad, fit.damping_se_N_m_s_per_rad)} N m s/rad "
         f"(zeta = {_pm(fit.damping_ratio, fit.damping_ratio_se)}, {fit.cycles} cycles)."
-        + (f"\nOther fields from {into}." if base is not None else "\nstiffness_N_m_per_rad as given with --stiffness.")
+        + (
+            f"\nOther fields from {into}."
+            if base is not None
+            else "\nstiffness_N_m_per_rad as given with --stiffness."
+        )
     )
     yaml_path = write_yaml(out / f"{name}.yaml", doc, header=header)
     figure = plot_damping(
         out / "damping.png",
-        time_s=data.columns["time_s"], signal=data.columns[column] - fit.offset, signal_column=column,
-        peak_times_s=fit.peak_times_s, peak_values=fit.peak_values,
-        trough_times_s=fit.trough_times_s, trough_values=fit.trough_values,
-        amplitudes=fit.amplitudes, log_fit_intercept=fit.log_fit_intercept,
-        log_fit_slope=-fit.log_decrement_fit, log_decrement=fit.log_decrement,
+        time_s=data.columns["time_s"],
+        signal=data.columns[column] - fit.offset,
+        signal_column=column,
+        peak_times_s=fit.peak_times_s,
+        peak_values=fit.peak_values,
+        trough_times_s=fit.trough_times_s,
+        trough_values=fit.trough_values,
+        amplitudes=fit.amplitudes,
+        log_fit_intercept=fit.log_fit_intercept,
+        log_fit_slope=-fit.log_decrement_fit,
+        log_decrement=fit.log_decrement,
         title=f"Free decay: {name}  (zeta = {_pm(fit.damping_ratio, fit.damping_ratio_se)}, "
         f"f_d = {fit.damped_frequency_hz:.4g} Hz)",
     )
-    json_path = write_json(out / "fit.json", {
-        "kind": "damping", "data_file": data.path.as_posix(), "data_sha256": data.sha256,
-        "created_by": command, **fit.to_dict(),
-    })
+    json_path = write_json(
+        out / "fit.json",
+        {
+            "kind": "damping",
+            "data_file": data.path.as_posix(),
+            "data_sha256": data.sha256,
+            "created_by": command,
+            **fit.to_dict(),
+        },
+    )
     summary = (
         f"damping of '{name}' from {data.path.as_posix()} ({fit.cycles} cycles, {column})",
-        f"  log decrement = {_pm(fit.log_decrement, fit.log_decrement_se)} "
-        f"(log-amplitude fit: {_pm(fit.log_decrement_fit, fit.log_decrement_fit_se)}, R^2 = {fit.log_fit_r2:.4f})",
-        f"  zeta = {_pm(fit.damping_ratio, fit.damping_ratio_se)}   "
-        f"b = {_pm(fit.damping_N_m_s_per_rad, fit.damping_se_N_m_s_per_rad)} N m s/rad   "
-        f"(I = {fit.inertia_kg_m2:.3g} kg m^2)",
-        f"  damped frequency {fit.damped_frequency_hz:.4g} Hz ({fit.damped_omega_rad_s:.4g} rad/s); "
-        f"sqrt(k/I) = {fit.model_omega_rad_s:.4g} rad/s",
+        (
+            f"  log decrement = {_pm(fit.log_decrement, fit.log_decrement_se)} (log-amplitude "
+            f"fit: {_pm(fit.log_decrement_fit, fit.log_decrement_fit_se)}, "
+            f"R^2 = {fit.log_fit_r2:.4f})"
+        ),
+        (
+            f"  zeta = {_pm(fit.damping_ratio, fit.damping_ratio_se)}   "
+            f"b = {_pm(fit.damping_N_m_s_per_rad, fit.damping_se_N_m_s_per_rad)} N m s/rad   "
+            f"(I = {fit.inertia_kg_m2:.3g} kg m^2)"
+        ),
+        (
+            f"  damped frequency {fit.damped_frequency_hz:.4g} Hz "
+            f"({fit.damped_omega_rad_s:.4g} rad/s); sqrt(k/I) = {fit.model_omega_rad_s:.4g} rad/s"
+        ),
     )
     return CharacterizeResult("damping", name, fit, doc, yaml_path, figure, json_path, summary)
 
@@ -1159,19 +1365,29 @@ def characterize_friction(
     fit = fit_friction(data.columns["speed_m_s"], mu, law=law)
     best = fit.best_fit
     other = "tangential" if direction == "normal" else "normal"
-    command = _command("friction", data_path, [("--direction", direction), ("--base", base),
-                                                ("--law", law), ("--name", name)])
-    law_doc: dict[str, Any] = {"law": best.law, **{k: _sig(v) for k, v in best.params.items()},
-                               "source": "fitted", "uncertainty": {k: _sig(v, 3) for k, v in best.se.items()}}
+    command = _command(
+        "friction",
+        data_path,
+        [("--direction", direction), ("--base", base), ("--law", law), ("--name", name)],
+    )
+    law_doc: dict[str, Any] = {
+        "law": best.law,
+        **{k: _sig(v) for k, v in best.params.items()},
+        "source": "fitted",
+        "uncertainty": {k: _sig(v, 3) for k, v in best.se.items()},
+    }
     doc = base_sub.model_dump(mode="json")
     old = base_sub.provenance
-    note = (f"{direction} friction fitted ({best.law}, {fit.speeds_m_s.size} speeds); "
-            f"{other} friction and eps from base substrate '{base_sub.name}' ({base})")
+    note = (
+        f"{direction} friction fitted ({best.law}, {fit.speeds_m_s.size} speeds); "
+        f"{other} friction and eps from base substrate '{base_sub.name}' ({base})"
+    )
     if old.data_file:
         note += f", which was fitted from {old.data_file} (sha256 {old.data_sha256})"
     doc.update(
         name=name,
-        description=f"{direction.capitalize()} friction fitted from {data.path.name}; {other} from '{base_sub.name}'.",
+        description=f"{direction.capitalize()} friction fitted from {data.path.name}; {other} "
+        f"from '{base_sub.name}'.",
     )
     doc[direction] = law_doc
     doc["provenance"] = _provenance(data, command, {"r2": best.r2, "aic": best.aic}, note=note)
@@ -1181,7 +1397,10 @@ def characterize_friction(
     mu_n = _law_value(substrate.normal, v_mid)
     mu_t = _law_value(substrate.tangential, v_mid)
     if mu_n is not None and mu_t is not None and not mu_n > mu_t:
-        notes.append(f"mu_n ({mu_n:.3g}) <= mu_t ({mu_t:.3g}) at {v_mid:g} m/s: this substrate cannot propel the body")
+        notes.append(
+            f"mu_n ({mu_n:.3g}) <= mu_t ({mu_t:.3g}) at {v_mid:g} m/s: this substrate cannot "
+            "propel the body"
+        )
     fit = replace(fit, notes=tuple(notes))
     out = _out_dir(out_dir, "friction", data_path)
     header = (
@@ -1192,23 +1411,45 @@ def characterize_friction(
     yaml_path = write_yaml(out / f"{name}.yaml", doc, header=header)
     grid = np.linspace(0.0, float(fit.speeds_m_s.max()) * 1.05, 200)
     curves = [
-        (f"{f.law} (AIC {f.aic:.1f}, R² {f.r2:.3f})" if math.isfinite(f.r2) else f"{f.law} (AIC {f.aic:.1f})",
-         grid, law_mu(f.law, f.params, grid), f.law == fit.best)
-        for f in fit.laws.values() if f.fitted
+        (
+            f"{f.law} (AIC {f.aic:.1f}, R² {f.r2:.3f})"
+            if math.isfinite(f.r2)
+            else f"{f.law} (AIC {f.aic:.1f})",
+            grid,
+            law_mu(f.law, f.params, grid),
+            f.law == fit.best,
+        )
+        for f in fit.laws.values()
+        if f.fitted
     ]
     figure = plot_friction(
         out / "friction.png",
-        speed_m_s=fit.speed_m_s, mu=fit.mu, speeds_m_s=fit.speeds_m_s, mu_mean=fit.mu_mean,
-        mu_std=fit.mu_std, curves=curves,
+        speed_m_s=fit.speed_m_s,
+        mu=fit.mu,
+        speeds_m_s=fit.speeds_m_s,
+        mu_mean=fit.mu_mean,
+        mu_std=fit.mu_std,
+        curves=curves,
         ylabel=f"{direction} friction coefficient μ_{direction[0]} [-]",
         title=f"{direction.capitalize()} friction: {name}",
     )
-    json_path = write_json(out / "fit.json", {
-        "kind": "friction", "direction": direction, "data_file": data.path.as_posix(),
-        "data_sha256": data.sha256, "created_by": command, **fit.to_dict(),
-    })
-    summary = [f"{direction} friction of '{name}' from {data.path.as_posix()} "
-               f"({fit.mu.size} samples at {fit.speeds_m_s.size} speeds)"]
+    json_path = write_json(
+        out / "fit.json",
+        {
+            "kind": "friction",
+            "direction": direction,
+            "data_file": data.path.as_posix(),
+            "data_sha256": data.sha256,
+            "created_by": command,
+            **fit.to_dict(),
+        },
+    )
+    summary = [
+        (
+            f"{direction} friction of '{name}' from {data.path.as_posix()} "
+            f"({fit.mu.size} samples at {fit.speeds_m_s.size} speeds)"
+        )
+    ]
     for f in fit.laws.values():
         mark = "*" if f.law == fit.best else " "
         if f.fitted:
@@ -1216,13 +1457,19 @@ def characterize_friction(
             summary.append(f" {mark} {f.law:<12} {params}   R^2 = {f.r2:.4f}   AIC = {f.aic:.2f}")
         else:
             summary.append(f"   {f.law:<12} not fitted: {f.message}")
-    summary.append(f"  chosen: {fit.best} ({'forced with --law' if fit.forced else 'lowest AIC'}); "
-                   f"{other} friction from '{base_sub.name}'")
-    return CharacterizeResult("friction", name, fit, doc, yaml_path, figure, json_path, tuple(summary))
+    summary.append(
+        f"  chosen: {fit.best} ({'forced with --law' if fit.forced else 'lowest AIC'}); "
+        f"{other} friction from '{base_sub.name}'"
+    )
+    return CharacterizeResult(
+        "friction", name, fit, doc, yaml_path, figure, json_path, tuple(summary)
+    )
 
 
 def _law_value(law: Any, speed: float) -> float | None:
     kind = getattr(law, "law", None)
     if kind in PARAMETERS:
-        return float(law_mu(kind, {k: getattr(law, k) for k in PARAMETERS[kind]}, np.array([speed]))[0])
+        return float(
+            law_mu(kind, {k: getattr(law, k) for k in PARAMETERS[kind]}, np.array([speed]))[0]
+        )
     return None

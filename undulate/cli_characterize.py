@@ -8,9 +8,10 @@ Thin typer commands over :mod:`undulate.characterize` (imported inside each comm
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any
 
 import typer
 
@@ -51,20 +52,26 @@ def _reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
 
 
 DataArg = typer.Argument(..., help="Bench-data CSV (header row, SI units).", show_default=False)
-NameOption = typer.Option(None, "--name", help="Name in the YAML and its file name (default: the data file stem).")
-OutOption = typer.Option(None, "--out", "-o", help="Output folder (default results/characterize/<kind>-<stem>/).")
+NameOption = typer.Option(
+    None, "--name", help="Name in the YAML and its file name (default: the data file stem)."
+)
+OutOption = typer.Option(
+    None, "--out", "-o", help="Output folder (default results/characterize/<kind>-<stem>/)."
+)
 
 
 @app.command()
 @_reports_errors
 def stiffness(
     data: Path = DataArg,
-    length: float = typer.Option(..., "--length", help="Specimen free length l [m].", show_default=False),
+    length: float = typer.Option(
+        ..., "--length", help="Specimen free length l [m].", show_default=False
+    ),
     damping: float = typer.Option(
         0.0, "--damping", help="Damping to write into the material [N m s/rad]; 0 = not measured."
     ),
-    name: Optional[str] = NameOption,
-    out: Optional[Path] = OutOption,
+    name: str | None = NameOption,
+    out: Path | None = OutOption,
 ) -> None:
     """Cantilever test (columns force_N,deflection_m[,specimen]) -> material YAML.
 
@@ -82,17 +89,25 @@ def stiffness(
 @_reports_errors
 def damping(
     data: Path = DataArg,
-    mass: float = typer.Option(..., "--mass", help="Specimen mass m [kg] (I = m l^2 / 3).", show_default=False),
-    length: float = typer.Option(..., "--length", help="Specimen length l [m].", show_default=False),
-    stiffness_: Optional[float] = typer.Option(
+    mass: float = typer.Option(
+        ..., "--mass", help="Specimen mass m [kg] (I = m l^2 / 3).", show_default=False
+    ),
+    length: float = typer.Option(
+        ..., "--length", help="Specimen length l [m].", show_default=False
+    ),
+    stiffness_: float | None = typer.Option(
         None, "--stiffness", help="Specimen stiffness k [N m/rad] (default: the --into material's)."
     ),
-    into: Optional[str] = typer.Option(
-        None, "--into", help="Material (shipped name or .yaml path) whose damping is replaced; written to --out."
+    into: str | None = typer.Option(
+        None,
+        "--into",
+        help="Material (shipped name or .yaml path) whose damping is replaced; written to --out.",
     ),
-    cycles: Optional[int] = typer.Option(None, "--cycles", help="Cycles n of the decrement (default: all)."),
-    name: Optional[str] = NameOption,
-    out: Optional[Path] = OutOption,
+    cycles: int | None = typer.Option(
+        None, "--cycles", help="Cycles n of the decrement (default: all)."
+    ),
+    name: str | None = NameOption,
+    out: Path | None = OutOption,
 ) -> None:
     """Free-decay trace (time_s plus displacement_m or angle_rad) -> material YAML.
 
@@ -101,8 +116,14 @@ def damping(
     from undulate.characterize import characterize_damping
 
     result = characterize_damping(
-        data_path=data, mass_kg=mass, length_m=length, stiffness_N_m_per_rad=stiffness_,
-        into=into, cycles=cycles, name=name, out_dir=out,
+        data_path=data,
+        mass_kg=mass,
+        length_m=length,
+        stiffness_N_m_per_rad=stiffness_,
+        into=into,
+        cycles=cycles,
+        name=name,
+        out_dir=out,
     )
     typer.echo(result.report())
 
@@ -111,14 +132,17 @@ def damping(
 @_reports_errors
 def friction(
     data: Path = DataArg,
-    direction: Direction = typer.Option(..., "--direction", help="Which friction law the data measures.",
-                                        show_default=False),
-    base: str = typer.Option(
-        "cardboard", "--base", help="Substrate (shipped name or .yaml path) whose other direction is kept."
+    direction: Direction = typer.Option(
+        ..., "--direction", help="Which friction law the data measures.", show_default=False
     ),
-    law: Optional[Law] = typer.Option(None, "--law", help="Force this law (default: lowest AIC)."),
-    name: Optional[str] = NameOption,
-    out: Optional[Path] = OutOption,
+    base: str = typer.Option(
+        "cardboard",
+        "--base",
+        help="Substrate (shipped name or .yaml path) whose other direction is kept.",
+    ),
+    law: Law | None = typer.Option(None, "--law", help="Force this law (default: lowest AIC)."),
+    name: str | None = NameOption,
+    out: Path | None = OutOption,
 ) -> None:
     """Pulling tests (speed_m_s,force_N,weight_N or speed_m_s,mu) -> substrate YAML.
 
@@ -127,7 +151,11 @@ def friction(
     from undulate.characterize import characterize_friction
 
     result = characterize_friction(
-        data_path=data, direction=direction.value, base=base,
-        law=law.value if law is not None else None, name=name, out_dir=out,
+        data_path=data,
+        direction=direction.value,
+        base=base,
+        law=law.value if law is not None else None,
+        name=name,
+        out_dir=out,
     )
     typer.echo(result.report())

@@ -33,8 +33,10 @@ SPEEDS_M_S = [0.005, 0.01, 0.02, 0.03, 0.045, 0.06, 0.08, 0.1]
 
 def cantilever(rng: np.random.Generator) -> str:
     slope = 3 * STIFFNESS_N_M_PER_RAD / LENGTH_M**2  # F = 3 k v / l^2
-    lines = ["# synthetic cantilever test: 3 specimens, 6 loads each (make_examples.py)",
-             "force_N,deflection_m,specimen"]
+    lines = [
+        "# synthetic cantilever test: 3 specimens, 6 loads each (make_examples.py)",
+        "force_N,deflection_m,specimen",
+    ]
     for name, scale in (("A", 0.97), ("B", 1.0), ("C", 1.03)):  # specimen-to-specimen scatter
         for deflection in np.linspace(0.001, 0.006, 6):
             force = scale * slope * deflection + rng.normal(0.0, 0.004)
@@ -51,8 +53,10 @@ def free_decay(rng: np.random.Generator) -> str:
     tr = np.where(released, t - 0.02, 0.0)
     x = 0.004 * np.exp(-DAMPING_RATIO * omega_n * tr) * np.cos(omega_d * tr)
     x = x + 0.0005 + rng.normal(0.0, 2e-5, t.size)  # rest offset of the tracker, tracking noise
-    lines = ["# synthetic free-decay trace, tip tracked at 1000 frames/s, released at t = 0.02 s",
-             "time_s,displacement_m"]
+    lines = [
+        "# synthetic free-decay trace, tip tracked at 1000 frames/s, released at t = 0.02 s",
+        "time_s,displacement_m",
+    ]
     lines += [f"{a:.4f},{b:.7f}" for a, b in zip(t, x)]
     return "\n".join(lines) + "\n"
 
@@ -74,9 +78,14 @@ def main() -> None:
         "cantilever.csv": cantilever(rng),
         "free_decay.csv": free_decay(rng),
         "friction_normal.csv": friction(
-            rng, lambda v: n["mu_inf"] - (n["mu_inf"] - n["mu0"]) * math.exp(-v / n["v_c_m_s"]), 0.02, "normal"),
+            rng,
+            lambda v: n["mu_inf"] - (n["mu_inf"] - n["mu0"]) * math.exp(-v / n["v_c_m_s"]),
+            0.02,
+            "normal",
+        ),
         "friction_tangential.csv": friction(
-            rng, lambda v: t["mu0"] + t["slope_s_per_m"] * v, 0.002, "tangential"),
+            rng, lambda v: t["mu0"] + t["slope_s_per_m"] * v, 0.002, "tangential"
+        ),
     }
     for name, text in files.items():
         write_text(HERE / name, text)
