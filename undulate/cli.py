@@ -133,6 +133,11 @@ def show(run_dir: Path = typer.Argument(..., help="A folder written by simulate 
     echo(describe_run(run_dir))
 
 
+from undulate.cli_characterize import app as characterize_app  # noqa: E402 - typer-only import
+
+app.add_typer(characterize_app, name="characterize")
+
+
 def main() -> None:
     """Console-script entry point."""
     app()
