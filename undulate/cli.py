@@ -7,14 +7,13 @@ its exit code (2 for bad input); nothing else is caught here.
 
 from __future__ import annotations
 
-import functools
 import sys
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Optional
 
 import typer
 
-from undulate.errors import UndulateError
+from undulate.cli_support import reports_errors
 
 app = typer.Typer(
     add_completion=False,
@@ -25,20 +24,6 @@ app = typer.Typer(
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "experiments"
 SetOption = typer.Option(None, "--set", help="Override a config field: key.path=value (YAML value). Repeatable.")
-
-
-def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn UndulateError into a clean message and exit code."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return func(*args, **kwargs)
-        except UndulateError as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(exc.exit_code) from None
-
-    return wrapper
 
 
 @app.callback()
@@ -92,36 +77,30 @@ RetryOption = typer.Option(False, "--retry-failed", help="Recompute points store
 OutOption = typer.Option(None, "--out", "-o", help="Sweep folder (default results/<command>/<config hash>; re-running resumes).")
 
 
-@app.command("sweep-stiffness")
-@reports_errors
-def sweep_stiffness(
-    config: Path = typer.Option(CONFIG_DIR / "sweep_stiffness.yaml", "--config", "-c", help="Sweep YAML."),
-    set_: Optional[list[str]] = SetOption,
-    substrate: Optional[list[str]] = SubstrateOption,
-    n_jobs: int = JobsOption,
-    out: Optional[Path] = OutOption,
-    backend: str = BackendOption,
-    scheduler: Optional[str] = SchedulerOption,
-    retry_failed: bool = RetryOption,
-) -> None:
-    """Every combination of joint materials over the passive joints, per substrate."""
-    _sweep("sweep-stiffness", config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
+def _register_sweep(kind: str, default_config: str, help_text: str) -> None:
+    """The two sweep commands share every option; only their config and help differ."""
+
+    @reports_errors
+    def command(
+        config: Path = typer.Option(CONFIG_DIR / default_config, "--config", "-c", help="Sweep YAML."),
+        set_: Optional[list[str]] = SetOption,
+        substrate: Optional[list[str]] = SubstrateOption,
+        n_jobs: int = JobsOption,
+        out: Optional[Path] = OutOption,
+        backend: str = BackendOption,
+        scheduler: Optional[str] = SchedulerOption,
+        retry_failed: bool = RetryOption,
+    ) -> None:
+        _sweep(kind, config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
+
+    command.__doc__ = help_text
+    app.command(kind)(command)
 
 
-@app.command("sweep-frequency")
-@reports_errors
-def sweep_frequency(
-    config: Path = typer.Option(CONFIG_DIR / "sweep_frequency.yaml", "--config", "-c", help="Sweep YAML."),
-    set_: Optional[list[str]] = SetOption,
-    substrate: Optional[list[str]] = SubstrateOption,
-    n_jobs: int = JobsOption,
-    out: Optional[Path] = OutOption,
-    backend: str = BackendOption,
-    scheduler: Optional[str] = SchedulerOption,
-    retry_failed: bool = RetryOption,
-) -> None:
-    """Drive-frequency grid x stiffness distributions x substrates; speed peaks per curve."""
-    _sweep("sweep-frequency", config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
+_register_sweep("sweep-stiffness", "sweep_stiffness.yaml",
+                "Every combination of joint materials over the passive joints, per substrate.")
+_register_sweep("sweep-frequency", "sweep_frequency.yaml",
+                "Drive-frequency grid x stiffness distributions x substrates; speed peaks per curve.")
 
 
 @app.command()

@@ -7,13 +7,14 @@ Thin typer commands over :mod:`undulate.characterize` (imported inside each comm
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
 from typing import Any
 
 import typer
+
+from undulate.cli_support import reports_errors
 
 app = typer.Typer(
     name="characterize",
@@ -35,22 +36,6 @@ class Law(str, Enum):
     exp_plateau = "exp_plateau"
 
 
-def _reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """The pattern of ``undulate.cli.reports_errors`` (not imported: it would be circular)."""
-
-    @functools.wraps(func)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from undulate.errors import UndulateError
-
-        try:
-            return func(*args, **kwargs)
-        except UndulateError as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(exc.exit_code) from None
-
-    return wrapper
-
-
 DataArg = typer.Argument(..., help="Bench-data CSV (header row, SI units).", show_default=False)
 NameOption = typer.Option(
     None, "--name", help="Name in the YAML and its file name (default: the data file stem)."
@@ -61,7 +46,7 @@ OutOption = typer.Option(
 
 
 @app.command()
-@_reports_errors
+@reports_errors
 def stiffness(
     data: Path = DataArg,
     length: float = typer.Option(
@@ -86,7 +71,7 @@ def stiffness(
 
 
 @app.command()
-@_reports_errors
+@reports_errors
 def damping(
     data: Path = DataArg,
     mass: float = typer.Option(
@@ -129,7 +114,7 @@ def damping(
 
 
 @app.command()
-@_reports_errors
+@reports_errors
 def friction(
     data: Path = DataArg,
     direction: Direction = typer.Option(

@@ -4,14 +4,12 @@ omega:
   start_rad_s: 1.0
   stop_rad_s: 50.0
   step_rad_s: 0.66          # the paper's grid step
-joint_sets:                 # stiffness distributions (tail -> head)
-  - [1, 1, 1]
+joint_sets:                 # stiffness distributions (tail -> head); default: the five uniform bodies
+  - [1, 1, 1]               # add e.g. [3, 5, 4] and [5, 1, 5] to compare non-uniform bodies
   - [2, 2, 2]
   - [3, 3, 3]
   - [4, 4, 4]
   - [5, 5, 5]
-  - [3, 5, 4]
-  - [5, 1, 5]
 actuation: default        # omega is replaced by each grid value
 body: default             # configs/body/default.yaml, or a path
 gravity_m_s2: 9.81        # [m/s^2]
@@ -21,7 +19,7 @@ protocol:
   samples_per_period: 100 # output samples per period
   convergence_tol: 0.01   # max relative change of the last two per-period displacements [-]
 solver:
-  integrator: solve_ivp
+  integrator: compiled    # compiled (numba loop) | solve_ivp (reference; LSODA, Radau, BDF)
   method: DOP853
   rtol: 1.0e-8
   atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
