@@ -27,7 +27,7 @@ from undulate import storage
 from undulate.errors import IntegrationError, StorageError, UndulateError
 
 STATUSES = ("ok", "not_converged", "failed")
-TIMING_COLUMNS = ("wall_time_s",)  # measured, left out of comparisons and hashes
+TIMING_COLUMNS = ("wall_time_s", "integration_wall_s")  # measured: left out of comparisons and hashes
 
 
 class SweepInterrupted(UndulateError):
@@ -97,7 +97,8 @@ def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, 
     try:
         traj = simulate(exp)
         metrics = compute_metrics(traj, exp)
-        row = {**metrics.flat(), "n_rhs_evals": traj.n_rhs_evals, "integrator": traj.integrator}
+        row = {**metrics.flat(), "n_rhs_evals": traj.n_rhs_evals, "integrator": traj.integrator,
+               "integration_wall_s": traj.integration_wall_s}
         if metrics.converged:
             row.update(status="ok", message="")
         else:
