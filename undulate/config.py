@@ -18,7 +18,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 import yaml
 from pydantic import (
@@ -301,13 +301,30 @@ class Protocol(Model):
 
 
 class Solver(Model):
-    """Integrator settings. ``rtol``/``atol`` have solve_ivp's meaning on the SI state."""
+    """Integrator settings. ``rtol``/``atol`` have solve_ivp's meaning on the SI state.
 
-    integrator: Literal["solve_ivp", "compiled"] = "solve_ivp"
+    ``compiled`` (the default) is a numba Runge-Kutta loop that follows solve_ivp's explicit
+    methods step for step, about 15x faster per run than solve_ivp around the same jitted kernel
+    at the same accuracy; ``solve_ivp`` stays as the reference and for the implicit methods.
+    """
+
+    # methods of the compiled integrator (undulate.physics.integrator.METHODS)
+    compiled_methods: ClassVar[tuple[str, ...]] = ("RK23", "RK45", "DOP853")
+
+    integrator: Literal["solve_ivp", "compiled"] = "compiled"
     method: Literal["RK45", "DOP853", "RK23", "LSODA", "Radau", "BDF"] = "DOP853"
     rtol: float = Field(1e-8, ge=1e-13, le=1e-2)
     atol: float = Field(1e-10, ge=1e-16, le=1e-2)
     max_wall_s: float = Field(120.0, gt=0.0, le=1e6, description="time limit per run [s]")
+
+    @model_validator(mode="after")
+    def _check_method(self) -> "Solver":
+        if self.integrator == "compiled" and self.method not in self.compiled_methods:
+            raise ValueError(
+                f"method {self.method} is not available with integrator: compiled (it has "
+                f"{', '.join(self.compiled_methods)}); use integrator: solve_ivp for {self.method}"
+            )
+        return self
 
 
 def _reference(kind: str) -> BeforeValidator:

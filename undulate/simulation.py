@@ -60,6 +60,12 @@ def integrate(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver)
 
     Raises :class:`IntegrationError` on solver failure, non-finite states or the time limit.
     """
+    if solver.integrator == "compiled":
+        from undulate.physics.integrator import integrate_compiled
+
+        ys, nfev = integrate_compiled(p, y0, t_eval, method=solver.method, rtol=solver.rtol,
+                                      atol=solver.atol, max_wall_s=solver.max_wall_s)
+        return ys, nfev, f"compiled:{solver.method}"
     ys, nfev = integrate_solve_ivp(p, y0, t_eval, method=solver.method, rtol=solver.rtol,
                                    atol=solver.atol, max_wall_s=solver.max_wall_s)
     return ys, nfev, f"solve_ivp:{solver.method}"

@@ -10,7 +10,7 @@ protocol:
   samples_per_period: 100 # output samples per period
   convergence_tol: 0.01   # max relative change of the last two per-period displacements [-]
 solver:
-  integrator: solve_ivp
+  integrator: compiled    # compiled (numba loop) | solve_ivp (reference; LSODA, Radau, BDF)
   method: DOP853
   rtol: 1.0e-8
   atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)

@@ -23,6 +23,14 @@ with ``F_i`` the friction force on link ``i`` (§5). The prescribed coordinate i
 ``theta_{N-1} = theta_{N-2} + phi`` adds column ``L`` to column ``N``), giving the
 symmetric positive-definite system ``P^T M P x = P^T (f - M e_L ddphi)``. The servo couple is the
 residual of the prescribed coordinate's equation, ``tau = (M ddq - f)_L``.
+
+The kernel (:func:`dynamics_into`) solves this without forming ``M``: the translational block
+``(sum m) I`` is eliminated in closed form (Schur complement), which leaves the angle system about
+the centre of mass, ``(H_jk cos(theta_j - theta_k) + J_j delta_jk)`` with constant
+``H_jk = G_jk - S_j S_k / sum m``; after eliminating the prescribed angle, an ``(N - 1)``-square
+Cholesky factorisation in place. It allocates nothing (scratch space is passed in), so the
+compiled integrator calls it in a tight loop; :func:`dynamics` and :func:`rhs` are allocating
+wrappers with the original signatures.
 """
 
 from __future__ import annotations
@@ -71,160 +79,220 @@ def full_coordinates(t: float, y: np.ndarray, p: np.ndarray) -> tuple[np.ndarray
 
 
 @njit(cache=True)
-def _cholesky_solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve ``a x = b`` for symmetric positive-definite ``a`` (overwrites ``a``)."""
-    n = b.shape[0]
-    for j in range(n):
-        s = a[j, j]
-        for k in range(j):
-            s -= a[j, k] * a[j, k]
-        if s <= 0.0:
-            return np.full(n, np.nan)
-        d = math.sqrt(s)
-        a[j, j] = d
-        for i in range(j + 1, n):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / d
-    x = b.copy()
+def work_size(n_links: int) -> int:
+    """Length of the scratch vector that :func:`dynamics_into` and :func:`rhs_into` need."""
+    return n_links * n_links + 11 * n_links + 2
+
+
+@njit(cache=True)
+def dynamics_into(
+    t: float, y: np.ndarray, p: np.ndarray, ddq: np.ndarray, work: np.ndarray
+) -> float:
+    """Write the full accelerations ``ddq`` (``N + 2``) at ``(t, y)``; return the couple [N m].
+
+    Allocation-free: every temporary lives in ``work`` (``work_size(N)`` floats, contents
+    irrelevant). The translation is eliminated in closed form first: the rows ``u`` of
+    ``M ddq = f`` read ``(sum m) ddu + sum_k S_k n_k ddtheta_k = f_u``; substituting ``ddu`` into
+    the angle rows leaves the ``N x N`` system about the centre of mass (the Schur complement of the
+    translational block, symmetric positive-definite)
+
+        (H_jk cos(theta_j - theta_k) + J_j delta_jk) ddtheta_k = f_j - S_j n_j . f_u / sum m,
+        H_jk = G_jk - S_j S_k / sum m.
+
+    The prescribed head angle is eliminated from it as in the module docstring, the remaining
+    ``(N - 1) x (N - 1)`` system is solved by Cholesky in place, and ``ddu`` follows from the
+    translational rows. The servo couple is the residual of the head angle's row (the same as
+    that of the full system, since ``ddu`` satisfies the translational rows). A matrix that is
+    not positive-definite (non-finite state) gives NaN.
+    """
+    n = int(p[I_N])
+    nf = n + 1
+    nt = n - 1  # free angles; the head angle (index h) is prescribed
+    h = n - 1
+    g = p[I_G]
+    eps = p[I_EPS]
+    o_len = int(p[I_LEN])
+    o_mass = int(p[I_MASS])
+    o_in = int(p[I_INERTIA])
+    o_k = int(p[I_STIFF])
+    o_b = int(p[I_DAMP])
+    o_fn = int(p[I_FRIC_N])
+    o_ft = int(p[I_FRIC_T])
+    relative = p[I_MODE] == MODE_RELATIVE
+
+    # scratch offsets into work (indexing, not views: views cost refcounting in the hot loop):
+    # blocks of n, then the n x n angle mass matrix (row-major, lower triangle used)
+    TH = 0  # angles theta_k
+    DTH = n  # rates
+    CT = 2 * n  # cos theta_k
+    ST = 3 * n  # sin theta_k
+    S = 4 * n  # S_k = l_k (m_k / 2 + sum_{i>k} m_i)
+    GKK = 5 * n  # G_kk = l_k^2 (m_k / 4 + sum_{i>k} m_i)
+    FX = 6 * n  # friction force on link k, x and y
+    FY = 7 * n
+    FTH = 8 * n  # angle forces, then reduced by the translation
+    DDTH = 9 * n  # angular accelerations
+    MM = 10 * n  # angle mass matrix about the centre of mass
+
+    phi, dphi, ddphi = drive(t, p, int(p[I_ACT]))
+    for k in range(nt):
+        work[TH + k] = y[2 + k]
+        work[DTH + k] = y[nf + 2 + k]
+    if relative:
+        work[TH + h] = work[TH + h - 1] + phi
+        work[DTH + h] = work[DTH + h - 1] + dphi
+    else:
+        work[TH + h] = phi
+        work[DTH + h] = dphi
+    for k in range(n):
+        work[CT + k] = math.cos(work[TH + k])
+        work[ST + k] = math.sin(work[TH + k])
+
+    acc = 0.0  # mass of the links beyond k
+    for k in range(n - 1, -1, -1):
+        m_k = p[o_mass + k]
+        l_k = p[o_len + k]
+        work[S + k] = l_k * (0.5 * m_k + acc)
+        work[GKK + k] = l_k * l_k * (0.25 * m_k + acc)
+        acc += m_k
+    inv_mt = 1.0 / acc
+
+    # friction at the link centres (model.md §5), centre velocities walked along the chain
+    vx = y[nf]
+    vy = y[nf + 1]
     for i in range(n):
-        s = x[i]
-        for k in range(i):
-            s -= a[i, k] * x[k]
-        x[i] = s / a[i, i]
+        hl = 0.5 * p[o_len + i] * work[DTH + i]
+        cx = vx - hl * work[ST + i]
+        cy = vy + hl * work[CT + i]
+        vt = cx * work[CT + i] + cy * work[ST + i]
+        vn = -cx * work[ST + i] + cy * work[CT + i]
+        w = g * p[o_mass + i]
+        ft = -w * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
+        fn = -w * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
+        work[FX + i] = ft * work[CT + i] - fn * work[ST + i]
+        work[FY + i] = ft * work[ST + i] + fn * work[CT + i]
+        vx = cx - hl * work[ST + i]
+        vy = cy + hl * work[CT + i]
+
+    # f_u = sum_k S_k dtheta_k^2 t_k + sum_i F_i;
+    # friction moments n_j . (l_j F_j / 2 + l_j sum_{i>j} F_i)
+    fu0 = 0.0
+    fu1 = 0.0
+    sx = 0.0
+    sy = 0.0
     for i in range(n - 1, -1, -1):
-        s = x[i]
-        for k in range(i + 1, n):
-            s -= a[k, i] * x[k]
-        x[i] = s / a[i, i]
-    return x
+        w2 = work[S + i] * work[DTH + i] * work[DTH + i]
+        fu0 += w2 * work[CT + i]
+        fu1 += w2 * work[ST + i]
+        l_i = p[o_len + i]
+        lx = 0.5 * work[FX + i] + sx
+        ly = 0.5 * work[FY + i] + sy
+        work[FTH + i] = l_i * (work[CT + i] * ly - work[ST + i] * lx)
+        sx += work[FX + i]
+        sy += work[FY + i]
+    fu0 += sx
+    fu1 += sy
+    # passive joints j = 0 .. N-3 between links j and j+1 (model.md §4)
+    for j in range(n - 2):
+        bend = work[TH + j + 1] - work[TH + j]
+        bend_rate = work[DTH + j + 1] - work[DTH + j]
+        torque = -p[o_k + j] * bend - p[o_b + j] * bend_rate
+        work[FTH + j + 1] += torque
+        work[FTH + j] -= torque
+
+    # mass matrix about the centre of mass and the centripetal terms; G_jk = l_j S_k (j < k)
+    for k in range(n):
+        for j in range(k):
+            cjk = work[CT + j] * work[CT + k] + work[ST + j] * work[ST + k]  # cos(th_j - th_k)
+            sjk = work[ST + j] * work[CT + k] - work[CT + j] * work[ST + k]  # sin(th_j - th_k)
+            g_jk = p[o_len + j] * work[S + k]
+            work[FTH + j] -= g_jk * sjk * work[DTH + k] * work[DTH + k]
+            work[FTH + k] += g_jk * sjk * work[DTH + j] * work[DTH + j]
+            work[MM + k * n + j] = (g_jk - work[S + j] * work[S + k] * inv_mt) * cjk
+        work[MM + k * n + k] = work[GKK + k] - work[S + k] * work[S + k] * inv_mt + p[o_in + k]
+    for j in range(n):
+        work[FTH + j] -= work[S + j] * (work[CT + j] * fu1 - work[ST + j] * fu0) * inv_mt
+
+    # eliminate the prescribed angle: P^T M P x = P^T (f - M e_h ddphi); row h stays intact
+    for i in range(nt):
+        work[DDTH + i] = work[FTH + i] - work[MM + h * n + i] * ddphi
+    if relative:  # theta_h = theta_c + phi adds row/column h onto c (the last free angle)
+        c = nt - 1
+        work[DDTH + c] += work[FTH + h] - work[MM + h * n + h] * ddphi
+        for j in range(c):
+            work[MM + c * n + j] += work[MM + h * n + j]
+        work[MM + c * n + c] += 2.0 * work[MM + h * n + c] + work[MM + h * n + h]
+
+    # Cholesky of the leading nt x nt block in place, forward and back substitution
+    for j in range(nt):
+        d = work[MM + j * n + j]
+        for k in range(j):
+            d -= work[MM + j * n + k] * work[MM + j * n + k]
+        if not d > 0.0:
+            for i in range(n + 2):
+                ddq[i] = np.nan
+            return np.nan
+        d = math.sqrt(d)
+        work[MM + j * n + j] = d
+        for i in range(j + 1, nt):
+            v = work[MM + i * n + j]
+            for k in range(j):
+                v -= work[MM + i * n + k] * work[MM + j * n + k]
+            work[MM + i * n + j] = v / d
+    for i in range(nt):
+        v = work[DDTH + i]
+        for k in range(i):
+            v -= work[MM + i * n + k] * work[DDTH + k]
+        work[DDTH + i] = v / work[MM + i * n + i]
+    for i in range(nt - 1, -1, -1):
+        v = work[DDTH + i]
+        for k in range(i + 1, nt):
+            v -= work[MM + k * n + i] * work[DDTH + k]
+        work[DDTH + i] = v / work[MM + i * n + i]
+    work[DDTH + h] = work[DDTH + nt - 1] + ddphi if relative else ddphi
+
+    # servo couple: residual of the head angle's row; translation from its two rows
+    tau = -work[FTH + h]
+    a0 = 0.0
+    a1 = 0.0
+    for k in range(n):
+        tau += work[MM + h * n + k] * work[DDTH + k]
+        a0 -= work[S + k] * work[ST + k] * work[DDTH + k]
+        a1 += work[S + k] * work[CT + k] * work[DDTH + k]
+        ddq[2 + k] = work[DDTH + k]
+    ddq[0] = (fu0 - a0) * inv_mt
+    ddq[1] = (fu1 - a1) * inv_mt
+    return tau
+
+
+@njit(cache=True)
+def rhs_into(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray, work: np.ndarray) -> None:
+    """Write ``dy/dt`` of the free state into ``out``, allocation-free (:func:`dynamics_into`)."""
+    nf = y.shape[0] // 2
+    n = nf - 1
+    ddq = work[n * n + 10 * n : n * n + 11 * n + 2]
+    dynamics_into(t, y, p, ddq, work)
+    for i in range(nf):
+        out[i] = y[nf + i]
+        out[nf + i] = ddq[i]
 
 
 @njit(cache=True)
 def dynamics(t: float, y: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, float]:
     """Full accelerations ``ddq`` (``N + 2``) and the servo couple ``tau`` [N m] at ``(t, y)``."""
     n = int(p[I_N])
-    nf = n + 1
-    L = n + 1  # index of the prescribed head angle in q
-    g = p[I_G]
-    eps = p[I_EPS]
-    length = p[int(p[I_LEN]) : int(p[I_LEN]) + n]
-    mass = p[int(p[I_MASS]) : int(p[I_MASS]) + n]
-    inertia = p[int(p[I_INERTIA]) : int(p[I_INERTIA]) + n]
-    stiff = p[int(p[I_STIFF]) : int(p[I_STIFF]) + n - 2]
-    damp = p[int(p[I_DAMP]) : int(p[I_DAMP]) + n - 2]
-    o_fn = int(p[I_FRIC_N])
-    o_ft = int(p[I_FRIC_T])
-
-    q, dq, ddphi = full_coordinates(t, y, p)
-    th = q[2:]
-    dth = dq[2:]
-    ct = np.cos(th)
-    st = np.sin(th)
-
-    # mass below each link towards the head: tail_mass[k] = sum_{i>k} m_i
-    tail_mass = np.empty(n)
-    acc = 0.0
-    for k in range(n - 1, -1, -1):
-        tail_mass[k] = acc
-        acc += mass[k]
-    total_mass = acc
-
-    m = np.zeros((n + 2, n + 2))
-    f = np.zeros(n + 2)
-    m[0, 0] = total_mass
-    m[1, 1] = total_mass
-    for k in range(n):
-        s_k = length[k] * (0.5 * mass[k] + tail_mass[k])
-        m[0, 2 + k] = -s_k * st[k]
-        m[1, 2 + k] = s_k * ct[k]
-        m[2 + k, 0] = m[0, 2 + k]
-        m[2 + k, 1] = m[1, 2 + k]
-        f[0] += s_k * dth[k] * dth[k] * ct[k]
-        f[1] += s_k * dth[k] * dth[k] * st[k]
-        for j in range(k + 1):
-            if j == k:
-                g_jk = length[k] * length[k] * (0.25 * mass[k] + tail_mass[k])
-            else:
-                g_jk = length[j] * length[k] * (0.5 * mass[k] + tail_mass[k])
-            cjk = ct[j] * ct[k] + st[j] * st[k]  # cos(th_j - th_k)
-            sjk = st[j] * ct[k] - ct[j] * st[k]  # sin(th_j - th_k)
-            m[2 + j, 2 + k] = g_jk * cjk
-            m[2 + k, 2 + j] = g_jk * cjk
-            f[2 + j] -= g_jk * sjk * dth[k] * dth[k]
-            if j != k:
-                f[2 + k] += g_jk * sjk * dth[j] * dth[j]
-        m[2 + k, 2 + k] += inertia[k]
-
-    # friction at the link centres (model.md §5)
-    fx = np.empty(n)
-    fy = np.empty(n)
-    vx = dq[0]
-    vy = dq[1]
-    for i in range(n):
-        cx = vx - 0.5 * length[i] * dth[i] * st[i]
-        cy = vy + 0.5 * length[i] * dth[i] * ct[i]
-        vt = cx * ct[i] + cy * st[i]
-        vn = -cx * st[i] + cy * ct[i]
-        ft = -g * mass[i] * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
-        fn = -g * mass[i] * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
-        fx[i] = ft * ct[i] - fn * st[i]
-        fy[i] = ft * st[i] + fn * ct[i]
-        vx -= length[i] * dth[i] * st[i]
-        vy += length[i] * dth[i] * ct[i]
-    sx = 0.0  # sum of friction on links beyond i
-    sy = 0.0
-    for i in range(n - 1, -1, -1):
-        lx = length[i] * (0.5 * fx[i] + sx)
-        ly = length[i] * (0.5 * fy[i] + sy)
-        f[2 + i] += -st[i] * lx + ct[i] * ly
-        sx += fx[i]
-        sy += fy[i]
-    f[0] += sx
-    f[1] += sy
-
-    # passive joints j = 0 .. N-3 between links j and j+1 (model.md §4)
-    for j in range(n - 2):
-        torque = -stiff[j] * (th[j + 1] - th[j]) - damp[j] * (dth[j + 1] - dth[j])
-        f[2 + j + 1] += torque
-        f[2 + j] -= torque
-
-    # eliminate the prescribed coordinate: P^T M P x = P^T (f - M e_L ddphi)
-    a = np.empty((nf, nf))
-    r = np.empty(nf)
-    for i in range(nf):
-        r[i] = f[i] - m[i, L] * ddphi
-        for j in range(nf):
-            a[i, j] = m[i, j]
-    relative = p[I_MODE] == MODE_RELATIVE
-    c = nf - 1  # theta_{N-2}, the coordinate the head follows in relative mode
-    if relative:
-        r[c] += f[L] - m[L, L] * ddphi
-        for i in range(nf):
-            a[i, c] += m[i, L]
-        for j in range(nf):
-            a[c, j] += m[L, j]
-        a[c, c] += m[L, L]
-    x = _cholesky_solve(a, r)
-
     ddq = np.empty(n + 2)
-    ddq[:nf] = x
-    ddq[L] = x[c] + ddphi if relative else ddphi
-    tau = -f[L]
-    for j in range(n + 2):
-        tau += m[L, j] * ddq[j]
+    work = np.empty(work_size(n))
+    tau = dynamics_into(t, y, p, ddq, work)
     return ddq, tau
 
 
 @njit(cache=True)
 def rhs(t: float, y: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``dy/dt`` of the free state (the function solve_ivp integrates)."""
-    nf = y.shape[0] // 2
-    ddq, _ = dynamics(t, y, p)
+    n = int(p[I_N])
     dy = np.empty_like(y)
-    dy[:nf] = y[nf:]
-    dy[nf:] = ddq[:nf]
+    rhs_into(t, y, p, dy, np.empty(work_size(n)))
     return dy
 
 

@@ -1,0 +1,648 @@
+"""Benchmark of one run and of compilation: ``python -m undulate.bench`` (``make bench``).
+
+The same default run (``configs/experiments/simulate.yaml``, its solver method and tolerances)
+is timed three ways, each in a fresh worker subprocess of this one invocation, so that every
+section gets its own peak-memory figure and none inherits another's warm-up:
+
+(a) solve_ivp + the readable numpy reference right-hand side (``tests/reference_rhs.py`` from
+    the source tree, loaded by path; skipped with a note when the tree is not there),
+(b) solve_ivp + the jitted kernel (the ``solve_ivp`` integrator),
+(c) the compiled integrator (``undulate.physics.integrator``, the ``compiled`` integrator).
+
+For each: integration wall time (best of a few repeats), right-hand-side evaluations,
+microseconds per evaluation, simulated seconds per CPU second, the speed error against a
+tight-tolerance solve_ivp reference (rtol 1e-12) and the worker's peak RSS. Then the kernel alone
+(the profile that splits (c) into kernel and integrator time), the compiled methods at equal
+accuracy, the sweep hook, and numba compile time cold (empty ``NUMBA_CACHE_DIR``), cached (the
+same directory again) and a worker start with the default cache. Writes
+``results/bench/bench.json`` and prints a table with the ratios (a)/(c) and (b)/(c).
+
+Timings are wall-clock on a shared machine: the load average at start and end is recorded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+REFERENCE_RHS = ROOT / "tests" / "reference_rhs.py"
+DEFAULT_OUT = Path("results") / "bench" / "bench.json"
+TIGHT = {"rtol": 1e-12, "atol": 1e-14}
+REPEATS = {"a": 1, "b": 3, "c": 7}
+LABELS = {
+    "a": "(a) solve_ivp + numpy reference rhs",
+    "b": "(b) solve_ivp + jitted rhs",
+    "c": "(c) compiled integrator",
+}
+TARGETS = {
+    "a_over_c_min": 100.0,
+    "b_over_c_min": 8.0,
+    "us_per_eval_max": 2.0,
+    "worker_start_s_max": 2.0,
+    "speed_agreement_mm_s": 1e-3,
+}
+
+# Run in a fresh interpreter: times every stage from the first line, before numba is imported.
+STARTUP_SCRIPT = r"""
+import time
+t0 = time.perf_counter()
+import json, sys
+import numpy as np
+from undulate.physics.rhs import rhs
+t_import = time.perf_counter()
+from undulate import config as cfg
+from undulate.assemble import pack_parameters
+exp = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
+p = pack_parameters(body=exp.body, joints=list(exp.joints), actuation=exp.actuation,
+                    substrate=exp.substrate, gravity_m_s2=exp.gravity_m_s2)
+t_config = time.perf_counter()
+y0 = np.zeros(2 * (exp.body.n_links + 1))
+rhs(0.0, y0, p)
+t_rhs = time.perf_counter()
+from undulate.physics.integrator import integrate_compiled
+period = 2 * np.pi / exp.actuation.omega_rad_s
+integrate_compiled(p, y0, np.linspace(0.0, period, 101), method=exp.solver.method,
+                   rtol=exp.solver.rtol, atol=exp.solver.atol, max_wall_s=600.0)
+t_run = time.perf_counter()
+print(json.dumps({"import_rhs_s": t_import - t0, "config_s": t_config - t_import,
+                  "first_rhs_s": t_rhs - t0, "first_rhs_call_s": t_rhs - t_config,
+                  "first_run_s": t_run - t0, "first_run_call_s": t_run - t_rhs}))
+"""
+
+
+# --------------------------------------------------------------------------- helpers
+def _experiment(n_periods: int | None = None, overrides: tuple[str, ...] = ()) -> Any:
+    from undulate import config as cfg
+
+    extra = list(overrides)
+    if n_periods is not None:
+        exp = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
+        n_avg = min(exp.protocol.n_avg, max(1, n_periods // 2))
+        extra += [f"protocol.n_periods={n_periods}", f"protocol.n_avg={n_avg}"]
+    return cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml", extra)
+
+
+def _setup(exp: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from undulate.assemble import pack_parameters
+    from undulate.simulation import initial_state, sample_times
+
+    p = pack_parameters(
+        body=exp.body,
+        joints=list(exp.joints),
+        actuation=exp.actuation,
+        substrate=exp.substrate,
+        gravity_m_s2=exp.gravity_m_s2,
+    )
+    proto = exp.protocol
+    t_eval = sample_times(exp.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
+    return p, initial_state(exp.body.n_links), t_eval
+
+
+def _speed(
+    exp: Any, p: np.ndarray, t_eval: np.ndarray, ys: np.ndarray, nfev: int, name: str
+) -> float:
+    """Speed [mm/s] of a sampled run, computed as ``simulate`` + ``compute_metrics`` do."""
+    from undulate.metrics import compute_metrics
+    from undulate.physics.rhs import sample_outputs
+    from undulate.simulation import Trajectory
+
+    q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
+    traj = Trajectory(
+        t_s=t_eval,
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        tau_N_m=tau,
+        lengths_m=np.asarray(exp.body.lengths_m()),
+        masses_kg=np.asarray(exp.body.masses_kg()),
+        n_rhs_evals=nfev,
+        integrator=name,
+        integration_wall_s=float("nan"),
+    )
+    return float(compute_metrics(traj, exp).speed_mm_s)
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux reports KiB
+
+
+def load_reference_rhs() -> Any | None:
+    """The readable reference module from the source tree (not part of the package), or None."""
+    if not REFERENCE_RHS.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("undulate_bench_reference_rhs", REFERENCE_RHS)
+    if spec is None or spec.loader is None:
+        return None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while decorating
+    spec.loader.exec_module(module)
+    return module
+
+
+def reference_model(ref: Any, exp: Any) -> Any:
+    """The reference implementation's model, built from the config objects."""
+
+    def law(x: Any) -> Any:
+        if x.law == "constant":
+            return ref.Law("constant", (x.mu0,))
+        if x.law == "linear":
+            return ref.Law("linear", (x.mu0, x.slope_s_per_m))
+        if x.law == "exp_plateau":
+            return ref.Law("exp_plateau", (x.mu0, x.mu_inf, x.v_c_m_s))
+        return ref.Law("table", (np.array(x.speed_m_s), np.array(x.mu)))
+
+    wave = exp.actuation.waveform
+    return ref.Model(
+        lengths=np.array(exp.body.lengths_m()),
+        masses=np.array(exp.body.masses_kg()),
+        inertias=np.array(exp.body.inertias_kg_m2()),
+        stiffness=np.array([m.stiffness_N_m_per_rad for m in exp.joints]),
+        damping=np.array([m.damping_N_m_s_per_rad for m in exp.joints]),
+        amplitude=exp.actuation.amplitude_rad,
+        omega=exp.actuation.omega_rad_s,
+        wave=wave.shape,
+        beta=getattr(wave, "beta", 0.0),
+        relative=exp.actuation.mode == "relative",
+        normal=law(exp.substrate.normal),
+        tangential=law(exp.substrate.tangential),
+        eps=exp.substrate.eps_m2_s2,
+        g=exp.gravity_m_s2,
+        wave_table=(np.array(wave.phase_rad), np.array(wave.angle_rad))
+        if wave.shape == "table"
+        else None,
+    )
+
+
+def _kernel_loop_fn() -> Any:
+    """A jitted loop of the kernel alone over the states of a run (the kernel's share of (c))."""
+    from numba import njit
+
+    from undulate.physics.rhs import rhs_into, work_size
+
+    @njit(cache=False)
+    def kernel_loop(p: np.ndarray, ts: np.ndarray, ys: np.ndarray, repeats: int) -> float:
+        n = ys.shape[1]
+        out = np.empty(n)
+        work = np.empty(work_size(n // 2 - 1))
+        acc = 0.0
+        for _ in range(repeats):
+            for s in range(ts.shape[0]):
+                rhs_into(ts[s], ys[s], p, out, work)
+                acc += out[n - 1]
+        return acc
+
+    return kernel_loop
+
+
+# --------------------------------------------------------------------------- worker sections
+def _time_runs(run: Any, repeats: int) -> tuple[Any, float, float]:
+    best_wall, best_cpu, result = math.inf, math.inf, None
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        result = run()
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        if wall < best_wall:
+            best_wall, best_cpu = wall, cpu
+    return result, best_wall, best_cpu
+
+
+def section_run(name: str, n_periods: int | None) -> dict[str, Any]:
+    """Time one of (a), (b), (c) on the default run (or its first ``n_periods`` periods)."""
+    exp = _experiment(n_periods)
+    solver = exp.solver
+    p, y0, t_eval = _setup(exp)
+    out: dict[str, Any] = {
+        "label": LABELS[name],
+        "t_end_s": float(t_eval[-1]),
+        "n_periods": exp.protocol.n_periods,
+        "n_samples": int(t_eval.size),
+        "method": solver.method,
+        "rtol": solver.rtol,
+        "atol": solver.atol,
+        "repeats": REPEATS[name],
+    }
+    if name == "a":
+        ref = load_reference_rhs()
+        if ref is None:
+            return {
+                **out,
+                "skipped": f"reference rhs not found at {REFERENCE_RHS} (not a source tree)",
+            }
+        from scipy.integrate import solve_ivp
+
+        model = reference_model(ref, exp)
+        counter = [0]
+
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            counter[0] += 1
+            return ref.reference_rhs(model, t, y)
+
+        def run() -> tuple[np.ndarray, int]:
+            sol = solve_ivp(
+                fun,
+                (float(t_eval[0]), float(t_eval[-1])),
+                y0,
+                method=solver.method,
+                t_eval=t_eval,
+                rtol=solver.rtol,
+                atol=solver.atol,
+            )
+            if not sol.success:
+                raise RuntimeError(sol.message)
+            return sol.y.T, int(sol.nfev)
+
+        integrator = f"solve_ivp:{solver.method}+reference_rhs"
+    elif name == "b":
+        from undulate.physics.rhs import rhs
+        from undulate.simulation import integrate_solve_ivp
+
+        rhs(0.0, y0, p)  # load the kernel from the cache before timing
+
+        def run() -> tuple[np.ndarray, int]:
+            return integrate_solve_ivp(
+                p,
+                y0,
+                t_eval,
+                method=solver.method,
+                rtol=solver.rtol,
+                atol=solver.atol,
+                max_wall_s=1e6,
+            )
+
+        integrator = f"solve_ivp:{solver.method}"
+    else:
+        from undulate.physics.integrator import integrate_compiled
+
+        integrate_compiled(
+            p,
+            y0,
+            t_eval[:3],
+            method=solver.method,
+            rtol=solver.rtol,
+            atol=solver.atol,
+            max_wall_s=600.0,
+        )  # load from the cache before timing
+        info: dict[str, int] = {}
+
+        def run() -> tuple[np.ndarray, int]:
+            return integrate_compiled(
+                p,
+                y0,
+                t_eval,
+                method=solver.method,
+                rtol=solver.rtol,
+                atol=solver.atol,
+                max_wall_s=1e6,
+                info=info,
+            )
+
+        integrator = f"compiled:{solver.method}"
+    rss_before = _peak_rss_mb()
+    (ys, nfev), wall, cpu = _time_runs(run, REPEATS[name])
+    out.update(
+        integrator=integrator,
+        wall_s=wall,
+        cpu_s=cpu,
+        nfev=nfev,
+        us_per_eval=1e6 * wall / nfev,
+        sim_s_per_cpu_s=float(t_eval[-1]) / cpu,
+        wall_s_per_sim_s=wall / float(t_eval[-1]),
+        speed_mm_s=_speed(exp, p, t_eval, ys, nfev, integrator),
+        peak_rss_mb=_peak_rss_mb(),
+        peak_rss_before_run_mb=rss_before,
+    )
+    if name == "c":
+        out.update(accepted_steps=info["accepted_steps"], rejected_steps=info["rejected_steps"])
+        kernel_loop = _kernel_loop_fn()
+        kernel_loop(p, t_eval[:2], ys[:2], 1)
+        repeats = max(1, 50_000 // t_eval.size)
+        _, kwall, _ = _time_runs(lambda: kernel_loop(p, t_eval, ys, repeats), 5)
+        kernel_us = 1e6 * kwall / (repeats * t_eval.size)
+        steps = info["accepted_steps"] + info["rejected_steps"]
+        out["profile"] = {
+            "kernel_us_per_eval": kernel_us,
+            "kernel_share": kernel_us * nfev / (1e6 * wall),
+            "integrator_us_per_step": (1e6 * wall - kernel_us * nfev) / steps,
+            "note": "kernel alone: rhs_into over the run's sampled states in a jitted loop",
+        }
+    return out
+
+
+def section_reference(n_periods: int | None) -> dict[str, Any]:
+    """Tight-tolerance solve_ivp reference speed of the default run (or its first periods)."""
+    from undulate.simulation import integrate_solve_ivp
+
+    exp = _experiment(n_periods)
+    p, y0, t_eval = _setup(exp)
+    t0 = time.perf_counter()
+    ys, nfev = integrate_solve_ivp(p, y0, t_eval, method="DOP853", max_wall_s=1e6, **TIGHT)
+    return {
+        "integrator": "solve_ivp:DOP853",
+        **TIGHT,
+        "nfev": nfev,
+        "wall_s": time.perf_counter() - t0,
+        "speed_mm_s": _speed(exp, p, t_eval, ys, nfev, "solve_ivp:DOP853"),
+        "n_periods": exp.protocol.n_periods,
+    }
+
+
+def section_methods(reference_speed: float) -> list[dict[str, Any]]:
+    """The compiled methods over a range of tolerances: wall time and speed error."""
+    from undulate.physics.integrator import integrate_compiled
+
+    exp = _experiment()
+    p, y0, t_eval = _setup(exp)
+    rows = []
+    for method in ("RK45", "DOP853"):
+        integrate_compiled(p, y0, t_eval[:3], method=method, rtol=1e-6, atol=1e-9, max_wall_s=600.0)
+        for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
+            atol = min(1e-10, rtol * 1e-2)
+
+            def run(
+                method: str = method, rtol: float = rtol, atol: float = atol
+            ) -> tuple[np.ndarray, int]:
+                return integrate_compiled(
+                    p, y0, t_eval, method=method, rtol=rtol, atol=atol, max_wall_s=1e6
+                )
+
+            (ys, nfev), wall, _ = _time_runs(run, 3)
+            err = _speed(exp, p, t_eval, ys, nfev, method) - reference_speed
+            rows.append(
+                {
+                    "method": method,
+                    "rtol": rtol,
+                    "atol": atol,
+                    "wall_s": wall,
+                    "nfev": nfev,
+                    "speed_error_mm_s": err,
+                }
+            )
+    return rows
+
+
+def bench_sweep(results: dict[str, Any]) -> None:
+    """HOOK for the sweep benchmark (the full sweep timed with the sweep runner).
+
+    The lead fills this in with the sweep runner; until then it records that it was skipped.
+    """
+    results["sweep"] = {"skipped": "sweep benchmark added with the sweep runner"}
+
+
+# --------------------------------------------------------------------------- orchestration
+def _worker(args: list[str], env: dict[str, str] | None = None, timeout: float = 1800.0) -> Any:
+    cmd = [sys.executable, "-m", "undulate.bench", "--worker", *args]
+    proc = subprocess.run(
+        cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=os.getcwd(), check=False
+    )
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench worker {' '.join(args)} failed:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _startup(env: dict[str, str]) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-c", STARTUP_SCRIPT],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=1800,
+        cwd=os.getcwd(),
+        check=False,
+    )
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"startup measurement failed:\n{proc.stderr[-3000:]}")
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    out["process_wall_s"] = wall  # interpreter start to exit, as seen by the parent
+    return out
+
+
+def _compile_times() -> dict[str, Any]:
+    env = dict(os.environ)
+    with tempfile.TemporaryDirectory(prefix="undulate-numba-cache-") as cache:
+        env_cold = {**env, "NUMBA_CACHE_DIR": cache}
+        cold = _startup(env_cold)
+        cached = _startup(env_cold)
+    warm = _startup(env)
+    return {
+        "cold": cold,
+        "cached": cached,
+        "worker_start": warm,
+        "note": (
+            "seconds since interpreter start: import_rhs_s (import undulate.physics.rhs), "
+            "first_rhs_s (+ config load + first rhs result), first_run_s (+ first compiled run of "
+            "one period); cold = empty NUMBA_CACHE_DIR, cached = the same dir again, "
+            "worker_start = the default cache as a sweep worker sees it"
+        ),
+    }
+
+
+def _machine() -> dict[str, Any]:
+    import numba
+    import scipy
+
+    return {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "processor": platform.processor() or platform.machine(),
+    }
+
+
+def run_bench(*, out: Path = DEFAULT_OUT, a_periods: int | None = None) -> dict[str, Any]:
+    """Run every section and write ``out``; return the results."""
+    from undulate.storage import write_json
+
+    results: dict[str, Any] = {"machine": _machine(), "load_average_start": list(os.getloadavg())}
+    started = time.perf_counter()
+    exp = _experiment()
+    results["run"] = {
+        "config": "configs/experiments/simulate.yaml",
+        "n_periods": exp.protocol.n_periods,
+        "omega_rad_s": exp.actuation.omega_rad_s,
+        "method": exp.solver.method,
+        "rtol": exp.solver.rtol,
+        "atol": exp.solver.atol,
+        "default_integrator": exp.solver.integrator,
+    }
+    ref_full = _worker(["reference"])
+    sections = {"b": _worker(["b"]), "c": _worker(["c"])}
+    sections["a"] = _worker(["a"] + ([f"--periods={a_periods}"] if a_periods else []))
+    ref_a = _worker(["reference", f"--periods={a_periods}"]) if a_periods else ref_full
+    for key, sec in sections.items():
+        if "skipped" not in sec:
+            ref = ref_a if key == "a" else ref_full
+            sec["speed_error_mm_s"] = sec["speed_mm_s"] - ref["speed_mm_s"]
+    results["reference"] = {"full": ref_full, **({"a": ref_a} if a_periods else {})}
+    results["sections"] = sections
+    c = sections["c"]
+    ratios: dict[str, Any] = {
+        "basis": (
+            "wall time per simulated second"
+            if a_periods
+            else "wall time per run (same run, per simulated second identical)"
+        )
+    }
+    if "skipped" not in sections["a"]:
+        ratios["a_over_c"] = sections["a"]["wall_s_per_sim_s"] / c["wall_s_per_sim_s"]
+    ratios["b_over_c"] = sections["b"]["wall_s_per_sim_s"] / c["wall_s_per_sim_s"]
+    results["ratios"] = ratios
+    results["methods"] = _worker(["methods", f"--reference-speed={ref_full['speed_mm_s']!r}"])
+    bench_sweep(results)
+    results["compile"] = _compile_times()
+    results["targets"] = _targets(results)
+    results["load_average_end"] = list(os.getloadavg())
+    results["bench_wall_s"] = time.perf_counter() - started
+    write_json(out, results)
+    return results
+
+
+def _targets(r: dict[str, Any]) -> dict[str, Any]:
+    c, b = r["sections"]["c"], r["sections"]["b"]
+    ratios = r["ratios"]
+    worker = r["compile"]["worker_start"]["first_run_s"]
+    t: dict[str, Any] = {}
+    if "a_over_c" in ratios:
+        t["a_over_c >= 100"] = {
+            "value": ratios["a_over_c"],
+            "met": ratios["a_over_c"] >= TARGETS["a_over_c_min"],
+        }
+    t["b_over_c >= 8"] = {
+        "value": ratios["b_over_c"],
+        "met": ratios["b_over_c"] >= TARGETS["b_over_c_min"],
+    }
+    t["us_per_eval (c) <= 2"] = {
+        "value": c["us_per_eval"],
+        "met": c["us_per_eval"] <= TARGETS["us_per_eval_max"],
+    }
+    agree = abs(c["speed_mm_s"] - b["speed_mm_s"])
+    t["same accuracy: |speed (c) - (b)| < 1e-3 mm/s"] = {
+        "value": agree,
+        "met": agree < TARGETS["speed_agreement_mm_s"]
+        and abs(c["speed_error_mm_s"]) < TARGETS["speed_agreement_mm_s"],
+    }
+    t["worker start (first run done) <= 2 s"] = {
+        "value": worker,
+        "met": worker <= TARGETS["worker_start_s_max"],
+    }
+    return t
+
+
+def format_table(r: dict[str, Any]) -> str:
+    run = r["run"]
+    title = (
+        f"undulate bench: default run ({run['n_periods']} periods, {run['method']} "
+        f"rtol {run['rtol']:g} atol {run['atol']:g}), {r['machine']['cpus']} cpus, "
+        f"load {r['load_average_start'][0]:.2f} -> {r['load_average_end'][0]:.2f}"
+    )
+    lines = [title, ""]
+    head = (
+        f"{'section':40s} {'sim s':>6s} {'wall s':>8s} {'rhs evals':>10s} {'us/eval':>8s} "
+        f"{'sim s/cpu s':>11s} {'speed err mm/s':>14s} {'peak MB':>8s} {'ratio/(c)':>9s}"
+    )
+    lines += [head, "-" * len(head)]
+    c = r["sections"]["c"]
+    for key in ("a", "b", "c"):
+        s = r["sections"][key]
+        if "skipped" in s:
+            lines.append(f"{s['label']:40s} skipped: {s['skipped']}")
+            continue
+        ratio = s["wall_s_per_sim_s"] / c["wall_s_per_sim_s"]
+        lines.append(
+            f"{s['label']:40s} {s['t_end_s']:6.2f} {s['wall_s']:8.3f} {s['nfev']:10d} "
+            f"{s['us_per_eval']:8.2f} {s['sim_s_per_cpu_s']:11.2f} {s['speed_error_mm_s']:+14.2e} "
+            f"{s['peak_rss_mb']:8.0f} {ratio:9.1f}"
+        )
+    lines.append(
+        f"(best of {r['sections']['b']['repeats']} for (b), {c['repeats']} for (c); "
+        f"ratios on {r['ratios']['basis']})"
+    )
+    prof = c["profile"]
+    profile = (
+        f"profile of (c): kernel alone {prof['kernel_us_per_eval']:.2f} us/eval "
+        f"({100 * prof['kernel_share']:.0f}% of the run), integrator "
+        f"{prof['integrator_us_per_step']:.2f} us/step over {c['accepted_steps']} accepted + "
+        f"{c['rejected_steps']} rejected steps"
+    )
+    lines += ["", profile]
+    lines += [
+        "",
+        "compiled methods (default run): method  rtol  wall s  rhs evals  speed error mm/s",
+    ]
+    for m in r["methods"]:
+        lines.append(
+            f"  {m['method']:7s} {m['rtol']:7.0e} {m['wall_s']:7.3f} {m['nfev']:9d} "
+            f"{m['speed_error_mm_s']:+12.2e}"
+        )
+    sweep = r.get("sweep", {})
+    lines += ["", f"sweep: {sweep.get('skipped') or json.dumps(sweep)}"]
+    comp = r["compile"]
+    lines += [
+        "",
+        "start-up (s since interpreter start)  import rhs  first rhs  first run   process",
+    ]
+    for key in ("cold", "cached", "worker_start"):
+        x = comp[key]
+        lines.append(
+            f"  {key:36s} {x['import_rhs_s']:10.2f} {x['first_rhs_s']:10.2f} "
+            f"{x['first_run_s']:10.2f} {x['process_wall_s']:9.2f}"
+        )
+    lines += ["", "targets:"]
+    for name, t in r["targets"].items():
+        lines.append(f"  [{'met' if t['met'] else 'MISSED':6s}] {name}: {t['value']:.4g}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m undulate.bench", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="JSON output file")
+    parser.add_argument(
+        "--a-periods",
+        type=int,
+        default=None,
+        help="run (a) for only this many periods (ratios then per simulated second)",
+    )
+    parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--periods", type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--reference-speed", type=float, default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker is not None:
+        what = args.worker
+        if what in ("a", "b", "c"):
+            result: Any = section_run(what, args.periods)
+        elif what == "reference":
+            result = section_reference(args.periods)
+        elif what == "methods":
+            result = section_methods(args.reference_speed)
+        else:
+            parser.error(f"unknown worker section {what!r}")
+        print(json.dumps(result))
+        return 0
+    results = run_bench(out=args.out, a_periods=args.a_periods)
+    print(format_table(results))
+    print(f"\nwrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
