@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test sweep freq bench clean-venv
+.PHONY: demo test sweep freq bench clean-cache clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -26,6 +26,9 @@ freq: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m undulate.bench
+
+clean-cache:  # compiled kernels (numba); they rebuild on the next run
+	find undulate -path '*/__pycache__/*' \( -name '*.nbi' -o -name '*.nbc' -o -name 'numba-*' \) -prune -exec rm -rf {} +
 
 clean-venv:
 	rm -rf $(VENV)

@@ -2,4 +2,46 @@
 
 Nothing here imports config, I/O or plotting. Parameters reach the kernels as one packed
 float64 vector whose layout is defined in :mod:`undulate.physics.layout`.
+
+Numba's on-disk cache checks only the source file of each cached function, so a compiled
+integrator would keep an inlined copy of an edited kernel from another file. To make that
+impossible, the cache lives in a folder named by a hash of every source file of this package
+(unless ``NUMBA_CACHE_DIR`` is set): any edit to the physics starts a fresh cache.
 """
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+
+def _source_digest() -> str:
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).parent.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _cache_dir() -> Path:
+    name = f"numba-{_source_digest()}"
+    candidates = [Path(__file__).parent / "__pycache__" / name,
+                  Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "undulate" / name]
+    for folder in candidates:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if os.access(folder, os.W_OK):
+                return folder
+        except OSError:
+            continue
+    return candidates[0]
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    import numba
+
+    CACHE_DIR = _cache_dir()
+    numba.config.CACHE_DIR = str(CACHE_DIR)
+else:
+    CACHE_DIR = Path(os.environ["NUMBA_CACHE_DIR"])
