@@ -54,6 +54,8 @@ TARGETS = {
     "us_per_eval_max": 2.0,
     "worker_start_s_max": 2.0,
     "speed_agreement_mm_s": 1e-3,
+    "sweep_wall_s_max": 60.0,
+    "overhead_fraction_max": 0.10,
 }
 
 # Run in a fresh interpreter: times every stage from the first line, before numba is imported.
@@ -394,12 +396,35 @@ def section_methods(reference_speed: float) -> list[dict[str, Any]]:
     return rows
 
 
-def bench_sweep(results: dict[str, Any]) -> None:
-    """HOOK for the sweep benchmark (the full sweep timed with the sweep runner).
+def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
+    """The full default stiffness sweep (4 substrates x 125 points) on ``n_jobs`` workers, from
+    scratch in a temporary folder with the warm compile cache, then the instant re-run."""
+    import tempfile
 
-    The lead fills this in with the sweep runner; until then it records that it was skipped.
-    """
-    results["sweep"] = {"skipped": "sweep benchmark added with the sweep runner"}
+    from undulate.sweeps import sweep_from_config
+
+    config = Path(__file__).resolve().parent.parent / "configs" / "experiments" / "sweep_stiffness.yaml"
+    with tempfile.TemporaryDirectory(prefix="undulate-bench-sweep-") as tmp:
+        t0 = time.perf_counter()
+        res = sweep_from_config(kind="sweep-stiffness", config_path=config, overrides=[], out_dir=Path(tmp),
+                                n_jobs=n_jobs, progress=False)
+        wall = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        again = sweep_from_config(kind="sweep-stiffness", config_path=config, overrides=[], out_dir=Path(tmp),
+                                  n_jobs=n_jobs, progress=False)
+        rerun = time.perf_counter() - t1
+    t = res.table
+    point_wall = float(t["wall_time_s"].sum())
+    integration = float(t["integration_wall_s"].sum())
+    results["sweep"] = {
+        "points": len(t), "n_jobs": n_jobs, "wall_s": wall, "rerun_wall_s": rerun, "rerun_reused": again.n_reused,
+        "n_failed": res.n_failed, "integrator": str(t["integrator"].iloc[0]),
+        "mean_point_wall_s": point_wall / len(t), "mean_integration_s": integration / len(t),
+        # inside a worker: validation, packing, output sampling, metrics around the integration
+        "per_point_overhead_fraction": 1.0 - integration / point_wall,
+        # everything else: worker start, scheduling, storage, tables, figures
+        "sweep_overhead_fraction": 1.0 - integration / (wall * n_jobs),
+    }
 
 
 # --------------------------------------------------------------------------- orchestration
@@ -539,6 +564,13 @@ def _targets(r: dict[str, Any]) -> dict[str, Any]:
         "met": agree < TARGETS["speed_agreement_mm_s"]
         and abs(c["speed_error_mm_s"]) < TARGETS["speed_agreement_mm_s"],
     }
+    sw = r.get("sweep", {})
+    if "wall_s" in sw:
+        t["full 4 x 125 sweep on 2 workers <= 60 s"] = {"value": sw["wall_s"], "met": sw["wall_s"] <= TARGETS["sweep_wall_s_max"]}
+        t["per-point overhead outside integration < 10 %"] = {
+            "value": sw["per_point_overhead_fraction"],
+            "met": sw["per_point_overhead_fraction"] < TARGETS["overhead_fraction_max"],
+        }
     t["worker start (first run done) <= 2 s"] = {
         "value": worker,
         "met": worker <= TARGETS["worker_start_s_max"],
@@ -592,8 +624,15 @@ def format_table(r: dict[str, Any]) -> str:
             f"  {m['method']:7s} {m['rtol']:7.0e} {m['wall_s']:7.3f} {m['nfev']:9d} "
             f"{m['speed_error_mm_s']:+12.2e}"
         )
-    sweep = r.get("sweep", {})
-    lines += ["", f"sweep: {sweep.get('skipped') or json.dumps(sweep)}"]
+    sw = r.get("sweep", {})
+    if "wall_s" in sw:
+        lines += ["", f"full stiffness sweep: {sw['points']} points on {sw['n_jobs']} workers ({sw['integrator']}): "
+                      f"{sw['wall_s']:.1f} s wall, re-run {sw['rerun_wall_s']:.2f} s; mean point "
+                      f"{1e3 * sw['mean_point_wall_s']:.1f} ms of which integration {1e3 * sw['mean_integration_s']:.1f} ms;",
+                  f"  overhead outside integration: {100 * sw['per_point_overhead_fraction']:.1f} % per point, "
+                  f"{100 * sw['sweep_overhead_fraction']:.1f} % of the whole sweep (2 cores x wall)"]
+    else:
+        lines += ["", f"sweep: {sw.get('skipped', 'not run')}"]
     comp = r["compile"]
     lines += [
         "",
