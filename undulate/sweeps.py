@@ -9,6 +9,7 @@ do not depend on the number of workers or on the order in which points finish.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import itertools
 import json
 import math
@@ -440,21 +441,45 @@ def run_sweep(*, kind: str, sweep: cfg.Model, points: list[Point], out_dir: Path
         finally:
             bar.close()
 
-        rows = {key: store.read(key) for key in {pt.key for pt in points}}
-        table = build_table(points, rows, sweep_hash)
-        extra = stiffness_summary(table) if kind == "sweep-stiffness" else frequency_peaks(table)
-        meta = {"sweep_hash": sweep_hash, "undulate_version": __import__("undulate").__version__, "kind": kind}
-        storage.write_parquet(out_dir / "points.parquet", table, {**meta, "units": storage.column_units(list(table))})
         extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
-        storage.write_parquet(out_dir / extra_name, extra, {**meta, "units": storage.column_units(list(extra))})
-        figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
+        digest = hashlib.sha256("\n".join(pt.key for pt in points).encode()).hexdigest()
+        current = _current_outputs(out_dir, extra_name, sweep_hash, digest, figures) if not todo else None
+        if current is not None:  # nothing new: the tables and figures on disk are these points'
+            table, extra, figs = current
+        else:
+            rows = {key: store.read(key) for key in {pt.key for pt in points}}
+            table = build_table(points, rows, sweep_hash)
+            extra = stiffness_summary(table) if kind == "sweep-stiffness" else frequency_peaks(table)
+            figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
+            meta = {"sweep_hash": sweep_hash, "points_digest": digest, "kind": kind,
+                    "undulate_version": __import__("undulate").__version__,
+                    "figures": [f.name for f in figs]}
+            storage.write_parquet(out_dir / extra_name, extra, {**meta, "units": storage.column_units(list(extra))})
+            # the points table last: its metadata vouches for everything written before it
+            storage.write_parquet(out_dir / "points.parquet", table, {**meta, "units": storage.column_units(list(table))})
         wall = time.perf_counter() - t0
-        storage.write_json(out_dir / "provenance.json", describe(
-            command=list(command or []), config_hash=sweep_hash, integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
-            started=started, n_points=len(points), n_computed=len(todo), n_reused=n_reused,
-            backend=backend, n_jobs=n_jobs, wall_time_s=wall))
+        if current is None:
+            storage.write_json(out_dir / "provenance.json", describe(
+                command=list(command or []), config_hash=sweep_hash, integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
+                started=started, n_points=len(points), n_computed=len(todo), n_reused=n_reused,
+                backend=backend, n_jobs=n_jobs, wall_time_s=wall))
     return SweepResult(kind=kind, out_dir=out_dir, table=table, extra=extra, n_computed=len(todo),
                        n_reused=n_reused, wall_time_s=wall, figures=figs)
+
+
+def _current_outputs(out_dir: Path, extra_name: str, sweep_hash: str, digest: str,
+                     figures: bool) -> tuple[pd.DataFrame, pd.DataFrame, list[Path]] | None:
+    """The tables and figures on disk, if they were made from exactly these points."""
+    table_path, extra_path = out_dir / "points.parquet", out_dir / extra_name
+    if not (table_path.is_file() and extra_path.is_file()):
+        return None
+    meta = storage.read_parquet_metadata(table_path)
+    if meta.get("sweep_hash") != sweep_hash or meta.get("points_digest") != digest:
+        return None
+    figs = [out_dir / name for name in meta.get("figures", [])]
+    if figures and (not figs or not all(f.is_file() for f in figs)):
+        return None
+    return pd.read_parquet(table_path), pd.read_parquet(extra_path), figs
 
 
 def _sweep_figures(kind: str, table: pd.DataFrame, extra: pd.DataFrame, out_dir: Path) -> list[Path]:
