@@ -28,14 +28,14 @@ def reference_model(exp: cfg.Experiment):
     """The reference implementation's model, built straight from the config objects."""
     from tests.reference_rhs import Law, Model
 
-    def law(l):
-        if l.law == "constant":
-            return Law("constant", (l.mu0,))
-        if l.law == "linear":
-            return Law("linear", (l.mu0, l.slope_s_per_m))
-        if l.law == "exp_plateau":
-            return Law("exp_plateau", (l.mu0, l.mu_inf, l.v_c_m_s))
-        return Law("table", (np.array(l.speed_m_s), np.array(l.mu)))
+    def law(spec):
+        if spec.law == "constant":
+            return Law("constant", (spec.mu0,))
+        if spec.law == "linear":
+            return Law("linear", (spec.mu0, spec.slope_s_per_m))
+        if spec.law == "exp_plateau":
+            return Law("exp_plateau", (spec.mu0, spec.mu_inf, spec.v_c_m_s))
+        return Law("table", (np.array(spec.speed_m_s), np.array(spec.mu)))
 
     wave = exp.actuation.waveform
     return Model(

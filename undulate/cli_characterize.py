@@ -7,10 +7,8 @@ Thin typer commands over :mod:`undulate.characterize` (imported inside each comm
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
-from typing import Any
 
 import typer
 

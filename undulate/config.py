@@ -17,16 +17,17 @@ import hashlib
 import json
 import math
 import os
+import re
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
 
 import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
     ValidationError,
-    BeforeValidator,
     ValidationInfo,
     model_validator,
 )
@@ -279,7 +280,7 @@ class Body(Model):
     def inertias_kg_m2(self) -> list[float]:
         if self.link_inertias_kg_m2 is not None:
             return list(self.link_inertias_kg_m2)
-        return [m * l * l / 12.0 for m, l in zip(self.masses_kg(), self.lengths_m())]
+        return [m * length * length / 12.0 for m, length in zip(self.masses_kg(), self.lengths_m())]
 
 
 # --------------------------------------------------------------------------- run settings
@@ -436,13 +437,13 @@ class _Loader(yaml.SafeLoader):
 
 _Loader.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    __import__("re").compile(
+    re.compile(
         r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
         |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
         |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
         |[-+]?\.(?:inf|Inf|INF)
         |\.(?:nan|NaN|NAN))$""",
-        __import__("re").X,
+        re.X,
     ),
     list("-+0123456789."),
 )

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from undulate import __version__, storage
 from undulate import config as cfg
-from undulate import storage
 from undulate.metrics import UNITS, Metrics, compute_metrics
 from undulate.physics.kinematics import centre_of_mass, centres, joint_points
 from undulate.provenance import describe, now_iso
@@ -80,7 +80,7 @@ def run_simulation(*, config_path: str | Path, overrides: list[str], out_dir: st
     metrics = compute_metrics(traj, experiment)
     wall = time.perf_counter() - t0
 
-    meta = {"config_hash": digest, "undulate_version": __import__("undulate").__version__}
+    meta = {"config_hash": digest, "undulate_version": __version__}
     frame = trajectory_frame(traj)
     storage.write_parquet(run_dir / "trajectory.parquet", frame, meta)
     storage.write_yaml(run_dir / "config.resolved.yaml", experiment.model_dump(mode="json"),

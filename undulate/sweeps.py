@@ -23,8 +23,8 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 import pandas as pd
 
+from undulate import __version__, storage
 from undulate import config as cfg
-from undulate import storage
 from undulate.errors import IntegrationError, StorageError, UndulateError
 
 STATUSES = ("ok", "not_converged", "failed")
@@ -232,8 +232,14 @@ class Progress:
         self.live = self.enabled and self.console.is_terminal
         self._next_line = 0.1
         if self.live:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress as RichProgress
-            from rich.progress import TextColumn, TimeElapsedColumn, TimeRemainingColumn
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+            from rich.progress import Progress as RichProgress
 
             self.bar = RichProgress(
                 TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -452,7 +458,7 @@ def run_sweep(*, kind: str, sweep: cfg.Model, points: list[Point], out_dir: Path
             extra = stiffness_summary(table) if kind == "sweep-stiffness" else frequency_peaks(table)
             figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
             meta = {"sweep_hash": sweep_hash, "points_digest": digest, "kind": kind,
-                    "undulate_version": __import__("undulate").__version__,
+                    "undulate_version": __version__,
                     "figures": [f.name for f in figs]}
             storage.write_parquet(out_dir / extra_name, extra, {**meta, "units": storage.column_units(list(extra))})
             # the points table last: its metadata vouches for everything written before it

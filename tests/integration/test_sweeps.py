@@ -97,7 +97,9 @@ def test_rerun_is_instant_and_identical(reference_table, tmp_path):
 
 
 def test_failing_point_becomes_a_row(monkeypatch, tmp_path):
-    from undulate import simulation  # run_point imports simulate at call time, in this process for n_jobs=1
+    from undulate import (
+        simulation,  # run_point imports simulate at call time, in this process for n_jobs=1
+    )
 
     original = simulation.simulate
 
