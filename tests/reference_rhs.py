@@ -237,3 +237,36 @@ def energy_and_momenta(model: Model, t: float, y: np.ndarray) -> tuple[float, np
     for j in range(N - 2):
         V += 0.5 * model.stiffness[j] * (th[j + 1] - th[j]) ** 2
     return T + V, P, H
+
+
+def model_from_experiment(exp) -> Model:
+    """The reference model of a validated ``undulate.config.Experiment`` (read by attribute only,
+    so this module imports nothing from the package)."""
+
+    def law(spec) -> Law:
+        if spec.law == "constant":
+            return Law("constant", (spec.mu0,))
+        if spec.law == "linear":
+            return Law("linear", (spec.mu0, spec.slope_s_per_m))
+        if spec.law == "exp_plateau":
+            return Law("exp_plateau", (spec.mu0, spec.mu_inf, spec.v_c_m_s))
+        return Law("table", (np.array(spec.speed_m_s), np.array(spec.mu)))
+
+    wave = exp.actuation.waveform
+    return Model(
+        lengths=np.array(exp.body.lengths_m()),
+        masses=np.array(exp.body.masses_kg()),
+        inertias=np.array(exp.body.inertias_kg_m2()),
+        stiffness=np.array([m.stiffness_N_m_per_rad for m in exp.joints]),
+        damping=np.array([m.damping_N_m_s_per_rad for m in exp.joints]),
+        amplitude=exp.actuation.amplitude_rad,
+        omega=exp.actuation.omega_rad_s,
+        wave=wave.shape,
+        beta=getattr(wave, "beta", 0.0),
+        relative=exp.actuation.mode == "relative",
+        normal=law(exp.substrate.normal),
+        tangential=law(exp.substrate.tangential),
+        eps=exp.substrate.eps_m2_s2,
+        g=exp.gravity_m_s2,
+        wave_table=(np.array(wave.phase_rad), np.array(wave.angle_rad)) if wave.shape == "table" else None,
+    )

@@ -156,37 +156,8 @@ def load_reference_rhs() -> Any | None:
 
 
 def reference_model(ref: Any, exp: Any) -> Any:
-    """The reference implementation's model, built from the config objects."""
-
-    def law(x: Any) -> Any:
-        if x.law == "constant":
-            return ref.Law("constant", (x.mu0,))
-        if x.law == "linear":
-            return ref.Law("linear", (x.mu0, x.slope_s_per_m))
-        if x.law == "exp_plateau":
-            return ref.Law("exp_plateau", (x.mu0, x.mu_inf, x.v_c_m_s))
-        return ref.Law("table", (np.array(x.speed_m_s), np.array(x.mu)))
-
-    wave = exp.actuation.waveform
-    return ref.Model(
-        lengths=np.array(exp.body.lengths_m()),
-        masses=np.array(exp.body.masses_kg()),
-        inertias=np.array(exp.body.inertias_kg_m2()),
-        stiffness=np.array([m.stiffness_N_m_per_rad for m in exp.joints]),
-        damping=np.array([m.damping_N_m_s_per_rad for m in exp.joints]),
-        amplitude=exp.actuation.amplitude_rad,
-        omega=exp.actuation.omega_rad_s,
-        wave=wave.shape,
-        beta=getattr(wave, "beta", 0.0),
-        relative=exp.actuation.mode == "relative",
-        normal=law(exp.substrate.normal),
-        tangential=law(exp.substrate.tangential),
-        eps=exp.substrate.eps_m2_s2,
-        g=exp.gravity_m_s2,
-        wave_table=(np.array(wave.phase_rad), np.array(wave.angle_rad))
-        if wave.shape == "table"
-        else None,
-    )
+    """The reference implementation's model, built from the config objects by the reference."""
+    return ref.model_from_experiment(exp)
 
 
 def _kernel_loop_fn() -> Any:
