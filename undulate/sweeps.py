@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import os
+import re
 import signal
 import time
 from dataclasses import dataclass, field
@@ -308,7 +309,25 @@ def build_table(points: list[Point], rows: dict[str, dict[str, Any]], sweep_hash
                      .groupby([frame["substrate"], frame["omega_rad_s"]])
                      .rank(ascending=False, method="min").astype("Int64"))
     first = ["point", "substrate", "combination", "omega_rad_s", "status", "message", "speed_mm_s", "rank"]
-    return frame[first + [c for c in frame.columns if c not in first]]
+    grid = [c for c in frame.columns if re.fullmatch(r"k\d+_(label|material|stiffness_N_m_per_rad)", c)]
+    metrics = [c for c in _metric_order(n_joints + 2) if c in frame.columns and c not in first]
+    order = first + grid + metrics
+    return frame[order + [c for c in frame.columns if c not in order]]
+
+
+def _metric_order(n_links: int) -> list[str]:
+    """Metric columns in the order of :class:`undulate.metrics.Metrics`."""
+    from dataclasses import fields
+
+    from undulate.metrics import Metrics
+
+    names: list[str] = []
+    for f in fields(Metrics):
+        if f.name == "link_amplitudes_mm":
+            names += [f"amplitude_link{i}_mm" for i in range(1, n_links + 1)]
+        elif f.name != "period_displacement_mm":
+            names.append(f.name)
+    return names
 
 
 def stiffness_summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -406,8 +425,7 @@ class SweepResult:
 
 def run_sweep(*, kind: str, sweep: cfg.Model, points: list[Point], out_dir: Path, n_jobs: int = 2,
               backend: str = "local", scheduler: str | None = None, retry_failed: bool = False,
-              progress: bool = True, figures: bool = True, command: list[str] | None = None,
-              on_row: Callable[[str, dict], None] | None = None) -> SweepResult:
+              progress: bool = True, figures: bool = True, command: list[str] | None = None) -> SweepResult:
     """Run (or resume) a sweep into ``out_dir`` and write its tables and figures."""
     from undulate.provenance import describe, now_iso
 
@@ -436,8 +454,6 @@ def run_sweep(*, kind: str, sweep: cfg.Model, points: list[Point], out_dir: Path
                 for key, row in _execute(todo, n_jobs=n_jobs, backend=backend, scheduler=scheduler):
                     store.write(key, row)
                     bar.advance(row["status"] == "failed")
-                    if on_row:
-                        on_row(key, row)
         except KeyboardInterrupt:
             bar.close()
             remaining = len({pt.key for pt in points} - store.keys())
