@@ -508,9 +508,14 @@ def _load_reference(kind: str, name: str, info: ValidationInfo | None) -> dict[s
     base_dir = Path(((info.context if info else None) or {}).get("base_dir", "."))
     path = _reference_path(kind, name, base_dir)
     try:
-        return read_yaml(path)
+        doc = read_yaml(path)
     except ConfigError as exc:
         raise ValueError(str(exc)) from None
+    wave = doc.get("waveform")
+    if kind == "actuation" and isinstance(wave, dict) and isinstance(wave.get("file"), str):
+        # a waveform file is relative to the actuation file that names it
+        wave["file"] = str((path.parent / wave["file"]).resolve())
+    return doc
 
 
 def resolve_reference(kind: str, value: Any, info: ValidationInfo | None) -> Any:

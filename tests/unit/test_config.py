@@ -91,3 +91,19 @@ def test_config_hash_ignores_key_order_but_not_values():
     b = cfg.load_config(cfg.Experiment, SIMULATE, ["joints=[3, 5, 4]"])
     c = cfg.load_config(cfg.Experiment, SIMULATE, ["joints=[3, 5, 5]"])
     assert cfg.config_hash(a) == cfg.config_hash(b) != cfg.config_hash(c)
+
+
+def test_table_waveform_file_resolves_relative_to_its_actuation_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # not the configs folder: the CSV must still be found
+    exp = cfg.load_config(cfg.Experiment, SIMULATE, ["actuation=measured_servo"])
+    wave = exp.actuation.waveform
+    assert wave.shape == "table" and wave.file is None and len(wave.angle_rad) == 64
+    # the samples are part of the resolved config, so they are part of its hash
+    src = ROOT / "configs" / "actuation"
+    lines = (src / "measured_servo.csv").read_text().splitlines()
+    lines[1] = lines[1].split(",")[0] + ",0.3"
+    (tmp_path / "mine.csv").write_text("\n".join(lines) + "\n")
+    (tmp_path / "mine.yaml").write_text((src / "measured_servo.yaml").read_text().replace("measured_servo.csv", "mine.csv"))
+    other = cfg.load_config(cfg.Experiment, SIMULATE, [f"actuation={tmp_path / 'mine.yaml'}"])
+    assert other.actuation.waveform.angle_rad[0] == 0.3
+    assert cfg.config_hash(exp) != cfg.config_hash(other)

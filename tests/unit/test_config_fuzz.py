@@ -146,3 +146,17 @@ def test_named_body_errors(doc):
     with pytest.raises(ConfigError) as info:
         cfg.validate(cfg.Body, doc)
     assert "n_links" in str(info.value) or "total_" in str(info.value) or "link_" in str(info.value)
+
+
+@settings(max_examples=25, deadline=10_000, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(text=st.one_of(st.text(max_size=80), st.sampled_from(["joints: [3, 5", "substrate: 7\njoints: x", "body: [1]"])))
+def test_cli_rejects_broken_config_files_with_exit_2(tmp_path, text):
+    from typer.testing import CliRunner
+
+    from undulate.cli import app
+
+    path = tmp_path / "broken.yaml"
+    path.write_text(text, encoding="utf-8", errors="surrogateescape")
+    result = CliRunner().invoke(app, ["simulate", "--config", str(path), "--out", str(tmp_path / "run")])
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith("error: ") and "Traceback" not in result.output
