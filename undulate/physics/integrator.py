@@ -22,10 +22,10 @@ step size, counters) is carried across chunks, so chunking does not change the r
 Failures are status codes of the core that the wrapper turns into
 :class:`undulate.errors.IntegrationError`.
 
-Numba's cache key is the source file of each cached function only: after editing the kernel
-(``rhs.py``, ``actuation.py``, ``friction.py``) delete the ``*.nbi``/``*.nbc`` files under
-``undulate/physics/__pycache__`` (or point ``NUMBA_CACHE_DIR`` elsewhere), or this module keeps
-the kernel it was compiled with. ``tests/unit/test_integrator.py`` checks that it does not.
+Numba's cache key is the source file of each cached function only, so a cached integrator
+could keep an inlined copy of an edited kernel; :mod:`undulate.physics` therefore puts the cache
+in a folder named by a hash of all physics sources (unless ``NUMBA_CACHE_DIR`` is set).
+``tests/unit/test_integrator.py`` checks that the integrator runs the current kernel.
 """
 
 from __future__ import annotations
