@@ -646,25 +646,25 @@ def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
     """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if unknown)."""
     import annotated_types as at
 
-    cls: Any = root
+    classes: list[Any] = [root]  # the model class(es) the next part belongs to (several: a union)
     info = None
     for part in loc:
-        fields = getattr(cls, "model_fields", None)
-        if isinstance(part, int) or fields is None:
+        if isinstance(part, int):
+            continue  # a list index: same item type
+        owner = [c for c in classes if part in c.model_fields]
+        if not owner:
+            # a union tag ('exp_plateau', 'trapezoid'): keep the member class it names
+            classes = [c for c in classes if any(f"'{part}'" in repr(c.model_fields[t].annotation)
+                                                 for t in ("law", "shape") if t in c.model_fields)]
+            if not classes:
+                return ""
             continue
-        if part not in fields:
-            # a union tag ('exp_plateau', 'trapezoid'): pick the member class it names
-            members = _model_classes(info.annotation) if info else []
-            tagged = [m for m in members if any(f"'{part}'" in repr(m.model_fields[t].annotation)
-                                                for t in ("law", "shape") if t in m.model_fields)]
-            cls = tagged[0] if tagged else None
-            continue
-        info = fields[part]
-        found = _model_classes(info.annotation)
-        cls = found[0] if len(found) == 1 else None
+        info = owner[0].model_fields[part]
+        classes = _model_classes(info.annotation)
     if info is None:
         return ""
-    metadata = list(info.metadata) + [m for a in _walk_types(info.annotation) for m in getattr(a, "__metadata__", ())]
+    nested = [m for a in _walk_types(info.annotation) for m in getattr(a, "__metadata__", ())]
+    metadata = list(info.metadata) + nested + [x for m in nested for x in getattr(m, "metadata", ())]
     lo = next((f"{m.gt:g} < " for m in metadata if isinstance(m, at.Gt)), None) or next(
         (f"{m.ge:g} <= " for m in metadata if isinstance(m, at.Ge)), "")
     hi = next((f" < {m.lt:g}" for m in metadata if isinstance(m, at.Lt)), None) or next(

@@ -107,3 +107,14 @@ def test_table_waveform_file_resolves_relative_to_its_actuation_file(tmp_path, m
     other = cfg.load_config(cfg.Experiment, SIMULATE, [f"actuation={tmp_path / 'mine.yaml'}"])
     assert other.actuation.waveform.angle_rad[0] == 0.3
     assert cfg.config_hash(exp) != cfg.config_hash(other)
+
+
+@pytest.mark.parametrize("override, allowed", [
+    ("substrate.normal.v_c_m_s=0", "allowed: 0 < value <= 100"),
+    ("body.link_lengths_m=[0.05, 0.05, 0, 0.05, 0.05]", "allowed: 0 < value <= 1000"),
+    ("actuation.waveform.beta=0", "allowed: 0 < value <= 50"),
+    ("protocol.samples_per_period=2", "allowed: 8 <= value <= 100000"),
+])
+def test_range_errors_state_the_whole_allowed_range(override, allowed):
+    with pytest.raises(ConfigError, match=allowed):
+        cfg.load_config(cfg.Experiment, SIMULATE, [override])
