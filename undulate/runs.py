@@ -80,8 +80,9 @@ def run_simulation(*, config_path: str | Path, overrides: list[str], out_dir: st
     metrics = compute_metrics(traj, experiment)
     wall = time.perf_counter() - t0
 
-    meta = {"config_hash": digest, "undulate_version": __version__}
     frame = trajectory_frame(traj)
+    meta = {"config_hash": digest, "undulate_version": __version__, "integrator": traj.integrator,
+            "units": storage.column_units(list(frame))}
     storage.write_parquet(run_dir / "trajectory.parquet", frame, meta)
     storage.write_yaml(run_dir / "config.resolved.yaml", experiment.model_dump(mode="json"),
                        header=f"Resolved configuration (all defaults filled in). config_hash: {digest}")

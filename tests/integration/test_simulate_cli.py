@@ -35,7 +35,9 @@ def test_simulate_default_writes_every_file(tmp_path):
     for col in ("time_s", "u1_m", "theta5_rad", "dtheta1_rad_s", "x_c3_m", "x_com_m", "y_com_m", "tau_N_m"):
         assert col in frame.columns
     assert len(frame) == 20 * 100 + 1
-    assert read_parquet_metadata(out / "trajectory.parquet")["config_hash"] == summary["config_hash"]
+    meta = read_parquet_metadata(out / "trajectory.parquet")
+    assert meta["config_hash"] == summary["config_hash"] and meta["integrator"] == summary["integrator"]
+    assert meta["units"]["tau_N_m"] == "N m" and meta["units"]["dtheta1_rad_s"] == "rad/s"
 
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["config_hash"] == summary["config_hash"] and prov["versions"]["numba"]
