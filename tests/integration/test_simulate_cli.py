@@ -48,3 +48,14 @@ def test_simulate_reports_failed_integration_cleanly(tmp_path):
                                       "--set", "protocol.n_periods=200"])
     assert result.exit_code == 1
     assert "time limit" in result.output and "Traceback" not in result.output
+
+
+def test_shipped_example_experiment_runs(tmp_path):
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "experiments" / "seven_links.yaml"
+    result = CliRunner().invoke(app, ["simulate", "--config", str(example), "--set", "protocol.n_periods=4",
+                                      "--set", "protocol.n_avg=2", "--out", str(tmp_path / "seven")])
+    assert result.exit_code == 0, result.output
+    frame = pd.read_parquet(tmp_path / "seven" / "trajectory.parquet")
+    assert "theta7_rad" in frame.columns and "x_p7_m" in frame.columns

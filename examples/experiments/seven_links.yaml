@@ -1,0 +1,17 @@
+# A longer robot: 7 links, a heavier head module, joints chosen by name and by label.
+# Run it with:  undulate simulate --config examples/experiments/seven_links.yaml
+substrate: pomc
+joints: [dragon_skin_30, 3, 5, 5, 4]   # 5 passive joints, tail -> head (names or labels)
+actuation: default                      # configs/actuation/default.yaml
+body:
+  n_links: 7
+  link_lengths_m: [0.0574, 0.0574, 0.0574, 0.0574, 0.0574, 0.0574, 0.0574]
+  link_masses_kg: [0.0264, 0.0264, 0.0264, 0.0264, 0.0264, 0.0264, 0.0400]  # servo module heavier
+  # link_inertias_kg_m2 omitted: uniform rod m l^2 / 12 per link
+  provenance:
+    source: estimated
+    note: "illustrative body, not a measured robot"
+protocol:
+  n_periods: 20
+  n_avg: 5
+  samples_per_period: 100
