@@ -21,13 +21,14 @@ def pyplot() -> Any:
     return plt
 
 
-def save(fig: Any, path: str | Path) -> Path:
-    """Save a figure atomically and close it."""
+def save(fig: Any, path: str | Path, tight: bool = True) -> Path:
+    """Save a figure atomically and close it (``tight=False`` for figures laid out by hand:
+    a tight bounding box costs a second full draw)."""
     from undulate.storage import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", bbox_inches="tight")
+        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", bbox_inches="tight" if tight else None)
     import matplotlib.pyplot as plt
 
     plt.close(fig)

@@ -59,7 +59,8 @@ def plot_stiffness_heatmaps(sub: pd.DataFrame, path: Path, substrate: str) -> Pa
     plt = pyplot()
     levels = [_levels(sub, j) for j in (1, 2, 3)]
     n3 = len(levels[2])
-    fig, axes = plt.subplots(1, n3, figsize=(3.0 * n3 + 1.2, 3.4), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(1, n3, figsize=(3.0 * n3 + 1.2, 3.6), squeeze=False)
+    fig.subplots_adjust(left=0.05, right=0.9, bottom=0.16, top=0.82, wspace=0.25)
     valid = sub[sub["status"] != "failed"]
     vmin, vmax = (valid["speed_mm_s"].min(), valid["speed_mm_s"].max()) if len(valid) else (0, 1)
     best = _best(sub)
@@ -90,12 +91,12 @@ def plot_stiffness_heatmaps(sub: pd.DataFrame, path: Path, substrate: str) -> Pa
             ax.set_ylabel("k2 (middle)")
         ax.set_title(f"k3 = {_tick_labels(sub, 3)[c]} ({label_of.get(k3, '')})", fontsize=9)
         ax.grid(False)
-    fig.colorbar(im, ax=axes[0, -1], shrink=0.8, label="speed [mm/s]")
+    fig.colorbar(im, cax=fig.add_axes((0.92, 0.2, 0.012, 0.58)), label="speed [mm/s]")
     title = f"{substrate}: speed [mm/s] by k1 x k2 for each k3"
     if best is not None:
         title += f"; optimum {best['combination']} = {best['speed_mm_s']:.1f} mm/s (red box)"
     fig.suptitle(title, fontsize=10)
-    return save(fig, path)
+    return save(fig, path, tight=False)
 
 
 def plot_uniform(table: pd.DataFrame, path: Path) -> Path:
