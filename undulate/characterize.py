@@ -1056,6 +1056,13 @@ def _load_substrate(ref: str | Path) -> Any:
     return validate(Substrate, doc, source=f"(--base {ref})")
 
 
+def _run_record() -> dict[str, Any]:
+    """Versions, git commit and time of this fit, for ``fit.json``."""
+    from undulate.provenance import dependency_versions, git_commit, now_iso
+
+    return {"versions": dependency_versions(), "git_commit": git_commit(), "created": now_iso()}
+
+
 def characterize_stiffness(
     *,
     data_path: str | Path,
@@ -1148,6 +1155,7 @@ def characterize_stiffness(
             "data_file": data.path.as_posix(),
             "data_sha256": data.sha256,
             "created_by": command,
+            **_run_record(),
             **fit.to_dict(),
         },
     )
@@ -1312,6 +1320,7 @@ def characterize_damping(
             "data_file": data.path.as_posix(),
             "data_sha256": data.sha256,
             "created_by": command,
+            **_run_record(),
             **fit.to_dict(),
         },
     )
@@ -1441,6 +1450,7 @@ def characterize_friction(
             "data_file": data.path.as_posix(),
             "data_sha256": data.sha256,
             "created_by": command,
+            **_run_record(),
             **fit.to_dict(),
         },
     )
