@@ -67,3 +67,24 @@ def test_full_disk_at_the_table_write_leaves_no_corrupt_table(tmp_path, monkeypa
     result = CliRunner().invoke(app, [*ARGS, "--set", "materials=[1, 5]", "--n-jobs", "1", "--out", str(out)])
     assert result.exit_code == 0 and "computed 0, reused 8" in result.output
     assert len(sweeps.comparable(pd.read_parquet(out / "points.parquet"))) == 8
+
+
+def test_second_sweep_process_on_a_running_folder_is_refused(tmp_path):
+    out = tmp_path / "busy"
+    slow = ["--set", "protocol.n_periods=60"]  # about 0.2 s a point: still running when the second comes
+    proc = subprocess.Popen([sys.executable, "-m", "undulate.cli", *ARGS, *slow, "--n-jobs", "1", "--out", str(out)],
+                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list((out / "points").glob("*.json")):
+            time.sleep(0.02)
+        assert proc.poll() is None, "the first sweep must still be running"
+        result = CliRunner().invoke(app, [*ARGS, "--out", str(out)])
+        assert result.exit_code == 2, result.output
+        assert f"another undulate sweep (pid {proc.pid})" in result.output and "Traceback" not in result.output
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    # the lock dies with its process: a later sweep takes the folder and resumes
+    result = CliRunner().invoke(app, [*ARGS, "--n-jobs", "1", "--out", str(out)])
+    assert result.exit_code == 0, result.output
