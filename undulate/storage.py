@@ -52,6 +52,16 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             tmp_path.unlink()
 
 
+def remove_stale_temporaries(*folders: Path) -> int:
+    """Delete temporaries that a killed writer left behind (call while holding the folder's lock)."""
+    removed = 0
+    for folder in folders:
+        for tmp in Path(folder).glob(".*.tmp") if Path(folder).is_dir() else ():
+            tmp.unlink(missing_ok=True)
+            removed += 1
+    return removed
+
+
 def write_text(path: str | Path, text: str) -> Path:
     """Write a text file atomically."""
     with atomic_path(path) as tmp:

@@ -439,6 +439,7 @@ def run_sweep(*, kind: str, sweep: cfg.Model, points: list[Point], out_dir: Path
     sweep_hash = cfg.config_hash(sweep)
     store = PointStore(out_dir / "points")
     with folder_lock(out_dir):
+        storage.remove_stale_temporaries(out_dir, out_dir / "points")
         storage.write_yaml(out_dir / "sweep.resolved.yaml", sweep.model_dump(mode="json"),
                            header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}")
         done = store.keys()

@@ -138,14 +138,14 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     stored = list((out / "points").glob("*.json"))
     assert 3 <= len(stored) < 27, "the kill must land mid-run"
     assert not (out / "points.parquet").exists()
-    for f in stored:  # nothing half-written
+    for f in stored:  # nothing visible is half-written (a write in flight stays a hidden temporary)
         json.loads(f.read_text())
-    assert not list((out / "points").glob(".*.tmp"))
 
     code, output = run_cli("sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard",
                            "--n-jobs", "2", "--out", str(out))
     assert code == 0, output
     assert f"reused {len(stored)}" in output
+    assert not list(out.rglob(".*.tmp")), "the resumed sweep removes temporaries of the killed one"
     resumed = pd.read_parquet(out / "points.parquet")
     code, _ = run_cli("sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard",
                       "--n-jobs", "2", "--out", str(tmp_path / "clean"))
