@@ -99,19 +99,9 @@ def _experiment(n_periods: int | None = None, overrides: tuple[str, ...] = ()) -
 
 
 def _setup(exp: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    from undulate.assemble import pack_parameters
-    from undulate.simulation import initial_state, sample_times
+    from undulate.simulation import prepare
 
-    p = pack_parameters(
-        body=exp.body,
-        joints=list(exp.joints),
-        actuation=exp.actuation,
-        substrate=exp.substrate,
-        gravity_m_s2=exp.gravity_m_s2,
-    )
-    proto = exp.protocol
-    t_eval = sample_times(exp.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
-    return p, initial_state(exp.body.n_links), t_eval
+    return prepare(exp)
 
 
 def _speed(
@@ -119,22 +109,9 @@ def _speed(
 ) -> float:
     """Speed [mm/s] of a sampled run, computed as ``simulate`` + ``compute_metrics`` do."""
     from undulate.metrics import compute_metrics
-    from undulate.physics.rhs import sample_outputs
-    from undulate.simulation import Trajectory
+    from undulate.simulation import trajectory
 
-    q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
-    traj = Trajectory(
-        t_s=t_eval,
-        q=q,
-        dq=dq,
-        ddq=ddq,
-        tau_N_m=tau,
-        lengths_m=np.asarray(exp.body.lengths_m()),
-        masses_kg=np.asarray(exp.body.masses_kg()),
-        n_rhs_evals=nfev,
-        integrator=name,
-        integration_wall_s=float("nan"),
-    )
+    traj = trajectory(exp, p, t_eval, ys, n_rhs_evals=nfev, integrator=name, integration_wall_s=float("nan"))
     return float(compute_metrics(traj, exp).speed_mm_s)
 
 

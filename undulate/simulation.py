@@ -100,21 +100,34 @@ def integrate_solve_ivp(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, *, me
     return ys, int(sol.nfev)
 
 
-def simulate(experiment: Experiment) -> Trajectory:
-    """Run one experiment from rest and return its sampled trajectory."""
+def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Kernel parameters ``p``, the initial state and the output times of one experiment."""
     from undulate.assemble import pack_parameters
-    from undulate.physics.rhs import sample_outputs
 
     p = pack_parameters(body=experiment.body, joints=list(experiment.joints), actuation=experiment.actuation,
                         substrate=experiment.substrate, gravity_m_s2=experiment.gravity_m_s2)
     proto = experiment.protocol
     t_eval = sample_times(experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
-    start = time.perf_counter()
-    ys, nfev, integrator = integrate(p, initial_state(experiment.body.n_links), t_eval, experiment.solver)
-    wall = time.perf_counter() - start
+    return p, initial_state(experiment.body.n_links), t_eval
+
+
+def trajectory(experiment: Experiment, p: np.ndarray, t_eval: np.ndarray, ys: np.ndarray, *, n_rhs_evals: int,
+               integrator: str, integration_wall_s: float) -> Trajectory:
+    """The Trajectory of sampled free states: full coordinates, accelerations and servo couple."""
+    from undulate.physics.rhs import sample_outputs
+
     q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
     return Trajectory(
         t_s=t_eval, q=q, dq=dq, ddq=ddq, tau_N_m=tau,
         lengths_m=np.asarray(experiment.body.lengths_m()), masses_kg=np.asarray(experiment.body.masses_kg()),
-        n_rhs_evals=nfev, integrator=integrator, integration_wall_s=wall,
+        n_rhs_evals=n_rhs_evals, integrator=integrator, integration_wall_s=integration_wall_s,
     )
+
+
+def simulate(experiment: Experiment) -> Trajectory:
+    """Run one experiment from rest and return its sampled trajectory."""
+    p, y0, t_eval = prepare(experiment)
+    start = time.perf_counter()
+    ys, nfev, integrator = integrate(p, y0, t_eval, experiment.solver)
+    wall = time.perf_counter() - start
+    return trajectory(experiment, p, t_eval, ys, n_rhs_evals=nfev, integrator=integrator, integration_wall_s=wall)
