@@ -13,29 +13,14 @@ from typing import Any
 
 import numpy as np
 
-STYLE = {
-    "figure.dpi": 110,
-    "savefig.dpi": 130,
-    "font.size": 10,
-    "axes.titlesize": 11,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "legend.frameon": False,
-}
-
 
 @contextmanager
 def _figure(path: str | Path, **subplots: Any) -> Iterator[tuple[Any, Any]]:
     """A figure in the house style, saved atomically to ``path`` and closed on exit."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from undulate.plots.style import STYLE, pyplot
     from undulate.storage import atomic_path
 
+    plt = pyplot()
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(**subplots)
         try:

@@ -5,6 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+STYLE = {
+    "figure.dpi": 110, "savefig.dpi": 130, "font.size": 10, "axes.titlesize": 11,
+    "axes.grid": True, "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
+    "legend.frameon": False,
+}
+"""The house style of every undulate figure (matplotlib rcParams)."""
+
 
 def pyplot() -> Any:
     """matplotlib.pyplot on the Agg backend with the house style."""
@@ -13,11 +20,7 @@ def pyplot() -> Any:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    plt.rcParams.update({
-        "figure.dpi": 110, "savefig.dpi": 130, "font.size": 10, "axes.titlesize": 11,
-        "axes.grid": True, "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
-        "legend.frameon": False,
-    })
+    plt.rcParams.update(STYLE)
     return plt
 
 
