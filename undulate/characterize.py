@@ -76,10 +76,6 @@ class BenchData:
     columns: dict[str, np.ndarray]
     line_numbers: np.ndarray
 
-    @property
-    def n_rows(self) -> int:
-        return int(self.line_numbers.size)
-
     def lines(self, mask: np.ndarray, limit: int = 5) -> str:
         """File line numbers where ``mask`` holds, e.g. ``"4, 9, 12"``."""
         lines = self.line_numbers[np.asarray(mask, dtype=bool)]

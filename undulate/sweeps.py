@@ -55,10 +55,6 @@ class Point:
     experiment: dict[str, Any]
     key: str
 
-    @property
-    def labels(self) -> tuple[int | None, ...]:
-        return tuple(m.label for m in self.materials)
-
 
 def _point(index: int, settings: cfg.RunSettings, substrate: cfg.Substrate, materials: Iterable[cfg.Material],
            omega_rad_s: float | None = None) -> Point:

@@ -66,7 +66,6 @@ def _mutate(doc, data):
 
 def _check(model, doc):
     try:
-        model.model_validate  # noqa: B018
         obj = cfg.validate(model, doc, source="(fuzz)", base_dir=EXPERIMENTS)
     except ConfigError as exc:
         text = str(exc)
