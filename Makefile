@@ -16,6 +16,8 @@ demo: $(STAMP)
 	$(BIN)/undulate simulate --config configs/experiments/simulate.yaml
 
 test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -q
 
 sweep: $(STAMP)

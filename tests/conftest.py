@@ -35,6 +35,9 @@ def packed(exp: cfg.Experiment) -> np.ndarray:
     from undulate.assemble import pack_parameters
 
     return pack_parameters(
-        body=exp.body, joints=exp.joints, actuation=exp.actuation, substrate=exp.substrate,
+        body=exp.body,
+        joints=exp.joints,
+        actuation=exp.actuation,
+        substrate=exp.substrate,
         gravity_m_s2=exp.gravity_m_s2,
     )

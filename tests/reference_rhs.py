@@ -89,11 +89,20 @@ class Model:
 
     def phi(self, t: float) -> tuple[float, float, float]:
         w, dw, ddw = self.waveform(self.omega * t)
-        return self.amplitude * w, self.amplitude * self.omega * dw, self.amplitude * self.omega**2 * ddw
+        return (
+            self.amplitude * w,
+            self.amplitude * self.omega * dw,
+            self.amplitude * self.omega**2 * ddw,
+        )
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> float:
     return a[0] * b[1] - a[1] * b[0]
+
+
+def _regularised_sign(f: float, eps: float) -> float:
+    """Smooth sign of a speed: f / sqrt(f^2 + eps)."""
+    return f / np.sqrt(f * f + eps)
 
 
 def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, float]:
@@ -130,9 +139,13 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
     for i in range(N):
         vt = centre_vel[i] @ tang[i]
         vn = centre_vel[i] @ norm[i]
-        sgn = lambda f: f / np.sqrt(f * f + model.eps)  # noqa: E731
-        F = -model.g * model.masses[i] * (
-            model.tangential.mu(abs(vt)) * sgn(vt) * tang[i] + model.normal.mu(abs(vn)) * sgn(vn) * norm[i]
+        F = (
+            -model.g
+            * model.masses[i]
+            * (
+                model.tangential.mu(abs(vt)) * _regularised_sign(vt, model.eps) * tang[i]
+                + model.normal.mu(abs(vn)) * _regularised_sign(vn, model.eps) * norm[i]
+            )
         )
         friction.append(F)
 
@@ -145,9 +158,16 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
 
     # unknowns: a_c (2N), ddth (N), joint forces f_j (2(N-1)), tau (1)
     n_unk = 2 * N + N + 2 * (N - 1) + 1
-    ia = lambda i: 2 * i  # noqa: E731
-    ith = lambda i: 2 * N + i  # noqa: E731
-    jf = lambda j: 3 * N + 2 * j  # noqa: E731
+
+    def ia(i):  # column of link i's centre acceleration (x; y is the next one)
+        return 2 * i
+
+    def ith(i):  # column of link i's angular acceleration
+        return 2 * N + i
+
+    def jf(j):  # column of joint j's force (x; y is the next one)
+        return 3 * N + 2 * j
+
     itau = n_unk - 1
     A = np.zeros((n_unk, n_unk))
     b = np.zeros(n_unk)
@@ -179,14 +199,17 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
         b[row] = torques[i]
         row += 1
     for j in range(N - 1):
-        # a_c(j) + l_j/2 (ddth_j n_j - dth_j^2 t_j) = a_c(j+1) - l_{j+1}/2 (ddth_{j+1} n_{j+1} - dth_{j+1}^2 t_{j+1})
+        # a_c(j) + l_j/2 (ddth_j n_j - dth_j^2 t_j)
+        #     = a_c(j+1) - l_{j+1}/2 (ddth_{j+1} n_{j+1} - dth_{j+1}^2 t_{j+1})
         lj, lk = model.lengths[j], model.lengths[j + 1]
         for d in range(2):
             A[row, ia(j) + d] = 1.0
             A[row, ith(j)] = 0.5 * lj * norm[j][d]
             A[row, ia(j + 1) + d] = -1.0
             A[row, ith(j + 1)] = 0.5 * lk * norm[j + 1][d]
-            b[row] = 0.5 * lj * dth[j] ** 2 * tang[j][d] + 0.5 * lk * dth[j + 1] ** 2 * tang[j + 1][d]
+            b[row] = (
+                0.5 * lj * dth[j] ** 2 * tang[j][d] + 0.5 * lk * dth[j + 1] ** 2 * tang[j + 1][d]
+            )
             row += 1
     # servo constraint
     A[row, ith(N - 1)] = 1.0
@@ -268,5 +291,7 @@ def model_from_experiment(exp) -> Model:
         tangential=law(exp.substrate.tangential),
         eps=exp.substrate.eps_m2_s2,
         g=exp.gravity_m_s2,
-        wave_table=(np.array(wave.phase_rad), np.array(wave.angle_rad)) if wave.shape == "table" else None,
+        wave_table=(np.array(wave.phase_rad), np.array(wave.angle_rad))
+        if wave.shape == "table"
+        else None,
     )

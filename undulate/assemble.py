@@ -69,13 +69,13 @@ def actuation_block(actuation: Actuation) -> list[float]:
     head = [actuation.amplitude_rad, actuation.omega_rad_s]
     wave = actuation.waveform
     if isinstance(wave, TrapezoidWave):
-        return head + [L.WAVE_TRAPEZOID, wave.beta, 0.0, 1.0, 0.0]
+        return [*head, L.WAVE_TRAPEZOID, wave.beta, 0.0, 1.0, 0.0]
     if isinstance(wave, SineWave):
-        return head + [L.WAVE_SINE, 0.0, 0.0, 1.0, 0.0]
+        return [*head, L.WAVE_SINE, 0.0, 0.0, 1.0, 0.0]
     spline, s0, scale = table_waveform_spline(wave)
     breaks = np.asarray(spline.x, dtype=float)  # type: ignore[attr-defined]
     coeffs = np.asarray(spline.c, dtype=float)  # type: ignore[attr-defined]
-    return head + [L.WAVE_TABLE, 0.0, s0, scale, float(len(breaks) - 1), *breaks, *coeffs.ravel()]
+    return [*head, L.WAVE_TABLE, 0.0, s0, scale, float(len(breaks) - 1), *breaks, *coeffs.ravel()]
 
 
 def pack_parameters(
@@ -108,7 +108,8 @@ def pack_parameters(
     offset = L.HEADER
     body_parts: list[float] = []
     for index, block in zip(
-        (L.I_LEN, L.I_MASS, L.I_INERTIA, L.I_STIFF, L.I_DAMP, L.I_ACT, L.I_FRIC_N, L.I_FRIC_T), blocks
+        (L.I_LEN, L.I_MASS, L.I_INERTIA, L.I_STIFF, L.I_DAMP, L.I_ACT, L.I_FRIC_N, L.I_FRIC_T),
+        blocks,
     ):
         header[index] = float(offset)
         body_parts.extend(float(v) for v in block)

@@ -111,7 +111,9 @@ def _speed(
     from undulate.metrics import compute_metrics
     from undulate.simulation import trajectory
 
-    traj = trajectory(exp, p, t_eval, ys, n_rhs_evals=nfev, integrator=name, integration_wall_s=float("nan"))
+    traj = trajectory(
+        exp, p, t_eval, ys, n_rhs_evals=nfev, integrator=name, integration_wall_s=float("nan")
+    )
     return float(compute_metrics(traj, exp).speed_mm_s)
 
 
@@ -351,23 +353,43 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
 
     from undulate.sweeps import sweep_from_config
 
-    config = Path(__file__).resolve().parent.parent / "configs" / "experiments" / "sweep_stiffness.yaml"
+    config = (
+        Path(__file__).resolve().parent.parent / "configs" / "experiments" / "sweep_stiffness.yaml"
+    )
     with tempfile.TemporaryDirectory(prefix="undulate-bench-sweep-") as tmp:
         t0 = time.perf_counter()
-        res = sweep_from_config(kind="sweep-stiffness", config_path=config, overrides=[], out_dir=Path(tmp),
-                                n_jobs=n_jobs, progress=False)
+        res = sweep_from_config(
+            kind="sweep-stiffness",
+            config_path=config,
+            overrides=[],
+            out_dir=Path(tmp),
+            n_jobs=n_jobs,
+            progress=False,
+        )
         wall = time.perf_counter() - t0
         t1 = time.perf_counter()
-        again = sweep_from_config(kind="sweep-stiffness", config_path=config, overrides=[], out_dir=Path(tmp),
-                                  n_jobs=n_jobs, progress=False)
+        again = sweep_from_config(
+            kind="sweep-stiffness",
+            config_path=config,
+            overrides=[],
+            out_dir=Path(tmp),
+            n_jobs=n_jobs,
+            progress=False,
+        )
         rerun = time.perf_counter() - t1
     t = res.table
     point_wall = float(t["wall_time_s"].sum())
     integration = float(t["integration_wall_s"].sum())
     results["sweep"] = {
-        "points": len(t), "n_jobs": n_jobs, "wall_s": wall, "rerun_wall_s": rerun, "rerun_reused": again.n_reused,
-        "n_failed": res.n_failed, "integrator": str(t["integrator"].iloc[0]),
-        "mean_point_wall_s": point_wall / len(t), "mean_integration_s": integration / len(t),
+        "points": len(t),
+        "n_jobs": n_jobs,
+        "wall_s": wall,
+        "rerun_wall_s": rerun,
+        "rerun_reused": again.n_reused,
+        "n_failed": res.n_failed,
+        "integrator": str(t["integrator"].iloc[0]),
+        "mean_point_wall_s": point_wall / len(t),
+        "mean_integration_s": integration / len(t),
         # inside a worker: validation, packing, output sampling, metrics around the integration
         "per_point_overhead_fraction": 1.0 - integration / point_wall,
         # everything else: worker start, scheduling, storage, tables, figures
@@ -514,7 +536,10 @@ def _targets(r: dict[str, Any]) -> dict[str, Any]:
     }
     sw = r.get("sweep", {})
     if "wall_s" in sw:
-        t["full 4 x 125 sweep on 2 workers <= 60 s"] = {"value": sw["wall_s"], "met": sw["wall_s"] <= TARGETS["sweep_wall_s_max"]}
+        t["full 4 x 125 sweep on 2 workers <= 60 s"] = {
+            "value": sw["wall_s"],
+            "met": sw["wall_s"] <= TARGETS["sweep_wall_s_max"],
+        }
         t["per-point overhead outside integration < 10 %"] = {
             "value": sw["per_point_overhead_fraction"],
             "met": sw["per_point_overhead_fraction"] < TARGETS["overhead_fraction_max"],
@@ -574,11 +599,16 @@ def format_table(r: dict[str, Any]) -> str:
         )
     sw = r.get("sweep", {})
     if "wall_s" in sw:
-        lines += ["", f"full stiffness sweep: {sw['points']} points on {sw['n_jobs']} workers ({sw['integrator']}): "
-                      f"{sw['wall_s']:.1f} s wall, re-run {sw['rerun_wall_s']:.2f} s; mean point "
-                      f"{1e3 * sw['mean_point_wall_s']:.1f} ms of which integration {1e3 * sw['mean_integration_s']:.1f} ms;",
-                  f"  overhead outside integration: {100 * sw['per_point_overhead_fraction']:.1f} % per point, "
-                  f"{100 * sw['sweep_overhead_fraction']:.1f} % of the whole sweep (2 cores x wall)"]
+        lines += [
+            "",
+            f"full stiffness sweep: {sw['points']} points on {sw['n_jobs']} workers "
+            f"({sw['integrator']}): {sw['wall_s']:.1f} s wall, re-run {sw['rerun_wall_s']:.2f} s; "
+            f"mean point {1e3 * sw['mean_point_wall_s']:.1f} ms of which integration "
+            f"{1e3 * sw['mean_integration_s']:.1f} ms;",
+            "  overhead outside integration: "
+            f"{100 * sw['per_point_overhead_fraction']:.1f} % per point, "
+            f"{100 * sw['sweep_overhead_fraction']:.1f} % of the whole sweep (2 cores x wall)",
+        ]
     else:
         lines += ["", f"sweep: {sw.get('skipped', 'not run')}"]
     comp = r["compile"]

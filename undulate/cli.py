@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 
+from undulate.cli_characterize import app as characterize_app
 from undulate.cli_support import reports_errors
 
 app = typer.Typer(
@@ -23,12 +23,16 @@ app = typer.Typer(
 )
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "experiments"
-SetOption = typer.Option(None, "--set", help="Override a config field: key.path=value (YAML value). Repeatable.")
+SetOption = typer.Option(
+    None, "--set", help="Override a config field: key.path=value (YAML value). Repeatable."
+)
 
 
 @app.callback()
 def _root(
-    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+    version: bool = typer.Option(
+        False, "--version", help="Print the version and exit.", is_eager=True
+    ),
 ) -> None:
     """Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise."""
     if version:
@@ -45,9 +49,13 @@ def echo(text: str = "") -> None:
 @app.command()
 @reports_errors
 def simulate(
-    config: Path = typer.Option(CONFIG_DIR / "simulate.yaml", "--config", "-c", help="Experiment YAML."),
-    set_: Optional[list[str]] = SetOption,
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run folder (default results/simulate/<time>-<hash>)."),
+    config: Path = typer.Option(
+        CONFIG_DIR / "simulate.yaml", "--config", "-c", help="Experiment YAML."
+    ),
+    set_: list[str] | None = SetOption,
+    out: Path | None = typer.Option(
+        None, "--out", "-o", help="Run folder (default results/simulate/<time>-<hash>)."
+    ),
 ) -> None:
     """Run one simulation and write trajectory, summary, resolved config and figures."""
     from undulate.runs import run_simulation
@@ -56,25 +64,56 @@ def simulate(
     echo(result.report())
 
 
-def _sweep(kind: str, config: Path, set_: Optional[list[str]], substrate: Optional[list[str]], n_jobs: int,
-           out: Optional[Path], backend: str, scheduler: Optional[str], retry_failed: bool) -> None:
+def _sweep(
+    kind: str,
+    config: Path,
+    set_: list[str] | None,
+    substrate: list[str] | None,
+    n_jobs: int,
+    out: Path | None,
+    backend: str,
+    scheduler: str | None,
+    retry_failed: bool,
+) -> None:
     from undulate.sweeps import PointsFailed, sweep_from_config
 
-    result = sweep_from_config(kind=kind, config_path=config, overrides=set_ or [], substrates=substrate,
-                               out_dir=out, n_jobs=n_jobs, backend=backend, scheduler=scheduler,
-                               retry_failed=retry_failed, command=sys.argv)
+    result = sweep_from_config(
+        kind=kind,
+        config_path=config,
+        overrides=set_ or [],
+        substrates=substrate,
+        out_dir=out,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        retry_failed=retry_failed,
+        command=sys.argv,
+    )
     echo(result.report())
     if result.n_failed:
-        raise PointsFailed(f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
-                           "(re-run with --retry-failed to try them again)")
+        raise PointsFailed(
+            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
+            "(re-run with --retry-failed to try them again)"
+        )
 
 
-SubstrateOption = typer.Option(None, "--substrate", "-s", help="Only this substrate (repeatable). Default: all in the config.")
+SubstrateOption = typer.Option(
+    None, "--substrate", "-s", help="Only this substrate (repeatable). Default: all in the config."
+)
 JobsOption = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes (local backend).")
-BackendOption = typer.Option("local", "--backend", help="local (joblib processes) or dask (dask.distributed).")
-SchedulerOption = typer.Option(None, "--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.5:8786.")
+BackendOption = typer.Option(
+    "local", "--backend", help="local (joblib processes) or dask (dask.distributed)."
+)
+SchedulerOption = typer.Option(
+    None, "--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.5:8786."
+)
 RetryOption = typer.Option(False, "--retry-failed", help="Recompute points stored as failed.")
-OutOption = typer.Option(None, "--out", "-o", help="Sweep folder (default results/<command>/<config hash>; re-running resumes).")
+OutOption = typer.Option(
+    None,
+    "--out",
+    "-o",
+    help="Sweep folder (default results/<command>/<config hash>; re-running resumes).",
+)
 
 
 def _register_sweep(kind: str, default_config: str, help_text: str) -> None:
@@ -82,13 +121,15 @@ def _register_sweep(kind: str, default_config: str, help_text: str) -> None:
 
     @reports_errors
     def command(
-        config: Path = typer.Option(CONFIG_DIR / default_config, "--config", "-c", help="Sweep YAML."),
-        set_: Optional[list[str]] = SetOption,
-        substrate: Optional[list[str]] = SubstrateOption,
+        config: Path = typer.Option(
+            CONFIG_DIR / default_config, "--config", "-c", help="Sweep YAML."
+        ),
+        set_: list[str] | None = SetOption,
+        substrate: list[str] | None = SubstrateOption,
         n_jobs: int = JobsOption,
-        out: Optional[Path] = OutOption,
+        out: Path | None = OutOption,
         backend: str = BackendOption,
-        scheduler: Optional[str] = SchedulerOption,
+        scheduler: str | None = SchedulerOption,
         retry_failed: bool = RetryOption,
     ) -> None:
         _sweep(kind, config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
@@ -97,22 +138,28 @@ def _register_sweep(kind: str, default_config: str, help_text: str) -> None:
     app.command(kind)(command)
 
 
-_register_sweep("sweep-stiffness", "sweep_stiffness.yaml",
-                "Every combination of joint materials over the passive joints, per substrate.")
-_register_sweep("sweep-frequency", "sweep_frequency.yaml",
-                "Drive-frequency grid x stiffness distributions x substrates; speed peaks per curve.")
+_register_sweep(
+    "sweep-stiffness",
+    "sweep_stiffness.yaml",
+    "Every combination of joint materials over the passive joints, per substrate.",
+)
+_register_sweep(
+    "sweep-frequency",
+    "sweep_frequency.yaml",
+    "Drive-frequency grid x stiffness distributions x substrates; speed peaks per curve.",
+)
 
 
 @app.command()
 @reports_errors
-def show(run_dir: Path = typer.Argument(..., help="A folder written by simulate or a sweep.")) -> None:
+def show(
+    run_dir: Path = typer.Argument(..., help="A folder written by simulate or a sweep."),
+) -> None:
     """Print what a run was: config summary, status counts, best point, files."""
     from undulate.show import describe_run
 
     echo(describe_run(run_dir))
 
-
-from undulate.cli_characterize import app as characterize_app  # noqa: E402 - typer-only import
 
 app.add_typer(characterize_app, name="characterize")
 

@@ -7,7 +7,7 @@ Thin typer commands over :mod:`undulate.characterize` (imported inside each comm
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 
 import typer
@@ -23,12 +23,12 @@ app = typer.Typer(
 )
 
 
-class Direction(str, Enum):
+class Direction(StrEnum):
     normal = "normal"
     tangential = "tangential"
 
 
-class Law(str, Enum):
+class Law(StrEnum):
     constant = "constant"
     linear = "linear"
     exp_plateau = "exp_plateau"

@@ -12,7 +12,7 @@ from undulate.errors import UndulateError
 
 
 def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn an UndulateError into ``error: <message>`` on stderr and its exit code (no traceback)."""
+    """Turn an UndulateError into ``error: <message>`` on stderr and its exit code, no traceback."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:

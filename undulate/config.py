@@ -11,6 +11,7 @@ experiment into kernel arrays.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import functools
 import hashlib
@@ -19,7 +20,7 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal
 
 import yaml
 from pydantic import (
@@ -34,7 +35,9 @@ from pydantic import (
 
 from undulate.errors import ConfigError
 
-CONFIG_ROOT = Path(os.environ.get("UNDULATE_CONFIG_DIR", Path(__file__).resolve().parent.parent / "configs"))
+CONFIG_ROOT = Path(
+    os.environ.get("UNDULATE_CONFIG_DIR", Path(__file__).resolve().parent.parent / "configs")
+)
 SHIPPED_KINDS = ("substrates", "materials", "actuation", "body", "experiments")
 
 Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
@@ -49,7 +52,9 @@ class Model(BaseModel):
 class Provenance(Model):
     """Where a set of values comes from."""
 
-    source: Tag = Field("estimated", description="published | derived | estimated | measured | fitted")
+    source: Tag = Field(
+        "estimated", description="published | derived | estimated | measured | fitted"
+    )
     note: str = ""
     data_file: str | None = None
     data_sha256: str | None = None
@@ -95,16 +100,19 @@ class TableLaw(Model):
     """PCHIP interpolation of measured ``(speed, mu)`` points, held constant outside the data."""
 
     law: Literal["table"]
-    speed_m_s: list[Annotated[float, Field(ge=0.0, le=100.0)]] = Field(min_length=2, max_length=1000)
+    speed_m_s: list[Annotated[float, Field(ge=0.0, le=100.0)]] = Field(
+        min_length=2, max_length=1000
+    )
     mu: list[Mu] = Field(min_length=2, max_length=1000)
     source: Tag = "measured"
     uncertainty: dict[str, float] | None = None
 
     @model_validator(mode="after")
-    def _check_table(self) -> "TableLaw":
+    def _check_table(self) -> TableLaw:
         if len(self.speed_m_s) != len(self.mu):
             raise ValueError(
-                f"speed_m_s and mu must have the same length (got {len(self.speed_m_s)} and {len(self.mu)})"
+                "speed_m_s and mu must have the same length "
+                f"(got {len(self.speed_m_s)} and {len(self.mu)})"
             )
         if any(b <= a for a, b in zip(self.speed_m_s, self.speed_m_s[1:])):
             raise ValueError("speed_m_s must be strictly increasing")
@@ -112,7 +120,7 @@ class TableLaw(Model):
 
 
 FrictionLaw = Annotated[
-    Union[ConstantLaw, LinearLaw, ExpPlateauLaw, TableLaw], Field(discriminator="law")
+    ConstantLaw | LinearLaw | ExpPlateauLaw | TableLaw, Field(discriminator="law")
 ]
 
 
@@ -185,7 +193,11 @@ class TableWave(Model):
     @model_validator(mode="before")
     @classmethod
     def _load_file(cls, data: Any, info: ValidationInfo) -> Any:
-        if isinstance(data, dict) and data.get("file") is not None and data.get("angle_rad") is None:
+        if (
+            isinstance(data, dict)
+            and data.get("file") is not None
+            and data.get("angle_rad") is None
+        ):
             base = Path((info.context or {}).get("base_dir", "."))
             path = Path(data["file"])
             path = path if path.is_absolute() else base / path
@@ -194,7 +206,7 @@ class TableWave(Model):
         return data
 
     @model_validator(mode="after")
-    def _check_samples(self) -> "TableWave":
+    def _check_samples(self) -> TableWave:
         if self.phase_rad is None or self.angle_rad is None:
             raise ValueError("a table waveform needs 'file' or both 'phase_rad' and 'angle_rad'")
         if len(self.phase_rad) != len(self.angle_rad) or len(self.angle_rad) < 8:
@@ -223,7 +235,7 @@ def _read_waveform_csv(path: Path) -> tuple[list[float], list[float]]:
         raise ValueError(f"{path}: non-numeric value ({exc})") from None
 
 
-Waveform = Annotated[Union[TrapezoidWave, SineWave, TableWave], Field(discriminator="shape")]
+Waveform = Annotated[TrapezoidWave | SineWave | TableWave, Field(discriminator="shape")]
 
 
 class Actuation(Model):
@@ -254,13 +266,15 @@ class Body(Model):
     provenance: Provenance = Provenance()
 
     @model_validator(mode="after")
-    def _check_body(self) -> "Body":
+    def _check_body(self) -> Body:
         for name, total, per_link in (
             ("length", self.total_length_m, self.link_lengths_m),
             ("mass", self.total_mass_kg, self.link_masses_kg),
         ):
             if (total is None) == (per_link is None):
-                raise ValueError(f"give exactly one of total_{name}_* or link_{name}*s_* (per-link list)")
+                raise ValueError(
+                    f"give exactly one of total_{name}_* or link_{name}*s_* (per-link list)"
+                )
         for name in ("link_lengths_m", "link_masses_kg", "link_inertias_kg_m2"):
             values = getattr(self, name)
             if values is not None and len(values) != self.n_links:
@@ -295,7 +309,7 @@ class Protocol(Model):
     )
 
     @model_validator(mode="after")
-    def _check_window(self) -> "Protocol":
+    def _check_window(self) -> Protocol:
         if self.n_avg > self.n_periods:
             raise ValueError(f"n_avg ({self.n_avg}) must not exceed n_periods ({self.n_periods})")
         return self
@@ -319,7 +333,7 @@ class Solver(Model):
     max_wall_s: float = Field(120.0, gt=0.0, le=1e6, description="time limit per run [s]")
 
     @model_validator(mode="after")
-    def _check_method(self) -> "Solver":
+    def _check_method(self) -> Solver:
         if self.integrator == "compiled" and self.method not in self.compiled_methods:
             raise ValueError(
                 f"method {self.method} is not available with integrator: compiled (it has "
@@ -336,7 +350,13 @@ def _reference(kind: str) -> BeforeValidator:
 SubstrateRef = Annotated[Substrate, _reference("substrates")]
 ActuationRef = Annotated[Actuation, _reference("actuation")]
 BodyRef = Annotated[Body, _reference("body")]
-MaterialRef = Annotated[Material, BeforeValidator(lambda value, info: resolve_material(value, info))]
+
+
+def _material_ref(value: Any, info: ValidationInfo) -> Any:
+    return resolve_material(value, info)  # defined below, with the other resolvers
+
+
+MaterialRef = Annotated[Material, BeforeValidator(_material_ref)]
 
 
 class RunSettings(Model):
@@ -358,7 +378,7 @@ class Experiment(RunSettings):
     )
 
     @model_validator(mode="after")
-    def _check_joint_count(self) -> "Experiment":
+    def _check_joint_count(self) -> Experiment:
         if len(self.joints) != self.body.n_links - 2:
             raise ValueError(
                 f"joints lists {len(self.joints)} materials; a body of {self.body.n_links} links "
@@ -375,7 +395,7 @@ class OmegaGrid(Model):
     step_rad_s: float = Field(0.66, gt=0.0, le=1000.0)
 
     @model_validator(mode="after")
-    def _check_grid(self) -> "OmegaGrid":
+    def _check_grid(self) -> OmegaGrid:
         if self.stop_rad_s < self.start_rad_s:
             raise ValueError("stop_rad_s must be >= start_rad_s")
         if self.count() > 10_000:
@@ -383,7 +403,7 @@ class OmegaGrid(Model):
         return self
 
     def count(self) -> int:
-        return int(math.floor((self.stop_rad_s - self.start_rad_s) / self.step_rad_s + 1e-9)) + 1
+        return math.floor((self.stop_rad_s - self.start_rad_s) / self.step_rad_s + 1e-9) + 1
 
     def values(self) -> list[float]:
         return [round(self.start_rad_s + i * self.step_rad_s, 12) for i in range(self.count())]
@@ -397,7 +417,8 @@ class _SweepBase(RunSettings):
             if s.name == name:
                 return s
         raise ConfigError(
-            f"substrate: {name!r} is not in this sweep; allowed: {', '.join(s.name for s in self.substrates)}"
+            f"substrate: {name!r} is not in this sweep; "
+            f"allowed: {', '.join(s.name for s in self.substrates)}"
         )
 
 
@@ -407,7 +428,7 @@ class StiffnessSweep(_SweepBase):
     materials: list[MaterialRef] = Field(min_length=1, max_length=20)
 
     @model_validator(mode="after")
-    def _check_size(self) -> "StiffnessSweep":
+    def _check_size(self) -> StiffnessSweep:
         n = len(self.materials) ** (self.body.n_links - 2)
         if n > 1_000_000:
             raise ValueError(f"the grid has {n} points per substrate; at most 1000000 are allowed")
@@ -421,11 +442,12 @@ class FrequencySweep(_SweepBase):
     joint_sets: list[list[MaterialRef]] = Field(min_length=1)
 
     @model_validator(mode="after")
-    def _check_sets(self) -> "FrequencySweep":
+    def _check_sets(self) -> FrequencySweep:
         for i, js in enumerate(self.joint_sets):
             if len(js) != self.body.n_links - 2:
                 raise ValueError(
-                    f"joint_sets[{i}] has {len(js)} materials; the body needs {self.body.n_links - 2}"
+                    f"joint_sets[{i}] has {len(js)} materials; "
+                    f"the body needs {self.body.n_links - 2}"
                 )
         return self
 
@@ -451,7 +473,7 @@ _Loader.add_implicit_resolver(
 
 def parse_yaml(text: str) -> Any:
     """``yaml.safe_load`` with the float fix of :class:`_Loader`."""
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    return yaml.load(text, Loader=_Loader)
 
 
 def shipped_names(kind: str) -> list[str]:
@@ -476,7 +498,9 @@ def read_yaml(path: Path) -> dict[str, Any]:
     if doc is None:
         doc = {}
     if not isinstance(doc, dict):
-        raise ConfigError(f"{path}: the top level must be a mapping of fields, got {type(doc).__name__}")
+        raise ConfigError(
+            f"{path}: the top level must be a mapping of fields, got {type(doc).__name__}"
+        )
     return _plain(doc, str(path))
 
 
@@ -500,7 +524,9 @@ def _reference_path(kind: str, name: str, base_dir: Path) -> Path:
     if not path.is_file():
         allowed = ", ".join(shipped_names(kind)) or "(none shipped)"
         singular = {"substrates": "substrate", "materials": "material"}.get(kind, kind)
-        raise ValueError(f"unknown {singular} {name!r}; allowed: {allowed}, or a path to a .yaml file")
+        raise ValueError(
+            f"unknown {singular} {name!r}; allowed: {allowed}, or a path to a .yaml file"
+        )
     return path
 
 
@@ -561,7 +587,7 @@ REFERENCE_KINDS = {
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
-    """``"actuation.omega_rad_s=12"`` -> ``(["actuation", "omega_rad_s"], 12)``; the value is YAML."""
+    """``"actuation.omega_rad_s=12"`` -> ``(["actuation", "omega_rad_s"], 12)``; value is YAML."""
     if "=" not in text:
         raise ConfigError(f"--set {text!r}: expected key.path=value")
     key, raw = text.split("=", 1)
@@ -609,7 +635,11 @@ class _Context:
 def _inline_reference(kind: str, ref: str | int, base_dir: Path, text: str) -> Any:
     info: Any = _Context(base_dir)
     try:
-        return resolve_material(ref, info) if kind == "materials" else resolve_reference(kind, ref, info)
+        return (
+            resolve_material(ref, info)
+            if kind == "materials"
+            else resolve_reference(kind, ref, info)
+        )
     except ValueError as exc:
         raise ConfigError(f"--set {text!r}: {exc}") from None
 
@@ -620,7 +650,9 @@ def _get_child(node: Any, part: str, text: str) -> Any:
     if isinstance(node, list):
         index = _index(node, part, text)
         return node[index]
-    raise ConfigError(f"--set {text!r}: cannot descend into {part!r} (its parent is a {type(node).__name__})")
+    raise ConfigError(
+        f"--set {text!r}: cannot descend into {part!r} (its parent is a {type(node).__name__})"
+    )
 
 
 def _set_child(node: Any, part: str, value: Any, text: str) -> None:
@@ -634,7 +666,9 @@ def _set_child(node: Any, part: str, value: Any, text: str) -> None:
 
 def _index(node: list[Any], part: str, text: str) -> int:
     if not part.lstrip("-").isdigit() or not -len(node) <= int(part) < len(node):
-        raise ConfigError(f"--set {text!r}: {part!r} is not an index of a list of {len(node)} items")
+        raise ConfigError(
+            f"--set {text!r}: {part!r} is not an index of a list of {len(node)} items"
+        )
     return int(part)
 
 
@@ -643,7 +677,7 @@ _BOUND_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_e
 
 
 def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
-    """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if unknown)."""
+    """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if none)."""
     import annotated_types as at
 
     classes: list[Any] = [root]  # the model class(es) the next part belongs to (several: a union)
@@ -654,8 +688,15 @@ def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
         owner = [c for c in classes if part in c.model_fields]
         if not owner:
             # a union tag ('exp_plateau', 'trapezoid'): keep the member class it names
-            classes = [c for c in classes if any(f"'{part}'" in repr(c.model_fields[t].annotation)
-                                                 for t in ("law", "shape") if t in c.model_fields)]
+            classes = [
+                c
+                for c in classes
+                if any(
+                    f"'{part}'" in repr(c.model_fields[t].annotation)
+                    for t in ("law", "shape")
+                    if t in c.model_fields
+                )
+            ]
             if not classes:
                 return ""
             continue
@@ -664,11 +705,15 @@ def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
     if info is None:
         return ""
     nested = [m for a in _walk_types(info.annotation) for m in getattr(a, "__metadata__", ())]
-    metadata = list(info.metadata) + nested + [x for m in nested for x in getattr(m, "metadata", ())]
+    metadata = (
+        list(info.metadata) + nested + [x for m in nested for x in getattr(m, "metadata", ())]
+    )
     lo = next((f"{m.gt:g} < " for m in metadata if isinstance(m, at.Gt)), None) or next(
-        (f"{m.ge:g} <= " for m in metadata if isinstance(m, at.Ge)), "")
+        (f"{m.ge:g} <= " for m in metadata if isinstance(m, at.Ge)), ""
+    )
     hi = next((f" < {m.lt:g}" for m in metadata if isinstance(m, at.Lt)), None) or next(
-        (f" <= {m.le:g}" for m in metadata if isinstance(m, at.Le)), "")
+        (f" <= {m.le:g}" for m in metadata if isinstance(m, at.Le)), ""
+    )
     return f"; allowed: {lo}value{hi}" if lo or hi else ""
 
 
@@ -685,19 +730,24 @@ def _walk_types(annotation: Any) -> list[Any]:
     return out
 
 
-def format_validation_error(exc: ValidationError, source: str, model: type[BaseModel] | None = None) -> str:
+def format_validation_error(
+    exc: ValidationError, source: str, model: type[BaseModel] | None = None
+) -> str:
     """Flatten a pydantic error to ``field.path: message; allowed: ... (got value)`` lines."""
     lines = []
     for err in exc.errors(include_url=False):
         loc = ".".join(_loc_part(p) for p in err["loc"] if not _is_union_tag(p)) or "(top level)"
         msg = err["msg"].removeprefix("Value error, ")
         if err["type"] in _BOUND_ERRORS and model is not None:
-            try:
+            # the range is a courtesy; never let it hide the error
+            with contextlib.suppress(Exception):
                 msg += _field_bounds(model, tuple(err["loc"]))
-            except Exception:  # the range is a courtesy; never let it hide the error
-                pass
         got = err.get("input")
-        shown = "" if isinstance(got, (dict, list)) or err["type"] == "missing" else f" (got {_short(got)})"
+        shown = (
+            ""
+            if isinstance(got, (dict, list)) or err["type"] == "missing"
+            else f" (got {_short(got)})"
+        )
         lines.append(f"  {loc}: {msg}{shown}")
     head = f"invalid configuration {source}" if source else "invalid configuration"
     return head + ":\n" + "\n".join(dict.fromkeys(lines))
@@ -709,7 +759,14 @@ def _loc_part(part: Any) -> str:
 
 
 def _is_union_tag(part: Any) -> bool:
-    return isinstance(part, str) and part in {"constant", "linear", "exp_plateau", "table", "trapezoid", "sine"}
+    return isinstance(part, str) and part in {
+        "constant",
+        "linear",
+        "exp_plateau",
+        "table",
+        "trapezoid",
+        "sine",
+    }
 
 
 def _short(value: Any) -> str:
@@ -717,7 +774,9 @@ def _short(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def validate(model: type[Model], doc: dict[str, Any], source: str = "", base_dir: Path | None = None) -> Any:
+def validate(
+    model: type[Model], doc: dict[str, Any], source: str = "", base_dir: Path | None = None
+) -> Any:
     """Validate a raw document; any problem becomes one :class:`ConfigError`."""
     try:
         return model.model_validate(doc, context={"base_dir": str(base_dir or Path.cwd())})

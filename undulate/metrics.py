@@ -19,11 +19,23 @@ from undulate.simulation import Trajectory
 CONVERGENCE_FLOOR_M = 1e-6
 
 UNITS = {
-    "speed_mm_s": "mm/s", "net_speed_mm_s": "mm/s", "drift_rad": "rad", "heading_rad": "rad",
-    "tail_amplitude_mm": "mm", "wavelength_mm": "mm", "froude": "1", "mu_n_max": "1",
-    "tau_mean_abs_N_m": "N m", "tau_max_abs_N_m": "N m", "power_mean_positive_W": "W",
-    "cost_of_transport": "1", "convergence_rel_change": "1", "converged": "bool",
-    "period_displacement_mm": "mm", "link_amplitudes_mm": "mm", "period_s": "s",
+    "speed_mm_s": "mm/s",
+    "net_speed_mm_s": "mm/s",
+    "drift_rad": "rad",
+    "heading_rad": "rad",
+    "tail_amplitude_mm": "mm",
+    "wavelength_mm": "mm",
+    "froude": "1",
+    "mu_n_max": "1",
+    "tau_mean_abs_N_m": "N m",
+    "tau_max_abs_N_m": "N m",
+    "power_mean_positive_W": "W",
+    "cost_of_transport": "1",
+    "convergence_rel_change": "1",
+    "converged": "bool",
+    "period_displacement_mm": "mm",
+    "link_amplitudes_mm": "mm",
+    "period_s": "s",
 }
 
 

@@ -11,11 +11,21 @@ from typing import Any
 
 import undulate
 
-DEPENDENCIES = ("numpy", "scipy", "numba", "pandas", "pyarrow", "pydantic", "joblib", "matplotlib", "typer")
+DEPENDENCIES = (
+    "numpy",
+    "scipy",
+    "numba",
+    "pandas",
+    "pyarrow",
+    "pydantic",
+    "joblib",
+    "matplotlib",
+    "typer",
+)
 
 
 def now_iso() -> str:
-    return dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
 
 
 def dependency_versions() -> dict[str, str]:
@@ -32,17 +42,32 @@ def git_commit() -> str | None:
     """Commit of the undulate source tree (with ``-dirty`` if modified), or None."""
     src = Path(undulate.__file__).resolve().parent.parent
     try:
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=src, capture_output=True, text=True, timeout=5)
+        rev = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=src,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
         if rev.returncode != 0:
             return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=src,
-                               capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=src,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
         return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return None
 
 
-def describe(*, command: list[str], config_hash: str, integrator: str, started: str, **extra: Any) -> dict[str, Any]:
+def describe(
+    *, command: list[str], config_hash: str, integrator: str, started: str, **extra: Any
+) -> dict[str, Any]:
     """The provenance record written to every run folder."""
     return {
         "command": command,

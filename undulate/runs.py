@@ -55,19 +55,32 @@ class SimulationResult:
         m = self.metrics
         amps = ", ".join(f"{a:.1f}" for a in m.link_amplitudes_mm)
         status = "converged" if m.converged else "NOT converged"
-        return "\n".join([
-            f"speed            {m.speed_mm_s:8.2f} mm/s  (net {m.net_speed_mm_s:.2f} mm/s, drift {math.degrees(m.drift_rad):+.2f} deg)",
-            f"amplitudes       {amps} mm (tail -> head)",
-            f"wavelength       {m.wavelength_mm:8.2f} mm per period;  Froude {m.froude:.4f}",
-            f"servo            mean |tau| {1e3 * m.tau_mean_abs_N_m:.2f} mN m, mean positive power {1e3 * m.power_mean_positive_W:.2f} mW, CoT {m.cost_of_transport:.2f}",
-            f"per-period disp. {status}: relative change {m.convergence_rel_change:.2e} (tol {self.experiment.protocol.convergence_tol:g})",
-            f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs evaluations ({self.integrator})",
-            f"files            {self.run_dir}",
-        ])
+        return "\n".join(
+            [
+                f"speed            {m.speed_mm_s:8.2f} mm/s  (net {m.net_speed_mm_s:.2f} mm/s, "
+                f"drift {math.degrees(m.drift_rad):+.2f} deg)",
+                f"amplitudes       {amps} mm (tail -> head)",
+                f"wavelength       {m.wavelength_mm:8.2f} mm per period;  Froude {m.froude:.4f}",
+                f"servo            mean |tau| {1e3 * m.tau_mean_abs_N_m:.2f} mN m, "
+                f"mean positive power {1e3 * m.power_mean_positive_W:.2f} mW, "
+                f"CoT {m.cost_of_transport:.2f}",
+                f"per-period disp. {status}: relative change {m.convergence_rel_change:.2e} "
+                f"(tol {self.experiment.protocol.convergence_tol:g})",
+                f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs "
+                f"evaluations ({self.integrator})",
+                f"files            {self.run_dir}",
+            ]
+        )
 
 
-def run_simulation(*, config_path: str | Path, overrides: list[str], out_dir: str | Path | None = None,
-                   command: list[str] | None = None, figures: bool = True) -> SimulationResult:
+def run_simulation(
+    *,
+    config_path: str | Path,
+    overrides: list[str],
+    out_dir: str | Path | None = None,
+    command: list[str] | None = None,
+    figures: bool = True,
+) -> SimulationResult:
     """Load, simulate, measure and write one run folder; return what was measured."""
     started = now_iso()
     experiment = cfg.load_config(cfg.Experiment, config_path, overrides)
@@ -81,11 +94,18 @@ def run_simulation(*, config_path: str | Path, overrides: list[str], out_dir: st
     wall = time.perf_counter() - t0
 
     frame = trajectory_frame(traj)
-    meta = {"config_hash": digest, "undulate_version": __version__, "integrator": traj.integrator,
-            "units": storage.column_units(list(frame))}
+    meta = {
+        "config_hash": digest,
+        "undulate_version": __version__,
+        "integrator": traj.integrator,
+        "units": storage.column_units(list(frame)),
+    }
     storage.write_parquet(run_dir / "trajectory.parquet", frame, meta)
-    storage.write_yaml(run_dir / "config.resolved.yaml", experiment.model_dump(mode="json"),
-                       header=f"Resolved configuration (all defaults filled in). config_hash: {digest}")
+    storage.write_yaml(
+        run_dir / "config.resolved.yaml",
+        experiment.model_dump(mode="json"),
+        header=f"Resolved configuration (all defaults filled in). config_hash: {digest}",
+    )
     summary = {
         "metrics": metrics.as_dict(),
         "units": UNITS,
@@ -99,12 +119,27 @@ def run_simulation(*, config_path: str | Path, overrides: list[str], out_dir: st
     if figures:
         from undulate.plots.run import plot_joints_and_torque, plot_paths, plot_snapshots
 
-        title = (f"{experiment.substrate.name}, joints {'-'.join(j.name for j in experiment.joints)}: "
-                 f"{metrics.speed_mm_s:.1f} mm/s")
+        title = (
+            f"{experiment.substrate.name}, joints {'-'.join(j.name for j in experiment.joints)}: "
+            f"{metrics.speed_mm_s:.1f} mm/s"
+        )
         plot_paths(frame, run_dir / "paths.png", title=title)
         plot_snapshots(frame, run_dir / "snapshots.png", period_s=metrics.period_s)
         plot_joints_and_torque(frame, run_dir / "joints_torque.png")
-    storage.write_json(run_dir / "provenance.json", describe(
-        command=list(command or []), config_hash=digest, integrator=traj.integrator, started=started))
-    return SimulationResult(run_dir=run_dir, experiment=experiment, metrics=metrics, wall_time_s=wall,
-                            n_rhs_evals=traj.n_rhs_evals, integrator=traj.integrator)
+    storage.write_json(
+        run_dir / "provenance.json",
+        describe(
+            command=list(command or []),
+            config_hash=digest,
+            integrator=traj.integrator,
+            started=started,
+        ),
+    )
+    return SimulationResult(
+        run_dir=run_dir,
+        experiment=experiment,
+        metrics=metrics,
+        wall_time_s=wall,
+        n_rhs_evals=traj.n_rhs_evals,
+        integrator=traj.integrator,
+    )

@@ -19,12 +19,15 @@ def describe_run(run_dir: str | Path) -> str:
     if prov:
         lines += [
             f"command      {' '.join(prov.get('command', [])) or '(library call)'}",
-            f"made         {prov.get('started')} -> {prov.get('finished')}  undulate {prov.get('undulate_version')}"
+            f"made         {prov.get('started')} -> {prov.get('finished')}  "
+            f"undulate {prov.get('undulate_version')}"
             f"  git {prov.get('git_commit') or 'unknown'}",
             f"config hash  {prov.get('config_hash')}  integrator {prov.get('integrator')}",
         ]
     else:
-        lines.append("provenance   missing (the run did not finish, or this is not an undulate folder)")
+        lines.append(
+            "provenance   missing (the run did not finish, or this is not an undulate folder)"
+        )
     if (run / "summary.json").is_file():
         lines += _describe_simulation(run)
     elif (run / "points.parquet").is_file() or (run / "points").is_dir():
@@ -43,13 +46,21 @@ def _describe_simulation(run: Path) -> list[str]:
     cfg_path = run / "config.resolved.yaml"
     if cfg_path.is_file():
         c = yaml.safe_load(cfg_path.read_text())
-        joints = ", ".join(f"{j['name']} ({j['stiffness_N_m_per_rad']} N m/rad)" for j in c["joints"])
-        out.append(f"experiment   substrate {c['substrate']['name']}; joints tail->head {joints}; "
-                   f"{c['actuation']['mode']} drive A = {c['actuation']['amplitude_rad']:.4f} rad, "
-                   f"omega = {c['actuation']['omega_rad_s']} rad/s; {c['protocol']['n_periods']} periods")
-    out.append(f"status       {summary['status']}  (per-period change {m['convergence_rel_change']:.2e})")
-    out.append(f"speed        {m['speed_mm_s']:.3f} mm/s, tail amplitude {m['tail_amplitude_mm']:.2f} mm, "
-               f"Froude {m['froude']:.4f}")
+        joints = ", ".join(
+            f"{j['name']} ({j['stiffness_N_m_per_rad']} N m/rad)" for j in c["joints"]
+        )
+        out.append(
+            f"experiment   substrate {c['substrate']['name']}; joints tail->head {joints}; "
+            f"{c['actuation']['mode']} drive A = {c['actuation']['amplitude_rad']:.4f} rad, "
+            f"omega = {c['actuation']['omega_rad_s']} rad/s; {c['protocol']['n_periods']} periods"
+        )
+    out.append(
+        f"status       {summary['status']}  (per-period change {m['convergence_rel_change']:.2e})"
+    )
+    out.append(
+        f"speed        {m['speed_mm_s']:.3f} mm/s, tail amplitude {m['tail_amplitude_mm']:.2f} mm, "
+        f"Froude {m['froude']:.4f}"
+    )
     return out
 
 
@@ -60,16 +71,26 @@ def _describe_sweep(run: Path) -> list[str]:
     if (run / "points.parquet").is_file():
         t = pd.read_parquet(run / "points.parquet")
         counts = t["status"].value_counts().to_dict()
-        out.append(f"sweep        {len(t)} points over {t['substrate'].nunique()} substrate(s): "
-                   + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+        out.append(
+            f"sweep        {len(t)} points over {t['substrate'].nunique()} substrate(s): "
+            + ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
+        )
         valid = t[t["status"] != "failed"]
         for substrate, sub in valid.groupby("substrate", sort=False):
             best = sub.loc[sub["speed_mm_s"].idxmax()]
-            omega = f" at omega {best['omega_rad_s']:g} rad/s" if t["omega_rad_s"].nunique() > 1 else ""
-            out.append(f"best         {substrate}: {best['combination']}{omega} {best['speed_mm_s']:.2f} mm/s")
+            omega = (
+                f" at omega {best['omega_rad_s']:g} rad/s" if t["omega_rad_s"].nunique() > 1 else ""
+            )
+            out.append(
+                f"best         {substrate}: {best['combination']}{omega} "
+                f"{best['speed_mm_s']:.2f} mm/s"
+            )
         failed = t[t["status"] == "failed"]
         for _, row in failed.head(5).iterrows():
-            out.append(f"failed       point {row['point']} {row['substrate']} {row['combination']}: {row['message']}")
+            out.append(
+                f"failed       point {row['point']} {row['substrate']} {row['combination']}: "
+                f"{row['message']}"
+            )
     else:
         n = len(list((run / "points").glob("*.json")))
         out.append(f"sweep        unfinished: {n} points stored; re-run its command to resume")

@@ -54,7 +54,9 @@ class _TimeLimit(Exception):
     pass
 
 
-def integrate(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver) -> tuple[np.ndarray, int, str]:
+def integrate(
+    p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver
+) -> tuple[np.ndarray, int, str]:
     """Integrate the kernel from ``t_eval[0]``; return the states sampled at ``t_eval``
     ``(samples, 2N + 2)``, the number of right-hand-side evaluations and the integrator's name.
 
@@ -63,16 +65,38 @@ def integrate(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver)
     if solver.integrator == "compiled":
         from undulate.physics.integrator import integrate_compiled
 
-        ys, nfev = integrate_compiled(p, y0, t_eval, method=solver.method, rtol=solver.rtol,
-                                      atol=solver.atol, max_wall_s=solver.max_wall_s)
+        ys, nfev = integrate_compiled(
+            p,
+            y0,
+            t_eval,
+            method=solver.method,
+            rtol=solver.rtol,
+            atol=solver.atol,
+            max_wall_s=solver.max_wall_s,
+        )
         return ys, nfev, f"compiled:{solver.method}"
-    ys, nfev = integrate_solve_ivp(p, y0, t_eval, method=solver.method, rtol=solver.rtol,
-                                   atol=solver.atol, max_wall_s=solver.max_wall_s)
+    ys, nfev = integrate_solve_ivp(
+        p,
+        y0,
+        t_eval,
+        method=solver.method,
+        rtol=solver.rtol,
+        atol=solver.atol,
+        max_wall_s=solver.max_wall_s,
+    )
     return ys, nfev, f"solve_ivp:{solver.method}"
 
 
-def integrate_solve_ivp(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, *, method: str, rtol: float,
-                        atol: float, max_wall_s: float) -> tuple[np.ndarray, int]:
+def integrate_solve_ivp(
+    p: np.ndarray,
+    y0: np.ndarray,
+    t_eval: np.ndarray,
+    *,
+    method: str,
+    rtol: float,
+    atol: float,
+    max_wall_s: float,
+) -> tuple[np.ndarray, int]:
     """solve_ivp around the jitted kernel (the reference path)."""
     from scipy.integrate import solve_ivp
 
@@ -88,10 +112,19 @@ def integrate_solve_ivp(p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, *, me
         return rhs(t, y, p)
 
     try:
-        sol = solve_ivp(fun, (float(t_eval[0]), float(t_eval[-1])), y0, method=method, t_eval=t_eval,
-                        rtol=rtol, atol=atol)
+        sol = solve_ivp(
+            fun,
+            (float(t_eval[0]), float(t_eval[-1])),
+            y0,
+            method=method,
+            t_eval=t_eval,
+            rtol=rtol,
+            atol=atol,
+        )
     except _TimeLimit:
-        raise IntegrationError(f"time limit: stopped after {max_wall_s:g} s (solver.max_wall_s)") from None
+        raise IntegrationError(
+            f"time limit: stopped after {max_wall_s:g} s (solver.max_wall_s)"
+        ) from None
     if not sol.success:
         raise IntegrationError(f"solver failed ({method}): {sol.message}")
     ys = sol.y.T
@@ -104,23 +137,45 @@ def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     """Kernel parameters ``p``, the initial state and the output times of one experiment."""
     from undulate.assemble import pack_parameters
 
-    p = pack_parameters(body=experiment.body, joints=list(experiment.joints), actuation=experiment.actuation,
-                        substrate=experiment.substrate, gravity_m_s2=experiment.gravity_m_s2)
+    p = pack_parameters(
+        body=experiment.body,
+        joints=list(experiment.joints),
+        actuation=experiment.actuation,
+        substrate=experiment.substrate,
+        gravity_m_s2=experiment.gravity_m_s2,
+    )
     proto = experiment.protocol
-    t_eval = sample_times(experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period)
+    t_eval = sample_times(
+        experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period
+    )
     return p, initial_state(experiment.body.n_links), t_eval
 
 
-def trajectory(experiment: Experiment, p: np.ndarray, t_eval: np.ndarray, ys: np.ndarray, *, n_rhs_evals: int,
-               integrator: str, integration_wall_s: float) -> Trajectory:
+def trajectory(
+    experiment: Experiment,
+    p: np.ndarray,
+    t_eval: np.ndarray,
+    ys: np.ndarray,
+    *,
+    n_rhs_evals: int,
+    integrator: str,
+    integration_wall_s: float,
+) -> Trajectory:
     """The Trajectory of sampled free states: full coordinates, accelerations and servo couple."""
     from undulate.physics.rhs import sample_outputs
 
     q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
     return Trajectory(
-        t_s=t_eval, q=q, dq=dq, ddq=ddq, tau_N_m=tau,
-        lengths_m=np.asarray(experiment.body.lengths_m()), masses_kg=np.asarray(experiment.body.masses_kg()),
-        n_rhs_evals=n_rhs_evals, integrator=integrator, integration_wall_s=integration_wall_s,
+        t_s=t_eval,
+        q=q,
+        dq=dq,
+        ddq=ddq,
+        tau_N_m=tau,
+        lengths_m=np.asarray(experiment.body.lengths_m()),
+        masses_kg=np.asarray(experiment.body.masses_kg()),
+        n_rhs_evals=n_rhs_evals,
+        integrator=integrator,
+        integration_wall_s=integration_wall_s,
     )
 
 
@@ -130,4 +185,6 @@ def simulate(experiment: Experiment) -> Trajectory:
     start = time.perf_counter()
     ys, nfev, integrator = integrate(p, y0, t_eval, experiment.solver)
     wall = time.perf_counter() - start
-    return trajectory(experiment, p, t_eval, ys, n_rhs_evals=nfev, integrator=integrator, integration_wall_s=wall)
+    return trajectory(
+        experiment, p, t_eval, ys, n_rhs_evals=nfev, integrator=integrator, integration_wall_s=wall
+    )

@@ -9,9 +9,10 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import yaml
 
@@ -53,7 +54,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 
 
 def remove_stale_temporaries(*folders: Path) -> int:
-    """Delete temporaries that a killed writer left behind (call while holding the folder's lock)."""
+    """Delete temporaries that a killed writer left behind (hold the folder's lock to call)."""
     removed = 0
     for folder in folders:
         for tmp in Path(folder).glob(".*.tmp") if Path(folder).is_dir() else ():
@@ -121,7 +122,7 @@ def new_run_dir(root: str | Path, kind: str, config_hash: str) -> Path:
     """A fresh folder ``root/kind/<UTC time>-<hash8>`` (never an existing one)."""
     import datetime as dt
 
-    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%d-%H%M%S")
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%d-%H%M%S")
     base = Path(root) / kind / f"{stamp}-{config_hash[:8]}"
     path, n = base, 1
     while path.exists():
@@ -139,21 +140,32 @@ def ensure_writable_dir(path: str | Path) -> Path:
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise StorageError(f"output directory {path} is not writable: {exc.strerror or exc}") from None
+        raise StorageError(
+            f"output directory {path} is not writable: {exc.strerror or exc}"
+        ) from None
     return path
 
 
 # Column-name suffix -> unit, longest suffix first. Columns without a unit suffix are
 # dimensionless numbers, labels, flags or text; ``column_units`` says which.
 UNIT_SUFFIXES = (
-    ("_N_m_per_rad", "N m/rad"), ("_N_m_s_per_rad", "N m s/rad"), ("_mm_s", "mm/s"), ("_rad_s", "rad/s"),
-    ("_m_s", "m/s"), ("_N_m", "N m"), ("_mm", "mm"), ("_rad", "rad"), ("_W", "W"), ("_m", "m"), ("_s", "s"),
+    ("_N_m_per_rad", "N m/rad"),
+    ("_N_m_s_per_rad", "N m s/rad"),
+    ("_mm_s", "mm/s"),
+    ("_rad_s", "rad/s"),
+    ("_m_s", "m/s"),
+    ("_N_m", "N m"),
+    ("_mm", "mm"),
+    ("_rad", "rad"),
+    ("_W", "W"),
+    ("_m", "m"),
+    ("_s", "s"),
 )
 DIMENSIONLESS = {"froude", "cost_of_transport", "mu_n_max", "convergence_rel_change", "prominence"}
 
 
 def column_units(columns: list[str]) -> dict[str, str]:
-    """The unit of every column, from its name ('1' dimensionless, '' for labels, text and flags)."""
+    """The unit of every column from its name ('1' dimensionless, '' for labels, text, flags)."""
     units = {}
     for col in columns:
         unit = next((u for suffix, u in UNIT_SUFFIXES if col.endswith(suffix)), None)

@@ -9,18 +9,44 @@ from typer.testing import CliRunner
 from undulate import sweeps
 from undulate.cli import app
 
-distributed = pytest.importorskip("distributed", reason="dask.distributed is a test dependency (pyproject [test])")
+distributed = pytest.importorskip(
+    "distributed", reason="dask.distributed is a test dependency (pyproject [test])"
+)
 
-ARGS = ["sweep-stiffness", "--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2",
-        "--set", "protocol.samples_per_period=25", "--set", "materials=[1, 5]", "--substrate", "pomc"]
+ARGS = [
+    "sweep-stiffness",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+    "--set",
+    "protocol.samples_per_period=25",
+    "--set",
+    "materials=[1, 5]",
+    "--substrate",
+    "pomc",
+]
 
 
-@pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::ResourceWarning", "ignore::UserWarning")
+@pytest.mark.filterwarnings(
+    "ignore::DeprecationWarning", "ignore::ResourceWarning", "ignore::UserWarning"
+)
 def test_dask_local_cluster_matches_local_backend(tmp_path):
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
-        result = CliRunner().invoke(app, [*ARGS, "--backend", "dask", "--scheduler", cluster.scheduler_address,
-                                          "--out", str(tmp_path / "dask")])
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        result = CliRunner().invoke(
+            app,
+            [
+                *ARGS,
+                "--backend",
+                "dask",
+                "--scheduler",
+                cluster.scheduler_address,
+                "--out",
+                str(tmp_path / "dask"),
+            ],
+        )
     assert result.exit_code == 0, result.output
     local = CliRunner().invoke(app, [*ARGS, "--n-jobs", "2", "--out", str(tmp_path / "local")])
     assert local.exit_code == 0, local.output

@@ -17,14 +17,30 @@ from undulate import storage, sweeps
 from undulate.cli import app
 
 ROOT = Path(__file__).resolve().parents[2]
-ARGS = ["sweep-stiffness", "--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2",
-        "--set", "protocol.samples_per_period=25", "--set", "materials=[1, 3, 5]", "--substrate", "cardboard"]
+ARGS = [
+    "sweep-stiffness",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+    "--set",
+    "protocol.samples_per_period=25",
+    "--set",
+    "materials=[1, 3, 5]",
+    "--substrate",
+    "cardboard",
+]
 
 
 def test_sigterm_keeps_finished_points_and_says_how_to_resume(tmp_path):
     out = tmp_path / "term"
-    proc = subprocess.Popen([sys.executable, "-m", "undulate.cli", *ARGS, "--n-jobs", "2", "--out", str(out)],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "undulate.cli", *ARGS, "--n-jobs", "2", "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
         time.sleep(0.02)
@@ -58,22 +74,34 @@ def test_full_disk_at_the_table_write_leaves_no_corrupt_table(tmp_path, monkeypa
         return real_replace(src, dst)
 
     monkeypatch.setattr(storage.os, "replace", replace)
-    result = CliRunner().invoke(app, [*ARGS, "--set", "materials=[1, 5]", "--n-jobs", "1", "--out", str(out)])
+    result = CliRunner().invoke(
+        app, [*ARGS, "--set", "materials=[1, 5]", "--n-jobs", "1", "--out", str(out)]
+    )
     assert result.exit_code == 2 and "No space left on device" in result.output
     assert not (out / "points.parquet").exists()
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
     assert len(list((out / "points").glob("*.json"))) == 8  # the computed points survive
     monkeypatch.setattr(storage.os, "replace", real_replace)
-    result = CliRunner().invoke(app, [*ARGS, "--set", "materials=[1, 5]", "--n-jobs", "1", "--out", str(out)])
+    result = CliRunner().invoke(
+        app, [*ARGS, "--set", "materials=[1, 5]", "--n-jobs", "1", "--out", str(out)]
+    )
     assert result.exit_code == 0 and "computed 0, reused 8" in result.output
     assert len(sweeps.comparable(pd.read_parquet(out / "points.parquet"))) == 8
 
 
 def test_second_sweep_process_on_a_running_folder_is_refused(tmp_path):
     out = tmp_path / "busy"
-    slow = ["--set", "protocol.n_periods=60"]  # about 0.2 s a point: still running when the second comes
-    proc = subprocess.Popen([sys.executable, "-m", "undulate.cli", *ARGS, *slow, "--n-jobs", "1", "--out", str(out)],
-                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    slow = [
+        "--set",
+        "protocol.n_periods=60",
+    ]  # about 0.2 s a point: still running when the second comes
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "undulate.cli", *ARGS, *slow, "--n-jobs", "1", "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and not list((out / "points").glob("*.json")):
@@ -81,7 +109,10 @@ def test_second_sweep_process_on_a_running_folder_is_refused(tmp_path):
         assert proc.poll() is None, "the first sweep must still be running"
         result = CliRunner().invoke(app, [*ARGS, "--out", str(out)])
         assert result.exit_code == 2, result.output
-        assert f"another undulate sweep (pid {proc.pid})" in result.output and "Traceback" not in result.output
+        assert (
+            f"another undulate sweep (pid {proc.pid})" in result.output
+            and "Traceback" not in result.output
+        )
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()

@@ -19,8 +19,21 @@ from undulate.cli import app
 from undulate.errors import IntegrationError, StorageError
 
 ROOT = Path(__file__).resolve().parents[2]
-SHORT = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2", "--set", "protocol.samples_per_period=25"]
-SMALL_STIFFNESS = [*SHORT, "--set", "materials=[1, 5]", "--substrate", "cardboard"]  # 2 x 2 x 2 = 8 points
+SHORT = [
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+    "--set",
+    "protocol.samples_per_period=25",
+]
+SMALL_STIFFNESS = [
+    *SHORT,
+    "--set",
+    "materials=[1, 5]",
+    "--substrate",
+    "cardboard",
+]  # 2 x 2 x 2 = 8 points
 
 
 def run_cli(*args: str) -> tuple[int, str]:
@@ -29,7 +42,9 @@ def run_cli(*args: str) -> tuple[int, str]:
 
 
 def stiffness(out: Path, *extra: str, n_jobs: int = 2) -> pd.DataFrame:
-    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", str(n_jobs), "--out", str(out), *extra)
+    code, output = run_cli(
+        "sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", str(n_jobs), "--out", str(out), *extra
+    )
     assert code == 0, output
     return pd.read_parquet(out / "points.parquet")
 
@@ -49,10 +64,29 @@ def reference_table(reference_dir) -> pd.DataFrame:
 def test_table_schema_and_units(reference_table, reference_dir):
     t = reference_table
     assert len(t) == 8 and list(t["point"]) == list(range(8))
-    for col in ("substrate", "k1_label", "k2_stiffness_N_m_per_rad", "k3_material", "speed_mm_s", "net_speed_mm_s",
-                "drift_rad", "amplitude_link1_mm", "wavelength_mm", "froude", "tau_mean_abs_N_m",
-                "power_mean_positive_W", "cost_of_transport", "status", "message", "n_rhs_evals", "wall_time_s",
-                "config_hash", "rank", "law_k1_le_k2_gt_k3", "integrator"):
+    for col in (
+        "substrate",
+        "k1_label",
+        "k2_stiffness_N_m_per_rad",
+        "k3_material",
+        "speed_mm_s",
+        "net_speed_mm_s",
+        "drift_rad",
+        "amplitude_link1_mm",
+        "wavelength_mm",
+        "froude",
+        "tau_mean_abs_N_m",
+        "power_mean_positive_W",
+        "cost_of_transport",
+        "status",
+        "message",
+        "n_rhs_evals",
+        "wall_time_s",
+        "config_hash",
+        "rank",
+        "law_k1_le_k2_gt_k3",
+        "integrator",
+    ):
         assert col in t.columns, col
     assert set(t["status"]) <= {"ok", "not_converged", "failed"}
     assert t["config_hash"].is_unique
@@ -62,7 +96,10 @@ def test_table_schema_and_units(reference_table, reference_dir):
     from undulate.storage import read_parquet_metadata
 
     meta = read_parquet_metadata(reference_dir / "points.parquet")
-    assert meta["units"]["speed_mm_s"] == "mm/s" and meta["units"]["k1_stiffness_N_m_per_rad"] == "N m/rad"
+    assert (
+        meta["units"]["speed_mm_s"] == "mm/s"
+        and meta["units"]["k1_stiffness_N_m_per_rad"] == "N m/rad"
+    )
     assert meta["units"]["froude"] == "1" and meta["sweep_hash"] == t["sweep_hash"].iloc[0]
 
 
@@ -76,7 +113,9 @@ def test_summary_table(reference_table, reference_dir):
     assert row["optimum"] == best["combination"] and row["optimum_speed_mm_s"] == best["speed_mm_s"]
     uniform = valid[valid["combination"].isin(["(1,1,1)", "(5,5,5)"])]
     assert row["best_uniform_speed_mm_s"] == uniform["speed_mm_s"].max()
-    assert row["gain_over_uniform_pct"] == pytest.approx(100 * (row["optimum_speed_mm_s"] / row["best_uniform_speed_mm_s"] - 1))
+    assert row["gain_over_uniform_pct"] == pytest.approx(
+        100 * (row["optimum_speed_mm_s"] / row["best_uniform_speed_mm_s"] - 1)
+    )
     for name in ("cube_cardboard.png", "heatmaps_cardboard.png", "uniform.png"):
         assert (out / name).stat().st_size > 10_000
 
@@ -93,7 +132,9 @@ def test_rerun_is_instant_and_identical(reference_table, tmp_path):
     code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--out", str(out))
     assert code == 0 and "computed 0, reused 8" in output
     assert time.perf_counter() - start < 5.0
-    pd.testing.assert_frame_equal(sweeps.comparable(pd.read_parquet(out / "points.parquet")), sweeps.comparable(first))
+    pd.testing.assert_frame_equal(
+        sweeps.comparable(pd.read_parquet(out / "points.parquet")), sweeps.comparable(first)
+    )
 
 
 def test_failing_point_becomes_a_row(monkeypatch, tmp_path):
@@ -109,17 +150,33 @@ def test_failing_point_becomes_a_row(monkeypatch, tmp_path):
         return original(exp)
 
     monkeypatch.setattr(simulation, "simulate", flaky)
-    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", "1", "--out", str(tmp_path / "f"))
+    code, output = run_cli(
+        "sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", "1", "--out", str(tmp_path / "f")
+    )
     assert code == 3 and "1 of 8 points failed" in output and "Traceback" not in output
     t = pd.read_parquet(tmp_path / "f" / "points.parquet")
     bad = t[t["combination"] == "(5,1,5)"].iloc[0]
-    assert bad["status"] == "failed" and "deliberately broken" in bad["message"] and pd.isna(bad["speed_mm_s"])
+    assert (
+        bad["status"] == "failed"
+        and "deliberately broken" in bad["message"]
+        and pd.isna(bad["speed_mm_s"])
+    )
     assert (t["status"] != "failed").sum() == 7
 
 
 def test_time_limit_fails_points_and_the_sweep_completes(tmp_path):
-    code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--set", "solver.max_wall_s=0.0001",
-                           "--set", "protocol.n_periods=400", "--n-jobs", "1", "--out", str(tmp_path / "t"))
+    code, output = run_cli(
+        "sweep-stiffness",
+        *SMALL_STIFFNESS,
+        "--set",
+        "solver.max_wall_s=0.0001",
+        "--set",
+        "protocol.n_periods=400",
+        "--n-jobs",
+        "1",
+        "--out",
+        str(tmp_path / "t"),
+    )
     assert code == 3 and "8 of 8 points failed" in output
     t = pd.read_parquet(tmp_path / "t" / "points.parquet")
     assert (t["status"] == "failed").all() and t["message"].str.contains("time limit").all()
@@ -127,9 +184,24 @@ def test_time_limit_fails_points_and_the_sweep_completes(tmp_path):
 
 def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "undulate.cli", "sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]",
-            "--substrate", "cardboard", "--n-jobs", "2", "--out", str(out)]
-    proc = subprocess.Popen(args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [
+        sys.executable,
+        "-m",
+        "undulate.cli",
+        "sweep-stiffness",
+        *SHORT,
+        "--set",
+        "materials=[1, 3, 5]",
+        "--substrate",
+        "cardboard",
+        "--n-jobs",
+        "2",
+        "--out",
+        str(out),
+    ]
+    proc = subprocess.Popen(
+        args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
         time.sleep(0.02)
@@ -141,14 +213,34 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     for f in stored:  # nothing visible is half-written (a write in flight stays a hidden temporary)
         json.loads(f.read_text())
 
-    code, output = run_cli("sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard",
-                           "--n-jobs", "2", "--out", str(out))
+    code, output = run_cli(
+        "sweep-stiffness",
+        *SHORT,
+        "--set",
+        "materials=[1, 3, 5]",
+        "--substrate",
+        "cardboard",
+        "--n-jobs",
+        "2",
+        "--out",
+        str(out),
+    )
     assert code == 0, output
     assert f"reused {len(stored)}" in output
     assert not list(out.rglob(".*.tmp")), "the resumed sweep removes temporaries of the killed one"
     resumed = pd.read_parquet(out / "points.parquet")
-    code, _ = run_cli("sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard",
-                      "--n-jobs", "2", "--out", str(tmp_path / "clean"))
+    code, _ = run_cli(
+        "sweep-stiffness",
+        *SHORT,
+        "--set",
+        "materials=[1, 3, 5]",
+        "--substrate",
+        "cardboard",
+        "--n-jobs",
+        "2",
+        "--out",
+        str(tmp_path / "clean"),
+    )
     clean = pd.read_parquet(tmp_path / "clean" / "points.parquet")
     pd.testing.assert_frame_equal(sweeps.comparable(resumed), sweeps.comparable(clean))
 
@@ -159,22 +251,40 @@ def test_second_sweep_on_the_same_folder_is_refused(tmp_path):
     with sweeps.folder_lock(out):
         code, output = run_cli("sweep-stiffness", *SMALL_STIFFNESS, "--out", str(out))
     assert code == 2 and "another undulate sweep" in output and "Traceback" not in output
-    with pytest.raises(StorageError):
-        with sweeps.folder_lock(out), sweeps.folder_lock(out):
-            pass
+    with pytest.raises(StorageError), sweeps.folder_lock(out), sweeps.folder_lock(out):
+        pass
 
 
 def test_frequency_sweep_small_grid(tmp_path):
     out = tmp_path / "freq"
-    code, output = run_cli("sweep-frequency", *SHORT, "--set", "omega={start_rad_s: 10.0, stop_rad_s: 20.0, step_rad_s: 5.0}",
-                           "--set", "joint_sets=[[3, 5, 4], [1, 1, 1]]", "--substrate", "panel", "--out", str(out))
+    code, output = run_cli(
+        "sweep-frequency",
+        *SHORT,
+        "--set",
+        "omega={start_rad_s: 10.0, stop_rad_s: 20.0, step_rad_s: 5.0}",
+        "--set",
+        "joint_sets=[[3, 5, 4], [1, 1, 1]]",
+        "--substrate",
+        "panel",
+        "--out",
+        str(out),
+    )
     assert code == 0, output
     t = pd.read_parquet(out / "points.parquet")
     assert len(t) == 6 and sorted(set(t["omega_rad_s"])) == [10.0, 15.0, 20.0]
     # runs scale with periods: every point integrates the same number of drive periods
-    assert (t["period_s"] * 4).round(12).tolist() == (4 * 2 * 3.141592653589793 / t["omega_rad_s"]).round(12).tolist()
+    assert (t["period_s"] * 4).round(12).tolist() == (
+        4 * 2 * 3.141592653589793 / t["omega_rad_s"]
+    ).round(12).tolist()
     peaks = pd.read_parquet(out / "peaks.parquet")
-    assert list(peaks.columns) == ["substrate", "combination", "omega_rad_s", "speed_mm_s", "prominence_mm_s", "is_curve_maximum"]
+    assert list(peaks.columns) == [
+        "substrate",
+        "combination",
+        "omega_rad_s",
+        "speed_mm_s",
+        "prominence_mm_s",
+        "is_curve_maximum",
+    ]
     for _, pk in peaks.iterrows():  # a peak is higher than both neighbours on its curve
         curve = t[t["combination"] == pk["combination"]].sort_values("omega_rad_s").reset_index()
         i = curve.index[curve["omega_rad_s"] == pk["omega_rad_s"]][0]
@@ -183,5 +293,7 @@ def test_frequency_sweep_small_grid(tmp_path):
 
 
 def test_unknown_substrate_option_is_a_clean_error(tmp_path):
-    code, output = run_cli("sweep-stiffness", "--substrate", "granite", "--out", str(tmp_path / "x"))
+    code, output = run_cli(
+        "sweep-stiffness", "--substrate", "granite", "--out", str(tmp_path / "x")
+    )
     assert code == 2 and "granite" in output and "allowed: cardboard, cloth, panel, pomc" in output

@@ -6,6 +6,7 @@ measured in units of the reported standard error (and, at low noise, as a relati
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import json
@@ -155,10 +156,8 @@ def test_random_bytes_never_crash_the_reader(tmp_path, content):
     p = tmp_path / "fuzz.csv"
     p.write_bytes(content)
     for kind in ("stiffness", "damping", "friction"):
-        try:
+        with contextlib.suppress(DataError):
             ch.read_bench_csv(p, kind)
-        except DataError:
-            pass
 
 
 CELLS = st.sampled_from(

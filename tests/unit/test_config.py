@@ -14,11 +14,22 @@ from undulate.errors import ConfigError
 ROOT = Path(__file__).resolve().parents[2]
 SIMULATE = ROOT / "configs" / "experiments" / "simulate.yaml"
 
-MODELS = {"substrates": cfg.Substrate, "materials": cfg.Material, "actuation": cfg.Actuation, "body": cfg.Body}
-EXPERIMENTS = {"simulate": cfg.Experiment, "sweep_stiffness": cfg.StiffnessSweep, "sweep_frequency": cfg.FrequencySweep}
+MODELS = {
+    "substrates": cfg.Substrate,
+    "materials": cfg.Material,
+    "actuation": cfg.Actuation,
+    "body": cfg.Body,
+}
+EXPERIMENTS = {
+    "simulate": cfg.Experiment,
+    "sweep_stiffness": cfg.StiffnessSweep,
+    "sweep_frequency": cfg.FrequencySweep,
+}
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "configs").glob("*/*.yaml")), ids=lambda p: f"{p.parent.name}/{p.name}")
+@pytest.mark.parametrize(
+    "path", sorted((ROOT / "configs").glob("*/*.yaml")), ids=lambda p: f"{p.parent.name}/{p.name}"
+)
 def test_every_shipped_yaml_validates(path):
     model = MODELS.get(path.parent.name) or EXPERIMENTS[path.stem]
     obj = cfg.load_config(model, path)
@@ -38,7 +49,11 @@ def test_shipped_defaults_are_the_paper_estimate_set():
     "override, field, allowed",
     [
         ("bogus_key=1", "bogus_key", "Extra inputs are not permitted"),
-        ("joints.0.stiffness_N_m_per_rad=-0.01", "joints.0.stiffness_N_m_per_rad", "greater than 0"),
+        (
+            "joints.0.stiffness_N_m_per_rad=-0.01",
+            "joints.0.stiffness_N_m_per_rad",
+            "greater than 0",
+        ),
         ("actuation.amplitude_rad=7.0", "actuation.amplitude_rad", "less than or equal to 1.57"),
         ("substrate=granite", "substrate", "allowed: cardboard, cloth, panel, pomc"),
         ("joints=[3, 5, 9]", "joints.2", "allowed labels: 1, 2, 3, 4, 5"),
@@ -60,7 +75,9 @@ def test_bad_config_gives_one_readable_error(override, field, allowed):
 
 
 def test_unit_overrides_accept_exponent_floats():
-    exp = cfg.load_config(cfg.Experiment, SIMULATE, ["solver.rtol=1e-6", "substrate.normal.mu0=0.5"])
+    exp = cfg.load_config(
+        cfg.Experiment, SIMULATE, ["solver.rtol=1e-6", "substrate.normal.mu0=0.5"]
+    )
     assert exp.solver.rtol == 1e-6 and exp.substrate.normal.mu0 == 0.5
 
 
@@ -71,7 +88,9 @@ def test_broken_yaml_names_file_and_line(tmp_path):
         cfg.load_config(cfg.Experiment, bad)
 
 
-@pytest.mark.parametrize("override", ["substrate=granite", "joints.0.stiffness_N_m_per_rad=-1", "nokey"])
+@pytest.mark.parametrize(
+    "override", ["substrate=granite", "joints.0.stiffness_N_m_per_rad=-1", "nokey"]
+)
 def test_cli_config_error_exits_2_without_traceback(override):
     result = CliRunner().invoke(app, ["simulate", "--set", override])
     assert result.exit_code == 2
@@ -80,7 +99,11 @@ def test_cli_config_error_exits_2_without_traceback(override):
 
 
 def test_substrate_path_reference(tmp_path):
-    src = (ROOT / "configs" / "substrates" / "panel.yaml").read_text().replace("name: panel", "name: my_panel")
+    src = (
+        (ROOT / "configs" / "substrates" / "panel.yaml")
+        .read_text()
+        .replace("name: panel", "name: my_panel")
+    )
     (tmp_path / "mine.yaml").write_text(src)
     exp = cfg.load_config(cfg.Experiment, SIMULATE, [f"substrate={tmp_path / 'mine.yaml'}"])
     assert exp.substrate.name == "my_panel"
@@ -103,18 +126,23 @@ def test_table_waveform_file_resolves_relative_to_its_actuation_file(tmp_path, m
     lines = (src / "measured_servo.csv").read_text().splitlines()
     lines[1] = lines[1].split(",")[0] + ",0.3"
     (tmp_path / "mine.csv").write_text("\n".join(lines) + "\n")
-    (tmp_path / "mine.yaml").write_text((src / "measured_servo.yaml").read_text().replace("measured_servo.csv", "mine.csv"))
+    (tmp_path / "mine.yaml").write_text(
+        (src / "measured_servo.yaml").read_text().replace("measured_servo.csv", "mine.csv")
+    )
     other = cfg.load_config(cfg.Experiment, SIMULATE, [f"actuation={tmp_path / 'mine.yaml'}"])
     assert other.actuation.waveform.angle_rad[0] == 0.3
     assert cfg.config_hash(exp) != cfg.config_hash(other)
 
 
-@pytest.mark.parametrize("override, allowed", [
-    ("substrate.normal.v_c_m_s=0", "allowed: 0 < value <= 100"),
-    ("body.link_lengths_m=[0.05, 0.05, 0, 0.05, 0.05]", "allowed: 0 < value <= 1000"),
-    ("actuation.waveform.beta=0", "allowed: 0 < value <= 50"),
-    ("protocol.samples_per_period=2", "allowed: 8 <= value <= 100000"),
-])
+@pytest.mark.parametrize(
+    "override, allowed",
+    [
+        ("substrate.normal.v_c_m_s=0", "allowed: 0 < value <= 100"),
+        ("body.link_lengths_m=[0.05, 0.05, 0, 0.05, 0.05]", "allowed: 0 < value <= 1000"),
+        ("actuation.waveform.beta=0", "allowed: 0 < value <= 50"),
+        ("protocol.samples_per_period=2", "allowed: 8 <= value <= 100000"),
+    ],
+)
 def test_range_errors_state_the_whole_allowed_range(override, allowed):
     with pytest.raises(ConfigError, match=allowed):
         cfg.load_config(cfg.Experiment, SIMULATE, [override])

@@ -16,31 +16,46 @@ from undulate.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = ROOT / "configs" / "experiments"
-BASE = {name: cfg.read_yaml(EXPERIMENTS / f"{name}.yaml") for name in ("simulate", "sweep_stiffness", "sweep_frequency")}
-MODELS = {"simulate": cfg.Experiment, "sweep_stiffness": cfg.StiffnessSweep, "sweep_frequency": cfg.FrequencySweep}
+BASE = {
+    name: cfg.read_yaml(EXPERIMENTS / f"{name}.yaml")
+    for name in ("simulate", "sweep_stiffness", "sweep_frequency")
+}
+MODELS = {
+    "simulate": cfg.Experiment,
+    "sweep_stiffness": cfg.StiffnessSweep,
+    "sweep_frequency": cfg.FrequencySweep,
+}
 # the resolved simulate document: every nested field is reachable by mutation
 RESOLVED = cfg.load_config(cfg.Experiment, EXPERIMENTS / "simulate.yaml").model_dump(mode="json")
 
 FUZZ = settings(max_examples=60, deadline=5000, suppress_health_check=[HealthCheck.too_slow])
 
 scalars = st.one_of(
-    st.none(), st.booleans(), st.integers(min_value=-(10**30), max_value=10**30),
-    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0, -1, 0.0, -0.0, 1e308, -1e308, 1e-320]),
-    st.text(max_size=12), st.sampled_from(["cardboard", "granite", "3", "1e-8", "default", "../nope.yaml"]),
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -1, 0.0, -0.0, 1e308, -1e308, 1e-320]),
+    st.text(max_size=12),
+    st.sampled_from(["cardboard", "granite", "3", "1e-8", "default", "../nope.yaml"]),
 )
-values = st.recursive(scalars, lambda inner: st.one_of(st.lists(inner, max_size=4),
-                                                        st.dictionaries(st.text(max_size=8), inner, max_size=3)),
-                      max_leaves=8)
+values = st.recursive(
+    scalars,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=3)
+    ),
+    max_leaves=8,
+)
 
 
 def _paths(node, prefix=()):
     yield prefix
     if isinstance(node, dict):
         for k, v in node.items():
-            yield from _paths(v, prefix + (k,))
+            yield from _paths(v, (*prefix, k))
     elif isinstance(node, list):
         for i, v in enumerate(node):
-            yield from _paths(v, prefix + (i,))
+            yield from _paths(v, (*prefix, i))
 
 
 def _mutate(doc, data):
@@ -97,7 +112,11 @@ def test_mutated_resolved_documents(data):
 
 
 @FUZZ
-@given(labels=st.lists(st.one_of(st.integers(-3, 9), st.text(max_size=5), st.none(), st.floats()), max_size=6))
+@given(
+    labels=st.lists(
+        st.one_of(st.integers(-3, 9), st.text(max_size=5), st.none(), st.floats()), max_size=6
+    )
+)
 def test_label_triples(labels):
     doc = {**BASE["simulate"], "joints": labels}
     obj = _check(cfg.Experiment, doc)
@@ -106,11 +125,44 @@ def test_label_triples(labels):
 
 
 @FUZZ
-@given(key=st.sampled_from(["actuation.omega_rad_s", "body.n_links", "substrate.eps_m2_s2", "joints", "joints.1",
-                            "protocol.n_avg", "solver.rtol", "substrate.normal.mu0", "body.total_mass_kg",
-                            "actuation.waveform", "nope.deeper", "joints.7.name", "substrate"]),
-       raw=st.one_of(st.text(max_size=20), st.sampled_from(["nan", ".nan", ".inf", "-1", "0", "1e400", "[1,2]",
-                                                            "{a: 1}", "[", "3", "cardboard", "2.5e-3"])))
+@given(
+    key=st.sampled_from(
+        [
+            "actuation.omega_rad_s",
+            "body.n_links",
+            "substrate.eps_m2_s2",
+            "joints",
+            "joints.1",
+            "protocol.n_avg",
+            "solver.rtol",
+            "substrate.normal.mu0",
+            "body.total_mass_kg",
+            "actuation.waveform",
+            "nope.deeper",
+            "joints.7.name",
+            "substrate",
+        ]
+    ),
+    raw=st.one_of(
+        st.text(max_size=20),
+        st.sampled_from(
+            [
+                "nan",
+                ".nan",
+                ".inf",
+                "-1",
+                "0",
+                "1e400",
+                "[1,2]",
+                "{a: 1}",
+                "[",
+                "3",
+                "cardboard",
+                "2.5e-3",
+            ]
+        ),
+    ),
+)
 def test_set_overrides(key, raw):
     try:
         doc = cfg.apply_overrides(BASE["simulate"], [f"{key}={raw}"], EXPERIMENTS)
@@ -121,9 +173,24 @@ def test_set_overrides(key, raw):
 
 
 @FUZZ
-@given(text=st.one_of(st.text(max_size=200), st.binary(max_size=200).map(lambda b: b.decode("latin-1")),
-                      st.sampled_from(["joints: [3, 5", "substrate: : :", "- a\n- b", "{", "x: !!python/object:os.system ls",
-                                       "\t:", "a: &x [*x]", "joints: [3,5,4]\nbody: {n_links: 2.5}"])))
+@given(
+    text=st.one_of(
+        st.text(max_size=200),
+        st.binary(max_size=200).map(lambda b: b.decode("latin-1")),
+        st.sampled_from(
+            [
+                "joints: [3, 5",
+                "substrate: : :",
+                "- a\n- b",
+                "{",
+                "x: !!python/object:os.system ls",
+                "\t:",
+                "a: &x [*x]",
+                "joints: [3,5,4]\nbody: {n_links: 2.5}",
+            ]
+        ),
+    )
+)
 def test_arbitrary_yaml_text(tmp_path_factory, text):
     path = tmp_path_factory.mktemp("yaml") / "doc.yaml"
     path.write_text(text, encoding="utf-8", errors="surrogateescape")
@@ -133,22 +200,34 @@ def test_arbitrary_yaml_text(tmp_path_factory, text):
         assert str(exc)
 
 
-@pytest.mark.parametrize("doc", [
-    {"n_links": 2, "total_length_m": 0.3, "total_mass_kg": 0.1},
-    {"n_links": 5, "total_length_m": 0.0, "total_mass_kg": 0.1},
-    {"n_links": 5, "total_length_m": 0.3, "total_mass_kg": -0.1},
-    {"n_links": 5, "total_length_m": 0.3, "link_masses_kg": [0.1, 0.1]},
-    {"n_links": 5, "total_length_m": float("nan"), "total_mass_kg": 0.1},
-    {"n_links": 5, "total_length_m": 1e300, "total_mass_kg": 0.1},
-])
+@pytest.mark.parametrize(
+    "doc",
+    [
+        {"n_links": 2, "total_length_m": 0.3, "total_mass_kg": 0.1},
+        {"n_links": 5, "total_length_m": 0.0, "total_mass_kg": 0.1},
+        {"n_links": 5, "total_length_m": 0.3, "total_mass_kg": -0.1},
+        {"n_links": 5, "total_length_m": 0.3, "link_masses_kg": [0.1, 0.1]},
+        {"n_links": 5, "total_length_m": float("nan"), "total_mass_kg": 0.1},
+        {"n_links": 5, "total_length_m": 1e300, "total_mass_kg": 0.1},
+    ],
+)
 def test_named_body_errors(doc):
     with pytest.raises(ConfigError) as info:
         cfg.validate(cfg.Body, doc)
     assert "n_links" in str(info.value) or "total_" in str(info.value) or "link_" in str(info.value)
 
 
-@settings(max_examples=25, deadline=10_000, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-@given(text=st.one_of(st.text(max_size=80), st.sampled_from(["joints: [3, 5", "substrate: 7\njoints: x", "body: [1]"])))
+@settings(
+    max_examples=25,
+    deadline=10_000,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(
+    text=st.one_of(
+        st.text(max_size=80),
+        st.sampled_from(["joints: [3, 5", "substrate: 7\njoints: x", "body: [1]"]),
+    )
+)
 def test_cli_rejects_broken_config_files_with_exit_2(tmp_path, text):
     from typer.testing import CliRunner
 
@@ -156,6 +235,8 @@ def test_cli_rejects_broken_config_files_with_exit_2(tmp_path, text):
 
     path = tmp_path / "broken.yaml"
     path.write_text(text, encoding="utf-8", errors="surrogateescape")
-    result = CliRunner().invoke(app, ["simulate", "--config", str(path), "--out", str(tmp_path / "run")])
+    result = CliRunner().invoke(
+        app, ["simulate", "--config", str(path), "--out", str(tmp_path / "run")]
+    )
     assert result.exit_code == 2, result.output
     assert result.output.startswith("error: ") and "Traceback" not in result.output

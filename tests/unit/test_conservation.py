@@ -11,22 +11,39 @@ from tests.reference_rhs import energy_and_momenta
 from undulate.physics.actuation import drive
 from undulate.physics.rhs import rhs
 
-NO_FRICTION = ("substrate.normal={law: constant, mu0: 0.0}", "substrate.tangential={law: constant, mu0: 0.0}")
+NO_FRICTION = (
+    "substrate.normal={law: constant, mu0: 0.0}",
+    "substrate.tangential={law: constant, mu0: 0.0}",
+)
 NO_DAMPING = tuple(f"joints.{j}.damping_N_m_s_per_rad=0.0" for j in range(3))
 
 
 def _integrate(exp, y0, t_end, rtol=1e-11, atol=1e-13, n=200):
     p = packed(exp)
     t = np.linspace(0.0, t_end, n)
-    sol = solve_ivp(lambda tt, y: rhs(tt, y, p), (0.0, t_end), y0, method="DOP853", rtol=rtol, atol=atol, t_eval=t)
+    sol = solve_ivp(
+        lambda tt, y: rhs(tt, y, p),
+        (0.0, t_end),
+        y0,
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
+        t_eval=t,
+    )
     assert sol.success
     return sol.t, sol.y.T
 
 
 def _excited_state(rng, n_links):
     nf = n_links + 1
-    return np.concatenate([rng.normal(0, 0.01, 2), rng.normal(0, 0.3, nf - 2),
-                           rng.normal(0, 0.05, 2), rng.normal(0, 2.0, nf - 2)])
+    return np.concatenate(
+        [
+            rng.normal(0, 0.01, 2),
+            rng.normal(0, 0.3, nf - 2),
+            rng.normal(0, 0.05, 2),
+            rng.normal(0, 2.0, nf - 2),
+        ]
+    )
 
 
 def test_energy_is_conserved_in_free_vibration_with_locked_servo():
@@ -40,7 +57,9 @@ def test_energy_is_conserved_in_free_vibration_with_locked_servo():
 
 
 def test_energy_is_conserved_with_locked_relative_servo():
-    exp = load_experiment(*NO_FRICTION, *NO_DAMPING, "actuation=relative", "actuation.amplitude_rad=0.0")
+    exp = load_experiment(
+        *NO_FRICTION, *NO_DAMPING, "actuation=relative", "actuation.amplitude_rad=0.0"
+    )
     model = reference_model(exp)
     y0 = _excited_state(np.random.default_rng(8), exp.body.n_links)
     t, ys = _integrate(exp, y0, 2.0)
@@ -91,8 +110,12 @@ def test_straight_chain_sliding_decelerates_at_g_mu(direction, n_links):
     mu_t, mu_n, eps = 0.07, 0.6, 1e-12
     joints = "[" + ",".join(["3"] * (n_links - 2)) + "]"
     exp = load_experiment(
-        f"substrate.normal={{law: constant, mu0: {mu_n}}}", f"substrate.tangential={{law: constant, mu0: {mu_t}}}",
-        f"substrate.eps_m2_s2={eps}", "actuation.amplitude_rad=0.0", f"body.n_links={n_links}", f"joints={joints}",
+        f"substrate.normal={{law: constant, mu0: {mu_n}}}",
+        f"substrate.tangential={{law: constant, mu0: {mu_t}}}",
+        f"substrate.eps_m2_s2={eps}",
+        "actuation.amplitude_rad=0.0",
+        f"body.n_links={n_links}",
+        f"joints={joints}",
     )
     nf = n_links + 1
     v0 = 0.2  # m/s
@@ -142,7 +165,11 @@ def test_drive_derivatives_match_finite_differences(case):
     o = int(p[I_ACT])
     h = 1e-6
     for t in np.linspace(0.0, 0.4, 17):
-        phi, dphi, ddphi = drive(t, p, o)
-        assert abs((drive(t + h, p, o)[0] - drive(t - h, p, o)[0]) / (2 * h) - dphi) < 1e-5 * max(1, abs(dphi))
-        assert abs((drive(t + h, p, o)[1] - drive(t - h, p, o)[1]) / (2 * h) - ddphi) < 1e-4 * max(1, abs(ddphi))
+        _, dphi, ddphi = drive(t, p, o)
+        assert abs((drive(t + h, p, o)[0] - drive(t - h, p, o)[0]) / (2 * h) - dphi) < 1e-5 * max(
+            1, abs(dphi)
+        )
+        assert abs((drive(t + h, p, o)[1] - drive(t - h, p, o)[1]) / (2 * h) - ddphi) < 1e-4 * max(
+            1, abs(ddphi)
+        )
     assert drive(0.0, p, o)[0] == 0.0

@@ -32,7 +32,10 @@ CASES = {
     "relative-linear-friction": ("actuation=relative", LINEAR_FRICTION),
     "absolute-table-wave": (TABLE_WAVE,),
     "relative-table-wave-7-links": (
-        "actuation=relative", TABLE_WAVE, "body.n_links=7", "joints=[1, 2, 3, 4, 5]",
+        "actuation=relative",
+        TABLE_WAVE,
+        "body.n_links=7",
+        "joints=[1, 2, 3, 4, 5]",
     ),
 }
 
@@ -45,10 +48,14 @@ def test_kernel_matches_newton_euler(case):
     rng = np.random.default_rng(1234)
     nf = exp.body.n_links + 1
     for _ in range(20):
-        y = np.concatenate([
-            rng.normal(0, 0.05, 2), rng.normal(0, 0.6, nf - 2),  # positions [m], angles [rad]
-            rng.normal(0, 0.05, 2), rng.normal(0, 3.0, nf - 2),  # rates [m/s], [rad/s]
-        ])
+        y = np.concatenate(
+            [
+                rng.normal(0, 0.05, 2),
+                rng.normal(0, 0.6, nf - 2),  # positions [m], angles [rad]
+                rng.normal(0, 0.05, 2),
+                rng.normal(0, 3.0, nf - 2),  # rates [m/s], [rad/s]
+            ]
+        )
         t = rng.uniform(0, 2.0)
         ddq_fast, tau_fast = dynamics(t, y, p)
         ddq_ref, tau_ref = newton_euler(model, t, y)

@@ -26,8 +26,10 @@ def _source_digest() -> str:
 
 def _cache_dir() -> Path:
     name = f"numba-{_source_digest()}"
-    candidates = [Path(__file__).parent / "__pycache__" / name,
-                  Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "undulate" / name]
+    candidates = [
+        Path(__file__).parent / "__pycache__" / name,
+        Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "undulate" / name,
+    ]
     for folder in candidates:
         try:
             folder.mkdir(parents=True, exist_ok=True)

@@ -27,8 +27,12 @@ def centre_velocities(q: np.ndarray, dq: np.ndarray, lengths: np.ndarray) -> np.
     th, dth = q[:, 2:], dq[:, 2:]
     step = lengths * dth  # (s, N)
     nx, ny = -np.sin(th), np.cos(th)
-    joint_vx = dq[:, :1] + np.concatenate([np.zeros((q.shape[0], 1)), np.cumsum(step * nx, axis=1)[:, :-1]], axis=1)
-    joint_vy = dq[:, 1:2] + np.concatenate([np.zeros((q.shape[0], 1)), np.cumsum(step * ny, axis=1)[:, :-1]], axis=1)
+    joint_vx = dq[:, :1] + np.concatenate(
+        [np.zeros((q.shape[0], 1)), np.cumsum(step * nx, axis=1)[:, :-1]], axis=1
+    )
+    joint_vy = dq[:, 1:2] + np.concatenate(
+        [np.zeros((q.shape[0], 1)), np.cumsum(step * ny, axis=1)[:, :-1]], axis=1
+    )
     return np.stack([joint_vx + 0.5 * step * nx, joint_vy + 0.5 * step * ny], axis=-1)
 
 

@@ -60,7 +60,9 @@ from undulate.physics.layout import (
 
 
 @njit(cache=True)
-def full_coordinates(t: float, y: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def full_coordinates(
+    t: float, y: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float]:
     """Full ``q``, ``dq`` (``N + 2`` each) from the free state, and ``ddphi`` [rad/s^2]."""
     n = int(p[I_N])
     nf = n + 1
@@ -297,7 +299,9 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def sample_outputs(ts: np.ndarray, ys: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def sample_outputs(
+    ts: np.ndarray, ys: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Full ``q``, ``dq``, ``ddq`` (samples x (N + 2)) and ``tau`` at sampled states ``ys``."""
     n_s = ts.shape[0]
     n = int(p[I_N])

@@ -22,8 +22,16 @@ def plot_paths(frame: pd.DataFrame, path: Path, title: str = "") -> Path:
     fig, ax = plt.subplots(figsize=(8, 3.6))
     colors = plt.cm.viridis(np.linspace(0.0, 0.9, n))
     for i in range(n):
-        label = "tail (link 1)" if i == 0 else ("head (link %d)" % n if i == n - 1 else f"link {i + 1}")
-        ax.plot(1e3 * frame[f"x_c{i + 1}_m"], 1e3 * frame[f"y_c{i + 1}_m"], lw=0.9, color=colors[i], label=label)
+        label = (
+            "tail (link 1)" if i == 0 else (f"head (link {n})" if i == n - 1 else f"link {i + 1}")
+        )
+        ax.plot(
+            1e3 * frame[f"x_c{i + 1}_m"],
+            1e3 * frame[f"y_c{i + 1}_m"],
+            lw=0.9,
+            color=colors[i],
+            label=label,
+        )
     ax.plot(1e3 * frame["x_com_m"], 1e3 * frame["y_com_m"], "k--", lw=1.2, label="centre of mass")
     for row, style in ((0, "0.6"), (len(frame) - 1, "k")):
         xs = [1e3 * frame[f"x_p{j}_m"].iloc[row] for j in range(n + 1)]
@@ -48,10 +56,23 @@ def plot_snapshots(frame: pd.DataFrame, path: Path, period_s: float, n_snapshots
     fig, ax = plt.subplots(figsize=(7, 3.4))
     cmap = plt.cm.plasma
     for k, row in enumerate(picks):
-        xs = np.array([frame[f"x_p{j}_m"].iloc[row] for j in range(n + 1)]) - frame["x_com_m"].iloc[row]
-        ys = np.array([frame[f"y_p{j}_m"].iloc[row] for j in range(n + 1)]) - frame["y_com_m"].iloc[row]
-        ax.plot(1e3 * xs, 1e3 * ys, "-o", ms=2.5, lw=1.5, color=cmap(k / n_snapshots),
-                label=f"t = T_end - {t[-1] - t[row]:.3f} s")
+        xs = (
+            np.array([frame[f"x_p{j}_m"].iloc[row] for j in range(n + 1)])
+            - frame["x_com_m"].iloc[row]
+        )
+        ys = (
+            np.array([frame[f"y_p{j}_m"].iloc[row] for j in range(n + 1)])
+            - frame["y_com_m"].iloc[row]
+        )
+        ax.plot(
+            1e3 * xs,
+            1e3 * ys,
+            "-o",
+            ms=2.5,
+            lw=1.5,
+            color=cmap(k / n_snapshots),
+            label=f"t = T_end - {t[-1] - t[row]:.3f} s",
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x - x_com [mm]")
     ax.set_ylabel("y - y_com [mm]")

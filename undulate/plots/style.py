@@ -6,8 +6,14 @@ from pathlib import Path
 from typing import Any
 
 STYLE = {
-    "figure.dpi": 110, "savefig.dpi": 130, "font.size": 10, "axes.titlesize": 11,
-    "axes.grid": True, "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
+    "figure.dpi": 110,
+    "savefig.dpi": 130,
+    "font.size": 10,
+    "axes.titlesize": 11,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
     "legend.frameon": False,
 }
 """The house style of every undulate figure (matplotlib rcParams)."""
@@ -31,7 +37,9 @@ def save(fig: Any, path: str | Path, tight: bool = True) -> Path:
 
     path = Path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format=path.suffix.lstrip(".") or "png", bbox_inches="tight" if tight else None)
+        fig.savefig(
+            tmp, format=path.suffix.lstrip(".") or "png", bbox_inches="tight" if tight else None
+        )
     import matplotlib.pyplot as plt
 
     plt.close(fig)

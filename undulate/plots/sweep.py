@@ -19,7 +19,9 @@ def _tick_labels(sub: pd.DataFrame, j: int) -> list[str]:
     names = {}
     for _, row in sub.drop_duplicates(f"k{j}_stiffness_N_m_per_rad").iterrows():
         label = row[f"k{j}_label"]
-        names[row[f"k{j}_stiffness_N_m_per_rad"]] = str(label) if pd.notna(label) else str(row[f"k{j}_material"])
+        names[row[f"k{j}_stiffness_N_m_per_rad"]] = (
+            str(label) if pd.notna(label) else str(row[f"k{j}_material"])
+        )
     return [names[k] for k in _levels(sub, j)]
 
 
@@ -33,22 +35,52 @@ def plot_stiffness_cube(sub: pd.DataFrame, path: Path, substrate: str) -> Path:
     plt = pyplot()
     fig = plt.figure(figsize=(6.4, 5.4))
     ax = fig.add_subplot(projection="3d")
-    idx = [np.searchsorted(_levels(sub, j), sub[f"k{j}_stiffness_N_m_per_rad"]) + 1 for j in (1, 2, 3)]
+    idx = [
+        np.searchsorted(_levels(sub, j), sub[f"k{j}_stiffness_N_m_per_rad"]) + 1 for j in (1, 2, 3)
+    ]
     failed = (sub["status"] == "failed").to_numpy()
-    sc = ax.scatter(idx[0][~failed], idx[1][~failed], idx[2][~failed], c=sub["speed_mm_s"].to_numpy()[~failed],
-                    cmap="viridis", s=60, depthshade=False, edgecolors="k", linewidths=0.3)
+    sc = ax.scatter(
+        idx[0][~failed],
+        idx[1][~failed],
+        idx[2][~failed],
+        c=sub["speed_mm_s"].to_numpy()[~failed],
+        cmap="viridis",
+        s=60,
+        depthshade=False,
+        edgecolors="k",
+        linewidths=0.3,
+    )
     if failed.any():
-        ax.scatter(idx[0][failed], idx[1][failed], idx[2][failed], marker="x", color="red", s=40, label="failed")
+        ax.scatter(
+            idx[0][failed],
+            idx[1][failed],
+            idx[2][failed],
+            marker="x",
+            color="red",
+            s=40,
+            label="failed",
+        )
     best = _best(sub)
     if best is not None:
-        b = [int(np.searchsorted(_levels(sub, j), best[f"k{j}_stiffness_N_m_per_rad"]) + 1) for j in (1, 2, 3)]
-        ax.scatter(*b, s=260, facecolors="none", edgecolors="red", linewidths=2.0,
-                   label=f"optimum {best['combination']}: {best['speed_mm_s']:.1f} mm/s")
+        b = [
+            int(np.searchsorted(_levels(sub, j), best[f"k{j}_stiffness_N_m_per_rad"]) + 1)
+            for j in (1, 2, 3)
+        ]
+        ax.scatter(
+            *b,
+            s=260,
+            facecolors="none",
+            edgecolors="red",
+            linewidths=2.0,
+            label=f"optimum {best['combination']}: {best['speed_mm_s']:.1f} mm/s",
+        )
         ax.legend(loc="upper left", fontsize=8)
     for axis, j in ((ax.xaxis, 1), (ax.yaxis, 2), (ax.zaxis, 3)):
         ticks = _tick_labels(sub, j)
         axis.set_ticks(range(1, len(ticks) + 1), ticks)
-        axis.set_label_text(f"k{j} ({'tail side' if j == 1 else 'middle' if j == 2 else 'head side'})")
+        axis.set_label_text(
+            f"k{j} ({'tail side' if j == 1 else 'middle' if j == 2 else 'head side'})"
+        )
     fig.colorbar(sc, ax=ax, shrink=0.6, pad=0.1, label="speed [mm/s]")
     ax.set_title(f"{substrate}: speed over the stiffness grid")
     return save(fig, path)
@@ -64,7 +96,11 @@ def plot_stiffness_heatmaps(sub: pd.DataFrame, path: Path, substrate: str) -> Pa
     valid = sub[sub["status"] != "failed"]
     vmin, vmax = (valid["speed_mm_s"].min(), valid["speed_mm_s"].max()) if len(valid) else (0, 1)
     best = _best(sub)
-    label_of = {row[f"k{j}_stiffness_N_m_per_rad"]: row[f"k{j}_material"] for _, row in sub.iterrows() for j in (1, 2, 3)}
+    label_of = {
+        row[f"k{j}_stiffness_N_m_per_rad"]: row[f"k{j}_material"]
+        for _, row in sub.iterrows()
+        for j in (1, 2, 3)
+    }
     im = None
     for c, k3 in enumerate(levels[2]):
         ax = axes[0, c]
@@ -78,12 +114,29 @@ def plot_stiffness_heatmaps(sub: pd.DataFrame, path: Path, substrate: str) -> Pa
         for i in range(grid.shape[0]):
             for j in range(grid.shape[1]):
                 text = "fail" if np.isnan(grid[i, j]) else f"{grid[i, j]:.0f}"
-                ax.text(j, i, text, ha="center", va="center", fontsize=7,
-                        color="w" if np.isnan(grid[i, j]) or grid[i, j] < 0.5 * (vmin + vmax) else "k")
+                ax.text(
+                    j,
+                    i,
+                    text,
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="w" if np.isnan(grid[i, j]) or grid[i, j] < 0.5 * (vmin + vmax) else "k",
+                )
         if best is not None and best["k3_stiffness_N_m_per_rad"] == k3:
-            ax.add_patch(plt.Rectangle((levels[0].index(best["k1_stiffness_N_m_per_rad"]) - 0.5,
-                                        levels[1].index(best["k2_stiffness_N_m_per_rad"]) - 0.5), 1, 1,
-                                       fill=False, ec="red", lw=2.5))
+            ax.add_patch(
+                plt.Rectangle(
+                    (
+                        levels[0].index(best["k1_stiffness_N_m_per_rad"]) - 0.5,
+                        levels[1].index(best["k2_stiffness_N_m_per_rad"]) - 0.5,
+                    ),
+                    1,
+                    1,
+                    fill=False,
+                    ec="red",
+                    lw=2.5,
+                )
+            )
         ax.set_xticks(range(len(levels[0])), _tick_labels(sub, 1))
         ax.set_yticks(range(len(levels[1])), _tick_labels(sub, 2))
         ax.set_xlabel("k1 (tail side)")
@@ -105,8 +158,8 @@ def plot_uniform(table: pd.DataFrame, path: Path) -> Path:
     stiff = [c for c in table.columns if c.endswith("_stiffness_N_m_per_rad")]
     uniform = table[(table[stiff].nunique(axis=1) == 1) & (table["status"] != "failed")]
     fig, ax = plt.subplots(figsize=(6, 3.8))
-    for substrate, sub in uniform.groupby("substrate", sort=False):
-        sub = sub.sort_values(stiff[0])
+    for substrate, group in uniform.groupby("substrate", sort=False):
+        sub = group.sort_values(stiff[0])
         ax.plot(sub[stiff[0]], sub["speed_mm_s"], "-o", label=substrate)
     ax.set_xscale("log")
     ax.set_xlabel("uniform joint stiffness k [N m/rad]")
@@ -115,7 +168,9 @@ def plot_uniform(table: pd.DataFrame, path: Path) -> Path:
     if len(uniform):
         ax.legend()
     else:
-        ax.text(0.5, 0.5, "no uniform body computed successfully", transform=ax.transAxes, ha="center")
+        ax.text(
+            0.5, 0.5, "no uniform body computed successfully", transform=ax.transAxes, ha="center"
+        )
     return save(fig, path)
 
 
@@ -124,16 +179,28 @@ def plot_frequency(table: pd.DataFrame, peaks: pd.DataFrame, path: Path) -> Path
     local maxima marked (the paper's figures 12 and 13)."""
     plt = pyplot()
     substrates = list(dict.fromkeys(table["substrate"]))
-    fig, axes = plt.subplots(1, len(substrates), figsize=(6.2 * len(substrates), 4.2), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        1, len(substrates), figsize=(6.2 * len(substrates), 4.2), squeeze=False, sharey=True
+    )
     combos = list(dict.fromkeys(table["combination"]))
     colors = plt.cm.tab10(np.linspace(0, 1, 10))
     for ax, substrate in zip(axes[0], substrates):
         for c, combo in enumerate(combos):
-            curve = table[(table["substrate"] == substrate) & (table["combination"] == combo)].sort_values("omega_rad_s")
+            curve = table[
+                (table["substrate"] == substrate) & (table["combination"] == combo)
+            ].sort_values("omega_rad_s")
             speed = curve["speed_mm_s"].where(curve["status"] != "failed")
             ax.plot(curve["omega_rad_s"], speed, "-", lw=1.4, color=colors[c % 10], label=combo)
             pk = peaks[(peaks["substrate"] == substrate) & (peaks["combination"] == combo)]
-            ax.plot(pk["omega_rad_s"], pk["speed_mm_s"], "v", color=colors[c % 10], ms=6, mec="k", mew=0.5)
+            ax.plot(
+                pk["omega_rad_s"],
+                pk["speed_mm_s"],
+                "v",
+                color=colors[c % 10],
+                ms=6,
+                mec="k",
+                mew=0.5,
+            )
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.set_xlabel("drive frequency omega [rad/s]")
         ax.set_title(substrate)
