@@ -54,13 +54,27 @@ def simulate(
     ),
     set_: list[str] | None = SetOption,
     out: Path | None = typer.Option(
-        None, "--out", "-o", help="Run folder (default results/simulate/<time>-<hash>)."
+        None,
+        "--out",
+        "-o",
+        help="Run folder (default results/simulate/<time>-<hash>). Must be empty or new.",
+    ),
+    overwrite: bool = typer.Option(
+        False,
+        "--overwrite",
+        help="Empty a non-empty --out first (only a folder of simulate run files).",
     ),
 ) -> None:
     """Run one simulation and write trajectory, summary, resolved config and figures."""
     from undulate.runs import run_simulation
 
-    result = run_simulation(config_path=config, overrides=set_ or [], out_dir=out, command=sys.argv)
+    result = run_simulation(
+        config_path=config,
+        overrides=set_ or [],
+        out_dir=out,
+        command=sys.argv,
+        overwrite=overwrite,
+    )
     echo(result.report())
 
 
@@ -153,9 +167,11 @@ _register_sweep(
 @app.command()
 @reports_errors
 def show(
-    run_dir: Path = typer.Argument(..., help="A folder written by simulate or a sweep."),
+    run_dir: Path = typer.Argument(
+        ..., help="A folder written by simulate, a sweep or characterize."
+    ),
 ) -> None:
-    """Print what a run was: config summary, status counts, best point, files."""
+    """Print what a run was: config summary, status counts, best point or fit, files."""
     from undulate.show import describe_run
 
     echo(describe_run(run_dir))

@@ -2,7 +2,8 @@
 
 Thin typer commands over :mod:`undulate.characterize` (imported inside each command, so
 ``undulate --help`` stays instant). An :class:`~undulate.errors.UndulateError` becomes one
-``error: ...`` line on stderr and its exit code (2 for unusable data), never a traceback.
+``error: ...`` line on stderr and its exit code (2 for unusable data), never a traceback. An
+``--out`` that cannot be written is refused before the data is read.
 """
 
 from __future__ import annotations
@@ -43,6 +44,13 @@ OutOption = typer.Option(
 )
 
 
+def _check_out(out: Path | None) -> None:
+    if out is not None:
+        from undulate.storage import check_output_dir
+
+        check_output_dir(out)
+
+
 @app.command()
 @reports_errors
 def stiffness(
@@ -61,6 +69,8 @@ def stiffness(
     k = F l^2 / (3 v(l)) from a least-squares fit of force against deflection through the origin.
     """
     from undulate.characterize import characterize_stiffness
+
+    _check_out(out)
 
     result = characterize_stiffness(
         data_path=data, length_m=length, damping_N_m_s_per_rad=damping, name=name, out_dir=out
@@ -98,6 +108,8 @@ def damping(
     """
     from undulate.characterize import characterize_damping
 
+    _check_out(out)
+
     result = characterize_damping(
         data_path=data,
         mass_kg=mass,
@@ -132,6 +144,8 @@ def friction(
     Fits constant, linear and exp_plateau laws to the per-speed mean mu and keeps the best.
     """
     from undulate.characterize import characterize_friction
+
+    _check_out(out)
 
     result = characterize_friction(
         data_path=data,

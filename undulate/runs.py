@@ -12,12 +12,58 @@ import pandas as pd
 
 from undulate import __version__, storage
 from undulate import config as cfg
+from undulate.errors import StorageError
 from undulate.metrics import UNITS, Metrics, compute_metrics
+from undulate.paths import display_path
 from undulate.physics.kinematics import centre_of_mass, centres, joint_points
 from undulate.provenance import describe, now_iso
 from undulate.simulation import Trajectory, simulate
 
 RESULTS_ROOT = Path("results")
+
+# A simulate folder holds only files (no sub-folders) with these suffixes, among them at least one
+# of the marker files; anything else is not emptied by --overwrite. The provenance is written
+# last, so a folder without it is an unfinished run.
+RUN_FILE_SUFFIXES = (".parquet", ".json", ".yaml", ".png", ".tmp")
+RUN_MARKERS = ("provenance.json", "summary.json", "config.resolved.yaml", "trajectory.parquet")
+PROVENANCE = "provenance.json"
+
+
+def prepare_run_dir(run_dir: Path, *, overwrite: bool) -> Path:
+    """Make ``run_dir`` ready for a new run: refuse a non-empty folder unless ``overwrite``.
+
+    ``overwrite`` empties the folder only if it looks like a simulate run folder (see
+    ``RUN_MARKERS``), provenance first, so an interrupted emptying still reads as unfinished.
+    A sweep folder or a folder with anything else in it is never emptied.
+    """
+    storage.check_output_dir(run_dir, "run folder")
+    shown = display_path(run_dir)
+    entries = sorted(run_dir.iterdir()) if run_dir.is_dir() else []
+    if entries and not overwrite:
+        raise StorageError(
+            f"run folder {shown} is not empty (it holds an earlier run); pass --overwrite to "
+            "replace it, or choose another --out"
+        )
+    if entries:
+        names = {p.name for p in entries}
+        strangers = [
+            p.name
+            for p in entries
+            if p.is_symlink() or not p.is_file() or p.suffix not in RUN_FILE_SUFFIXES
+        ]
+        if strangers or not names & set(RUN_MARKERS):
+            what = (
+                f"it holds {', '.join(strangers[:3])}"
+                if strangers
+                else f"it has none of {', '.join(RUN_MARKERS)}"
+            )
+            raise StorageError(
+                f"--overwrite: {shown} does not look like a simulate run folder ({what}); "
+                "not emptying it"
+            )
+        for p in sorted(entries, key=lambda p: p.name != PROVENANCE):
+            p.unlink()
+    return storage.ensure_writable_dir(run_dir)
 
 
 def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
@@ -68,7 +114,7 @@ class SimulationResult:
                 f"(tol {self.experiment.protocol.convergence_tol:g})",
                 f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs "
                 f"evaluations ({self.integrator})",
-                f"files            {self.run_dir}",
+                f"files            {display_path(self.run_dir)}",
             ]
         )
 
@@ -80,13 +126,17 @@ def run_simulation(
     out_dir: str | Path | None = None,
     command: list[str] | None = None,
     figures: bool = True,
+    overwrite: bool = False,
 ) -> SimulationResult:
-    """Load, simulate, measure and write one run folder; return what was measured."""
+    """Load, simulate, measure and write one run folder; return what was measured.
+
+    A non-empty ``out_dir`` is refused unless ``overwrite`` (see :func:`prepare_run_dir`).
+    """
     started = now_iso()
     experiment = cfg.load_config(cfg.Experiment, config_path, overrides)
     digest = cfg.config_hash(experiment)
     run_dir = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "simulate", digest)
-    storage.ensure_writable_dir(run_dir)
+    prepare_run_dir(run_dir, overwrite=overwrite)
 
     t0 = time.perf_counter()
     traj = simulate(experiment)
@@ -126,8 +176,8 @@ def run_simulation(
         plot_paths(frame, run_dir / "paths.png", title=title)
         plot_snapshots(frame, run_dir / "snapshots.png", period_s=metrics.period_s)
         plot_joints_and_torque(frame, run_dir / "joints_torque.png")
-    storage.write_json(
-        run_dir / "provenance.json",
+    storage.write_json(  # last: a folder with provenance holds one complete run
+        run_dir / PROVENANCE,
         describe(
             command=list(command or []),
             config_hash=digest,

@@ -171,3 +171,55 @@ def column_units(columns: list[str]) -> dict[str, str]:
         unit = next((u for suffix, u in UNIT_SUFFIXES if col.endswith(suffix)), None)
         units[col] = unit if unit is not None else ("1" if col in DIMENSIONLESS else "")
     return units
+
+
+def check_output_dir(path: str | Path, what: str = "output folder") -> Path:
+    """Refuse an output folder that cannot be used, before any work is done; create nothing.
+
+    One line says what is wrong: a name that is not valid UTF-8 (Parquet needs one), a file in
+    the way, a symlink loop or a broken symlink, or no permission to write. The folder need not
+    exist yet: then its nearest existing parent must be a writable folder.
+    """
+    import errno
+    import stat
+
+    from undulate.paths import display_path, printable
+
+    path = Path(path)
+    shown = f"{what} {display_path(path)}"
+    absolute = Path(os.path.abspath(path))
+    try:
+        os.fsencode(absolute).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise StorageError(
+            f"{shown}: the name is not valid UTF-8 (byte 0x{exc.object[exc.start]:02x}); "
+            "choose a UTF-8 name"
+        ) from None
+
+    def subject(part: Path) -> str:
+        return shown if part == absolute else f"{shown}: {display_path(part)}"
+
+    existing = absolute
+    for part in (*reversed(absolute.parents), absolute):  # from the root down
+        try:
+            info = os.stat(part)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                raise StorageError(f"{subject(part)} is a symlink loop") from None
+            if exc.errno != errno.ENOENT:
+                raise StorageError(f"{shown} cannot be used: {exc.strerror or exc}") from None
+            if part.is_symlink():
+                target = printable(os.readlink(part))
+                raise StorageError(f"{subject(part)} is a broken symlink (to {target})") from None
+            break  # the rest does not exist yet
+        if not stat.S_ISDIR(info.st_mode):
+            raise StorageError(f"{subject(part)} is a file, not a folder")
+        existing = part
+    if not os.access(existing, os.W_OK | os.X_OK):
+        if existing == absolute:
+            raise StorageError(f"{shown} is not writable (permission denied)")
+        raise StorageError(
+            f"{shown} cannot be created: {display_path(existing)} is not writable "
+            "(permission denied)"
+        )
+    return path

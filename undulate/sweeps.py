@@ -721,6 +721,6 @@ def sweep_from_config(
             }
         )
     points = make_points(sweep)
-    out = Path(out_dir) if out_dir else default_out_dir(kind, sweep)
+    out = storage.check_output_dir(Path(out_dir) if out_dir else default_out_dir(kind, sweep))
     result = run_sweep(kind=kind, sweep=sweep, points=points, out_dir=out, **run_options)
     return result

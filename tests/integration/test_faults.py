@@ -61,7 +61,8 @@ def test_unwritable_output_is_refused_before_any_work(tmp_path):
     for command in (["simulate"], ARGS):
         result = CliRunner().invoke(app, [*command, "--out", str(blocker / "run")])
         assert result.exit_code == 2, result.output
-        assert "not writable" in result.output and "Traceback" not in result.output
+        assert "a_file is a file, not a folder" in result.output
+        assert "Traceback" not in result.output
 
 
 def test_full_disk_at_the_table_write_leaves_no_corrupt_table(tmp_path, monkeypatch):
