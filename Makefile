@@ -21,10 +21,10 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 sweep: $(STAMP)
-	$(BIN)/undulate sweep-stiffness --config configs/experiments/sweep_stiffness.yaml --out results/sweep-stiffness
+	$(BIN)/undulate sweep-stiffness --config configs/experiments/sweep_stiffness.yaml --out results/make/sweep-stiffness
 
 freq: $(STAMP)
-	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/sweep-frequency
+	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/make/sweep-frequency
 
 bench: $(STAMP)
 	$(BIN)/python -m undulate.bench

@@ -2,7 +2,8 @@
 
 Heavy imports (numba, matplotlib, pandas) happen inside the commands so ``undulate --help`` is
 instant. Every :class:`~undulate.errors.UndulateError` becomes a one-line message on stderr and
-its exit code (2 for bad input); nothing else is caught here.
+its exit code (see ``undulate.errors``); nothing else is caught here. Help texts are plain
+click text (``rich_markup_mode=None``), so units in square brackets such as ``[m]`` survive.
 """
 
 from __future__ import annotations
@@ -13,45 +14,59 @@ from pathlib import Path
 import typer
 
 from undulate.cli_characterize import app as characterize_app
-from undulate.cli_support import reports_errors
+from undulate.cli_support import config_option, reports_errors, user_path
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     help="Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise.",
 )
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "experiments"
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+SHIPPED_SUBSTRATES = sorted(p.stem for p in (CONFIGS / "substrates").glob("*.yaml"))
 SetOption = typer.Option(
-    None, "--set", help="Override a config field: key.path=value (YAML value). Repeatable."
+    None,
+    "--set",
+    metavar="KEY.PATH=VALUE",
+    help="Override a config field: key.path=value (YAML value). Repeatable.",
 )
 
 
-@app.callback()
-def _root(
-    version: bool = typer.Option(
-        False, "--version", help="Print the version and exit.", is_eager=True
-    ),
-) -> None:
-    """Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise."""
-    if version:
+def _print_version(value: bool) -> None:
+    """Eager: runs while the options are parsed, before click asks for a command."""
+    if value:
         from undulate import __version__
 
         typer.echo(f"undulate {__version__}")
         raise typer.Exit(0)
 
 
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False,
+        "--version",
+        help="Print the version and exit.",
+        is_eager=True,
+        callback=_print_version,
+    ),
+) -> None:
+    """Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise."""
+
+
 def echo(text: str = "") -> None:
     typer.echo(text)
+
+
+SimulateConfigOption = config_option("simulate.yaml", "Experiment YAML.")
 
 
 @app.command()
 @reports_errors
 def simulate(
-    config: Path = typer.Option(
-        CONFIG_DIR / "simulate.yaml", "--config", "-c", help="Experiment YAML."
-    ),
+    config: Path = SimulateConfigOption,
     set_: list[str] | None = SetOption,
     out: Path | None = typer.Option(
         None,
@@ -69,7 +84,7 @@ def simulate(
     from undulate.runs import run_simulation
 
     result = run_simulation(
-        config_path=config,
+        config_path=user_path(config),
         overrides=set_ or [],
         out_dir=out,
         command=sys.argv,
@@ -89,11 +104,14 @@ def _sweep(
     scheduler: str | None,
     retry_failed: bool,
 ) -> None:
+    from undulate.errors import ConfigError
     from undulate.sweeps import PointsFailed, sweep_from_config
 
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
     result = sweep_from_config(
         kind=kind,
-        config_path=config,
+        config_path=user_path(config),
         overrides=set_ or [],
         substrates=substrate,
         out_dir=out,
@@ -112,14 +130,22 @@ def _sweep(
 
 
 SubstrateOption = typer.Option(
-    None, "--substrate", "-s", help="Only this substrate (repeatable). Default: all in the config."
+    None,
+    "--substrate",
+    "-s",
+    metavar="NAME",
+    help="Only this substrate (repeatable): a name among the config's substrates (shipped: "
+    f"{', '.join(SHIPPED_SUBSTRATES)}). Default: all in the config.",
 )
 JobsOption = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes (local backend).")
 BackendOption = typer.Option(
-    "local", "--backend", help="local (joblib processes) or dask (dask.distributed)."
+    "local",
+    "--backend",
+    metavar="local|dask",
+    help="local (joblib processes) or dask (dask.distributed).",
 )
 SchedulerOption = typer.Option(
-    None, "--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.5:8786."
+    None, "--scheduler", metavar="ADDRESS", help="dask scheduler address, e.g. tcp://10.0.0.5:8786."
 )
 RetryOption = typer.Option(False, "--retry-failed", help="Recompute points stored as failed.")
 OutOption = typer.Option(
@@ -132,12 +158,11 @@ OutOption = typer.Option(
 
 def _register_sweep(kind: str, default_config: str, help_text: str) -> None:
     """The two sweep commands share every option; only their config and help differ."""
+    config_default = config_option(default_config, "Sweep YAML.")
 
     @reports_errors
     def command(
-        config: Path = typer.Option(
-            CONFIG_DIR / default_config, "--config", "-c", help="Sweep YAML."
-        ),
+        config: Path = config_default,
         set_: list[str] | None = SetOption,
         substrate: list[str] | None = SubstrateOption,
         n_jobs: int = JobsOption,
@@ -168,7 +193,7 @@ _register_sweep(
 @reports_errors
 def show(
     run_dir: Path = typer.Argument(
-        ..., help="A folder written by simulate, a sweep or characterize."
+        ..., help="A folder written by simulate, a sweep or characterize.", show_default=False
     ),
 ) -> None:
     """Print what a run was: config summary, status counts, best point or fit, files."""

@@ -20,6 +20,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
     help="Fit joint materials and substrates from bench-test CSV data (model.md §4, §5).",
 )
 

@@ -1,25 +1,66 @@
-"""What every ``undulate`` command shares: UndulateError -> one ``error:`` line and an exit code."""
+"""What every ``undulate`` command shares: UndulateError -> one ``error:`` line and an exit code.
+
+Exit statuses (the README's "What happens when things go wrong" lists them): 0 success, 1 a run
+that failed (integration error), 2 bad input or environment (usage, config, data, output folder,
+compute backend; also click's own usage errors), 3 a sweep finished with failed points, 130
+interrupted.
+"""
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import typer
 
 from undulate.errors import UndulateError
 
+EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "configs" / "experiments"
+INTERRUPTED = 130
+
 
 def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn an UndulateError into ``error: <message>`` on stderr and its exit code, no traceback."""
+    """Turn an UndulateError into ``error: <message>`` on stderr and its exit code, no traceback.
+
+    Ctrl-C outside the places that handle it themselves (a sweep stores its points and says how
+    to resume) becomes ``error: interrupted`` and exit status 130.
+    """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from undulate.paths import printable
+
         try:
             return func(*args, **kwargs)
         except UndulateError as exc:
-            typer.echo(f"error: {exc}", err=True)
+            typer.echo(f"error: {printable(str(exc))}", err=True)
             raise typer.Exit(exc.exit_code) from None
+        except KeyboardInterrupt:
+            typer.echo("error: interrupted", err=True)
+            raise typer.Exit(INTERRUPTED) from None
 
     return wrapper
+
+
+def config_option(file_name: str, help_text: str) -> Any:
+    """``--config/-c`` defaulting to a shipped experiment, its default shown short."""
+    return typer.Option(
+        EXPERIMENTS_DIR / file_name,
+        "--config",
+        "-c",
+        help=help_text,
+        show_default=f"shipped configs/experiments/{file_name}",
+    )
+
+
+def user_path(path: Path) -> Path:
+    """A path as the user would write it: relative to the working directory when under it.
+
+    Passed on to the library, so the messages that name it (a config error, say) name it the
+    way the README shows.
+    """
+    from undulate.paths import relative_to_cwd
+
+    return relative_to_cwd(path)

@@ -31,3 +31,9 @@ class StorageError(UndulateError):
     """An output location is unusable (unwritable, locked by another sweep, ...)."""
 
     exit_code = 2
+
+
+class BackendError(UndulateError):
+    """A compute backend cannot be used (dask not installed, scheduler unreachable)."""
+
+    exit_code = 2

@@ -228,6 +228,9 @@ def warm_up_kernels(point: Point) -> None:
 
 
 # --------------------------------------------------------------------------- executors
+DASK_CONNECT_TIMEOUT_S = 5  # a scheduler that does not answer within this is unreachable
+
+
 def _execute(
     todo: list[Point], *, n_jobs: int, backend: str, scheduler: str | None
 ) -> Iterator[tuple[str, dict]]:
@@ -236,20 +239,23 @@ def _execute(
 
     tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
     if backend == "dask":
+        from undulate.errors import BackendError
+
         try:
             from dask.distributed import Client
         except ImportError:
-            raise UndulateError(
+            raise BackendError(
                 "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
             ) from None
         try:
             client = (
-                Client(scheduler, timeout=30)
+                Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
                 if scheduler
                 else Client(processes=True, n_workers=n_jobs)
             )
-        except OSError as exc:
-            raise UndulateError(f"cannot reach the dask scheduler {scheduler}: {exc}") from None
+        except (OSError, ValueError) as exc:  # unreachable (OSError) or malformed (ValueError)
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise BackendError(f"cannot reach the dask scheduler {scheduler}: {reason}") from None
         with client, parallel_config(backend="dask"):
             gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
             try:
