@@ -15,6 +15,7 @@ import contextlib
 import csv
 import functools
 import hashlib
+import io
 import json
 import math
 import os
@@ -30,6 +31,7 @@ from pydantic import (
     Field,
     ValidationError,
     ValidationInfo,
+    field_validator,
     model_validator,
 )
 
@@ -41,6 +43,25 @@ CONFIG_ROOT = Path(
 SHIPPED_KINDS = ("substrates", "materials", "actuation", "body", "experiments")
 
 Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
+
+# Limits that keep every accepted config cheap to check and bounded to run (README, Configuration).
+OMEGA_MIN_RAD_S = 0.01  # one period is 628 s: slower drives are a typo, not an experiment
+OMEGA_MAX_RAD_S = 1000.0
+OMEGA_STEP_MIN_RAD_S = 1e-3  # a frequency grid step; the grid has at most 10000 values anyway
+MIN_WAVE_SPAN_RAD = 1e-6  # a table waveform must move at least this much (it is normalised)
+MAX_SAMPLES = 1_000_000  # output samples per run: the trajectory (~100 B each) stays in memory
+MAX_DOCUMENT_BYTES = 262_144  # one YAML file, --set value or waveform CSV (256 KiB, ~5 s to parse)
+MAX_NESTING = 100  # levels of lists/mappings in a YAML document (after alias expansion)
+MAX_NODES = 100_000  # values in a YAML document after alias expansion (billion laughs)
+
+# The pre-run cost estimate (check_run_cost). Lower bounds, so a refused run is hopeless: every
+# integrator in undulate needs more than RHS_EVALS_PER_PERIOD_MIN right-hand-side evaluations per
+# drive period (measured minimum 31, BDF at rtol = atol = 1e-2; 108 for the explicit methods), and
+# each output sample costs at least one unit of work. WORK_PER_S_MAX is 10-30x the rate measured
+# on a 2-core laptop (3e5-7e5 evaluations per second), so a fast machine is not refused either.
+RHS_EVALS_PER_PERIOD_MIN = 20
+WORK_PER_S_MAX = 1e7
+COST_REFUSAL_FACTOR = 100.0
 
 
 class Model(BaseModel):
@@ -91,7 +112,7 @@ class ExpPlateauLaw(Model):
     law: Literal["exp_plateau"]
     mu0: Mu
     mu_inf: Mu
-    v_c_m_s: float = Field(gt=0.0, le=100.0, description="characteristic speed [m/s]")
+    v_c_m_s: float = Field(ge=1e-9, le=100.0, description="characteristic speed [m/s]")
     source: Tag = "estimated"
     uncertainty: dict[str, float] | None = None
 
@@ -145,7 +166,7 @@ class Substrate(Model):
     description: str = ""
     normal: FrictionLaw
     tangential: FrictionLaw
-    eps_m2_s2: float = Field(1e-3, gt=0.0, le=1.0, description="sign regularisation [(m/s)^2]")
+    eps_m2_s2: float = Field(1e-3, ge=1e-12, le=1.0, description="sign regularisation [(m/s)^2]")
     eps_source: Tag = "published"
     provenance: Provenance = Provenance()
 
@@ -156,7 +177,7 @@ class Material(Model):
 
     name: str = Field(min_length=1)
     label: int | None = Field(None, ge=1, le=5, description="stiffness rank 1 (softest) .. 5")
-    stiffness_N_m_per_rad: float = Field(gt=0.0, le=1e3)
+    stiffness_N_m_per_rad: float = Field(ge=1e-9, le=1e3)
     damping_N_m_s_per_rad: float = Field(ge=0.0, le=1e2)
     stiffness_source: Tag = "published"
     damping_source: Tag = "estimated"
@@ -169,13 +190,19 @@ class TrapezoidWave(Model):
     """``w(s) = tanh(beta sin s) / tanh(beta)``."""
 
     shape: Literal["trapezoid"]
-    beta: float = Field(3.0, gt=0.0, le=50.0, description="sharpness [-]")
+    beta: float = Field(3.0, ge=1e-3, le=50.0, description="sharpness [-]")
 
 
 class SineWave(Model):
     """``w(s) = sin s``."""
 
     shape: Literal["sine"]
+
+
+Phases = Annotated[list[Annotated[float, Field(ge=0.0, lt=2 * math.pi)]], Field(max_length=100_000)]
+Angles = Annotated[
+    list[Annotated[float, Field(ge=-2 * math.pi, le=2 * math.pi)]], Field(max_length=100_000)
+]
 
 
 class TableWave(Model):
@@ -187,8 +214,8 @@ class TableWave(Model):
 
     shape: Literal["table"]
     file: str | None = None
-    phase_rad: list[float] | None = None
-    angle_rad: list[float] | None = None
+    phase_rad: Phases | None = None
+    angle_rad: Angles | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -216,17 +243,22 @@ class TableWave(Model):
         span = self.phase_rad[-1] - self.phase_rad[0]
         if not (0.5 * 2 * math.pi < span < 2 * math.pi):
             raise ValueError("phase_rad must cover one period [0, 2 pi) (last sample before 2 pi)")
-        mean = sum(self.angle_rad) / len(self.angle_rad)
-        if max(abs(a - mean) for a in self.angle_rad) == 0.0:
-            raise ValueError("angle_rad is constant: a waveform needs an oscillation")
+        if max(self.angle_rad) - min(self.angle_rad) < MIN_WAVE_SPAN_RAD:
+            raise ValueError(
+                f"angle_rad varies by less than {MIN_WAVE_SPAN_RAD:g} rad: "
+                "a waveform needs an oscillation"
+            )
         return self
 
 
 def _read_waveform_csv(path: Path) -> tuple[list[float], list[float]]:
     if not path.is_file():
         raise ValueError(f"waveform file not found: {path}")
-    with path.open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    try:
+        text = read_text(path, "waveform CSV")
+    except ConfigError as exc:
+        raise ValueError(str(exc)) from None
+    rows = list(csv.DictReader(io.StringIO(text, newline="")))
     if not rows or not {"phase_rad", "angle_rad"} <= set(rows[0]):
         raise ValueError(f"{path}: needs columns phase_rad,angle_rad")
     try:
@@ -243,24 +275,28 @@ class Actuation(Model):
 
     mode: Literal["absolute", "relative"] = "absolute"
     amplitude_rad: float = Field(ge=-math.pi / 2, le=math.pi / 2, description="A [rad]")
-    omega_rad_s: float = Field(gt=0.0, le=1000.0, description="drive angular frequency [rad/s]")
+    omega_rad_s: float = Field(
+        ge=OMEGA_MIN_RAD_S, le=OMEGA_MAX_RAD_S, description="drive angular frequency [rad/s]"
+    )
     waveform: Waveform = TrapezoidWave(shape="trapezoid", beta=3.0)
     provenance: Provenance = Provenance()
 
 
 # --------------------------------------------------------------------------- body
-Positive = Annotated[float, Field(gt=0.0, le=1e3)]
+Length = Annotated[float, Field(ge=1e-4, le=1e3, description="[m]")]
+Mass = Annotated[float, Field(ge=1e-6, le=1e3, description="[kg]")]
+Inertia = Annotated[float, Field(ge=1e-15, le=1e3, description="[kg m^2]")]
 
 
 class Body(Model):
     """The chain of links (model.md §1). Give totals (uniform split) or per-link lists."""
 
     n_links: int = Field(5, ge=3, le=50)
-    total_length_m: Positive | None = None
-    total_mass_kg: Positive | None = None
-    link_lengths_m: list[Positive] | None = None
-    link_masses_kg: list[Positive] | None = None
-    link_inertias_kg_m2: list[Positive] | None = Field(
+    total_length_m: Length | None = None
+    total_mass_kg: Mass | None = None
+    link_lengths_m: list[Length] | None = None
+    link_masses_kg: list[Mass] | None = None
+    link_inertias_kg_m2: list[Inertia] | None = Field(
         None, description="centroidal inertias; default uniform rod m l^2 / 12"
     )
     provenance: Provenance = Provenance()
@@ -305,14 +341,24 @@ class Protocol(Model):
     n_avg: int = Field(5, ge=2, le=100_000, description="periods in the averaging window")
     samples_per_period: int = Field(100, ge=8, le=100_000, description="output samples per period")
     convergence_tol: float = Field(
-        0.01, gt=0.0, le=1.0, description="max relative change of per-period displacement [-]"
+        0.01, ge=1e-9, le=1.0, description="max relative change of per-period displacement [-]"
     )
 
     @model_validator(mode="after")
     def _check_window(self) -> Protocol:
         if self.n_avg > self.n_periods:
             raise ValueError(f"n_avg ({self.n_avg}) must not exceed n_periods ({self.n_periods})")
+        if self.n_samples() > MAX_SAMPLES:
+            raise ValueError(
+                f"n_periods x samples_per_period + 1 = {self.n_samples()} output samples per run; "
+                f"at most {MAX_SAMPLES} are allowed (the trajectory is kept in memory): "
+                "lower protocol.n_periods or protocol.samples_per_period"
+            )
         return self
+
+    def n_samples(self) -> int:
+        """Output samples of one run (both ends included)."""
+        return self.n_periods * self.samples_per_period + 1
 
 
 class Solver(Model):
@@ -342,6 +388,30 @@ class Solver(Model):
         return self
 
 
+def estimate_run_cost(protocol: Protocol) -> tuple[float, float]:
+    """Lower bounds on one run's work ``(right-hand-side evaluations + output samples)`` and on
+    its wall time [s] on the fastest machine undulate expects (``WORK_PER_S_MAX``)."""
+    work = RHS_EVALS_PER_PERIOD_MIN * protocol.n_periods + protocol.n_samples()
+    return float(work), work / WORK_PER_S_MAX
+
+
+def check_run_cost(protocol: Protocol, solver: Solver) -> None:
+    """Refuse a run that cannot finish within ``solver.max_wall_s`` by a factor of 100 or more.
+
+    Pure arithmetic on validated integers and floats: it runs before any work or compilation.
+    """
+    work, wall_s = estimate_run_cost(protocol)
+    if wall_s > COST_REFUSAL_FACTOR * solver.max_wall_s:
+        raise ValueError(
+            f"this run needs at least {work:.3g} right-hand-side evaluations and output samples "
+            f"({protocol.n_periods} periods x {RHS_EVALS_PER_PERIOD_MIN} + "
+            f"{protocol.n_samples()} samples), at least {wall_s:.3g} s at "
+            f"{WORK_PER_S_MAX:.0e} per second: over {COST_REFUSAL_FACTOR:g}x solver.max_wall_s "
+            f"({solver.max_wall_s:g} s); raise solver.max_wall_s or lower protocol.n_periods "
+            "or protocol.samples_per_period"
+        )
+
+
 def _reference(kind: str) -> BeforeValidator:
     return BeforeValidator(lambda value, info: resolve_reference(kind, value, info))
 
@@ -364,9 +434,17 @@ class RunSettings(Model):
 
     actuation: ActuationRef
     body: BodyRef
-    gravity_m_s2: float = Field(9.81, gt=0.0, le=100.0, description="[m/s^2]")
+    gravity_m_s2: float = Field(9.81, ge=0.01, le=100.0, description="[m/s^2]")
     protocol: Protocol = Protocol()
-    solver: Solver = Solver()
+    solver: Solver = Field(Solver(), validate_default=True)
+
+    @field_validator("solver")
+    @classmethod
+    def _check_cost(cls, solver: Solver, info: ValidationInfo) -> Solver:
+        protocol = info.data.get("protocol")
+        if isinstance(protocol, Protocol):
+            check_run_cost(protocol, solver)
+        return solver
 
 
 class Experiment(RunSettings):
@@ -390,9 +468,9 @@ class Experiment(RunSettings):
 class OmegaGrid(Model):
     """Drive-frequency grid ``start, start + step, ... <= stop`` [rad/s]."""
 
-    start_rad_s: float = Field(1.0, gt=0.0, le=1000.0)
-    stop_rad_s: float = Field(50.0, gt=0.0, le=1000.0)
-    step_rad_s: float = Field(0.66, gt=0.0, le=1000.0)
+    start_rad_s: float = Field(1.0, ge=OMEGA_MIN_RAD_S, le=OMEGA_MAX_RAD_S)
+    stop_rad_s: float = Field(50.0, ge=OMEGA_MIN_RAD_S, le=OMEGA_MAX_RAD_S)
+    step_rad_s: float = Field(0.66, ge=OMEGA_STEP_MIN_RAD_S, le=OMEGA_MAX_RAD_S)
 
     @model_validator(mode="after")
     def _check_grid(self) -> OmegaGrid:
@@ -406,11 +484,46 @@ class OmegaGrid(Model):
         return math.floor((self.stop_rad_s - self.start_rad_s) / self.step_rad_s + 1e-9) + 1
 
     def values(self) -> list[float]:
-        return [round(self.start_rad_s + i * self.step_rad_s, 12) for i in range(self.count())]
+        # never past stop (and so never past OMEGA_MAX_RAD_S) by a rounding error
+        return [
+            min(round(self.start_rad_s + i * self.step_rad_s, 12), self.stop_rad_s)
+            for i in range(self.count())
+        ]
+
+
+def _first_repeat(items: list[Any]) -> tuple[int, int] | None:
+    """Indices ``(first, again)`` of the first item given twice (models compare by content)."""
+    seen: dict[str, int] = {}
+    for i, item in enumerate(items):
+        key = json.dumps(_dumped(item), sort_keys=True)
+        if key in seen:
+            return seen[key], i
+        seen[key] = i
+    return None
+
+
+def _dumped(item: Any) -> Any:
+    if isinstance(item, BaseModel):
+        return item.model_dump(mode="json")
+    if isinstance(item, (list, tuple)):
+        return [_dumped(x) for x in item]
+    return item
 
 
 class _SweepBase(RunSettings):
     substrates: list[SubstrateRef] = Field(min_length=1)
+
+    @field_validator("substrates")
+    @classmethod
+    def _check_substrates(cls, substrates: list[Substrate]) -> list[Substrate]:
+        # rows, curves and summaries are per substrate name: one name twice would merge them
+        repeat = _first_repeat([s.name for s in substrates])
+        if repeat:
+            raise ValueError(
+                f"substrate {substrates[repeat[1]].name!r} is given twice "
+                f"(items {repeat[0]} and {repeat[1]}); give each substrate once"
+            )
+        return substrates
 
     def substrate(self, name: str) -> Substrate:
         for s in self.substrates:
@@ -421,11 +534,37 @@ class _SweepBase(RunSettings):
             f"allowed: {', '.join(s.name for s in self.substrates)}"
         )
 
+    def select_substrates(self, names: list[str]) -> Any:
+        """This sweep on the named substrates only (``--substrate``, repeatable, each once)."""
+        repeat = _first_repeat(list(names))
+        if repeat:
+            raise ConfigError(
+                f"substrate: {names[repeat[1]]!r} is selected twice; give each --substrate once"
+            )
+        chosen = [self.substrate(name) for name in names]
+        return self.model_validate(
+            {
+                **self.model_dump(mode="json"),
+                "substrates": [s.model_dump(mode="json") for s in chosen],
+            }
+        )
+
 
 class StiffnessSweep(_SweepBase):
     """Every combination of ``materials`` over the passive joints, per substrate."""
 
     materials: list[MaterialRef] = Field(min_length=1, max_length=20)
+
+    @field_validator("materials")
+    @classmethod
+    def _check_materials(cls, materials: list[Material]) -> list[Material]:
+        repeat = _first_repeat(list(materials))
+        if repeat:
+            raise ValueError(
+                f"item {repeat[1]} repeats item {repeat[0]} ({materials[repeat[1]].name}): "
+                "every combination would run twice; give each material once"
+            )
+        return materials
 
     @model_validator(mode="after")
     def _check_size(self) -> StiffnessSweep:
@@ -451,10 +590,118 @@ class FrequencySweep(_SweepBase):
                 )
         return self
 
+    @field_validator("joint_sets")
+    @classmethod
+    def _check_repeats(cls, joint_sets: list[list[Material]]) -> list[list[Material]]:
+        repeat = _first_repeat([list(js) for js in joint_sets])
+        if repeat:
+            names = ", ".join(m.name for m in joint_sets[repeat[1]])
+            raise ValueError(
+                f"item {repeat[1]} repeats item {repeat[0]} ({names}): its curve would run "
+                "twice; give each stiffness distribution once"
+            )
+        return joint_sets
+
 
 # --------------------------------------------------------------------------- resolution
+class YamlRefused(yaml.YAMLError):
+    """A YAML document refused by a safety limit or a duplicate key (``problem`` says which)."""
+
+    def __init__(self, problem: str, mark: Any = None) -> None:
+        super().__init__(problem)
+        self.problem = problem
+        self.problem_mark = mark
+
+
 class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e-8`` (no dot) as a float, as users expect."""
+    """SafeLoader that also reads ``1e-8`` (no dot) as a float, as users expect, and refuses
+    duplicate keys, nesting deeper than ``MAX_NESTING`` and alias expansion past ``MAX_NODES``
+    (a billion-laughs document is refused from its node graph, before anything is expanded)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        # the composer recurses once per level: refuse before Python's recursion limit does
+        self._depth += 1
+        try:
+            if self._depth > MAX_NESTING:
+                raise YamlRefused(
+                    f"nested deeper than {MAX_NESTING} levels", self.peek_event().start_mark
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_document(self, node: Any) -> Any:
+        _check_expansion(node)
+        return super().construct_document(node)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            first_line: dict[Any, int] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # '<<: *base' then explicit keys: explicit keys override, by design
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    seen = first_line.get(key)
+                except TypeError:
+                    continue  # an unhashable key: SafeConstructor reports it
+                line = key_node.start_mark.line + 1
+                if seen is not None:
+                    raise YamlRefused(
+                        f"duplicate key {_short(key)} at lines {seen} and {line} "
+                        "(give each key once)",
+                        key_node.start_mark,
+                    )
+                first_line[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _check_expansion(root: Any) -> None:
+    """Refuse a node graph that expands to more than ``MAX_NODES`` values or ``MAX_NESTING``
+    levels, or that refers to itself; iterative, memoised per node, so aliases cost nothing."""
+    done: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded values, expanded depth)
+    pending: set[int] = set()  # nodes on the current path (their children are being visited)
+    stack: list[tuple[Any, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        children = _child_nodes(node)
+        if children_done:
+            sizes = [done[id(c)] for c in children]
+            values = 1 + sum(v for v, _ in sizes)
+            depth = 1 + max((d for _, d in sizes), default=0)
+            if values > MAX_NODES:
+                raise YamlRefused(
+                    f"the document expands to more than {MAX_NODES} values "
+                    "(through aliases '*'); write it out or make it smaller",
+                    node.start_mark,
+                )
+            if depth > MAX_NESTING:
+                raise YamlRefused(
+                    f"nested deeper than {MAX_NESTING} levels (through aliases '*')",
+                    node.start_mark,
+                )
+            pending.discard(id(node))
+            done[id(node)] = (values, depth)
+        elif id(node) in pending:
+            raise YamlRefused(
+                "an anchor refers to itself (self-referencing '&' and '*')", node.start_mark
+            )
+        elif id(node) not in done:
+            pending.add(id(node))
+            stack.append((node, True))
+            stack.extend((c, False) for c in children)
+
+
+def _child_nodes(node: Any) -> list[Any]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
 
 
 _Loader.add_implicit_resolver(
@@ -472,8 +719,33 @@ _Loader.add_implicit_resolver(
 
 
 def parse_yaml(text: str) -> Any:
-    """``yaml.safe_load`` with the float fix of :class:`_Loader`."""
+    """``yaml.safe_load`` with the float fix and the limits of :class:`_Loader`.
+
+    Raises ``yaml.YAMLError`` (a :class:`YamlRefused` for a limit or a duplicate key).
+    """
+    if len(text) > MAX_DOCUMENT_BYTES:
+        raise YamlRefused(f"longer than {MAX_DOCUMENT_BYTES} characters")
     return yaml.load(text, Loader=_Loader)
+
+
+def read_text(path: Path, what: str = "config file") -> str:
+    """A UTF-8 text file of at most ``MAX_DOCUMENT_BYTES``; anything else is a ConfigError."""
+    try:
+        with Path(path).open("rb") as fh:
+            data = fh.read(MAX_DOCUMENT_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_DOCUMENT_BYTES:
+        raise ConfigError(f"{path}: larger than {MAX_DOCUMENT_BYTES} bytes; is it a {what}?")
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ConfigError(f"{path}: the file is UTF-16; save it as UTF-8")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            "save it as UTF-8"
+        ) from None
 
 
 def shipped_names(kind: str) -> list[str]:
@@ -484,12 +756,13 @@ def shipped_names(kind: str) -> list[str]:
 
 def read_yaml(path: Path) -> dict[str, Any]:
     """Read one YAML mapping; a missing file or broken YAML raises :class:`ConfigError`."""
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    text = read_text(path)
     try:
         doc = parse_yaml(text)
+    except YamlRefused as exc:
+        mark = exc.problem_mark
+        where = f" line {mark.line + 1}:" if mark and "line" not in exc.problem else ""
+        raise ConfigError(f"{path}:{where} {exc.problem}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -596,8 +869,10 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         raise ConfigError(f"--set {text!r}: empty part in key path {key!r}")
     try:
         value = parse_yaml(raw) if raw.strip() else ""
+    except YamlRefused as exc:
+        raise ConfigError(f"--set {_short(text)}: {exc.problem}") from None
     except yaml.YAMLError:
-        raise ConfigError(f"--set {text!r}: value {raw!r} is not valid YAML") from None
+        raise ConfigError(f"--set {_short(text)}: value {_short(raw)} is not valid YAML") from None
     return path, _plain(value, f"--set {text!r}")
 
 

@@ -713,13 +713,7 @@ def sweep_from_config(
     model, make_points = SWEEP_KINDS[kind]
     sweep = cfg.load_config(model, config_path, overrides)
     if substrates:
-        chosen = [sweep.substrate(name) for name in substrates]  # type: ignore[attr-defined]
-        sweep = model.model_validate(
-            {
-                **sweep.model_dump(mode="json"),
-                "substrates": [s.model_dump(mode="json") for s in chosen],
-            }
-        )
+        sweep = sweep.select_substrates(substrates)  # type: ignore[attr-defined]
     points = make_points(sweep)
     out = Path(out_dir) if out_dir else default_out_dir(kind, sweep)
     result = run_sweep(kind=kind, sweep=sweep, points=points, out_dir=out, **run_options)

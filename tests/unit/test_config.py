@@ -52,12 +52,12 @@ def test_shipped_defaults_are_the_paper_estimate_set():
         (
             "joints.0.stiffness_N_m_per_rad=-0.01",
             "joints.0.stiffness_N_m_per_rad",
-            "greater than 0",
+            "allowed: 1e-09 <= value <= 1000",
         ),
         ("actuation.amplitude_rad=7.0", "actuation.amplitude_rad", "less than or equal to 1.57"),
         ("substrate=granite", "substrate", "allowed: cardboard, cloth, panel, pomc"),
         ("joints=[3, 5, 9]", "joints.2", "allowed labels: 1, 2, 3, 4, 5"),
-        ("substrate.eps_m2_s2=0", "substrate.eps_m2_s2", "greater than 0"),
+        ("substrate.eps_m2_s2=0", "substrate.eps_m2_s2", "allowed: 1e-12 <= value <= 1"),
         ("body.n_links=2", "body.n_links", "greater than or equal to 3"),
         ("actuation.waveform.shape=square", "actuation.waveform", "'trapezoid', 'sine', 'table'"),
         ("solver.method=Euler", "solver.method", "'RK45'"),
@@ -137,9 +137,9 @@ def test_table_waveform_file_resolves_relative_to_its_actuation_file(tmp_path, m
 @pytest.mark.parametrize(
     "override, allowed",
     [
-        ("substrate.normal.v_c_m_s=0", "allowed: 0 < value <= 100"),
-        ("body.link_lengths_m=[0.05, 0.05, 0, 0.05, 0.05]", "allowed: 0 < value <= 1000"),
-        ("actuation.waveform.beta=0", "allowed: 0 < value <= 50"),
+        ("substrate.normal.v_c_m_s=0", "allowed: 1e-09 <= value <= 100"),
+        ("body.link_lengths_m=[0.05, 0.05, 0, 0.05, 0.05]", "allowed: 0.0001 <= value <= 1000"),
+        ("actuation.waveform.beta=0", "allowed: 0.001 <= value <= 50"),
         ("protocol.samples_per_period=2", "allowed: 8 <= value <= 100000"),
     ],
 )
