@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from undulate import config as cfg
@@ -45,6 +45,21 @@ values = st.recursive(
         st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=3)
     ),
     max_leaves=8,
+)
+
+
+# plain JSON (which is YAML) for documents written as text
+json_values = st.recursive(
+    st.one_of(
+        st.booleans(),
+        st.integers(-(10**6), 10**6),
+        st.floats(allow_nan=False, allow_infinity=False),
+        st.text("abcxyz _-", max_size=6),
+    ),
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=3), st.dictionaries(st.text("abc", max_size=3), inner, max_size=2)
+    ),
+    max_leaves=6,
 )
 
 
@@ -124,11 +139,23 @@ def test_label_triples(labels):
         assert [m.label for m in obj.joints] == labels
 
 
+def _assert_bounded(obj):
+    """An accepted experiment finishes in bounded time and memory (issue 9)."""
+    proto = obj.protocol
+    simulated_s = proto.n_periods * 2 * math.pi / obj.actuation.omega_rad_s
+    assert simulated_s <= 1e8 and proto.n_periods * proto.samples_per_period < 10**6 + 1
+
+
 @FUZZ
+@example(key="actuation.omega_rad_s", raw="1e-300")  # ran the full 120 s time limit
+@example(key="protocol.samples_per_period", raw="100000")  # 2e6 samples allocated
+@example(key="x", raw="[" * 500 + "]" * 500)  # RecursionError
+@example(key="x", raw="&a [*a]")
 @given(
     key=st.sampled_from(
         [
             "actuation.omega_rad_s",
+            "protocol.samples_per_period",
             "body.n_links",
             "substrate.eps_m2_s2",
             "joints",
@@ -169,7 +196,41 @@ def test_set_overrides(key, raw):
     except ConfigError as exc:
         assert "--set" in str(exc)
         return
-    _check(cfg.Experiment, doc)
+    obj = _check(cfg.Experiment, doc)
+    if obj is not None:
+        _assert_bounded(obj)
+
+
+@FUZZ
+@example(start=1.0, stop=50.0, step=1e-320)  # count() raised OverflowError
+@example(start=1.0, stop=1000.0, step=999.0000005)  # values() passed stop: 1000.0000005
+@given(start=st.floats(), stop=st.floats(), step=st.floats())
+def test_omega_grids(start, stop, step):
+    doc = {"start_rad_s": start, "stop_rad_s": stop, "step_rad_s": step}
+    grid = _check(cfg.OmegaGrid, doc)
+    if grid is not None:
+        values = grid.values()
+        assert 1 <= len(values) == grid.count() <= 10_000
+        assert all(start <= v <= stop for v in values)
+        for v in values:
+            cfg.Actuation(amplitude_rad=0.5, omega_rad_s=v)
+
+
+@FUZZ
+@example(key="materials", first=[1], second=[1, 5])  # the last value won silently
+@given(
+    # keys that YAML reads as strings ('on', 'no', 'null' are not)
+    key=st.from_regex(r"[a-z_]{1,12}", fullmatch=True).filter(lambda k: cfg.parse_yaml(k) == k),
+    first=json_values,
+    second=json_values,
+)
+def test_duplicate_keys_are_refused(tmp_path_factory, key, first, second):
+    import json
+
+    path = tmp_path_factory.mktemp("dup") / "doc.yaml"
+    path.write_text(f"{key}: {json.dumps(first)}\n{key}: {json.dumps(second)}\n")
+    with pytest.raises(ConfigError, match=f"duplicate key '{key}' at lines 1 and 2"):
+        cfg.read_yaml(path)
 
 
 @FUZZ
@@ -191,6 +252,8 @@ def test_set_overrides(key, raw):
         ),
     )
 )
+@example(text="x: \udcff\n")  # written as byte 0xff: UnicodeDecodeError
+@example(text="x: " + "[" * 500 + "]" * 500)  # RecursionError
 def test_arbitrary_yaml_text(tmp_path_factory, text):
     path = tmp_path_factory.mktemp("yaml") / "doc.yaml"
     path.write_text(text, encoding="utf-8", errors="surrogateescape")
