@@ -1,6 +1,28 @@
-"""What a run measures (model.md §7), computed with array operations from a Trajectory.
+"""What a run measures, computed with array operations from a Trajectory.
 
 All lengths leave this module in mm and speeds in mm/s (the paper's units); the names say so.
+Everything is measured over the averaging window, the last ``n_avg`` drive periods.
+
+Two lengths are easy to confuse:
+
+- the **stride length** ``stride_length_mm`` is how far each link centre's path moves along the
+  heading per drive period (speed x period at steady state): a property of the paths on the
+  ground. Earlier versions called it ``wavelength_mm``; that column is kept as an alias for one
+  release.
+- the **body wavelength** ``body_wavelength_mm`` is the length of the bending wave along the body
+  itself. Each joint's bending angle ``alpha_j = theta_{j+1} - theta_j`` is reduced to its first
+  Fourier harmonic at the drive frequency, ``c_j = (2/M) sum_k alpha_j(t_k) exp(-i omega t_k)``
+  over the window's ``M`` samples. The phase of joint ``j`` lags that of the head-side joint
+  ``N-1`` by ``phase_lag_joint{j}_rad`` (neighbouring joints' phase differences taken in
+  ``(-pi, pi]`` and summed from the head). A least-squares line through phase against the
+  joints' arc-length positions from the tail tip gives the wave number ``k`` [rad/m]; the body
+  wavelength is ``2 pi / k`` (NaN unless the wave travels from head to tail, ``k > 0``) and
+  ``waves_on_body = k L / (2 pi)`` for a body of length ``L`` (negative for a wave travelling
+  towards the head). A joint that does not bend has no phase: then all of these are NaN.
+
+The lateral amplitude envelope ``amplitude_p{j}_mm`` is half the peak-to-peak displacement of
+each joint point ``p_0`` (tail tip) .. ``p_N`` (head tip) perpendicular to the window's
+centre-of-mass displacement; ``amplitude_link{i}_mm`` is the same at the link centres.
 """
 
 from __future__ import annotations
@@ -10,6 +32,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from undulate import storage
 from undulate.config import Experiment, mu_max
 from undulate.physics.kinematics import centre_of_mass, centre_velocities, centres, joint_points
 from undulate.simulation import Trajectory
@@ -17,31 +40,24 @@ from undulate.simulation import Trajectory
 # Per-period displacements below this are "not moving": the convergence test compares
 # changes against max(|d|, this floor) so a body at rest does not divide by zero.
 CONVERGENCE_FLOOR_M = 1e-6
+# A joint whose first-harmonic bending amplitude is below this does not bend: it has no phase.
+BEND_FLOOR_RAD = 1e-9
 
-UNITS = {
-    "speed_mm_s": "mm/s",
-    "net_speed_mm_s": "mm/s",
-    "drift_rad": "rad",
-    "heading_rad": "rad",
-    "tail_amplitude_mm": "mm",
-    "wavelength_mm": "mm",
-    "froude": "1",
-    "mu_n_max": "1",
-    "tau_mean_abs_N_m": "N m",
-    "tau_max_abs_N_m": "N m",
-    "power_mean_positive_W": "W",
-    "cost_of_transport": "1",
-    "convergence_rel_change": "1",
-    "converged": "bool",
-    "period_displacement_mm": "mm",
-    "link_amplitudes_mm": "mm",
-    "period_s": "s",
+# Per-body profiles (tuples, tail to head): each becomes one column per entry in tables
+# (``flat``), named by this template; ``period_displacement_mm`` and the arc-length positions
+# stay lists (summary.json only).
+PROFILE_COLUMNS = {
+    "link_amplitudes_mm": ("amplitude_link{}_mm", 1),
+    "point_amplitudes_mm": ("amplitude_p{}_mm", 0),
+    "joint_bend_amplitudes_rad": ("bend_amplitude_joint{}_rad", 1),
+    "joint_phase_lags_rad": ("phase_lag_joint{}_rad", 1),
 }
+LIST_ONLY = ("period_displacement_mm", "point_arc_length_mm")
 
 
 @dataclass(frozen=True)
 class Metrics:
-    """Window-averaged measures of one run. Units are in the names (see ``UNITS``)."""
+    """Window-averaged measures of one run. Units are in the names (see :meth:`units`)."""
 
     speed_mm_s: float
     net_speed_mm_s: float
@@ -49,7 +65,14 @@ class Metrics:
     heading_rad: float
     link_amplitudes_mm: tuple[float, ...]
     tail_amplitude_mm: float
-    wavelength_mm: float
+    stride_length_mm: float
+    wavelength_mm: float  # alias of stride_length_mm, kept for one release
+    point_amplitudes_mm: tuple[float, ...]
+    joint_bend_amplitudes_rad: tuple[float, ...]
+    joint_phase_lags_rad: tuple[float, ...]
+    phase_lag_rad: float
+    body_wavelength_mm: float
+    waves_on_body: float
     froude: float
     mu_n_max: float
     tau_mean_abs_N_m: float
@@ -60,19 +83,96 @@ class Metrics:
     convergence_rel_change: float
     converged: bool
     period_s: float
+    point_arc_length_mm: tuple[float, ...]
 
     def as_dict(self) -> dict[str, object]:
-        return asdict(self)
+        """What ``summary.json`` holds: every table column under its table name (``flat``),
+        plus the profiles along the body and the per-period displacements as lists."""
+        lists = asdict(self)
+        out: dict[str, object] = dict(self.flat())
+        out.update({k: list(lists[k]) for k in (*PROFILE_COLUMNS, *LIST_ONLY)})
+        return out
 
     def flat(self) -> dict[str, float | bool]:
-        """Scalar metrics only, with per-link amplitudes as ``amplitude_link{i}_mm`` columns."""
+        """Scalar metrics, one table column each; profiles become one column per entry
+        (``amplitude_link{i}_mm``, ``amplitude_p{j}_mm``, ``bend_amplitude_joint{j}_rad``,
+        ``phase_lag_joint{j}_rad``)."""
         out: dict[str, float | bool] = {}
         for key, value in asdict(self).items():
-            if key == "link_amplitudes_mm":
-                out.update({f"amplitude_link{i + 1}_mm": v for i, v in enumerate(value)})
-            elif key != "period_displacement_mm":
+            if key in PROFILE_COLUMNS:
+                template, first = PROFILE_COLUMNS[key]
+                out.update({template.format(i + first): v for i, v in enumerate(value)})
+            elif key not in LIST_ONLY:
                 out[key] = value
         return out
+
+    def units(self) -> dict[str, str]:
+        """The unit of every key of :meth:`as_dict` ('1' dimensionless, '' flags)."""
+        return storage.column_units(list(self.as_dict()))
+
+
+def flat_columns(n_links: int) -> list[str]:
+    """The names of :meth:`Metrics.flat` for a body of ``n_links`` links, in order."""
+    from dataclasses import fields
+
+    counts = {
+        "link_amplitudes_mm": n_links,
+        "point_amplitudes_mm": n_links + 1,
+        "joint_bend_amplitudes_rad": n_links - 1,
+        "joint_phase_lags_rad": n_links - 1,
+    }
+    names: list[str] = []
+    for f in fields(Metrics):
+        if f.name in PROFILE_COLUMNS:
+            template, first = PROFILE_COLUMNS[f.name]
+            names += [template.format(i + first) for i in range(counts[f.name])]
+        elif f.name not in LIST_ONLY:
+            names.append(f.name)
+    return names
+
+
+@dataclass(frozen=True)
+class BodyWave:
+    """The bending wave along the body (see the module docstring). Joints tail to head."""
+
+    bend_amplitudes_rad: tuple[float, ...]
+    phase_lags_rad: tuple[float, ...]
+    phase_lag_rad: float
+    wave_number_rad_m: float
+    body_wavelength_m: float
+    waves_on_body: float
+
+
+def body_wave(
+    t_s: np.ndarray, theta_rad: np.ndarray, lengths_m: np.ndarray, omega_rad_s: float
+) -> BodyWave:
+    """First-harmonic bending amplitude and phase of every joint, and the wave they make.
+
+    ``t_s`` (M,) uniformly spaced samples covering whole drive periods (one end excluded),
+    ``theta_rad`` (M, N) absolute link angles, ``lengths_m`` (N,).
+    """
+    alpha = np.diff(theta_rad, axis=1)  # (M, N-1) bending of joints 1 .. N-1
+    c = 2.0 * np.mean(alpha * np.exp(-1j * omega_rad_s * t_s)[:, None], axis=0)
+    amp = np.abs(c)
+    n_joints = amp.size
+    s_joint = np.cumsum(lengths_m)[:-1]  # joint j sits at the head end of link j
+    total = float(np.sum(lengths_m))
+    if n_joints < 2 or amp.min() < BEND_FLOOR_RAD:
+        nan = (math.nan,) * n_joints
+        return BodyWave(tuple(float(a) for a in amp), nan, math.nan, math.nan, math.nan, math.nan)
+    step = np.angle(c[1:] * np.conj(c[:-1]))  # phase(j+1) - phase(j), in (-pi, pi]
+    phase = np.concatenate([[0.0], np.cumsum(step)])  # unwrapped along the body
+    lags = phase[-1] - phase
+    k = float(np.polyfit(s_joint, phase, 1)[0])
+    wavelength = 2.0 * math.pi / k if k > 0 else math.nan
+    return BodyWave(
+        bend_amplitudes_rad=tuple(float(a) for a in amp),
+        phase_lags_rad=tuple(float(v) for v in lags),
+        phase_lag_rad=float(lags[0]),
+        wave_number_rad_m=k,
+        body_wavelength_m=wavelength,
+        waves_on_body=k * total / (2.0 * math.pi),
+    )
 
 
 def _window(traj: Trajectory, n_avg: int, samples_per_period: int) -> slice:
@@ -81,7 +181,7 @@ def _window(traj: Trajectory, n_avg: int, samples_per_period: int) -> slice:
 
 
 def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
-    """All metrics of model.md §7 over the last ``n_avg`` periods."""
+    """Every metric of a run over its averaging window (the last ``n_avg`` periods)."""
     proto = experiment.protocol
     spp = proto.samples_per_period
     period = 2.0 * math.pi / experiment.actuation.omega_rad_s
@@ -108,10 +208,17 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
     c_win = centres(traj.q[win], lengths)  # (s, N, 2)
     lateral = c_win @ perp
     amplitudes = 0.5 * (lateral.max(axis=0) - lateral.min(axis=0))
+    lateral_p = points @ perp  # (s, N + 1): the envelope at the joint points, tail to head
+    point_amplitudes = 0.5 * (lateral_p.max(axis=0) - lateral_p.min(axis=0))
 
-    # stride wavelength: shift of each centre path per period along the heading
+    # stride length: shift of each centre path per period along the heading
     shift = (c_win[spp:] - c_win[:-spp]) @ h  # (s - spp, N)
     wavelength = float(shift.mean())
+
+    # body wave: first harmonic of each joint's bending over whole periods (last sample is
+    # the first of the next period, so it is left out)
+    whole = slice(win.start, win.stop - 1)
+    wave = body_wave(traj.t_s[whole], traj.q[whole, 2:], lengths, experiment.actuation.omega_rad_s)
 
     # friction dominance: Froude number with the largest normal coefficient reached
     v_c = centre_velocities(traj.q[win], traj.dq[win], lengths)
@@ -148,7 +255,14 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
         heading_rad=heading,
         link_amplitudes_mm=tuple(float(a) for a in 1e3 * amplitudes),
         tail_amplitude_mm=float(1e3 * amplitudes[0]),
+        stride_length_mm=1e3 * wavelength,
         wavelength_mm=1e3 * wavelength,
+        point_amplitudes_mm=tuple(float(a) for a in 1e3 * point_amplitudes),
+        joint_bend_amplitudes_rad=wave.bend_amplitudes_rad,
+        joint_phase_lags_rad=wave.phase_lags_rad,
+        phase_lag_rad=wave.phase_lag_rad,
+        body_wavelength_mm=1e3 * wave.body_wavelength_m,
+        waves_on_body=wave.waves_on_body,
         froude=froude,
         mu_n_max=mu_n,
         tau_mean_abs_N_m=float(np.mean(np.abs(tau))),
@@ -159,4 +273,7 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
         convergence_rel_change=rel_change,
         converged=bool(rel_change <= experiment.protocol.convergence_tol),
         period_s=period,
+        point_arc_length_mm=tuple(
+            float(v) for v in 1e3 * np.concatenate([[0.0], np.cumsum(lengths)])
+        ),
     )

@@ -12,7 +12,7 @@ import pandas as pd
 
 from undulate import __version__, storage
 from undulate import config as cfg
-from undulate.metrics import UNITS, Metrics, compute_metrics
+from undulate.metrics import Metrics, compute_metrics
 from undulate.physics.kinematics import centre_of_mass, centres, joint_points
 from undulate.provenance import describe, now_iso
 from undulate.simulation import Trajectory, simulate
@@ -54,13 +54,18 @@ class SimulationResult:
     def report(self) -> str:
         m = self.metrics
         amps = ", ".join(f"{a:.1f}" for a in m.link_amplitudes_mm)
+        envelope = ", ".join(f"{a:.1f}" for a in m.point_amplitudes_mm)
         status = "converged" if m.converged else "NOT converged"
         return "\n".join(
             [
                 f"speed            {m.speed_mm_s:8.2f} mm/s  (net {m.net_speed_mm_s:.2f} mm/s, "
                 f"drift {math.degrees(m.drift_rad):+.2f} deg)",
                 f"amplitudes       {amps} mm (tail -> head)",
-                f"wavelength       {m.wavelength_mm:8.2f} mm per period;  Froude {m.froude:.4f}",
+                f"envelope         {envelope} mm (tail tip -> head tip)",
+                f"stride length    {m.stride_length_mm:8.2f} mm per period;  Froude {m.froude:.4f}",
+                f"body wave        phase lag {m.phase_lag_rad:.2f} rad (tail-side joint behind "
+                f"head-side), wavelength {m.body_wavelength_mm:.0f} mm, "
+                f"{m.waves_on_body:.2f} waves on the body",
                 f"servo            mean |tau| {1e3 * m.tau_mean_abs_N_m:.2f} mN m, "
                 f"mean positive power {1e3 * m.power_mean_positive_W:.2f} mW, "
                 f"CoT {m.cost_of_transport:.2f}",
@@ -108,7 +113,7 @@ def run_simulation(
     )
     summary = {
         "metrics": metrics.as_dict(),
-        "units": UNITS,
+        "units": metrics.units(),
         "status": "ok" if metrics.converged else "not_converged",
         "n_rhs_evals": traj.n_rhs_evals,
         "integrator": traj.integrator,

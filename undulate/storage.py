@@ -147,7 +147,8 @@ def ensure_writable_dir(path: str | Path) -> Path:
 
 
 # Column-name suffix -> unit, longest suffix first. Columns without a unit suffix are
-# dimensionless numbers, labels, flags or text; ``column_units`` says which.
+# dimensionless numbers ('1', the one spelling used everywhere), counts ('1'), or labels,
+# flags, hashes and text (''); ``column_units`` says which.
 UNIT_SUFFIXES = (
     ("_N_m_per_rad", "N m/rad"),
     ("_N_m_s_per_rad", "N m s/rad"),
@@ -157,17 +158,31 @@ UNIT_SUFFIXES = (
     ("_N_m", "N m"),
     ("_mm", "mm"),
     ("_rad", "rad"),
+    ("_pct", "%"),
     ("_W", "W"),
     ("_m", "m"),
     ("_s", "s"),
 )
-DIMENSIONLESS = {"froude", "cost_of_transport", "mu_n_max", "convergence_rel_change", "prominence"}
+DIMENSIONLESS = {
+    "froude",
+    "cost_of_transport",
+    "mu_n_max",
+    "convergence_rel_change",
+    "waves_on_body",
+    "law_top5",
+    "law_top10",
+    "law_all",
+}
+COUNT_PREFIX = "n_"  # n_points, n_ok, n_rhs_evals, ...: counts, unit '1'
 
 
 def column_units(columns: list[str]) -> dict[str, str]:
-    """The unit of every column from its name ('1' dimensionless, '' for labels, text, flags)."""
+    """The unit of every column from its name ('1' dimensionless or a count, '' for labels,
+    flags, hashes and text)."""
     units = {}
     for col in columns:
         unit = next((u for suffix, u in UNIT_SUFFIXES if col.endswith(suffix)), None)
-        units[col] = unit if unit is not None else ("1" if col in DIMENSIONLESS else "")
+        if unit is None:
+            unit = "1" if col in DIMENSIONLESS or col.startswith(COUNT_PREFIX) else ""
+        units[col] = unit
     return units

@@ -399,17 +399,9 @@ def build_table(
 
 def _metric_order(n_links: int) -> list[str]:
     """Metric columns in the order of :class:`undulate.metrics.Metrics`."""
-    from dataclasses import fields
+    from undulate.metrics import flat_columns
 
-    from undulate.metrics import Metrics
-
-    names: list[str] = []
-    for f in fields(Metrics):
-        if f.name == "link_amplitudes_mm":
-            names += [f"amplitude_link{i}_mm" for i in range(1, n_links + 1)]
-        elif f.name != "period_displacement_mm":
-            names.append(f.name)
-    return names
+    return flat_columns(n_links)
 
 
 def stiffness_summary(table: pd.DataFrame) -> pd.DataFrame:
