@@ -74,6 +74,7 @@ def _sweep(
     backend: str,
     scheduler: str | None,
     retry_failed: bool,
+    include_unconverged: bool = False,
 ) -> None:
     from undulate.sweeps import PointsFailed, sweep_from_config
 
@@ -87,6 +88,7 @@ def _sweep(
         backend=backend,
         scheduler=scheduler,
         retry_failed=retry_failed,
+        include_unconverged=include_unconverged,
         command=sys.argv,
     )
     echo(result.report())
@@ -108,6 +110,11 @@ SchedulerOption = typer.Option(
     None, "--scheduler", help="dask scheduler address, e.g. tcp://10.0.0.5:8786."
 )
 RetryOption = typer.Option(False, "--retry-failed", help="Recompute points stored as failed.")
+UnconvergedOption = typer.Option(
+    False,
+    "--include-unconverged",
+    help="Also rank points whose per-period displacement had not converged (left out by default).",
+)
 OutOption = typer.Option(
     None,
     "--out",
@@ -131,8 +138,20 @@ def _register_sweep(kind: str, default_config: str, help_text: str) -> None:
         backend: str = BackendOption,
         scheduler: str | None = SchedulerOption,
         retry_failed: bool = RetryOption,
+        include_unconverged: bool = UnconvergedOption,
     ) -> None:
-        _sweep(kind, config, set_, substrate, n_jobs, out, backend, scheduler, retry_failed)
+        _sweep(
+            kind,
+            config,
+            set_,
+            substrate,
+            n_jobs,
+            out,
+            backend,
+            scheduler,
+            retry_failed,
+            include_unconverged,
+        )
 
     command.__doc__ = help_text
     app.command(kind)(command)
@@ -154,11 +173,12 @@ _register_sweep(
 @reports_errors
 def show(
     run_dir: Path = typer.Argument(..., help="A folder written by simulate or a sweep."),
+    include_unconverged: bool = UnconvergedOption,
 ) -> None:
     """Print what a run was: config summary, status counts, best point, files."""
     from undulate.show import describe_run
 
-    echo(describe_run(run_dir))
+    echo(describe_run(run_dir, include_unconverged=include_unconverged))
 
 
 app.add_typer(characterize_app, name="characterize")

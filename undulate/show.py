@@ -8,8 +8,9 @@ from pathlib import Path
 from undulate.errors import StorageError
 
 
-def describe_run(run_dir: str | Path) -> str:
-    """A one-screen description of a simulate or sweep folder."""
+def describe_run(run_dir: str | Path, include_unconverged: bool = False) -> str:
+    """A one-screen description of a simulate or sweep folder (a sweep's best points are
+    converged ones unless ``include_unconverged``)."""
     run = Path(run_dir)
     if not run.is_dir():
         raise StorageError(f"{run} is not a run folder (it does not exist)")
@@ -31,7 +32,7 @@ def describe_run(run_dir: str | Path) -> str:
     if (run / "summary.json").is_file():
         lines += _describe_simulation(run)
     elif (run / "points.parquet").is_file() or (run / "points").is_dir():
-        lines += _describe_sweep(run)
+        lines += _describe_sweep(run, include_unconverged)
     files = sorted(p.name for p in run.iterdir() if not p.name.startswith("."))
     lines.append("files        " + ", ".join(files))
     return "\n".join(lines)
@@ -64,8 +65,10 @@ def _describe_simulation(run: Path) -> list[str]:
     return out
 
 
-def _describe_sweep(run: Path) -> list[str]:
+def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
     import pandas as pd
+
+    from undulate.sweeps import NOT_CONVERGED_WHY, used_statuses
 
     out = []
     if (run / "points.parquet").is_file():
@@ -75,7 +78,12 @@ def _describe_sweep(run: Path) -> list[str]:
             f"sweep        {len(t)} points over {t['substrate'].nunique()} substrate(s): "
             + ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
         )
-        valid = t[t["status"] != "failed"]
+        valid = t[t["status"].isin(used_statuses(include_unconverged))]
+        n_nc = int((t["status"] == "not_converged").sum())
+        if n_nc and not include_unconverged:
+            out.append(f"best         leaves out {n_nc} not_converged points: {NOT_CONVERGED_WHY}")
+        elif n_nc:
+            out.append(f"best         includes {n_nc} not_converged points (--include-unconverged)")
         for substrate, sub in valid.groupby("substrate", sort=False):
             best = sub.loc[sub["speed_mm_s"].idxmax()]
             omega = (

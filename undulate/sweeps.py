@@ -326,25 +326,111 @@ class Progress:
 
 
 # --------------------------------------------------------------------------- tables
-def _material_columns(pt: Point) -> dict[str, Any]:
+# Statuses a summary, a peak table or a rank uses: converged points only, unless asked.
+USED_DEFAULT = ("ok",)
+USED_WITH_UNCONVERGED = ("ok", "not_converged")
+NOT_CONVERGED_WHY = (
+    "their per-period displacement still changed by more than protocol.convergence_tol between "
+    "the last two periods; run more periods (raise protocol.n_periods) or pass "
+    "--include-unconverged to use them anyway"
+)
+
+
+def used_statuses(include_unconverged: bool) -> tuple[str, ...]:
+    """The statuses a summary, peak table, rank or 'best' uses."""
+    return USED_WITH_UNCONVERGED if include_unconverged else USED_DEFAULT
+
+
+def _content_hash(doc: Any) -> str:
+    text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def material_hash(material: cfg.Material) -> str:
+    """Content hash of a resolved material: every field, so another damping is another hash."""
+    return cfg.config_hash(material)
+
+
+def body_hash(pt: Point) -> str:
+    """The identity of a point's body: its geometry and every joint's material, by content
+    (never by labels or names), so two bodies that differ in any value never share a curve."""
+    return _content_hash({"body": pt.experiment["body"], "joints": pt.experiment["joints"]})
+
+
+SHORT_HASH = 8  # hex digits of a material's hash in its display name
+
+
+@dataclass(frozen=True)
+class MaterialNames:
+    """How a sweep shows its materials: a name per material hash, unique within the sweep.
+
+    Materials that share a name but differ in any value are shown as ``name#<hash prefix>``;
+    a label stands for a material in combination names only while it names one material.
+    """
+
+    display: dict[str, str]  # material hash -> display name
+    label_unique: dict[int, bool]  # label -> does it name a single material in this sweep?
+
+    @classmethod
+    def of(cls, points: list[Point]) -> MaterialNames:
+        by_hash: dict[str, cfg.Material] = {}
+        for pt in points:
+            for mat in pt.materials:
+                by_hash.setdefault(material_hash(mat), mat)
+        names: dict[str, set[str]] = {}
+        labels: dict[int, set[str]] = {}
+        for h, mat in by_hash.items():
+            names.setdefault(mat.name, set()).add(h)
+            if mat.label is not None:
+                labels.setdefault(mat.label, set()).add(h)
+        display = {
+            h: mat.name if len(names[mat.name]) == 1 else f"{mat.name}#{h[:SHORT_HASH]}"
+            for h, mat in by_hash.items()
+        }
+        return cls(display=display, label_unique={k: len(v) == 1 for k, v in labels.items()})
+
+    def part(self, mat: cfg.Material) -> str:
+        if mat.label is not None and self.label_unique[mat.label]:
+            return str(mat.label)
+        return self.display[material_hash(mat)]
+
+
+def _material_columns(pt: Point, names: MaterialNames) -> dict[str, Any]:
     cols: dict[str, Any] = {}
     for j, mat in enumerate(pt.materials, start=1):
+        h = material_hash(mat)
         cols[f"k{j}_label"] = mat.label
-        cols[f"k{j}_material"] = mat.name
+        cols[f"k{j}_material"] = names.display[h]
         cols[f"k{j}_stiffness_N_m_per_rad"] = mat.stiffness_N_m_per_rad
+        cols[f"k{j}_damping_N_m_s_per_rad"] = mat.damping_N_m_s_per_rad
+        cols[f"k{j}_material_hash"] = h
     return cols
 
 
-def combination_name(pt: Point) -> str:
-    """``(3,5,4)`` from labels, or material names where a material has no label."""
-    parts = [str(m.label) if m.label is not None else m.name for m in pt.materials]
-    return "(" + ",".join(parts) + ")"
+def combination_name(pt: Point, names: MaterialNames | None = None) -> str:
+    """``(3,5,4)`` from labels; a material's display name where it has no label or where its
+    label stands for more than one material in the sweep, so different bodies never share one."""
+    names = names or MaterialNames.of([pt])
+    return "(" + ",".join(names.part(m) for m in pt.materials) + ")"
+
+
+JOINT_COLUMN = re.compile(
+    r"k\d+_(label|material|stiffness_N_m_per_rad|damping_N_m_s_per_rad|material_hash)"
+)
 
 
 def build_table(
-    points: list[Point], rows: dict[str, dict[str, Any]], sweep_hash: str
+    points: list[Point],
+    rows: dict[str, dict[str, Any]],
+    sweep_hash: str,
+    include_unconverged: bool = False,
 ) -> pd.DataFrame:
-    """One row per point in grid order; failed points keep their row with NaN metrics."""
+    """One row per point in grid order; failed points keep their row with NaN metrics.
+
+    ``rank`` orders the points of one substrate and drive frequency by speed, among converged
+    points only (``include_unconverged`` ranks ``not_converged`` points too); others get none.
+    """
+    names = MaterialNames.of(points)
     records = []
     for pt in points:
         row = rows[pt.key]
@@ -352,8 +438,9 @@ def build_table(
             {
                 "point": pt.index,
                 "substrate": pt.substrate,
-                "combination": combination_name(pt),
-                **_material_columns(pt),
+                "combination": combination_name(pt, names),
+                "body_hash": body_hash(pt),
+                **_material_columns(pt, names),
                 "omega_rad_s": pt.omega_rad_s,
                 **row,
                 "config_hash": pt.key,
@@ -371,7 +458,7 @@ def build_table(
     if n_joints == 3:
         k = [frame[f"k{j}_stiffness_N_m_per_rad"] for j in (1, 2, 3)]
         frame["law_k1_le_k2_gt_k3"] = (k[0] <= k[1]) & (k[1] > k[2])
-    ranked = frame["status"] != "failed"
+    ranked = frame["status"].isin(used_statuses(include_unconverged))
     frame["rank"] = (
         frame["speed_mm_s"]
         .where(ranked)
@@ -389,9 +476,7 @@ def build_table(
         "speed_mm_s",
         "rank",
     ]
-    grid = [
-        c for c in frame.columns if re.fullmatch(r"k\d+_(label|material|stiffness_N_m_per_rad)", c)
-    ]
+    grid = [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
     metrics = [c for c in _metric_order(n_joints + 2) if c in frame.columns and c not in first]
     order = first + grid + metrics
     return frame[order + [c for c in frame.columns if c not in order]]
@@ -404,16 +489,54 @@ def _metric_order(n_links: int) -> list[str]:
     return flat_columns(n_links)
 
 
-def stiffness_summary(table: pd.DataFrame) -> pd.DataFrame:
-    """Per substrate: optimum, best uniform body, gain, how the top 5/10 obey ``k1 <= k2 > k3``."""
+def _n_joints(table: pd.DataFrame) -> int:
+    return sum(1 for c in table.columns if re.fullmatch(r"k\d+_stiffness_N_m_per_rad", c))
+
+
+def shared_names(table: pd.DataFrame) -> dict[str, list[str]]:
+    """Material names that stand for more than one material in the table: name -> the display
+    names (``name#<hash prefix>``) that keep them apart."""
+    pairs: set[tuple[str, str]] = set()
+    for j in range(1, _n_joints(table) + 1):
+        if f"k{j}_material_hash" not in table or f"k{j}_material" not in table:
+            return {}
+        for shown, h in zip(table[f"k{j}_material"], table[f"k{j}_material_hash"]):
+            pairs.add((shown, h))
+    out: dict[str, list[str]] = {}
+    for shown, h in sorted(pairs):
+        suffix = f"#{h[:SHORT_HASH]}"
+        if shown.endswith(suffix):
+            out.setdefault(shown.removesuffix(suffix), []).append(shown)
+    return out
+
+
+def _shared_names_note(table: pd.DataFrame) -> str:
+    shared = shared_names(table)
+    return "; ".join(
+        f"{len(shown)} different materials are named {name!r}: {', '.join(shown)}"
+        for name, shown in shared.items()
+    )
+
+
+def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+    """Per substrate: optimum, best uniform body, gain, how the top 5/10 obey ``k1 <= k2 > k3``.
+
+    Only converged points are ranked unless ``include_unconverged``; ``n_left_out`` says how
+    many points of the substrate were not (failed ones never are). A uniform body has the same
+    material (by content hash) on every joint.
+    """
     out = []
-    n_joints = sum(1 for c in table.columns if c.endswith("_stiffness_N_m_per_rad"))
+    n_joints = _n_joints(table)
+    used = used_statuses(include_unconverged)
+    note = _shared_names_note(table)
     for substrate, sub in table.groupby("substrate", sort=False):
-        valid = sub[sub["status"] != "failed"].sort_values(
+        valid = sub[sub["status"].isin(used)].sort_values(
             ["speed_mm_s", "point"], ascending=[False, True]
         )
-        stiff = [f"k{j}_stiffness_N_m_per_rad" for j in range(1, n_joints + 1)]
-        uniform = valid[valid[stiff].nunique(axis=1) == 1]
+        same = [f"k{j}_material_hash" for j in range(1, n_joints + 1)]
+        if not all(c in valid for c in same):  # a table from before material hashes
+            same = [f"k{j}_stiffness_N_m_per_rad" for j in range(1, n_joints + 1)]
+        uniform = valid[valid[same].nunique(axis=1) == 1]
         best = valid.iloc[0] if len(valid) else None
         best_u = uniform.iloc[0] if len(uniform) else None
         rec: dict[str, Any] = {
@@ -422,6 +545,9 @@ def stiffness_summary(table: pd.DataFrame) -> pd.DataFrame:
             "n_ok": int((sub["status"] == "ok").sum()),
             "n_not_converged": int((sub["status"] == "not_converged").sum()),
             "n_failed": int((sub["status"] == "failed").sum()),
+            "n_used": len(valid),
+            "n_left_out": len(sub) - len(valid),
+            "includes_unconverged": include_unconverged,
             "optimum": best["combination"] if best is not None else None,
             "optimum_speed_mm_s": float(best["speed_mm_s"]) if best is not None else math.nan,
             "best_uniform": best_u["combination"] if best_u is not None else None,
@@ -436,42 +562,68 @@ def stiffness_summary(table: pd.DataFrame) -> pd.DataFrame:
             rec["law_top5"] = int(valid["law_k1_le_k2_gt_k3"].head(5).sum())
             rec["law_top10"] = int(valid["law_k1_le_k2_gt_k3"].head(10).sum())
             rec["law_all"] = int(valid["law_k1_le_k2_gt_k3"].sum())
+        rec["shared_material_names"] = note
         out.append(rec)
     return pd.DataFrame(out)
 
 
-def frequency_peaks(table: pd.DataFrame) -> pd.DataFrame:
-    """Every local maximum of speed against omega, per (substrate, stiffness distribution)."""
+PEAK_COLUMNS = [
+    "substrate",
+    "combination",
+    "body_hash",
+    "omega_rad_s",
+    "speed_mm_s",
+    "prominence_mm_s",
+    "is_curve_maximum",
+    "neighbours_adjacent",
+    "n_curve_points",
+    "n_left_out",
+]
+
+
+def frequency_peaks(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+    """Every local maximum of forward speed against omega, one curve per substrate and body.
+
+    A curve is one body (``body_hash``, its content: never a label or name) on one substrate,
+    through its converged points (``include_unconverged`` adds the ``not_converged`` ones).
+    A local maximum at a speed <= 0 is not listed: it is the slowest backward motion, not a
+    peak of forward speed. ``is_curve_maximum`` marks the peak at the curve's highest point;
+    ``neighbours_adjacent`` is False when points left out of the curve lie between the peak
+    and a neighbour it was compared with; ``n_left_out`` counts the curve's unused points.
+    """
     from scipy.signal import find_peaks
 
+    used = used_statuses(include_unconverged)
+    key = "body_hash" if "body_hash" in table else "combination"
     out = []
-    for (substrate, combo), group in table.groupby(["substrate", "combination"], sort=False):
-        curve = group[group["status"] != "failed"].sort_values("omega_rad_s")
+    for (substrate, _), group in table.groupby(["substrate", key], sort=False):
+        grid = group.sort_values("omega_rad_s").reset_index(drop=True)
+        keep = grid["status"].isin(used).to_numpy()
+        curve = grid[keep]
         speed = curve["speed_mm_s"].to_numpy()
         if speed.size < 3:
             continue
         idx, props = find_peaks(speed, prominence=0.0)
         top = int(np.argmax(speed))
+        at = curve.index.to_numpy()  # positions on the full grid
         for i, prom in zip(idx, props["prominences"]):
+            if speed[i] <= 0.0:
+                continue
             out.append(
                 {
                     "substrate": substrate,
-                    "combination": combo,
+                    "combination": curve["combination"].iloc[i],
+                    "body_hash": curve[key].iloc[i],
                     "omega_rad_s": float(curve["omega_rad_s"].iloc[i]),
                     "speed_mm_s": float(speed[i]),
                     "prominence_mm_s": float(prom),
                     "is_curve_maximum": bool(i == top),
+                    "neighbours_adjacent": bool(at[i + 1] - at[i - 1] == 2),
+                    "n_curve_points": int(speed.size),
+                    "n_left_out": int((~keep).sum()),
                 }
             )
-    cols = [
-        "substrate",
-        "combination",
-        "omega_rad_s",
-        "speed_mm_s",
-        "prominence_mm_s",
-        "is_curve_maximum",
-    ]
-    return pd.DataFrame(out, columns=cols)
+    return pd.DataFrame(out, columns=PEAK_COLUMNS)
 
 
 def comparable(table: pd.DataFrame) -> pd.DataFrame:
@@ -490,6 +642,7 @@ class SweepResult:
     n_reused: int
     wall_time_s: float
     figures: list[Path] = field(default_factory=list)
+    include_unconverged: bool = False
 
     @property
     def n_failed(self) -> int:
@@ -502,6 +655,10 @@ class SweepResult:
             f"{self.kind}: {len(t)} points ({counts}); computed {self.n_computed}, "
             f"reused {self.n_reused}, {self.wall_time_s:.1f} s wall"
         ]
+        lines += self._left_out_lines()
+        note = _shared_names_note(t)
+        if note:
+            lines.append(f"note: {note} (kept apart by content hash)")
         if self.kind == "sweep-stiffness" and len(self.extra):
             lines.append(
                 f"{'substrate':<10} {'optimum':>10} {'speed':>8}  {'best uniform':>12} "
@@ -516,7 +673,7 @@ class SweepResult:
                 )
             lines.append("(speeds in mm/s)")
         elif self.kind == "sweep-frequency" and len(self.extra):
-            lines.append("highest peak per curve (omega rad/s: speed mm/s):")
+            lines.append("highest forward-speed peak per curve (omega rad/s: speed mm/s):")
             best = self.extra[self.extra["is_curve_maximum"]]
             for _, r in best.iterrows():
                 lines.append(
@@ -525,6 +682,24 @@ class SweepResult:
                 )
         lines.append(f"files: {self.out_dir}")
         return "\n".join(lines)
+
+    def _left_out_lines(self) -> list[str]:
+        """How many points the summary, ranks and peaks leave out, and why."""
+        t = self.table
+        n_nc = int((t["status"] == "not_converged").sum())
+        n_failed = int((t["status"] == "failed").sum())
+        what = "ranks and summary" if self.kind == "sweep-stiffness" else "ranks and peaks"
+        lines = []
+        if n_nc and self.include_unconverged:
+            lines.append(
+                f"{what} include {n_nc} not_converged points (--include-unconverged): "
+                "their speeds are not steady-state values"
+            )
+        elif n_nc:
+            lines.append(f"{what} leave out {n_nc} not_converged points: {NOT_CONVERGED_WHY}")
+        if n_failed:
+            lines.append(f"{what} leave out {n_failed} failed points (reason in 'message')")
+        return lines
 
 
 def run_sweep(
@@ -540,8 +715,12 @@ def run_sweep(
     progress: bool = True,
     figures: bool = True,
     command: list[str] | None = None,
+    include_unconverged: bool = False,
 ) -> SweepResult:
-    """Run (or resume) a sweep into ``out_dir`` and write its tables and figures."""
+    """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
+
+    Summaries, peaks and ranks use converged points only unless ``include_unconverged``.
+    """
     from undulate.provenance import describe, now_iso
 
     if n_jobs < 1:
@@ -586,21 +765,23 @@ def run_sweep(
         extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
         digest = hashlib.sha256("\n".join(pt.key for pt in points).encode()).hexdigest()
         current = (
-            _current_outputs(out_dir, extra_name, sweep_hash, digest, figures) if not todo else None
+            _current_outputs(out_dir, extra_name, sweep_hash, digest, figures, include_unconverged)
+            if not todo
+            else None
         )
         if current is not None:  # nothing new: the tables and figures on disk are these points'
             table, extra, figs = current
         else:
             rows = {key: store.read(key) for key in {pt.key for pt in points}}
-            table = build_table(points, rows, sweep_hash)
-            extra = (
-                stiffness_summary(table) if kind == "sweep-stiffness" else frequency_peaks(table)
-            )
+            table = build_table(points, rows, sweep_hash, include_unconverged)
+            summarise = stiffness_summary if kind == "sweep-stiffness" else frequency_peaks
+            extra = summarise(table, include_unconverged)
             figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
             meta = {
                 "sweep_hash": sweep_hash,
                 "points_digest": digest,
                 "kind": kind,
+                "include_unconverged": include_unconverged,
                 "undulate_version": __version__,
                 "figures": [f.name for f in figs],
             }
@@ -639,18 +820,27 @@ def run_sweep(
         n_reused=n_reused,
         wall_time_s=wall,
         figures=figs,
+        include_unconverged=include_unconverged,
     )
 
 
 def _current_outputs(
-    out_dir: Path, extra_name: str, sweep_hash: str, digest: str, figures: bool
+    out_dir: Path,
+    extra_name: str,
+    sweep_hash: str,
+    digest: str,
+    figures: bool,
+    include_unconverged: bool = False,
 ) -> tuple[pd.DataFrame, pd.DataFrame, list[Path]] | None:
-    """The tables and figures on disk, if they were made from exactly these points."""
+    """The tables and figures on disk, if they were made from exactly these points (and with
+    the same choice of whether unconverged points are used)."""
     table_path, extra_path = out_dir / "points.parquet", out_dir / extra_name
     if not (table_path.is_file() and extra_path.is_file()):
         return None
     meta = storage.read_parquet_metadata(table_path)
     if meta.get("sweep_hash") != sweep_hash or meta.get("points_digest") != digest:
+        return None
+    if meta.get("include_unconverged") is not include_unconverged:
         return None
     figs = [out_dir / name for name in meta.get("figures", [])]
     if figures and (not figs or not all(f.is_file() for f in figs)):

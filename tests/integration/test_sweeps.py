@@ -90,7 +90,10 @@ def test_table_schema_and_units(reference_table, reference_dir):
         assert col in t.columns, col
     assert set(t["status"]) <= {"ok", "not_converged", "failed"}
     assert t["config_hash"].is_unique
-    assert sorted(t["rank"].dropna()) == list(range(1, 9))
+    # ranks order the converged points; the others are left out (--include-unconverged)
+    ok = t["status"] == "ok"
+    assert sorted(t.loc[ok, "rank"]) == list(range(1, ok.sum() + 1))
+    assert t.loc[~ok, "rank"].isna().all()
     assert t.loc[t["combination"] == "(1,5,1)", "law_k1_le_k2_gt_k3"].item()
     assert not t.loc[t["combination"] == "(5,5,5)", "law_k1_le_k2_gt_k3"].item()
     from undulate.storage import read_parquet_metadata
@@ -107,9 +110,10 @@ def test_summary_table(reference_table, reference_dir):
     out = reference_dir
     summary = pd.read_parquet(out / "summary.parquet")
     t = reference_table
-    valid = t[t["status"] != "failed"]
+    valid = t[t["status"] == "ok"]  # summaries use converged points only
     best = valid.loc[valid["speed_mm_s"].idxmax()]
     row = summary.iloc[0]
+    assert row["n_used"] == len(valid) and row["n_left_out"] == len(t) - len(valid)
     assert row["optimum"] == best["combination"] and row["optimum_speed_mm_s"] == best["speed_mm_s"]
     uniform = valid[valid["combination"].isin(["(1,1,1)", "(5,5,5)"])]
     assert row["best_uniform_speed_mm_s"] == uniform["speed_mm_s"].max()
@@ -280,13 +284,18 @@ def test_frequency_sweep_small_grid(tmp_path):
     assert list(peaks.columns) == [
         "substrate",
         "combination",
+        "body_hash",
         "omega_rad_s",
         "speed_mm_s",
         "prominence_mm_s",
         "is_curve_maximum",
+        "neighbours_adjacent",
+        "n_curve_points",
+        "n_left_out",
     ]
     for _, pk in peaks.iterrows():  # a peak is higher than both neighbours on its curve
-        curve = t[t["combination"] == pk["combination"]].sort_values("omega_rad_s").reset_index()
+        on_curve = (t["body_hash"] == pk["body_hash"]) & (t["status"] == "ok")
+        curve = t[on_curve].sort_values("omega_rad_s").reset_index()
         i = curve.index[curve["omega_rad_s"] == pk["omega_rad_s"]][0]
         assert curve["speed_mm_s"][i] > max(curve["speed_mm_s"][i - 1], curve["speed_mm_s"][i + 1])
     assert (out / "speed_vs_omega.png").stat().st_size > 10_000

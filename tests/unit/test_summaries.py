@@ -1,0 +1,216 @@
+"""Summaries, peaks, ranks and 'best' on small hand-made tables: converged points only by
+default, bodies kept apart by content, forward-speed peaks only."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from undulate import config as cfg
+from undulate import sweeps
+from undulate.show import describe_run
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def stiffness_table(speeds: dict[tuple[int, int, int], tuple[float, str]]) -> pd.DataFrame:
+    """A stiffness table: ``(k1, k2, k3) labels -> (speed, status)``; label L has stiffness L."""
+    rows = []
+    for i, (labels, (speed, status)) in enumerate(speeds.items()):
+        row = {
+            "point": i,
+            "substrate": "cardboard",
+            "combination": "(" + ",".join(map(str, labels)) + ")",
+            "omega_rad_s": 15.7,
+            "status": status,
+            "message": "solver failed" if status == "failed" else "",
+            "speed_mm_s": speed if status != "failed" else np.nan,
+        }
+        for j, lab in enumerate(labels, start=1):
+            row[f"k{j}_label"] = lab
+            row[f"k{j}_stiffness_N_m_per_rad"] = float(lab)
+            row[f"k{j}_material"] = f"material{lab}"
+            row[f"k{j}_material_hash"] = f"hash{lab}"
+        k = labels
+        row["law_k1_le_k2_gt_k3"] = k[0] <= k[1] > k[2]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+SPEEDS = {
+    (1, 1, 1): (15.0, "ok"),
+    (5, 5, 5): (8.0, "ok"),
+    (1, 5, 1): (40.0, "not_converged"),  # fastest, but its speed is not a steady state
+    (3, 5, 4): (20.0, "ok"),
+    (5, 1, 5): (np.nan, "failed"),
+}
+
+
+def test_stiffness_summary_ranks_converged_points_only_and_says_how_many_it_left_out():
+    s = sweeps.stiffness_summary(stiffness_table(SPEEDS)).iloc[0]
+    assert s["optimum"] == "(3,5,4)" and s["optimum_speed_mm_s"] == 20.0
+    assert s["best_uniform"] == "(1,1,1)" and s["gain_over_uniform_pct"] == pytest.approx(100 / 3)
+    assert (s["n_used"], s["n_left_out"], s["n_not_converged"], s["n_failed"]) == (3, 2, 1, 1)
+    assert s["law_top5"] == 1 and not s["includes_unconverged"]
+
+
+def test_stiffness_summary_includes_unconverged_points_on_request():
+    s = sweeps.stiffness_summary(stiffness_table(SPEEDS), include_unconverged=True).iloc[0]
+    assert s["optimum"] == "(1,5,1)" and s["optimum_speed_mm_s"] == 40.0
+    assert (s["n_used"], s["n_left_out"]) == (4, 1) and s["includes_unconverged"]
+
+
+def test_uniform_means_one_material_not_one_stiffness():
+    """Two materials of equal stiffness (another damping) on a body do not make it uniform."""
+    t = stiffness_table({(3, 3, 3): (10.0, "ok"), (1, 1, 1): (9.0, "ok")})
+    mixed = t.iloc[0].copy()
+    mixed[["point", "combination", "speed_mm_s"]] = [2, "(a,b,a)", 12.0]
+    mixed[["k1_material_hash", "k2_material_hash", "k3_material_hash"]] = ["a", "b", "a"]
+    t = pd.concat([t, mixed.to_frame().T], ignore_index=True)
+    t["speed_mm_s"] = t["speed_mm_s"].astype(float)
+    s = sweeps.stiffness_summary(t).iloc[0]
+    assert s["optimum"] == "(a,b,a)" and s["best_uniform"] == "(3,3,3)"
+
+
+def frequency_table(curves: dict[str, list[tuple[float, float, str]]], combo: str = "(3,3,3)"):
+    """Curves keyed by body hash, all shown under one combination name (as labels would)."""
+    rows = []
+    for body, pts in curves.items():
+        for omega, speed, status in pts:
+            rows.append(
+                {
+                    "point": len(rows),
+                    "substrate": "cardboard",
+                    "combination": combo,
+                    "body_hash": body,
+                    "omega_rad_s": omega,
+                    "status": status,
+                    "speed_mm_s": speed,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_curves_are_keyed_by_body_not_by_name():
+    """Two smooth curves sharing a name would zig-zag into false peaks if they were merged."""
+    omegas = [10.0, 12.0, 14.0, 16.0, 18.0]
+    a = [(w, s, "ok") for w, s in zip(omegas, [10, 12, 14, 12, 10])]  # one peak, at 14
+    b = [(w, s, "ok") for w, s in zip(omegas, [9, 10, 11, 12, 13])]  # rising: no peak
+    peaks = sweeps.frequency_peaks(frequency_table({"A": a, "B": b}))
+    assert peaks[["body_hash", "omega_rad_s", "speed_mm_s"]].values.tolist() == [["A", 14.0, 14]]
+    assert peaks["is_curve_maximum"].all() and peaks["n_curve_points"].tolist() == [5]
+
+
+def test_peaks_leave_out_unconverged_points_and_backward_maxima():
+    curve = [
+        (10.0, 5.0, "ok"),
+        (12.0, 80.0, "not_converged"),  # a spike that is not a steady state
+        (14.0, 6.0, "ok"),
+        (16.0, 9.0, "ok"),
+        (18.0, 7.0, "ok"),
+        (20.0, -9.0, "ok"),
+        (22.0, -7.5, "ok"),  # a local maximum below zero: slowest backward motion
+        (24.0, -8.0, "ok"),
+    ]
+    peaks = sweeps.frequency_peaks(frequency_table({"A": curve}))
+    assert peaks["omega_rad_s"].tolist() == [16.0]
+    pk = peaks.iloc[0]
+    assert pk["is_curve_maximum"] and pk["neighbours_adjacent"]
+    assert (pk["n_curve_points"], pk["n_left_out"]) == (7, 1)
+    assert (peaks["speed_mm_s"] > 0).all()
+
+    with_all = sweeps.frequency_peaks(frequency_table({"A": curve}), include_unconverged=True)
+    assert with_all["omega_rad_s"].tolist() == [12.0, 16.0]
+    assert with_all.set_index("omega_rad_s").loc[12.0, "is_curve_maximum"]
+
+
+def test_a_peak_next_to_a_left_out_point_says_so():
+    curve = [(10.0, 5.0, "ok"), (12.0, 6.0, "ok"), (14.0, 1.0, "failed"), (16.0, 4.0, "ok")]
+    pk = sweeps.frequency_peaks(frequency_table({"A": curve})).iloc[0]
+    assert pk["omega_rad_s"] == 12.0 and not pk["neighbours_adjacent"]
+
+
+# --------------------------------------------------------------------------- whole tables
+def small_sweep(tmp_path: Path, materials: list) -> tuple[cfg.StiffnessSweep, list]:
+    doc = cfg.read_yaml(ROOT / "configs" / "experiments" / "sweep_stiffness.yaml")
+    doc.update(substrates=["cardboard"], materials=materials)
+    sweep = cfg.validate(cfg.StiffnessSweep, doc, base_dir=tmp_path)
+    return sweep, sweeps.stiffness_points(sweep)
+
+
+def fake_rows(points, speed, status=lambda pt: "ok") -> dict:
+    return {
+        pt.key: {"speed_mm_s": speed(pt), "status": status(pt), "message": "", "n_rhs_evals": 1}
+        for pt in points
+    }
+
+
+def damped_pdms(tmp_path: Path, damping: float = 2.0e-4) -> Path:
+    text = (ROOT / "configs" / "materials" / "pdms.yaml").read_text()
+    path = tmp_path / "pdms.yaml"
+    path.write_text(text.replace("2.19e-05", repr(damping)))
+    return path
+
+
+def test_ranks_use_converged_points_only(tmp_path):
+    _, points = small_sweep(tmp_path, [1, 5])
+    speed = {pt.key: float(i) for i, pt in enumerate(points)}
+    top = points[-1].key  # fastest, but not converged
+    rows = fake_rows(
+        points,
+        lambda pt: speed[pt.key],
+        lambda pt: "not_converged" if pt.key == top else "ok",
+    )
+    t = sweeps.build_table(points, rows, "h")
+    assert pd.isna(t.loc[t["config_hash"] == top, "rank"].item())
+    assert sorted(t["rank"].dropna()) == list(range(1, 8))
+    t_all = sweeps.build_table(points, rows, "h", include_unconverged=True)
+    assert t_all.loc[t_all["config_hash"] == top, "rank"].item() == 1
+
+
+def test_same_name_other_damping_is_another_body(tmp_path):
+    _, points = small_sweep(tmp_path, [3, str(damped_pdms(tmp_path))])
+    t = sweeps.build_table(points, fake_rows(points, lambda pt: 10.0), "h")
+    assert t["combination"].nunique() == 8 and t["body_hash"].nunique() == 8
+    assert set(t["k1_damping_N_m_s_per_rad"]) == {2.19e-05, 2.0e-04}
+    assert t["k1_material_hash"].nunique() == 2
+    shown = sorted(set(t["k1_material"]))
+    assert len(shown) == 2 and all(s.startswith("pdms#") for s in shown)
+    assert sweeps.shared_names(t) == {"pdms": shown}
+    assert "2 different materials are named 'pdms'" in sweeps._shared_names_note(t)
+    assert sweeps.stiffness_summary(t)["shared_material_names"].iloc[0].startswith("2 different")
+
+
+def test_distinct_names_and_labels_stay_short(tmp_path):
+    _, points = small_sweep(tmp_path, [1, 5])
+    t = sweeps.build_table(points, fake_rows(points, lambda pt: 10.0), "h")
+    assert set(t["combination"]) >= {"(1,1,1)", "(1,5,1)", "(5,5,5)"}
+    assert set(t["k2_material"]) == {"dragon_skin_10", "flexible_80a"}
+    assert sweeps.shared_names(t) == {} and sweeps._shared_names_note(t) == ""
+
+
+def test_report_and_show_say_what_they_left_out(tmp_path):
+    t = stiffness_table(SPEEDS)
+    result = sweeps.SweepResult(
+        kind="sweep-stiffness",
+        out_dir=tmp_path,
+        table=t,
+        extra=sweeps.stiffness_summary(t),
+        n_computed=5,
+        n_reused=0,
+        wall_time_s=1.0,
+    )
+    report = result.report()
+    assert "leave out 1 not_converged points" in report and "protocol.n_periods" in report
+    assert "leave out 1 failed points" in report and "(3,5,4)" in report
+    assert "(1,5,1)" not in report
+
+    t.to_parquet(tmp_path / "points.parquet")
+    shown = describe_run(tmp_path)
+    assert "best         cardboard: (3,5,4) 20.00 mm/s" in shown
+    assert "leaves out 1 not_converged points" in shown
+    shown_all = describe_run(tmp_path, include_unconverged=True)
+    assert "best         cardboard: (1,5,1) 40.00 mm/s" in shown_all
