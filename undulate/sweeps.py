@@ -476,7 +476,7 @@ def build_table(
         "speed_mm_s",
         "rank",
     ]
-    grid = [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
+    grid = ["body_hash"] + [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
     metrics = [c for c in _metric_order(n_joints + 2) if c in frame.columns and c not in first]
     order = first + grid + metrics
     return frame[order + [c for c in frame.columns if c not in order]]

@@ -3,6 +3,7 @@ another body: both sweep kinds keep the two apart in curves, ranks, peaks and su
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -34,6 +35,23 @@ def fitted_pdms(tmp_path: Path) -> Path:
     path.parent.mkdir()
     path.write_text(text.replace(str(SHIPPED_DAMPING), str(FITTED_DAMPING)))
     return path
+
+
+def documented_in_readme() -> list[re.Pattern]:
+    """Every backticked name in the README's column tables, ``{i}``/``{j}`` as any index."""
+    text = (ROOT / "README.md").read_text()
+    outputs = text[text.index("## Outputs") : text.index("## Results with the shipped")]
+    names = set()
+    for line in outputs.splitlines():
+        if line.startswith("| `"):
+            names |= set(re.findall(r"`([a-z][A-Za-z0-9_{}]*)`", line.split("|")[1]))
+    return [re.compile(re.sub(r"\\{[ij]\\}", r"\\d+", re.escape(n))) for n in names]
+
+
+def assert_documented(columns) -> None:
+    patterns = documented_in_readme()
+    missing = [c for c in columns if not any(p.fullmatch(c) for p in patterns)]
+    assert not missing, f"columns not documented in the README: {missing}"
 
 
 def run(*args: str) -> str:
@@ -75,6 +93,7 @@ def test_frequency_sweep_draws_one_curve_per_body(tmp_path):
         i = list(speed.index).index(pk["omega_rad_s"])
         assert 0 < i < len(speed) - 1 and speed.iloc[i] > max(speed.iloc[i - 1], speed.iloc[i + 1])
     assert "2 different materials are named 'pdms'" in output
+    assert_documented([*t.columns, *peaks.columns])
 
 
 def test_stiffness_sweep_prints_eight_bodies_as_eight(tmp_path):
@@ -97,3 +116,4 @@ def test_stiffness_sweep_prints_eight_bodies_as_eight(tmp_path):
     assert "2 different materials are named 'pdms'" in summary["shared_material_names"]
     assert "2 different materials are named 'pdms'" in output
     assert "(3,3,3)" not in output
+    assert_documented([*t.columns, *pd.read_parquet(out / "summary.parquet").columns])

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -183,3 +185,14 @@ def test_column_units_spell_dimensionless_one_way():
         "is_curve_maximum": "",
         "status": "",
     }
+
+
+def test_every_summary_key_is_documented_in_the_readme(experiment):
+    t, q, dq, _ = travelling_wave(experiment, 0.2, 0.05, 0.01)
+    keys = compute_metrics(trajectory(t, q, dq), experiment).as_dict()
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    outputs = readme[readme.index("## Outputs") : readme.index("## Results with the shipped")]
+    documented = set(re.findall(r"`([a-z][A-Za-z0-9_{}]*)`", outputs))
+    patterns = [re.compile(re.sub(r"\\{[ij]\\}", r"\\d+", re.escape(n))) for n in documented]
+    missing = [k for k in keys if not any(p.fullmatch(k) for p in patterns)]
+    assert not missing, missing
