@@ -20,8 +20,9 @@ SIMULATE_FILES = ("summary.json", "config.resolved.yaml", "trajectory.parquet")
 SWEEP_FILES = ("points.parquet", "points", "sweep.resolved.yaml")
 
 
-def describe_run(run_dir: str | Path) -> str:
-    """A one-screen description of a simulate, sweep or characterize folder."""
+def describe_run(run_dir: str | Path, include_unconverged: bool = False) -> str:
+    """A one-screen description of a simulate, sweep or characterize folder (a sweep's best
+    points are converged ones unless ``include_unconverged``)."""
     run = Path(run_dir)
     shown = display_path(run)
     if not run.exists():
@@ -38,7 +39,7 @@ def describe_run(run_dir: str | Path) -> str:
     if "fit.json" in names:
         lines = _describe_fit(run)
     elif names & {*SIMULATE_FILES, *SWEEP_FILES, "provenance.json"}:
-        lines = _describe_run_folder(run, names)
+        lines = _describe_run_folder(run, names, include_unconverged)
     else:
         raise StorageError(
             f"{shown} is not an undulate run folder (it has no provenance.json, summary.json, "
@@ -49,7 +50,7 @@ def describe_run(run_dir: str | Path) -> str:
     return "\n".join(lines)
 
 
-def _describe_run_folder(run: Path, names: set[str]) -> list[str]:
+def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) -> list[str]:
     is_sweep = bool(names & set(SWEEP_FILES))
     prov = _read_json(run / "provenance.json") if "provenance.json" in names else {}
     lines = [f"run folder   {display_path(run)}"]
@@ -72,7 +73,7 @@ def _describe_run_folder(run: Path, names: set[str]) -> list[str]:
         )
     if is_sweep:
         try:
-            lines += _describe_sweep(run)
+            lines += _describe_sweep(run, include_unconverged)
         except (OSError, ValueError, KeyError) as exc:  # pyarrow's errors are ValueErrors
             raise StorageError(
                 f"{display_path(run / 'points.parquet')} cannot be read: "
@@ -207,8 +208,10 @@ def _describe_fit(run: Path) -> list[str]:
     return lines
 
 
-def _describe_sweep(run: Path) -> list[str]:
+def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
     import pandas as pd
+
+    from undulate.sweeps import NOT_CONVERGED_WHY, used_statuses
 
     out = []
     if (run / "points.parquet").is_file():
@@ -218,7 +221,12 @@ def _describe_sweep(run: Path) -> list[str]:
             f"sweep        {len(t)} points over {t['substrate'].nunique()} substrate(s): "
             + ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
         )
-        valid = t[t["status"] != "failed"]
+        valid = t[t["status"].isin(used_statuses(include_unconverged))]
+        n_nc = int((t["status"] == "not_converged").sum())
+        if n_nc and not include_unconverged:
+            out.append(f"best         leaves out {n_nc} not_converged points: {NOT_CONVERGED_WHY}")
+        elif n_nc:
+            out.append(f"best         includes {n_nc} not_converged points (--include-unconverged)")
         for substrate, sub in valid.groupby("substrate", sort=False):
             best = sub.loc[sub["speed_mm_s"].idxmax()]
             omega = (
