@@ -171,3 +171,32 @@ def column_units(columns: list[str]) -> dict[str, str]:
         unit = next((u for suffix, u in UNIT_SUFFIXES if col.endswith(suffix)), None)
         units[col] = unit if unit is not None else ("1" if col in DIMENSIONLESS else "")
     return units
+
+
+def canonical_json(data: Any) -> str:
+    """One fixed text for a JSON document (sorted keys, no spaces, NaN as null): what
+    checksums are taken of, so a value that round-trips through JSON keeps its checksum."""
+    return json.dumps(_json_safe(data), sort_keys=True, separators=(",", ":"))
+
+
+def content_sha256(data: Any) -> str:
+    """The sha256 (hex) of a JSON document's canonical text."""
+    import hashlib
+
+    return hashlib.sha256(canonical_json(data).encode()).hexdigest()
+
+
+def quarantine(path: str | Path, folder: str | Path) -> Path:
+    """Move a file into ``folder`` (created if needed) under a name not yet taken there;
+    return its new path. Hold the enclosing folder's lock to call."""
+    path, folder = Path(path), Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        target, n = folder / path.name, 1
+        while target.exists():
+            target = folder / f"{path.stem}.{n}{path.suffix}"
+            n += 1
+        os.replace(path, target)
+    except OSError as exc:
+        raise StorageError(f"cannot move {path} into {folder}: {exc.strerror or exc}") from None
+    return target

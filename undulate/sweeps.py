@@ -16,6 +16,7 @@ import math
 import os
 import re
 import signal
+import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -154,22 +155,167 @@ def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, 
     return key, row
 
 
+# --------------------------------------------------------------------------- the point store
+POINT_FORMAT = "undulate-point/1"
+_NUMBER = (int, float)
+
+
+def row_schema(n_links: int, status: str) -> dict[str, tuple[tuple[type, ...], bool]]:
+    """The columns a stored row of a point with this status must have, exactly: each maps to
+    its allowed types and whether it may be null (a metric that was NaN is stored as null).
+
+    This is the one definition of a row; :func:`run_point` makes rows of this shape and the
+    point store refuses anything else.
+    """
+    schema: dict[str, tuple[tuple[type, ...], bool]] = {
+        "status": ((str,), False),
+        "message": ((str,), False),
+        "integrator": ((str,), False),
+        "wall_time_s": (_NUMBER, False),
+    }
+    if status == "failed":
+        schema["n_rhs_evals"] = ((int,), True)
+        return schema
+    schema["n_rhs_evals"] = ((int,), False)
+    schema["integration_wall_s"] = (_NUMBER, False)
+    for name in _metric_order(n_links):
+        schema[name] = ((bool,), False) if name == "converged" else (_NUMBER, True)
+    return schema
+
+
+def row_problem(row: Any, n_links: int) -> str | None:
+    """Why ``row`` is not a valid stored row for a body of ``n_links`` links (None if it is)."""
+    if not isinstance(row, dict):
+        return f"the row is a {type(row).__name__}, not a mapping"
+    status = row.get("status")
+    if status not in STATUSES:
+        return f"status is {status!r}, not one of {', '.join(STATUSES)}"
+    schema = row_schema(n_links, status)
+    missing = [c for c in schema if c not in row]
+    if missing:
+        return f"missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)}"
+    unknown = [c for c in row if c not in schema]
+    if unknown:
+        return f"unknown column{'s' if len(unknown) > 1 else ''} {', '.join(unknown)}"
+    for name, (types, nullable) in schema.items():
+        value = row[name]
+        if value is None and nullable:
+            continue
+        # bool is an int in Python: accept it only where a bool is asked for
+        if isinstance(value, bool) != (types == (bool,)) or not isinstance(value, types):
+            return f"{name} is {value!r}, not {' or '.join(t.__name__ for t in types)}"
+    if (status == "failed") != (row["n_rhs_evals"] is None):
+        return "n_rhs_evals must be null exactly when the point failed"
+    return None
+
+
+class BadPoint(Exception):
+    """A stored point that must not be used; the message says why."""
+
+
 class PointStore:
-    """Finished points as ``<key>.json`` files, each written atomically."""
+    """Finished points as ``<config hash>.json`` files, each written atomically.
+
+    A file holds the row, the config hash the point was computed from, the undulate version
+    and the sha256 of that content's canonical JSON. :meth:`read` returns a row only if the
+    file parses, its checksum matches, its hash equals its file name and the hash asked for,
+    and its row fits :func:`row_schema`; anything else raises :class:`BadPoint`.
+    """
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
+        self.quarantine_folder = folder / "quarantine"
 
-    def keys(self) -> set[str]:
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key}.json"
+
+    def stored_keys(self) -> set[str]:
         if not self.folder.is_dir():
             return set()
         return {p.stem for p in self.folder.glob("*.json")}
 
-    def read(self, key: str) -> dict[str, Any]:
-        return json.loads((self.folder / f"{key}.json").read_text())
+    @staticmethod
+    def record(key: str, row: dict[str, Any]) -> dict[str, Any]:
+        """The stored document of one point, with its checksum."""
+        body = {
+            "format": POINT_FORMAT,
+            "config_hash": key,
+            "undulate_version": __version__,
+            "row": row,
+        }
+        return {**body, "sha256": storage.content_sha256(body)}
 
-    def write(self, key: str, row: dict[str, Any]) -> None:
-        storage.write_json(self.folder / f"{key}.json", row)
+    def read(self, key: str, n_links: int) -> dict[str, Any]:
+        path = self.path(key)
+        try:
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise BadPoint(f"cannot be read: {exc.strerror or exc}") from None
+        if not raw.strip():
+            raise BadPoint("is empty")
+        try:
+            doc = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise BadPoint("is not UTF-8 text") from None
+        except json.JSONDecodeError as exc:
+            raise BadPoint(
+                f"is not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; "
+                "truncated or damaged)"
+            ) from None
+        if not isinstance(doc, dict) or "sha256" not in doc:
+            raise BadPoint("is not a point record: it has no checksum")
+        expected = {"format", "config_hash", "undulate_version", "row", "sha256"}
+        if set(doc) != expected or doc["format"] != POINT_FORMAT:
+            raise BadPoint(f"is not a point record of format {POINT_FORMAT}")
+        body = {k: v for k, v in doc.items() if k != "sha256"}
+        if storage.content_sha256(body) != doc["sha256"]:
+            raise BadPoint("its checksum does not match its content (edited or damaged)")
+        stored = doc["config_hash"]
+        if stored != path.stem:
+            raise BadPoint(
+                f"holds point {str(stored)[:12]}, not the {path.stem[:12]} of its file name "
+                "(copied or renamed from another point)"
+            )
+        if stored != key:
+            raise BadPoint(f"holds point {str(stored)[:12]}, not the {key[:12]} asked for")
+        problem = row_problem(doc["row"], n_links)
+        if problem:
+            raise BadPoint(f"its row does not fit the row schema: {problem}")
+        return doc["row"]
+
+    def write(self, key: str, row: dict[str, Any]) -> dict[str, Any]:
+        """Store a row; return it as stored (NaN as None, as a later read gives it back)."""
+        record = self.record(key, row)
+        storage.write_json(self.path(key), record)
+        return json.loads(storage.canonical_json(record))["row"]
+
+    def load(
+        self, wanted: dict[str, int], warn: Callable[[str], None]
+    ) -> dict[str, dict[str, Any]]:
+        """The valid stored rows of the ``wanted`` points (config hash -> number of links).
+
+        A file that fails :meth:`read` is moved to ``quarantine/`` with a one-line warning, so
+        its point is recomputed; files of points not wanted here are left alone.
+        """
+        present = self.stored_keys()
+        rows = {}
+        for key, n_links in wanted.items():
+            if key not in present:
+                continue
+            try:
+                rows[key] = self.read(key, n_links)
+            except BadPoint as exc:
+                moved = storage.quarantine(self.path(key), self.quarantine_folder)
+                warn(
+                    f"{self.path(key)} {exc}; moved to {moved.parent}{os.sep}, "
+                    "the point will be recomputed"
+                )
+        return rows
+
+
+def _stderr_warning(message: str) -> None:
+    sys.stderr.write(f"warning: {message}\n")
+    sys.stderr.flush()
 
 
 @contextlib.contextmanager
@@ -548,8 +694,13 @@ def run_sweep(
     progress: bool = True,
     figures: bool = True,
     command: list[str] | None = None,
+    warn: Callable[[str], None] = _stderr_warning,
 ) -> SweepResult:
-    """Run (or resume) a sweep into ``out_dir`` and write its tables and figures."""
+    """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
+
+    Stored points are checked first (:meth:`PointStore.load`); ``warn`` receives one line per
+    file moved to quarantine or table rebuilt.
+    """
     from undulate.provenance import describe, now_iso
 
     if n_jobs < 1:
@@ -568,38 +719,38 @@ def run_sweep(
             sweep.model_dump(mode="json"),
             header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
         )
-        done = store.keys()
-        if retry_failed:
-            done = {k for k in done if store.read(k).get("status") != "failed"}
+        wanted = {pt.key: len(pt.materials) + 2 for pt in points}
+        rows = store.load(wanted, warn)
+        done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
         todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
-        n_reused = len({pt.key for pt in points}) - len(todo)
+        n_reused = len(wanted) - len(todo)
         bar = Progress(len(todo), kind, enabled=progress)
         try:
             if todo and backend == "local":
                 warm_up_kernels(todo[0])
             with _sigterm_as_interrupt():
                 for key, row in _execute(todo, n_jobs=n_jobs, backend=backend, scheduler=scheduler):
-                    store.write(key, row)
+                    rows[key] = store.write(key, row)
                     bar.advance(row["status"] == "failed")
         except KeyboardInterrupt:
             bar.close()
-            remaining = len({pt.key for pt in points} - store.keys())
             raise SweepInterrupted(
-                f"interrupted: {len(points) - remaining} of {len(points)} points are stored in "
+                f"interrupted: {len(rows)} of {len(points)} points are stored in "
                 f"{out_dir / 'points'}; run the same command again to resume"
             ) from None
         finally:
             bar.close()
 
         extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
-        digest = hashlib.sha256("\n".join(pt.key for pt in points).encode()).hexdigest()
+        digest = points_digest(points, rows)
         current = (
-            _current_outputs(out_dir, extra_name, sweep_hash, digest, figures) if not todo else None
+            _current_outputs(out_dir, extra_name, sweep_hash, points, digest, figures, warn)
+            if not todo
+            else None
         )
         if current is not None:  # nothing new: the tables and figures on disk are these points'
             table, extra, figs = current
         else:
-            rows = {key: store.read(key) for key in {pt.key for pt in points}}
             table = build_table(points, rows, sweep_hash)
             extra = (
                 stiffness_summary(table) if kind == "sweep-stiffness" else frequency_peaks(table)
@@ -650,20 +801,54 @@ def run_sweep(
     )
 
 
+def points_digest(points: list[Point], rows: dict[str, dict[str, Any]]) -> str:
+    """What a sweep's tables were made from: every point's hash and its row's checksum, in
+    grid order."""
+    lines = (f"{pt.key} {storage.content_sha256(rows[pt.key])}" for pt in points)
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
 def _current_outputs(
-    out_dir: Path, extra_name: str, sweep_hash: str, digest: str, figures: bool
+    out_dir: Path,
+    extra_name: str,
+    sweep_hash: str,
+    points: list[Point],
+    digest: str,
+    figures: bool,
+    warn: Callable[[str], None],
 ) -> tuple[pd.DataFrame, pd.DataFrame, list[Path]] | None:
-    """The tables and figures on disk, if they were made from exactly these points."""
+    """The tables and figures on disk, if they were made from exactly these stored points;
+    None (rebuild them) otherwise, with a warning if a table cannot be read."""
     table_path, extra_path = out_dir / "points.parquet", out_dir / extra_name
     if not (table_path.is_file() and extra_path.is_file()):
         return None
-    meta = storage.read_parquet_metadata(table_path)
+    try:
+        meta = storage.read_parquet_metadata(table_path)
+    except Exception as exc:  # any damage to a file we wrote: rebuild it from the store
+        warn(f"{table_path} cannot be read ({_one_line(exc)}); rebuilding it from the point store")
+        return None
     if meta.get("sweep_hash") != sweep_hash or meta.get("points_digest") != digest:
         return None
     figs = [out_dir / name for name in meta.get("figures", [])]
     if figures and (not figs or not all(f.is_file() for f in figs)):
         return None
-    return pd.read_parquet(table_path), pd.read_parquet(extra_path), figs
+    frames = []
+    for path in (table_path, extra_path):
+        try:
+            frames.append(pd.read_parquet(path))
+        except Exception as exc:
+            warn(f"{path} cannot be read ({_one_line(exc)}); rebuilding it from the point store")
+            return None
+    table, extra = frames
+    if list(table.get("config_hash", [])) != [pt.key for pt in points]:
+        warn(f"{table_path} does not list this sweep's points; rebuilding the tables")
+        return None
+    return table, extra, figs
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ")
 
 
 def _sweep_figures(

@@ -1,0 +1,186 @@
+"""The point store and the tables are checked before they are used: a damaged, edited, swapped
+or foreign point file is quarantined and recomputed, an unreadable table is rebuilt, and the
+results equal those of an undamaged sweep."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from undulate import storage, sweeps
+from undulate.cli import app
+
+TINY = [
+    "sweep-stiffness",
+    "--set",
+    "body.n_links=3",
+    "--set",
+    "materials=[1, 5]",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+    "--set",
+    "protocol.samples_per_period=25",
+    "--substrate",
+    "cardboard",
+    "--n-jobs",
+    "1",
+]  # one passive joint, two materials: 2 points
+
+
+def run(out: Path, *extra: str) -> tuple[int, str]:
+    result = CliRunner().invoke(app, [*TINY, "--out", str(out), *extra])
+    return result.exit_code, result.output
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("store") / "ref"
+    code, output = run(out)
+    assert code == 0, output
+    return out
+
+
+def _rewrite(path: Path, edit) -> None:
+    """Edit a valid record's content and give it a matching checksum (a well-formed lie)."""
+    doc = json.loads(path.read_text())
+    body = {k: v for k, v in doc.items() if k != "sha256"}
+    edit(body)
+    path.write_text(json.dumps({**body, "sha256": storage.content_sha256(body)}))
+
+
+def _drop_speed(body):
+    del body["row"]["speed_mm_s"]
+
+
+def _text_speed(body):
+    body["row"]["speed_mm_s"] = "fast"
+
+
+def _foreign_hash(body):
+    body["config_hash"] = "0" * 64
+
+
+def _edit_value(path: Path) -> None:
+    doc = json.loads(path.read_text())
+    doc["row"]["speed_mm_s"] *= 2  # checksum left as it was
+    path.write_text(json.dumps(doc))
+
+
+CORRUPTIONS = {
+    "empty": (lambda victim, other: victim.write_text(""), "is empty"),
+    "truncated": (
+        lambda victim, other: victim.write_bytes(victim.read_bytes()[:200]),
+        "is not valid JSON",
+    ),
+    "garbage": (lambda victim, other: victim.write_bytes(b"\xff\x00\x13 garbage"), "UTF-8"),
+    "bare-row": (lambda victim, other: victim.write_text("{}"), "no checksum"),
+    "wrong-schema": (
+        lambda victim, other: _rewrite(victim, _drop_speed),
+        "missing column speed_mm_s",
+    ),
+    "wrong-type": (lambda victim, other: _rewrite(victim, _text_speed), "speed_mm_s is 'fast'"),
+    "edited": (lambda victim, other: _edit_value(victim), "checksum does not match"),
+    "wrong-hash": (lambda victim, other: _rewrite(victim, _foreign_hash), "holds point 000000"),
+    "swapped": (lambda victim, other: shutil.copyfile(other, victim), "copied or renamed"),
+}
+MODES = ("finished", "no-tables", "half-finished", "retry-failed")
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("corruption", list(CORRUPTIONS))
+def test_a_bad_point_file_is_quarantined_and_recomputed(reference, tmp_path, corruption, mode):
+    out = tmp_path / "sweep"
+    shutil.copytree(reference, out)
+    victim, other = sorted((out / "points").glob("*.json"))
+    damage, reason = CORRUPTIONS[corruption]
+    damage(victim, other)
+    extra, n_computed = [], 1
+    if mode != "finished":
+        (out / "points.parquet").unlink()
+        (out / "summary.parquet").unlink()
+    if mode == "half-finished":
+        other.unlink()
+        n_computed = 2
+    if mode == "retry-failed":
+        extra = ["--retry-failed"]
+
+    code, output = run(out, *extra)
+
+    assert code == 0, output
+    assert "Traceback" not in output
+    warning = next(line for line in output.splitlines() if line.startswith("warning:"))
+    assert str(victim) in warning and reason in warning and "quarantine" in warning, warning
+    assert (out / "points" / "quarantine" / victim.name).is_file()
+    assert f"computed {n_computed}, reused {2 - n_computed}" in output
+    for name in ("points.parquet", "summary.parquet"):
+        pd.testing.assert_frame_equal(
+            sweeps.comparable(pd.read_parquet(out / name)),
+            sweeps.comparable(pd.read_parquet(reference / name)),
+        )
+    code, output = run(out)  # the recomputed point is a valid record: nothing more to do
+    assert code == 0 and "warning" not in output and "computed 0, reused 2" in output
+
+
+@pytest.mark.parametrize("table", ["points.parquet", "summary.parquet"])
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty"])
+def test_an_unreadable_table_is_rebuilt_from_the_store(reference, tmp_path, table, damage):
+    out = tmp_path / "sweep"
+    shutil.copytree(reference, out)
+    path = out / table
+    content = {
+        "truncated": path.read_bytes()[: path.stat().st_size // 2],
+        "garbage": b"PAR1 not really",
+        "empty": b"",
+    }[damage]
+    path.write_bytes(content)
+
+    code, output = run(out)
+
+    assert code == 0 and "Traceback" not in output, output
+    assert f"warning: {path} cannot be read" in output
+    assert "computed 0, reused 2" in output
+    for name in ("points.parquet", "summary.parquet"):
+        pd.testing.assert_frame_equal(
+            pd.read_parquet(out / name).drop(columns=["wall_time_s"], errors="ignore"),
+            pd.read_parquet(reference / name).drop(columns=["wall_time_s"], errors="ignore"),
+        )
+
+
+def test_a_table_of_other_points_is_rebuilt(reference, tmp_path):
+    """Metadata that vouches for these points is not enough: the rows must be theirs."""
+    out = tmp_path / "sweep"
+    shutil.copytree(reference, out)
+    table = pd.read_parquet(out / "points.parquet")
+    meta = storage.read_parquet_metadata(out / "points.parquet")
+    storage.write_parquet(out / "points.parquet", table.iloc[::-1].reset_index(drop=True), meta)
+
+    code, output = run(out)
+
+    assert code == 0 and "does not list this sweep's points" in output, output
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "points.parquet"), pd.read_parquet(reference / "points.parquet")
+    )
+
+
+def test_every_row_run_point_makes_fits_the_schema(reference):
+    """The schema is the one definition of a row: a real ok row and a failed row fit it."""
+    store = sweeps.PointStore(reference / "points")
+    for key in store.stored_keys():
+        assert sweeps.row_problem(store.read(key, n_links=3), 3) is None
+    failed = {
+        "status": "failed",
+        "message": "time limit",
+        "n_rhs_evals": None,
+        "integrator": "compiled:DOP853",
+        "wall_time_s": 0.1,
+    }
+    assert sweeps.row_problem(failed, 3) is None
+    assert "n_rhs_evals" in sweeps.row_problem({**failed, "n_rhs_evals": True}, 3)
+    assert "status" in sweeps.row_problem({**failed, "status": None}, 3)
