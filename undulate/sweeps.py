@@ -115,8 +115,9 @@ def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, 
     from undulate.metrics import compute_metrics
     from undulate.simulation import simulate
 
-    start = time.perf_counter()
     exp = cfg.Experiment.model_validate(experiment_doc)
+    _ensure_warm(exp)
+    start = time.perf_counter()
     row: dict[str, Any]
     try:
         traj = simulate(exp)
@@ -365,12 +366,36 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+_WARMED: set[tuple[str, str]] = set()  # (integrator, method) whose kernels this process has run
+
+
+def _ensure_warm(exp: cfg.Experiment) -> None:
+    """Run the kernels of this experiment's solver once in this process, on a two-period copy.
+
+    A process's first call of a kernel loads it from numba's cache (or compiles it), which
+    takes far longer than a short integration; done here, before a point's clock starts, it
+    never counts against ``solver.max_wall_s``, so no point fails for being a worker's first.
+    """
+    signature = (exp.solver.integrator, exp.solver.method)
+    if signature in _WARMED:
+        return
+    _WARMED.add(signature)
+    from undulate.metrics import compute_metrics
+    from undulate.simulation import simulate
+
+    doc = exp.model_dump(mode="json")
+    doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
+    # generous, so loading the kernels completes; bounded, so a pathological point cannot hang
+    doc["solver"]["max_wall_s"] = max(exp.solver.max_wall_s, 30.0)
+    warm = cfg.Experiment.model_validate(doc)
+    with contextlib.suppress(Exception):  # the point itself reports whatever goes wrong
+        compute_metrics(simulate(warm), warm)
+
+
 def warm_up_kernels(point: Point) -> None:
     """Compile (or load from the numba cache) every kernel a point uses, once, in this process,
     so that worker processes start from a warm cache instead of compiling side by side."""
-    doc = json.loads(json.dumps(point.experiment))
-    doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
-    run_point(point.key, doc)
+    _ensure_warm(cfg.Experiment.model_validate(point.experiment))
 
 
 # --------------------------------------------------------------------------- executors

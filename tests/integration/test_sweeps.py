@@ -182,6 +182,30 @@ def test_time_limit_fails_points_and_the_sweep_completes(tmp_path):
     assert (t["status"] == "failed").all() and t["message"].str.contains("time limit").all()
 
 
+def test_time_limit_counts_integration_only(tmp_path):
+    """Each worker's first point used to pay for loading the compiled kernels (about 0.5 s)
+    inside its time limit and failed "at t = 0 s" with 2 workers, not with 1. Fresh processes
+    (the command line), so no worker is warm from an earlier test; a point integrates in about
+    0.015 s, ten times under the limit."""
+    tables = {}
+    for n_jobs in (1, 2):
+        out = tmp_path / f"j{n_jobs}"
+        args = [*SMALL_STIFFNESS, "--set", "body.n_links=3", "--set", "solver.max_wall_s=0.15"]
+        args += ["--n-jobs", str(n_jobs)]  # 2 points: with 2 workers, each is a worker's first
+        proc = subprocess.run(
+            [sys.executable, "-m", "undulate.cli", "sweep-stiffness", *args, "--out", str(out)],
+            check=False,
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        tables[n_jobs] = pd.read_parquet(out / "points.parquet")
+    assert (tables[2]["status"] != "failed").all()
+    pd.testing.assert_frame_equal(sweeps.comparable(tables[2]), sweeps.comparable(tables[1]))
+
+
 def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     out = tmp_path / "killed"
     args = [
