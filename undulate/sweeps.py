@@ -93,9 +93,48 @@ def _point(
     )
 
 
+# Memory of one Point per byte of its experiment's JSON: the dicts, strings and floats of a
+# model dump take about 1.7 times their JSON text (measured: 6.4 KB for 3.7 KB of JSON).
+POINT_BYTES_PER_JSON_BYTE = 1.75
+MEMORY_SHARE = 0.5  # the point descriptions may take at most this share of available memory
+
+
+def available_memory_bytes() -> int:
+    """Memory this process can still take without swapping (Linux MemAvailable), else the
+    physical memory."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def check_grid_memory(n_points: int, first: Point) -> None:
+    """Refuse, before building it, a grid whose point descriptions would not fit in memory."""
+    per_point = POINT_BYTES_PER_JSON_BYTE * len(json.dumps(first.experiment))
+    need, have = n_points * per_point, available_memory_bytes()
+    if need > MEMORY_SHARE * have:
+        raise cfg.ConfigError(
+            f"the grid has {n_points} points; their descriptions alone would need about "
+            f"{_size(need)} of memory ({per_point / 1e3:.1f} KB each), more than "
+            f"{MEMORY_SHARE:.0%} of the {_size(have)} available: sweep fewer substrates, "
+            "materials or frequencies at a time"
+        )
+
+
+def _size(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.1f} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.0f} MB"
+
+
 def stiffness_points(sweep: cfg.StiffnessSweep) -> list[Point]:
     """Every combination of the sweep's materials over the passive joints, per substrate."""
     n_joints = sweep.body.n_links - 2
+    n_points = len(sweep.substrates) * len(sweep.materials) ** n_joints
+    first = (sweep.materials[0],) * n_joints
+    check_grid_memory(n_points, _point(0, sweep, sweep.substrates[0], first))
     combos = list(itertools.product(sweep.materials, repeat=n_joints))
     return [
         _point(i, sweep, s, combo)
@@ -105,7 +144,11 @@ def stiffness_points(sweep: cfg.StiffnessSweep) -> list[Point]:
 
 def frequency_points(sweep: cfg.FrequencySweep) -> list[Point]:
     """Substrates x joint sets x drive frequencies."""
-    grid = itertools.product(sweep.substrates, sweep.joint_sets, sweep.omega.values())
+    omegas = sweep.omega.values()
+    n_points = len(sweep.substrates) * len(sweep.joint_sets) * len(omegas)
+    first = _point(0, sweep, sweep.substrates[0], sweep.joint_sets[0], omegas[0])
+    check_grid_memory(n_points, first)
+    grid = itertools.product(sweep.substrates, sweep.joint_sets, omegas)
     return [_point(i, sweep, s, js, w) for i, (s, js, w) in enumerate(grid)]
 
 
