@@ -393,22 +393,6 @@ def folder_lock(folder: Path) -> Iterator[None]:
         handle.close()
 
 
-@contextlib.contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 _WARMED: set[tuple[str, str]] = set()  # (integrator, method) whose kernels this process has run
 
 
@@ -441,47 +425,172 @@ def warm_up_kernels(point: Point) -> None:
     _ensure_warm(cfg.Experiment.model_validate(point.experiment))
 
 
+# --------------------------------------------------------------------------- interrupts
+class _Interrupts:
+    """SIGINT and SIGTERM become KeyboardInterrupt, except inside :meth:`protected`, where
+    the signal is held until the block ends (a point being stored is always stored whole)."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.pending = False
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.depth:
+            self.pending = True
+        else:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def installed(self) -> Iterator[None]:
+        try:
+            previous = {s: signal.signal(s, self._handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        except ValueError:  # not the main thread: leave signals alone
+            yield
+            return
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    @contextlib.contextmanager
+    def protected(self) -> Iterator[None]:
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth and self.pending:
+            self.pending = False
+            raise KeyboardInterrupt
+
+
+PARENT_POLL_S = 0.5
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Set up a worker process: signals are the parent's to handle (Ctrl-C reaches the whole
+    process group; the parent stores what finished and kills the workers), and the worker
+    exits within a second of losing its parent, even one killed with SIGKILL."""
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="undulate-parent-watchdog", daemon=True).start()
+
+
 # --------------------------------------------------------------------------- executors
+Store = Callable[[str, dict[str, Any]], None]
+
+
 def _execute(
-    todo: list[Point], *, n_jobs: int, backend: str, scheduler: str | None
-) -> Iterator[tuple[str, dict]]:
-    """Yield ``(key, row)`` as points finish, on joblib processes or a dask cluster."""
+    todo: list[Point],
+    store: Store,
+    interrupts: _Interrupts,
+    *,
+    n_jobs: int,
+    backend: str,
+    scheduler: str | None,
+) -> None:
+    """Run the points and ``store(key, row)`` each as it finishes, on this process, local
+    worker processes or a dask cluster. On an interrupt, every point that has finished is
+    stored before the KeyboardInterrupt propagates."""
+    if backend == "dask":
+        _execute_dask(todo, store, interrupts, n_jobs=n_jobs, scheduler=scheduler)
+    elif n_jobs == 1:
+        for pt in todo:
+            result = run_point(pt.key, pt.experiment)
+            with interrupts.protected():
+                store(*result)
+    else:
+        _execute_local(todo, store, interrupts, n_jobs=n_jobs)
+
+
+def _execute_local(
+    todo: list[Point], store: Store, interrupts: _Interrupts, *, n_jobs: int
+) -> None:
+    """A fresh loky process pool, at most two points in flight per worker (so an interrupt
+    has little to cancel), killed (SIGKILL) when the sweep ends or is interrupted."""
+    from concurrent.futures import FIRST_COMPLETED, Future, wait
+
+    from joblib.externals.loky.process_executor import ProcessPoolExecutor
+
+    executor = ProcessPoolExecutor(
+        max_workers=n_jobs, initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    pending = iter(todo)
+    running: set[Future] = set()
+
+    def top_up() -> None:
+        while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
+            running.add(executor.submit(run_point, pt.key, pt.experiment))
+
+    def store_done(done: Iterable[Future]) -> None:
+        for fut in done:
+            with interrupts.protected():
+                running.discard(fut)
+                if fut.cancelled():
+                    continue
+                exc = fut.exception()
+                if exc is not None:  # run_point never raises: a worker died (killed, memory)
+                    raise UndulateError(
+                        f"a worker process died ({_one_line(exc)}); finished points are "
+                        "stored, run the same command again to resume"
+                    )
+                store(*fut.result())
+
+    try:
+        top_up()
+        while running:
+            done, _ = wait(running, timeout=PARENT_POLL_S, return_when=FIRST_COMPLETED)
+            store_done(done)
+            top_up()
+    except KeyboardInterrupt:
+        with interrupts.protected():  # points that finished while we were told to stop
+            store_done([f for f in list(running) if f.done()])
+        raise
+    finally:
+        with interrupts.protected():  # a second Ctrl-C waits until the workers are gone
+            executor.shutdown(wait=True, kill_workers=True)
+
+
+def _execute_dask(
+    todo: list[Point],
+    store: Store,
+    interrupts: _Interrupts,
+    *,
+    n_jobs: int,
+    scheduler: str | None,
+) -> None:
     from joblib import Parallel, delayed, parallel_config
 
-    tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
-    if backend == "dask":
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise UndulateError(
-                "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
-            ) from None
-        try:
-            client = (
-                Client(scheduler, timeout=30)
-                if scheduler
-                else Client(processes=True, n_workers=n_jobs)
-            )
-        except OSError as exc:
-            raise UndulateError(f"cannot reach the dask scheduler {scheduler}: {exc}") from None
-        with client, parallel_config(backend="dask"):
-            gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
-            try:
-                yield from gen
-            finally:
-                gen.close()
-        return
-    if n_jobs == 1:
-        for pt in todo:
-            yield run_point(pt.key, pt.experiment)
-        return
-    gen = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered", batch_size=1)(
-        tasks
-    )
     try:
-        yield from gen
-    finally:
-        gen.close()
+        from dask.distributed import Client
+    except ImportError:
+        raise UndulateError(
+            "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
+        ) from None
+    try:
+        client = (
+            Client(scheduler, timeout=30) if scheduler else Client(processes=True, n_workers=n_jobs)
+        )
+    except OSError as exc:
+        raise UndulateError(f"cannot reach the dask scheduler {scheduler}: {exc}") from None
+    tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
+    with client, parallel_config(backend="dask"):
+        gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
+        try:
+            for result in gen:
+                with interrupts.protected():
+                    store(*result)
+        finally:
+            gen.close()
 
 
 class Progress:
@@ -780,83 +889,94 @@ def run_sweep(
     out_dir = storage.ensure_writable_dir(out_dir)
     sweep_hash = cfg.config_hash(sweep)
     store = PointStore(out_dir / "points")
-    with folder_lock(out_dir):
-        storage.remove_stale_temporaries(out_dir, out_dir / "points")
-        storage.write_yaml(
-            out_dir / "sweep.resolved.yaml",
-            sweep.model_dump(mode="json"),
-            header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
-        )
-        wanted = {pt.key: len(pt.materials) + 2 for pt in points}
-        rows = store.load(wanted, warn)
-        done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
-        todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
-        n_reused = len(wanted) - len(todo)
-        bar = Progress(len(todo), kind, enabled=progress)
+    wanted_keys = {pt.key for pt in points}
+    interrupts = _Interrupts()
+    rows: dict[str, dict[str, Any]] = {}
+    with folder_lock(out_dir), interrupts.installed():
         try:
-            if todo and backend == "local":
-                warm_up_kernels(todo[0])
-            with _sigterm_as_interrupt():
-                for key, row in _execute(todo, n_jobs=n_jobs, backend=backend, scheduler=scheduler):
-                    rows[key] = store.write(key, row)
-                    bar.advance(row["status"] == "failed")
-        except KeyboardInterrupt:
-            bar.close()
+            storage.remove_stale_temporaries(out_dir, out_dir / "points")
+            storage.write_yaml(
+                out_dir / "sweep.resolved.yaml",
+                sweep.model_dump(mode="json"),
+                header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
+            )
+            wanted = {pt.key: len(pt.materials) + 2 for pt in points}
+            rows.update(store.load(wanted, warn))
+            done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
+            todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
+            n_reused = len(wanted) - len(todo)
+            bar = Progress(len(todo), kind, enabled=progress)
+
+            def keep(key: str, row: dict[str, Any]) -> None:
+                rows[key] = store.write(key, row)
+                bar.advance(row["status"] == "failed")
+
+            try:
+                if todo and backend == "local":
+                    warm_up_kernels(todo[0])
+                _execute(
+                    todo, keep, interrupts, n_jobs=n_jobs, backend=backend, scheduler=scheduler
+                )
+            finally:
+                bar.close()
+
+            extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
+            digest = points_digest(points, rows)
+            current = (
+                _current_outputs(out_dir, extra_name, sweep_hash, points, digest, figures, warn)
+                if not todo
+                else None
+            )
+            if current is not None:  # nothing new: the tables and figures on disk are these points'
+                table, extra, figs = current
+            else:
+                table = build_table(points, rows, sweep_hash)
+                extra = (
+                    stiffness_summary(table)
+                    if kind == "sweep-stiffness"
+                    else frequency_peaks(table)
+                )
+                figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
+                meta = {
+                    "sweep_hash": sweep_hash,
+                    "points_digest": digest,
+                    "kind": kind,
+                    "undulate_version": __version__,
+                    "figures": [f.name for f in figs],
+                }
+                storage.write_parquet(
+                    out_dir / extra_name,
+                    extra,
+                    {**meta, "units": storage.column_units(list(extra))},
+                )
+                # the points table last: its metadata vouches for everything written before it
+                storage.write_parquet(
+                    out_dir / "points.parquet",
+                    table,
+                    {**meta, "units": storage.column_units(list(table))},
+                )
+            wall = time.perf_counter() - t0
+            if current is None:
+                storage.write_json(
+                    out_dir / "provenance.json",
+                    describe(
+                        command=list(command or []),
+                        config_hash=sweep_hash,
+                        integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
+                        started=started,
+                        n_points=len(points),
+                        n_computed=len(todo),
+                        n_reused=n_reused,
+                        backend=backend,
+                        n_jobs=n_jobs,
+                        wall_time_s=wall,
+                    ),
+                )
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM at any moment: what is stored stays
             raise SweepInterrupted(
-                f"interrupted: {len(rows)} of {len(points)} points are stored in "
+                f"interrupted: {len(rows)} of {len(wanted_keys)} points are stored in "
                 f"{out_dir / 'points'}; run the same command again to resume"
             ) from None
-        finally:
-            bar.close()
-
-        extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
-        digest = points_digest(points, rows)
-        current = (
-            _current_outputs(out_dir, extra_name, sweep_hash, points, digest, figures, warn)
-            if not todo
-            else None
-        )
-        if current is not None:  # nothing new: the tables and figures on disk are these points'
-            table, extra, figs = current
-        else:
-            table = build_table(points, rows, sweep_hash)
-            extra = (
-                stiffness_summary(table) if kind == "sweep-stiffness" else frequency_peaks(table)
-            )
-            figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
-            meta = {
-                "sweep_hash": sweep_hash,
-                "points_digest": digest,
-                "kind": kind,
-                "undulate_version": __version__,
-                "figures": [f.name for f in figs],
-            }
-            storage.write_parquet(
-                out_dir / extra_name, extra, {**meta, "units": storage.column_units(list(extra))}
-            )
-            # the points table last: its metadata vouches for everything written before it
-            storage.write_parquet(
-                out_dir / "points.parquet",
-                table,
-                {**meta, "units": storage.column_units(list(table))},
-            )
-        wall = time.perf_counter() - t0
-        if current is None:
-            storage.write_json(
-                out_dir / "provenance.json",
-                describe(
-                    command=list(command or []),
-                    config_hash=sweep_hash,
-                    integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
-                    started=started,
-                    n_points=len(points),
-                    n_computed=len(todo),
-                    n_reused=n_reused,
-                    backend=backend,
-                    n_jobs=n_jobs,
-                    wall_time_s=wall,
-                ),
-            )
     return SweepResult(
         kind=kind,
         out_dir=out_dir,
