@@ -16,6 +16,7 @@ import math
 import os
 import re
 import signal
+import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
@@ -92,9 +93,48 @@ def _point(
     )
 
 
+# Memory of one Point per byte of its experiment's JSON: the dicts, strings and floats of a
+# model dump take about 1.7 times their JSON text (measured: 6.4 KB for 3.7 KB of JSON).
+POINT_BYTES_PER_JSON_BYTE = 1.75
+MEMORY_SHARE = 0.5  # the point descriptions may take at most this share of available memory
+
+
+def available_memory_bytes() -> int:
+    """Memory this process can still take without swapping (Linux MemAvailable), else the
+    physical memory."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def check_grid_memory(n_points: int, first: Point) -> None:
+    """Refuse, before building it, a grid whose point descriptions would not fit in memory."""
+    per_point = POINT_BYTES_PER_JSON_BYTE * len(json.dumps(first.experiment))
+    need, have = n_points * per_point, available_memory_bytes()
+    if need > MEMORY_SHARE * have:
+        raise cfg.ConfigError(
+            f"the grid has {n_points} points; their descriptions alone would need about "
+            f"{_size(need)} of memory ({per_point / 1e3:.1f} KB each), more than "
+            f"{MEMORY_SHARE:.0%} of the {_size(have)} available: sweep fewer substrates, "
+            "materials or frequencies at a time"
+        )
+
+
+def _size(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.1f} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.0f} MB"
+
+
 def stiffness_points(sweep: cfg.StiffnessSweep) -> list[Point]:
     """Every combination of the sweep's materials over the passive joints, per substrate."""
     n_joints = sweep.body.n_links - 2
+    n_points = len(sweep.substrates) * len(sweep.materials) ** n_joints
+    first = (sweep.materials[0],) * n_joints
+    check_grid_memory(n_points, _point(0, sweep, sweep.substrates[0], first))
     combos = list(itertools.product(sweep.materials, repeat=n_joints))
     return [
         _point(i, sweep, s, combo)
@@ -104,7 +144,11 @@ def stiffness_points(sweep: cfg.StiffnessSweep) -> list[Point]:
 
 def frequency_points(sweep: cfg.FrequencySweep) -> list[Point]:
     """Substrates x joint sets x drive frequencies."""
-    grid = itertools.product(sweep.substrates, sweep.joint_sets, sweep.omega.values())
+    omegas = sweep.omega.values()
+    n_points = len(sweep.substrates) * len(sweep.joint_sets) * len(omegas)
+    first = _point(0, sweep, sweep.substrates[0], sweep.joint_sets[0], omegas[0])
+    check_grid_memory(n_points, first)
+    grid = itertools.product(sweep.substrates, sweep.joint_sets, omegas)
     return [_point(i, sweep, s, js, w) for i, (s, js, w) in enumerate(grid)]
 
 
@@ -114,8 +158,9 @@ def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, 
     from undulate.metrics import compute_metrics
     from undulate.simulation import simulate
 
-    start = time.perf_counter()
     exp = cfg.Experiment.model_validate(experiment_doc)
+    _ensure_warm(exp)
+    start = time.perf_counter()
     row: dict[str, Any]
     try:
         traj = simulate(exp)
@@ -154,22 +199,167 @@ def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, 
     return key, row
 
 
+# --------------------------------------------------------------------------- the point store
+POINT_FORMAT = "undulate-point/1"
+_NUMBER = (int, float)
+
+
+def row_schema(n_links: int, status: str) -> dict[str, tuple[tuple[type, ...], bool]]:
+    """The columns a stored row of a point with this status must have, exactly: each maps to
+    its allowed types and whether it may be null (a metric that was NaN is stored as null).
+
+    This is the one definition of a row; :func:`run_point` makes rows of this shape and the
+    point store refuses anything else.
+    """
+    schema: dict[str, tuple[tuple[type, ...], bool]] = {
+        "status": ((str,), False),
+        "message": ((str,), False),
+        "integrator": ((str,), False),
+        "wall_time_s": (_NUMBER, False),
+    }
+    if status == "failed":
+        schema["n_rhs_evals"] = ((int,), True)
+        return schema
+    schema["n_rhs_evals"] = ((int,), False)
+    schema["integration_wall_s"] = (_NUMBER, False)
+    for name in _metric_order(n_links):
+        schema[name] = ((bool,), False) if name == "converged" else (_NUMBER, True)
+    return schema
+
+
+def row_problem(row: Any, n_links: int) -> str | None:
+    """Why ``row`` is not a valid stored row for a body of ``n_links`` links (None if it is)."""
+    if not isinstance(row, dict):
+        return f"the row is a {type(row).__name__}, not a mapping"
+    status = row.get("status")
+    if status not in STATUSES:
+        return f"status is {status!r}, not one of {', '.join(STATUSES)}"
+    schema = row_schema(n_links, status)
+    missing = [c for c in schema if c not in row]
+    if missing:
+        return f"missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)}"
+    unknown = [c for c in row if c not in schema]
+    if unknown:
+        return f"unknown column{'s' if len(unknown) > 1 else ''} {', '.join(unknown)}"
+    for name, (types, nullable) in schema.items():
+        value = row[name]
+        if value is None and nullable:
+            continue
+        # bool is an int in Python: accept it only where a bool is asked for
+        if isinstance(value, bool) != (types == (bool,)) or not isinstance(value, types):
+            return f"{name} is {value!r}, not {' or '.join(t.__name__ for t in types)}"
+    if (status == "failed") != (row["n_rhs_evals"] is None):
+        return "n_rhs_evals must be null exactly when the point failed"
+    return None
+
+
+class BadPoint(Exception):
+    """A stored point that must not be used; the message says why."""
+
+
 class PointStore:
-    """Finished points as ``<key>.json`` files, each written atomically."""
+    """Finished points as ``<config hash>.json`` files, each written atomically.
+
+    A file holds the row, the config hash the point was computed from, the undulate version
+    and the sha256 of that content's canonical JSON. :meth:`read` returns a row only if the
+    file parses, its checksum matches, its hash equals its file name and the hash asked for,
+    and its row fits :func:`row_schema`; anything else raises :class:`BadPoint`.
+    """
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
+        self.quarantine_folder = folder / "quarantine"
 
-    def keys(self) -> set[str]:
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key}.json"
+
+    def stored_keys(self) -> set[str]:
         if not self.folder.is_dir():
             return set()
         return {p.stem for p in self.folder.glob("*.json")}
 
-    def read(self, key: str) -> dict[str, Any]:
-        return json.loads((self.folder / f"{key}.json").read_text())
+    @staticmethod
+    def record(key: str, row: dict[str, Any]) -> dict[str, Any]:
+        """The stored document of one point, with its checksum."""
+        body = {
+            "format": POINT_FORMAT,
+            "config_hash": key,
+            "undulate_version": __version__,
+            "row": row,
+        }
+        return {**body, "sha256": storage.content_sha256(body)}
 
-    def write(self, key: str, row: dict[str, Any]) -> None:
-        storage.write_json(self.folder / f"{key}.json", row)
+    def read(self, key: str, n_links: int) -> dict[str, Any]:
+        path = self.path(key)
+        try:
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise BadPoint(f"cannot be read: {exc.strerror or exc}") from None
+        if not raw.strip():
+            raise BadPoint("is empty")
+        try:
+            doc = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise BadPoint("is not UTF-8 text") from None
+        except json.JSONDecodeError as exc:
+            raise BadPoint(
+                f"is not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; "
+                "truncated or damaged)"
+            ) from None
+        if not isinstance(doc, dict) or "sha256" not in doc:
+            raise BadPoint("is not a point record: it has no checksum")
+        expected = {"format", "config_hash", "undulate_version", "row", "sha256"}
+        if set(doc) != expected or doc["format"] != POINT_FORMAT:
+            raise BadPoint(f"is not a point record of format {POINT_FORMAT}")
+        body = {k: v for k, v in doc.items() if k != "sha256"}
+        if storage.content_sha256(body) != doc["sha256"]:
+            raise BadPoint("its checksum does not match its content (edited or damaged)")
+        stored = doc["config_hash"]
+        if stored != path.stem:
+            raise BadPoint(
+                f"holds point {str(stored)[:12]}, not the {path.stem[:12]} of its file name "
+                "(copied or renamed from another point)"
+            )
+        if stored != key:
+            raise BadPoint(f"holds point {str(stored)[:12]}, not the {key[:12]} asked for")
+        problem = row_problem(doc["row"], n_links)
+        if problem:
+            raise BadPoint(f"its row does not fit the row schema: {problem}")
+        return doc["row"]
+
+    def write(self, key: str, row: dict[str, Any]) -> dict[str, Any]:
+        """Store a row; return it as stored (NaN as None, as a later read gives it back)."""
+        record = self.record(key, row)
+        storage.write_json(self.path(key), record)
+        return json.loads(storage.canonical_json(record))["row"]
+
+    def load(
+        self, wanted: dict[str, int], warn: Callable[[str], None]
+    ) -> dict[str, dict[str, Any]]:
+        """The valid stored rows of the ``wanted`` points (config hash -> number of links).
+
+        A file that fails :meth:`read` is moved to ``quarantine/`` with a one-line warning, so
+        its point is recomputed; files of points not wanted here are left alone.
+        """
+        present = self.stored_keys()
+        rows = {}
+        for key, n_links in wanted.items():
+            if key not in present:
+                continue
+            try:
+                rows[key] = self.read(key, n_links)
+            except BadPoint as exc:
+                moved = storage.quarantine(self.path(key), self.quarantine_folder)
+                warn(
+                    f"{self.path(key)} {exc}; moved to {moved.parent}{os.sep}, "
+                    "the point will be recomputed"
+                )
+        return rows
+
+
+def _stderr_warning(message: str) -> None:
+    sys.stderr.write(f"warning: {message}\n")
+    sys.stderr.flush()
 
 
 @contextlib.contextmanager
@@ -203,77 +393,211 @@ def folder_lock(folder: Path) -> Iterator[None]:
         handle.close()
 
 
-@contextlib.contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+_WARMED: set[tuple[str, str]] = set()  # (integrator, method) whose kernels this process has run
 
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
+
+def _ensure_warm(exp: cfg.Experiment) -> None:
+    """Run the kernels of this experiment's solver once in this process, on a two-period copy.
+
+    A process's first call of a kernel loads it from numba's cache (or compiles it), which
+    takes far longer than a short integration; done here, before a point's clock starts, it
+    never counts against ``solver.max_wall_s``, so no point fails for being a worker's first.
+    """
+    signature = (exp.solver.integrator, exp.solver.method)
+    if signature in _WARMED:
         return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    _WARMED.add(signature)
+    from undulate.metrics import compute_metrics
+    from undulate.simulation import simulate
+
+    doc = exp.model_dump(mode="json")
+    doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
+    # generous, so loading the kernels completes; bounded, so a pathological point cannot hang
+    doc["solver"]["max_wall_s"] = max(exp.solver.max_wall_s, 30.0)
+    warm = cfg.Experiment.model_validate(doc)
+    with contextlib.suppress(Exception):  # the point itself reports whatever goes wrong
+        compute_metrics(simulate(warm), warm)
 
 
 def warm_up_kernels(point: Point) -> None:
     """Compile (or load from the numba cache) every kernel a point uses, once, in this process,
     so that worker processes start from a warm cache instead of compiling side by side."""
-    doc = json.loads(json.dumps(point.experiment))
-    doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
-    run_point(point.key, doc)
+    _ensure_warm(cfg.Experiment.model_validate(point.experiment))
+
+
+# --------------------------------------------------------------------------- interrupts
+class _Interrupts:
+    """SIGINT and SIGTERM become KeyboardInterrupt, except inside :meth:`protected`, where
+    the signal is held until the block ends (a point being stored is always stored whole)."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.pending = False
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.depth:
+            self.pending = True
+        else:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def installed(self) -> Iterator[None]:
+        try:
+            previous = {s: signal.signal(s, self._handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        except ValueError:  # not the main thread: leave signals alone
+            yield
+            return
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    @contextlib.contextmanager
+    def protected(self) -> Iterator[None]:
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth and self.pending:
+            self.pending = False
+            raise KeyboardInterrupt
+
+
+PARENT_POLL_S = 0.5
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Set up a worker process: signals are the parent's to handle (Ctrl-C reaches the whole
+    process group; the parent stores what finished and kills the workers), and the worker
+    exits within a second of losing its parent, even one killed with SIGKILL."""
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="undulate-parent-watchdog", daemon=True).start()
 
 
 # --------------------------------------------------------------------------- executors
 DASK_CONNECT_TIMEOUT_S = 5  # a scheduler that does not answer within this is unreachable
 
+Store = Callable[[str, dict[str, Any]], None]
+
 
 def _execute(
-    todo: list[Point], *, n_jobs: int, backend: str, scheduler: str | None
-) -> Iterator[tuple[str, dict]]:
-    """Yield ``(key, row)`` as points finish, on joblib processes or a dask cluster."""
+    todo: list[Point],
+    store: Store,
+    interrupts: _Interrupts,
+    *,
+    n_jobs: int,
+    backend: str,
+    scheduler: str | None,
+) -> None:
+    """Run the points and ``store(key, row)`` each as it finishes, on this process, local
+    worker processes or a dask cluster. On an interrupt, every point that has finished is
+    stored before the KeyboardInterrupt propagates."""
+    if backend == "dask":
+        _execute_dask(todo, store, interrupts, n_jobs=n_jobs, scheduler=scheduler)
+    elif n_jobs == 1:
+        for pt in todo:
+            result = run_point(pt.key, pt.experiment)
+            with interrupts.protected():
+                store(*result)
+    else:
+        _execute_local(todo, store, interrupts, n_jobs=n_jobs)
+
+
+def _execute_local(
+    todo: list[Point], store: Store, interrupts: _Interrupts, *, n_jobs: int
+) -> None:
+    """A fresh loky process pool, at most two points in flight per worker (so an interrupt
+    has little to cancel), killed (SIGKILL) when the sweep ends or is interrupted."""
+    from concurrent.futures import FIRST_COMPLETED, Future, wait
+
+    from joblib.externals.loky.process_executor import ProcessPoolExecutor
+
+    executor = ProcessPoolExecutor(
+        max_workers=n_jobs, initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    pending = iter(todo)
+    running: set[Future] = set()
+
+    def top_up() -> None:
+        while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
+            running.add(executor.submit(run_point, pt.key, pt.experiment))
+
+    def store_done(done: Iterable[Future]) -> None:
+        for fut in done:
+            with interrupts.protected():
+                running.discard(fut)
+                if fut.cancelled():
+                    continue
+                exc = fut.exception()
+                if exc is not None:  # run_point never raises: a worker died (killed, memory)
+                    raise UndulateError(
+                        f"a worker process died ({_one_line(exc)}); finished points are "
+                        "stored, run the same command again to resume"
+                    )
+                store(*fut.result())
+
+    try:
+        top_up()
+        while running:
+            done, _ = wait(running, timeout=PARENT_POLL_S, return_when=FIRST_COMPLETED)
+            store_done(done)
+            top_up()
+    except KeyboardInterrupt:
+        with interrupts.protected():  # points that finished while we were told to stop
+            store_done([f for f in list(running) if f.done()])
+        raise
+    finally:
+        with interrupts.protected():  # a second Ctrl-C waits until the workers are gone
+            executor.shutdown(wait=True, kill_workers=True)
+
+
+def _execute_dask(
+    todo: list[Point],
+    store: Store,
+    interrupts: _Interrupts,
+    *,
+    n_jobs: int,
+    scheduler: str | None,
+) -> None:
     from joblib import Parallel, delayed, parallel_config
 
-    tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
-    if backend == "dask":
-        from undulate.errors import BackendError
+    from undulate.errors import BackendError
 
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise BackendError(
-                "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
-            ) from None
-        try:
-            client = (
-                Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
-                if scheduler
-                else Client(processes=True, n_workers=n_jobs)
-            )
-        except (OSError, ValueError) as exc:  # unreachable (OSError) or malformed (ValueError)
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise BackendError(f"cannot reach the dask scheduler {scheduler}: {reason}") from None
-        with client, parallel_config(backend="dask"):
-            gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
-            try:
-                yield from gen
-            finally:
-                gen.close()
-        return
-    if n_jobs == 1:
-        for pt in todo:
-            yield run_point(pt.key, pt.experiment)
-        return
-    gen = Parallel(n_jobs=n_jobs, backend="loky", return_as="generator_unordered", batch_size=1)(
-        tasks
-    )
     try:
-        yield from gen
-    finally:
-        gen.close()
+        from dask.distributed import Client
+    except ImportError:
+        raise BackendError(
+            "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
+        ) from None
+    try:
+        client = (
+            Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+            if scheduler
+            else Client(processes=True, n_workers=n_jobs)
+        )
+    except (OSError, ValueError) as exc:  # unreachable (OSError) or malformed (ValueError)
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise BackendError(f"cannot reach the dask scheduler {scheduler}: {reason}") from None
+    tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
+    with client, parallel_config(backend="dask"):
+        gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
+        try:
+            for result in gen:
+                with interrupts.protected():
+                    store(*result)
+        finally:
+            gen.close()
 
 
 class Progress:
@@ -722,10 +1046,13 @@ def run_sweep(
     figures: bool = True,
     command: list[str] | None = None,
     include_unconverged: bool = False,
+    warn: Callable[[str], None] = _stderr_warning,
 ) -> SweepResult:
     """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
 
     Summaries, peaks and ranks use converged points only unless ``include_unconverged``.
+    Stored points are checked first (:meth:`PointStore.load`); ``warn`` receives one line per
+    file moved to quarantine or table rebuilt.
     """
     from undulate.provenance import describe, now_iso
 
@@ -738,85 +1065,101 @@ def run_sweep(
     out_dir = storage.ensure_writable_dir(out_dir)
     sweep_hash = cfg.config_hash(sweep)
     store = PointStore(out_dir / "points")
-    with folder_lock(out_dir):
-        storage.remove_stale_temporaries(out_dir, out_dir / "points")
-        storage.write_yaml(
-            out_dir / "sweep.resolved.yaml",
-            sweep.model_dump(mode="json"),
-            header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
-        )
-        done = store.keys()
-        if retry_failed:
-            done = {k for k in done if store.read(k).get("status") != "failed"}
-        todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
-        n_reused = len({pt.key for pt in points}) - len(todo)
-        bar = Progress(len(todo), kind, enabled=progress)
+    wanted_keys = {pt.key for pt in points}
+    interrupts = _Interrupts()
+    rows: dict[str, dict[str, Any]] = {}
+    with folder_lock(out_dir), interrupts.installed():
         try:
-            if todo and backend == "local":
-                warm_up_kernels(todo[0])
-            with _sigterm_as_interrupt():
-                for key, row in _execute(todo, n_jobs=n_jobs, backend=backend, scheduler=scheduler):
-                    store.write(key, row)
-                    bar.advance(row["status"] == "failed")
-        except KeyboardInterrupt:
-            bar.close()
-            remaining = len({pt.key for pt in points} - store.keys())
+            storage.remove_stale_temporaries(out_dir, out_dir / "points")
+            storage.write_yaml(
+                out_dir / "sweep.resolved.yaml",
+                sweep.model_dump(mode="json"),
+                header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
+            )
+            wanted = {pt.key: len(pt.materials) + 2 for pt in points}
+            rows.update(store.load(wanted, warn))
+            done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
+            todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
+            n_reused = len(wanted) - len(todo)
+            bar = Progress(len(todo), kind, enabled=progress)
+
+            def keep(key: str, row: dict[str, Any]) -> None:
+                rows[key] = store.write(key, row)
+                bar.advance(row["status"] == "failed")
+
+            try:
+                if todo and backend == "local":
+                    warm_up_kernels(todo[0])
+                _execute(
+                    todo, keep, interrupts, n_jobs=n_jobs, backend=backend, scheduler=scheduler
+                )
+            finally:
+                bar.close()
+
+            extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
+            digest = points_digest(points, rows)
+            current = (
+                _current_outputs(
+                    out_dir,
+                    extra_name,
+                    sweep_hash,
+                    points,
+                    digest,
+                    figures,
+                    warn,
+                    include_unconverged,
+                )
+                if not todo
+                else None
+            )
+            if current is not None:  # nothing new: the tables and figures on disk are these points'
+                table, extra, figs = current
+            else:
+                table = build_table(points, rows, sweep_hash, include_unconverged)
+                summarise = stiffness_summary if kind == "sweep-stiffness" else frequency_peaks
+                extra = summarise(table, include_unconverged)
+                figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
+                meta = {
+                    "sweep_hash": sweep_hash,
+                    "points_digest": digest,
+                    "kind": kind,
+                    "include_unconverged": include_unconverged,
+                    "undulate_version": __version__,
+                    "figures": [f.name for f in figs],
+                }
+                storage.write_parquet(
+                    out_dir / extra_name,
+                    extra,
+                    {**meta, "units": storage.column_units(list(extra))},
+                )
+                # the points table last: its metadata vouches for everything written before it
+                storage.write_parquet(
+                    out_dir / "points.parquet",
+                    table,
+                    {**meta, "units": storage.column_units(list(table))},
+                )
+            wall = time.perf_counter() - t0
+            if current is None:
+                storage.write_json(
+                    out_dir / "provenance.json",
+                    describe(
+                        command=list(command or []),
+                        config_hash=sweep_hash,
+                        integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
+                        started=started,
+                        n_points=len(points),
+                        n_computed=len(todo),
+                        n_reused=n_reused,
+                        backend=backend,
+                        n_jobs=n_jobs,
+                        wall_time_s=wall,
+                    ),
+                )
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM at any moment: what is stored stays
             raise SweepInterrupted(
-                f"interrupted: {len(points) - remaining} of {len(points)} points are stored in "
+                f"interrupted: {len(rows)} of {len(wanted_keys)} points are stored in "
                 f"{out_dir / 'points'}; run the same command again to resume"
             ) from None
-        finally:
-            bar.close()
-
-        extra_name = "summary.parquet" if kind == "sweep-stiffness" else "peaks.parquet"
-        digest = hashlib.sha256("\n".join(pt.key for pt in points).encode()).hexdigest()
-        current = (
-            _current_outputs(out_dir, extra_name, sweep_hash, digest, figures, include_unconverged)
-            if not todo
-            else None
-        )
-        if current is not None:  # nothing new: the tables and figures on disk are these points'
-            table, extra, figs = current
-        else:
-            rows = {key: store.read(key) for key in {pt.key for pt in points}}
-            table = build_table(points, rows, sweep_hash, include_unconverged)
-            summarise = stiffness_summary if kind == "sweep-stiffness" else frequency_peaks
-            extra = summarise(table, include_unconverged)
-            figs = _sweep_figures(kind, table, extra, out_dir) if figures else []
-            meta = {
-                "sweep_hash": sweep_hash,
-                "points_digest": digest,
-                "kind": kind,
-                "include_unconverged": include_unconverged,
-                "undulate_version": __version__,
-                "figures": [f.name for f in figs],
-            }
-            storage.write_parquet(
-                out_dir / extra_name, extra, {**meta, "units": storage.column_units(list(extra))}
-            )
-            # the points table last: its metadata vouches for everything written before it
-            storage.write_parquet(
-                out_dir / "points.parquet",
-                table,
-                {**meta, "units": storage.column_units(list(table))},
-            )
-        wall = time.perf_counter() - t0
-        if current is None:
-            storage.write_json(
-                out_dir / "provenance.json",
-                describe(
-                    command=list(command or []),
-                    config_hash=sweep_hash,
-                    integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
-                    started=started,
-                    n_points=len(points),
-                    n_computed=len(todo),
-                    n_reused=n_reused,
-                    backend=backend,
-                    n_jobs=n_jobs,
-                    wall_time_s=wall,
-                ),
-            )
     return SweepResult(
         kind=kind,
         out_dir=out_dir,
@@ -830,20 +1173,34 @@ def run_sweep(
     )
 
 
+def points_digest(points: list[Point], rows: dict[str, dict[str, Any]]) -> str:
+    """What a sweep's tables were made from: every point's hash and its row's checksum, in
+    grid order."""
+    lines = (f"{pt.key} {storage.content_sha256(rows[pt.key])}" for pt in points)
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
 def _current_outputs(
     out_dir: Path,
     extra_name: str,
     sweep_hash: str,
+    points: list[Point],
     digest: str,
     figures: bool,
+    warn: Callable[[str], None],
     include_unconverged: bool = False,
 ) -> tuple[pd.DataFrame, pd.DataFrame, list[Path]] | None:
-    """The tables and figures on disk, if they were made from exactly these points (and with
-    the same choice of whether unconverged points are used)."""
+    """The tables and figures on disk, if they were made from exactly these stored points (and
+    with the same choice of whether unconverged points are used); None (rebuild them)
+    otherwise, with a warning if a table cannot be read."""
     table_path, extra_path = out_dir / "points.parquet", out_dir / extra_name
     if not (table_path.is_file() and extra_path.is_file()):
         return None
-    meta = storage.read_parquet_metadata(table_path)
+    try:
+        meta = storage.read_parquet_metadata(table_path)
+    except Exception as exc:  # any damage to a file we wrote: rebuild it from the store
+        warn(f"{table_path} cannot be read ({_one_line(exc)}); rebuilding it from the point store")
+        return None
     if meta.get("sweep_hash") != sweep_hash or meta.get("points_digest") != digest:
         return None
     if meta.get("include_unconverged") is not include_unconverged:
@@ -851,7 +1208,23 @@ def _current_outputs(
     figs = [out_dir / name for name in meta.get("figures", [])]
     if figures and (not figs or not all(f.is_file() for f in figs)):
         return None
-    return pd.read_parquet(table_path), pd.read_parquet(extra_path), figs
+    frames = []
+    for path in (table_path, extra_path):
+        try:
+            frames.append(pd.read_parquet(path))
+        except Exception as exc:
+            warn(f"{path} cannot be read ({_one_line(exc)}); rebuilding it from the point store")
+            return None
+    table, extra = frames
+    if list(table.get("config_hash", [])) != [pt.key for pt in points]:
+        warn(f"{table_path} does not list this sweep's points; rebuilding the tables")
+        return None
+    return table, extra, figs
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ")
 
 
 def _sweep_figures(
