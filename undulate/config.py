@@ -19,6 +19,7 @@ import json
 import math
 import os
 import re
+from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
@@ -35,9 +36,19 @@ from pydantic import (
 
 from undulate.errors import ConfigError
 
-CONFIG_ROOT = Path(
-    os.environ.get("UNDULATE_CONFIG_DIR", Path(__file__).resolve().parent.parent / "configs")
-)
+
+def _shipped_config_root() -> Path:
+    """The shipped configs: package data of ``undulate.configs`` (the top-level ``configs/`` of
+    the source tree, mapped by ``pyproject.toml``), wherever undulate is installed."""
+    root = resources.files("undulate.configs")
+    if not isinstance(root, Path):  # a zip import; pip installs are always unpacked
+        raise ConfigError(
+            f"shipped configs are not on the file system ({root}); set UNDULATE_CONFIG_DIR"
+        )
+    return root
+
+
+CONFIG_ROOT = Path(os.environ.get("UNDULATE_CONFIG_DIR") or _shipped_config_root())
 SHIPPED_KINDS = ("substrates", "materials", "actuation", "body", "experiments")
 
 Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
