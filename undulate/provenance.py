@@ -1,11 +1,13 @@
-"""How a result was made: versions, git commit, command line, times, config hash."""
+"""How a result was made: versions, git commit, command line, times, config hash, and whether
+the installed versions are the ones locked in ``undulate/requirements.lock``."""
 
 from __future__ import annotations
 
 import datetime as dt
 import platform
+import re
 import subprocess
-from importlib import metadata
+from importlib import metadata, resources
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +38,90 @@ def dependency_versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
     return versions
+
+
+LOCK_FILE = "requirements.lock"  # package data of undulate, written by make lock
+
+
+def _canonical(name: str) -> str:
+    """A distribution name as pip compares them (PEP 503): ``PyYAML`` and ``pyyaml`` are one."""
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def parse_lock(text: str) -> tuple[dict[str, str], str | None]:
+    """The ``name==version`` pins of a lock file (canonical names) and its ``# python:`` line."""
+    pins: dict[str, str] = {}
+    python = None
+    for raw in text.splitlines():
+        line = raw.strip()
+        if line.startswith("# python:"):
+            python = line.removeprefix("# python:").strip()
+        elif line and not line.startswith("#") and "==" in line:
+            name, _, version = line.partition("==")
+            pins[_canonical(name)] = version.split(";")[0].strip()
+    return pins, python
+
+
+def installed_versions() -> dict[str, str]:
+    """Every installed distribution (canonical name -> version), first on ``sys.path`` wins."""
+    versions: dict[str, str] = {}
+    for dist in metadata.distributions():
+        name = dist.metadata["Name"]
+        if name:
+            versions.setdefault(_canonical(name), dist.version)
+    return versions
+
+
+def runtime_requirements() -> list[str]:
+    """Canonical names of undulate's own dependencies (no extras), from its installed metadata."""
+    try:
+        requires = metadata.requires("undulate") or []
+    except metadata.PackageNotFoundError:
+        return []
+    names = []
+    for req in requires:
+        if "extra ==" in req:
+            continue
+        names.append(_canonical(re.split(r"[\s\[<>=!~;(]", req, maxsplit=1)[0]))
+    return names
+
+
+def lock_status(
+    *,
+    lock_text: str | None = None,
+    installed: dict[str, str] | None = None,
+    required: list[str] | None = None,
+) -> dict[str, Any]:
+    """Whether the installed versions are the locked ones.
+
+    ``matches`` is true when every locked package that is installed has its locked version and
+    every runtime dependency of undulate is installed. Locked packages that are absent (the test
+    tools in a plain install) are listed in ``not_installed`` and do not count against it.
+    """
+    if lock_text is None:
+        lock = resources.files("undulate") / LOCK_FILE
+        if not lock.is_file():
+            return {"available": False, "note": f"no {LOCK_FILE} shipped with this installation"}
+        lock_text = lock.read_text()
+    pins, python = parse_lock(lock_text)
+    installed = installed_versions() if installed is None else installed
+    required = runtime_requirements() if required is None else required
+    differs = {
+        name: {"locked": version, "installed": installed[name]}
+        for name, version in sorted(pins.items())
+        if name in installed and installed[name] != version
+    }
+    not_installed = sorted(name for name in pins if name not in installed)
+    missing = sorted(name for name in required if name not in installed or name not in pins)
+    return {
+        "available": True,
+        "file": f"undulate/{LOCK_FILE}",
+        "matches": not differs and not missing,
+        "differs": differs,
+        "required_not_installed_or_not_locked": missing,
+        "not_installed": not_installed,
+        "python": {"locked": python, "installed": platform.python_version()},
+    }
 
 
 def git_commit() -> str | None:
@@ -75,6 +161,7 @@ def describe(
         "integrator": integrator,
         "undulate_version": undulate.__version__,
         "versions": dependency_versions(),
+        "lock": lock_status(),
         "git_commit": git_commit(),
         "started": started,
         "finished": now_iso(),
