@@ -8,6 +8,7 @@ its exit code (2 for bad input); nothing else is caught here.
 from __future__ import annotations
 
 import sys
+from importlib import resources
 from pathlib import Path
 
 import typer
@@ -22,7 +23,8 @@ app = typer.Typer(
     help="Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise.",
 )
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "experiments"
+# the shipped experiments: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
+CONFIG_DIR = Path(str(resources.files("undulate.configs"))) / "experiments"
 SetOption = typer.Option(
     None, "--set", help="Override a config field: key.path=value (YAML value). Repeatable."
 )
