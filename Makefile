@@ -58,7 +58,7 @@ freq: $(STAMP)
 	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/sweep-frequency
 
 bench: $(STAMP)
-	$(BIN)/python -m undulate.bench
+	$(BIN)/python benchmarks/bench.py
 
 clean-cache:  # compiled kernels (numba); they rebuild on the next run
 	find undulate -path '*/__pycache__/*' \( -name '*.nbi' -o -name '*.nbc' -o -name 'numba-*' \) -prune -exec rm -rf {} +

@@ -94,7 +94,9 @@ def test_wheel_installed_outside_the_tree_simulates_sweeps_and_characterizes(tmp
     }
     assert shipped - names == set(), "shipped configs missing from the wheel"
     assert "undulate/requirements.lock" in names
+    # developer tools stay in the source tree
     assert not any(n.startswith(("tests/", "benchmarks/")) for n in names)
+    assert "undulate/bench.py" not in names
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], cwd=tmp_path, env=dict(os.environ))

@@ -1,18 +1,22 @@
-"""Benchmark of one run and of compilation: ``python -m undulate.bench`` (``make bench``).
+"""Benchmark of one run and of compilation: ``python benchmarks/bench.py`` (``make bench``).
+
+A developer tool of the source tree, not part of the installed package: it loads the readable
+reference right-hand side from ``tests/reference_rhs.py``.
 
 The same default run (``configs/experiments/simulate.yaml``, its solver method and tolerances)
 is timed three ways, each in a fresh worker subprocess of this one invocation, so that every
 section gets its own peak-memory figure and none inherits another's warm-up:
 
-(a) solve_ivp + the readable numpy reference right-hand side (``tests/reference_rhs.py`` from
-    the source tree, loaded by path; skipped with a note when the tree is not there),
+(a) solve_ivp + the readable numpy reference right-hand side (``tests/reference_rhs.py``,
+    loaded by path),
 (b) solve_ivp + the jitted kernel (the ``solve_ivp`` integrator),
 (c) the compiled integrator (``undulate.physics.integrator``, the ``compiled`` integrator).
 
 For each: integration wall time (best of a few repeats), right-hand-side evaluations,
 microseconds per evaluation, simulated seconds per CPU second, the speed error against a
-tight-tolerance solve_ivp reference (rtol 1e-12) and the worker's peak RSS. Then the kernel alone
-(the profile that splits (c) into kernel and integrator time), the compiled methods at equal
+tight-tolerance solve_ivp reference (rtol 1e-12) and the worker's peak RSS. Then the profile
+that splits the CPU time of (c) into kernel and integrator (:func:`profile_compiled`), the
+compiled methods at equal
 accuracy, the sweep hook, and numba compile time cold (empty ``NUMBA_CACHE_DIR``), cached (the
 same directory again) and a worker start with the default cache. Writes
 ``results/bench/bench.json`` and prints a table with the ratios (a)/(c) and (b)/(c).
@@ -43,6 +47,7 @@ REFERENCE_RHS = ROOT / "tests" / "reference_rhs.py"
 DEFAULT_OUT = Path("results") / "bench" / "bench.json"
 TIGHT = {"rtol": 1e-12, "atol": 1e-14}
 REPEATS = {"a": 1, "b": 3, "c": 7}
+PROFILE_ROUNDS = 15  # interleaved rounds of (full run, kernel loop) in the profile of (c)
 LABELS = {
     "a": "(a) solve_ivp + numpy reference rhs",
     "b": "(b) solve_ivp + jitted rhs",
@@ -140,24 +145,72 @@ def reference_model(ref: Any, exp: Any) -> Any:
 
 
 def _kernel_loop_fn() -> Any:
-    """A jitted loop of the kernel alone over the states of a run (the kernel's share of (c))."""
+    """A jitted loop making ``n_calls`` kernel calls, cycling over the sampled states of a run."""
     from numba import njit
 
     from undulate.physics.rhs import rhs_into, work_size
 
     @njit(cache=False)
-    def kernel_loop(p: np.ndarray, ts: np.ndarray, ys: np.ndarray, repeats: int) -> float:
+    def kernel_loop(p: np.ndarray, ts: np.ndarray, ys: np.ndarray, n_calls: int) -> float:
         n = ys.shape[1]
         out = np.empty(n)
         work = np.empty(work_size(n // 2 - 1))
-        acc = 0.0
-        for _ in range(repeats):
-            for s in range(ts.shape[0]):
-                rhs_into(ts[s], ys[s], p, out, work)
-                acc += out[n - 1]
+        acc = 0.0  # returned, so the calls cannot be optimised away
+        s = 0
+        for _ in range(n_calls):
+            rhs_into(ts[s], ys[s], p, out, work)
+            acc += out[n - 1]
+            s += 1
+            if s == ts.shape[0]:
+                s = 0
         return acc
 
     return kernel_loop
+
+
+def profile_compiled(
+    run: Any, p: np.ndarray, t_eval: np.ndarray, ys: np.ndarray, nfev: int, steps: int
+) -> dict[str, Any]:
+    """Split the CPU time of the compiled run into kernel and integrator.
+
+    Two quantities are measured in this process, in ``PROFILE_ROUNDS`` interleaved rounds (a
+    change of machine load hits both alike), each the minimum CPU time over its rounds: the full
+    run (``nfev`` kernel calls in ``steps`` steps) and a jitted loop making exactly ``nfev``
+    kernel calls on the run's sampled states. The integrator's own time is their difference.
+    The kernel calls are part of the run, so the loop must take less time than the run; if it
+    does not, the loop did not represent the kernel inside the integrator, and the profile says
+    so (``consistent: false``, no share) rather than report a share above 1.
+    """
+    kernel_loop = _kernel_loop_fn()
+    kernel_loop(p, t_eval, ys, 1)  # compile before timing
+    run_cpu = kernel_cpu = math.inf
+    for _ in range(PROFILE_ROUNDS):
+        c0 = time.process_time()
+        run()
+        run_cpu = min(run_cpu, time.process_time() - c0)
+        c0 = time.process_time()
+        kernel_loop(p, t_eval, ys, nfev)
+        kernel_cpu = min(kernel_cpu, time.process_time() - c0)
+    out: dict[str, Any] = {
+        "clock": "process_time (CPU seconds of this process)",
+        "rounds": PROFILE_ROUNDS,
+        "run_cpu_s": run_cpu,
+        "kernel_cpu_s": kernel_cpu,
+        "kernel_calls": nfev,
+        "steps": steps,
+        "kernel_us_per_eval": 1e6 * kernel_cpu / nfev,
+        "note": (
+            "kernel alone: rhs_into called nfev times in a jitted loop over the run's sampled "
+            "states; integrator = run - kernel; minima over interleaved rounds"
+        ),
+    }
+    out["consistent"] = kernel_cpu < run_cpu
+    if out["consistent"]:
+        out["kernel_share"] = kernel_cpu / run_cpu
+        out["integrator_us_per_step"] = 1e6 * (run_cpu - kernel_cpu) / steps
+    else:
+        out["kernel_share"] = out["integrator_us_per_step"] = None
+    return out
 
 
 # --------------------------------------------------------------------------- worker sections
@@ -279,18 +332,8 @@ def section_run(name: str, n_periods: int | None) -> dict[str, Any]:
     )
     if name == "c":
         out.update(accepted_steps=info["accepted_steps"], rejected_steps=info["rejected_steps"])
-        kernel_loop = _kernel_loop_fn()
-        kernel_loop(p, t_eval[:2], ys[:2], 1)
-        repeats = max(1, 50_000 // t_eval.size)
-        _, kwall, _ = _time_runs(lambda: kernel_loop(p, t_eval, ys, repeats), 5)
-        kernel_us = 1e6 * kwall / (repeats * t_eval.size)
         steps = info["accepted_steps"] + info["rejected_steps"]
-        out["profile"] = {
-            "kernel_us_per_eval": kernel_us,
-            "kernel_share": kernel_us * nfev / (1e6 * wall),
-            "integrator_us_per_step": (1e6 * wall - kernel_us * nfev) / steps,
-            "note": "kernel alone: rhs_into over the run's sampled states in a jitted loop",
-        }
+        out["profile"] = profile_compiled(run, p, t_eval, ys, nfev, steps)
     return out
 
 
@@ -353,9 +396,7 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
 
     from undulate.sweeps import sweep_from_config
 
-    config = (
-        Path(__file__).resolve().parent.parent / "configs" / "experiments" / "sweep_stiffness.yaml"
-    )
+    config = ROOT / "configs" / "experiments" / "sweep_stiffness.yaml"
     with tempfile.TemporaryDirectory(prefix="undulate-bench-sweep-") as tmp:
         t0 = time.perf_counter()
         res = sweep_from_config(
@@ -399,7 +440,7 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
 
 # --------------------------------------------------------------------------- orchestration
 def _worker(args: list[str], env: dict[str, str] | None = None, timeout: float = 1800.0) -> Any:
-    cmd = [sys.executable, "-m", "undulate.bench", "--worker", *args]
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", *args]
     proc = subprocess.run(
         cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=os.getcwd(), check=False
     )
@@ -581,11 +622,17 @@ def format_table(r: dict[str, Any]) -> str:
         f"ratios on {r['ratios']['basis']})"
     )
     prof = c["profile"]
+    if prof["consistent"]:
+        split = (
+            f"({100 * prof['kernel_share']:.0f}% of the run's CPU time), integrator "
+            f"{prof['integrator_us_per_step']:.2f} us/step"
+        )
+    else:
+        split = "(longer than the whole run: no split reported)"
     profile = (
-        f"profile of (c): kernel alone {prof['kernel_us_per_eval']:.2f} us/eval "
-        f"({100 * prof['kernel_share']:.0f}% of the run), integrator "
-        f"{prof['integrator_us_per_step']:.2f} us/step over {c['accepted_steps']} accepted + "
-        f"{c['rejected_steps']} rejected steps"
+        f"profile of (c): kernel alone {prof['kernel_us_per_eval']:.2f} us/eval {split} over "
+        f"{c['accepted_steps']} accepted + {c['rejected_steps']} rejected steps, "
+        f"minima of {prof['rounds']} interleaved rounds"
     )
     lines += ["", profile]
     lines += [
@@ -630,7 +677,7 @@ def format_table(r: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m undulate.bench", description=__doc__.splitlines()[0]
+        prog="python benchmarks/bench.py", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="JSON output file")
     parser.add_argument(
