@@ -52,10 +52,10 @@ fuzz: $(STAMP)
 	|| { echo "make fuzz: FAILED with seed $$seed; repeat this run with: make fuzz SEED=$$seed"; exit 1; }
 
 sweep: $(STAMP)
-	$(BIN)/undulate sweep-stiffness --config configs/experiments/sweep_stiffness.yaml --out results/sweep-stiffness
+	$(BIN)/undulate sweep-stiffness --config configs/experiments/sweep_stiffness.yaml --out results/make/sweep-stiffness
 
 freq: $(STAMP)
-	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/sweep-frequency
+	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/make/sweep-frequency
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
