@@ -9,6 +9,7 @@ click text (``rich_markup_mode=None``), so units in square brackets such as ``[m
 from __future__ import annotations
 
 import sys
+from importlib import resources
 from pathlib import Path
 
 import typer
@@ -24,7 +25,8 @@ app = typer.Typer(
     help="Mechanics of passive undulatory locomotion on land: simulate, sweep, characterise.",
 )
 
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+# the shipped configs: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
+CONFIGS = Path(str(resources.files("undulate.configs")))
 SHIPPED_SUBSTRATES = sorted(p.stem for p in (CONFIGS / "substrates").glob("*.yaml"))
 SetOption = typer.Option(
     None,

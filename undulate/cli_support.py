@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,8 @@ import typer
 
 from undulate.errors import UndulateError
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "configs" / "experiments"
+# the shipped experiments: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
+EXPERIMENTS_DIR = Path(str(resources.files("undulate.configs"))) / "experiments"
 INTERRUPTED = 130
 
 

@@ -20,6 +20,7 @@ import json
 import math
 import os
 import re
+from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
@@ -37,9 +38,19 @@ from pydantic import (
 
 from undulate.errors import ConfigError
 
-CONFIG_ROOT = Path(
-    os.environ.get("UNDULATE_CONFIG_DIR", Path(__file__).resolve().parent.parent / "configs")
-)
+
+def _shipped_config_root() -> Path:
+    """The shipped configs: package data of ``undulate.configs`` (the top-level ``configs/`` of
+    the source tree, mapped by ``pyproject.toml``), wherever undulate is installed."""
+    root = resources.files("undulate.configs")
+    if not isinstance(root, Path):  # a zip import; pip installs are always unpacked
+        raise ConfigError(
+            f"shipped configs are not on the file system ({root}); set UNDULATE_CONFIG_DIR"
+        )
+    return root
+
+
+CONFIG_ROOT = Path(os.environ.get("UNDULATE_CONFIG_DIR") or _shipped_config_root())
 SHIPPED_KINDS = ("substrates", "materials", "actuation", "body", "experiments")
 
 Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
@@ -484,9 +495,13 @@ class OmegaGrid(Model):
         return math.floor((self.stop_rad_s - self.start_rad_s) / self.step_rad_s + 1e-9) + 1
 
     def values(self) -> list[float]:
-        # never past stop (and so never past OMEGA_MAX_RAD_S) by a rounding error
+        # rounded to 12 digits for clean values, but never outside [start, stop] by a rounding
+        # error (and so never past the omega bounds)
         return [
-            min(round(self.start_rad_s + i * self.step_rad_s, 12), self.stop_rad_s)
+            min(
+                max(round(self.start_rad_s + i * self.step_rad_s, 12), self.start_rad_s),
+                self.stop_rad_s,
+            )
             for i in range(self.count())
         ]
 
