@@ -204,6 +204,7 @@ def test_set_overrides(key, raw):
 @FUZZ
 @example(start=1.0, stop=50.0, step=1e-320)  # count() raised OverflowError
 @example(start=1.0, stop=1000.0, step=999.0000005)  # values() passed stop: 1000.0000005
+@example(start=0.02265179219836082, stop=1.0, step=1.0)  # values() fell below start (make fuzz)
 @given(start=st.floats(), stop=st.floats(), step=st.floats())
 def test_omega_grids(start, stop, step):
     doc = {"start_rad_s": start, "stop_rad_s": stop, "step_rad_s": step}
