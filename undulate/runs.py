@@ -117,15 +117,21 @@ def run_simulation(
     }
     storage.write_json(run_dir / "summary.json", summary)
     if figures:
-        from undulate.plots.run import plot_joints_and_torque, plot_paths, plot_snapshots
+        from undulate.plots.run import plot_run_figures, run_title
 
-        title = (
-            f"{experiment.substrate.name}, joints {'-'.join(j.name for j in experiment.joints)}: "
-            f"{metrics.speed_mm_s:.1f} mm/s"
+        title = run_title(
+            experiment.substrate.name,
+            [(j.label, j.name) for j in experiment.joints],
+            metrics.speed_mm_s,
         )
-        plot_paths(frame, run_dir / "paths.png", title=title)
-        plot_snapshots(frame, run_dir / "snapshots.png", period_s=metrics.period_s)
-        plot_joints_and_torque(frame, run_dir / "joints_torque.png")
+        plot_run_figures(
+            frame,
+            run_dir,
+            title=title,
+            period_s=metrics.period_s,
+            n_avg=experiment.protocol.n_avg,
+            mode=experiment.actuation.mode,
+        )
     storage.write_json(
         run_dir / "provenance.json",
         describe(
