@@ -676,7 +676,9 @@ def _sweep_figures(
         for substrate, sub in table.groupby("substrate", sort=False):
             if "law_k1_le_k2_gt_k3" in sub:
                 figs.append(
-                    plots.plot_stiffness_cube(sub, out_dir / f"cube_{substrate}.png", substrate)
+                    plots.plot_stiffness_ranking(
+                        sub, out_dir / f"ranking_{substrate}.png", substrate
+                    )
                 )
                 figs.append(
                     plots.plot_stiffness_heatmaps(

@@ -116,7 +116,7 @@ def test_summary_table(reference_table, reference_dir):
     assert row["gain_over_uniform_pct"] == pytest.approx(
         100 * (row["optimum_speed_mm_s"] / row["best_uniform_speed_mm_s"] - 1)
     )
-    for name in ("cube_cardboard.png", "heatmaps_cardboard.png", "uniform.png"):
+    for name in ("ranking_cardboard.png", "heatmaps_cardboard.png", "uniform.png"):
         assert (out / name).stat().st_size > 10_000
 
 
