@@ -11,3 +11,9 @@ waveform:
 provenance:
   source: estimated
   note: "synthetic example of a tracked servo curve; replace with your own measurement"
+  values:
+    mode: derived
+    amplitude_rad: published
+    omega_rad_s: published
+    waveform.phase_rad: estimated  # synthetic samples (measured_servo.csv)
+    waveform.angle_rad: estimated

@@ -8,3 +8,9 @@ waveform:
 provenance:
   source: estimated
   note: "relative mode is an alternative to the paper's absolute actuation"
+  values:
+    mode: estimated             # our alternative, not the paper's model
+    amplitude_rad: published
+    omega_rad_s: published
+    waveform.shape: estimated
+    waveform.beta: estimated

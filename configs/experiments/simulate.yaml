@@ -15,3 +15,14 @@ solver:
   rtol: 1.0e-8
   atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
   max_wall_s: 120         # [s] time limit per run
+provenance:
+  source: estimated       # the run protocol and tolerances are our choices
+  values:
+    gravity_m_s2: published
+    protocol.n_periods: estimated
+    protocol.n_avg: estimated
+    protocol.samples_per_period: estimated
+    protocol.convergence_tol: estimated
+    solver.rtol: estimated
+    solver.atol: estimated
+    solver.max_wall_s: estimated

@@ -3,7 +3,7 @@ substrates: [cardboard, panel]
 omega:
   start_rad_s: 1.0
   stop_rad_s: 50.0
-  step_rad_s: 0.66          # the paper's grid step
+  step_rad_s: 0.66          # 75 frequencies from 1 to 50 rad/s
 joint_sets:                 # stiffness distributions (tail -> head); default: the five uniform bodies
   - [1, 1, 1]               # add e.g. [3, 5, 4] and [5, 1, 5] to compare non-uniform bodies
   - [2, 2, 2]
@@ -24,3 +24,17 @@ solver:
   rtol: 1.0e-8
   atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
   max_wall_s: 120         # [s] time limit per run
+provenance:
+  source: estimated       # the run protocol and tolerances are our choices
+  values:
+    gravity_m_s2: published
+    protocol.n_periods: estimated
+    protocol.n_avg: estimated
+    protocol.samples_per_period: estimated
+    protocol.convergence_tol: estimated
+    solver.rtol: estimated
+    solver.atol: estimated
+    solver.max_wall_s: estimated
+    omega.start_rad_s: estimated
+    omega.stop_rad_s: estimated
+    omega.step_rad_s: estimated

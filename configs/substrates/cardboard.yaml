@@ -1,4 +1,5 @@
-# Substrate 'cardboard' of the paper-estimate parameter set (shared/design/parameters.md).
+# Substrate 'cardboard' of the paper-estimate parameter set (the paper's fitted friction curves are not
+# available).
 # Law forms are published; every number is ESTIMATED (chosen so that simulated speeds fall in
 # the paper's 20-35 mm/s range). Speeds in m/s, friction coefficients dimensionless.
 name: cardboard

@@ -11,7 +11,18 @@ body:
   provenance:
     source: estimated
     note: "illustrative body, not a measured robot"
+    values:
+      n_links: estimated
+      link_lengths_m: estimated
+      link_masses_kg: estimated
+      link_inertias_kg_m2: estimated  # filled in: uniform rod
 protocol:
   n_periods: 20
   n_avg: 5
   samples_per_period: 100
+provenance:
+  source: estimated
+  values:
+    protocol.n_periods: estimated
+    protocol.n_avg: estimated
+    protocol.samples_per_period: estimated
