@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test sweep freq bench clean-cache clean-venv
+.PHONY: demo test sweep freq freq-bodies bench clean-cache clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +25,9 @@ sweep: $(STAMP)
 
 freq: $(STAMP)
 	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency.yaml --out results/sweep-frequency
+
+freq-bodies: $(STAMP)  # the non-uniform bodies (3,5,4) and (5,1,5) of the README's frequency claim
+	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency_fig13.yaml --out results/sweep-frequency-bodies
 
 bench: $(STAMP)
 	$(BIN)/python -m undulate.bench

@@ -24,6 +24,7 @@ EXPERIMENTS = {
     "simulate": cfg.Experiment,
     "sweep_stiffness": cfg.StiffnessSweep,
     "sweep_frequency": cfg.FrequencySweep,
+    "sweep_frequency_fig13": cfg.FrequencySweep,
 }
 
 
