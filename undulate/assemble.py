@@ -45,7 +45,7 @@ def friction_block(law: FrictionLaw) -> list[float]:
 
 def table_waveform_spline(wave: TableWave) -> tuple[object, float, float]:
     """Periodic cubic spline of the mean-removed samples, the phase shift ``s0`` that puts a
-    rising zero crossing at ``s = 0``, and the scale ``max |w|`` (model.md §3)."""
+    rising zero crossing at ``s = 0``, and the scale ``max |w|`` (docs/model.md §3)."""
     from scipy.interpolate import CubicSpline
 
     phase = np.asarray(wave.phase_rad, dtype=float)

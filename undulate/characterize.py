@@ -1,4 +1,4 @@
-"""Joint materials and substrates from bench-test data (model.md §4, §5).
+"""Joint materials and substrates from bench-test data (docs/model.md §4, §5).
 
 Three fits, each a pure function of arrays that returns a frozen dataclass:
 
@@ -88,7 +88,7 @@ def file_sha256(data: bytes) -> str:
 
 
 def read_bench_csv(path: str | Path, kind: Kind) -> BenchData:
-    """Read a bench-data CSV (model.md §4): header row, SI units, one row per sample.
+    """Read a bench-data CSV (docs/model.md §4): header row, SI units, one row per sample.
 
     Blank lines and lines starting with ``#`` are skipped; columns other than the ones the kind
     needs are ignored. Every problem (missing file, binary or non-UTF-8 content, missing
@@ -315,7 +315,7 @@ def fit_stiffness(
     specimen: np.ndarray | None = None,
     lines: Callable[[np.ndarray], str] | None = None,
 ) -> StiffnessFit:
-    """Equivalent bending stiffness from a cantilever test (model.md §4).
+    """Equivalent bending stiffness from a cantilever test (docs/model.md §4).
 
     Parameters
     ----------
@@ -395,7 +395,7 @@ def fit_stiffness(
 # =========================================================================== damping
 @dataclass(frozen=True)
 class DampingFit:
-    """Free-decay analysis (model.md §4).
+    """Free-decay analysis (docs/model.md §4).
 
     ``peak_*``/``trough_*`` are the (sinusoid-refined) extrema of the cycles used, in the trace
     after removing ``offset``; ``amplitudes`` are the peak-to-peak amplitudes ``a_1 .. a_{n+1}``
@@ -513,7 +513,7 @@ def fit_damping(
     cycles: int | None = None,
     signal_column: str = "displacement_m",
 ) -> DampingFit:
-    """Damping of a joint specimen from a free-decay trace (model.md §4).
+    """Damping of a joint specimen from a free-decay trace (docs/model.md §4).
 
     The rest offset (first the median of the last 20 % of the trace, then fitted to the
     extrema with the decay envelope) is removed; peaks and troughs are
@@ -689,7 +689,7 @@ PARAMETERS: dict[str, tuple[str, ...]] = {
 
 
 def law_mu(law: str, params: dict[str, float], speed_m_s: np.ndarray) -> np.ndarray:
-    """``mu(v)`` of a fitted law (model.md §5; the linear law unclipped)."""
+    """``mu(v)`` of a fitted law (docs/model.md §5; the linear law unclipped)."""
     v = np.asarray(speed_m_s, dtype=np.float64)
     if law == "constant":
         return np.full_like(v, params["mu0"])
@@ -900,7 +900,7 @@ def friction_samples(data: BenchData) -> np.ndarray:
 
 @_numerics("friction fit")
 def fit_friction(speed_m_s: np.ndarray, mu: np.ndarray, *, law: str | None = None) -> FrictionFit:
-    """Friction coefficient laws from constant-speed pulling tests (model.md §5).
+    """Friction coefficient laws from constant-speed pulling tests (docs/model.md §5).
 
     Rows with the same ``speed_m_s`` value form one speed; each law is fitted (unweighted) to
     the per-speed means. ``law`` forces the choice; otherwise the lowest AIC wins (ties go to

@@ -21,7 +21,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
-    help="Fit joint materials and substrates from bench-test CSV data (model.md §4, §5).",
+    help="Fit joint materials and substrates from bench-test CSV data (docs/model.md §4, §5).",
 )
 
 

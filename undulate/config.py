@@ -243,7 +243,7 @@ FrictionLaw = Annotated[
 
 
 def mu_max(law: FrictionLaw, speed_max_m_s: float = 0.0) -> float:
-    """Largest friction coefficient of a law (model.md §7, the Froude number's ``mu_n,max``).
+    """Largest friction coefficient of a law (docs/model.md §7, the Froude number's ``mu_n,max``).
 
     For a ``linear`` law the value at ``speed_max_m_s`` (the largest speed reached) is used.
     """
@@ -257,7 +257,7 @@ def mu_max(law: FrictionLaw, speed_max_m_s: float = 0.0) -> float:
 
 
 class Substrate(Model):
-    """A substrate: anisotropic, speed-dependent dry friction (model.md §5)."""
+    """A substrate: anisotropic, speed-dependent dry friction (docs/model.md §5)."""
 
     name: str = Field(min_length=1)
     description: str = ""
@@ -270,7 +270,7 @@ class Substrate(Model):
 
 # --------------------------------------------------------------------------- joints
 class Material(Model):
-    """A joint material: torsional spring-damper (model.md §4)."""
+    """A joint material: torsional spring-damper (docs/model.md §4)."""
 
     name: str = Field(min_length=1)
     label: int | None = Field(None, ge=1, le=5, description="stiffness rank 1 (softest) .. 5")
@@ -368,7 +368,7 @@ Waveform = Annotated[TrapezoidWave | SineWave | TableWave, Field(discriminator="
 
 
 class Actuation(Model):
-    """Head servo: ``phi(t) = A w(omega t)`` (model.md §3)."""
+    """Head servo: ``phi(t) = A w(omega t)`` (docs/model.md §3)."""
 
     mode: Literal["absolute", "relative"] = "absolute"
     amplitude_rad: float = Field(ge=-math.pi / 2, le=math.pi / 2, description="A [rad]")
@@ -386,7 +386,7 @@ Inertia = Annotated[float, Field(ge=1e-15, le=1e3, description="[kg m^2]")]
 
 
 class Body(Model):
-    """The chain of links (model.md §1). Give totals (uniform split) or per-link lists."""
+    """The chain of links (docs/model.md §1). Give totals (uniform split) or per-link lists."""
 
     n_links: int = Field(5, ge=3, le=50)
     total_length_m: Length | None = None
@@ -432,7 +432,7 @@ class Body(Model):
 
 # --------------------------------------------------------------------------- run settings
 class Protocol(Model):
-    """How long to run and what window to average (parameters.md, run protocol)."""
+    """How long to run and what window to average (docs/parameters.md §6, run protocol)."""
 
     n_periods: int = Field(20, ge=2, le=100_000, description="drive periods to integrate")
     n_avg: int = Field(5, ge=2, le=100_000, description="periods in the averaging window")

@@ -14,7 +14,7 @@ from undulate.errors import IntegrationError
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A sampled run. Full coordinates include the prescribed head angle (model.md §2).
+    """A sampled run. Full coordinates include the prescribed head angle (docs/model.md §2).
 
     Attributes: ``t_s`` (samples,), ``q``/``dq``/``ddq`` (samples, N + 2) in m, rad and their
     rates, ``tau_N_m`` (samples,) the servo couple, link ``lengths_m`` and ``masses_kg`` (N,),

@@ -29,7 +29,7 @@ from undulate.errors import ConfigError, DataError
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples" / "bench-data"
 
-# a 30 mm, 2 g PDMS-like joint specimen (parameters.md)
+# a 30 mm, 2 g PDMS-like joint specimen (docs/parameters.md)
 LENGTH_M, MASS_KG, K_TRUE = 0.03, 0.002, 0.02
 INERTIA = MASS_KG * LENGTH_M**2 / 3
 SPEEDS = np.array([0.005, 0.01, 0.02, 0.03, 0.045, 0.06, 0.08, 0.1])

@@ -1,4 +1,4 @@
-"""Servo drive ``phi(t) = A w(omega t)`` and its first two time derivatives (model.md §3)."""
+"""Servo drive ``phi(t) = A w(omega t)`` and its first two time derivatives (docs/model.md §3)."""
 
 from __future__ import annotations
 

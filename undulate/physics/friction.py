@@ -1,4 +1,4 @@
-"""Speed-dependent friction coefficients ``mu(v)`` (model.md §5)."""
+"""Speed-dependent friction coefficients ``mu(v)`` (docs/model.md §5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Vectorised kinematics of sampled trajectories (model.md §2): joint points, centres, energy.
+"""Vectorised kinematics of sampled trajectories (docs/model.md §2): joint points, centres, energy.
 
 Arrays of full coordinates ``q`` have shape ``(samples, N + 2)``: ``(u1, u2, theta_1..theta_N)``.
 """

@@ -1,6 +1,6 @@
-"""Equations of motion of the driven chain (model.md §6), closed form in minimal coordinates.
+"""Equations of motion of the driven chain (docs/model.md §6), closed form in minimal coordinates.
 
-Notation (model.md §1-2, zero-based link index ``i = 0 .. N-1``, tail first):
+Notation (docs/model.md §1-2, zero-based link index ``i = 0 .. N-1``, tail first):
 full coordinates ``q = (u1, u2, theta_0 .. theta_{N-1})`` (``N + 2``); the head angle
 ``theta_{N-1}`` is prescribed by the servo, so the state holds the ``N + 1`` free coordinates and
 their rates, ``y = (u1, u2, theta_0 .. theta_{N-2}, du1, du2, dtheta_0 .. dtheta_{N-2})``.
@@ -159,7 +159,7 @@ def dynamics_into(
         acc += m_k
     inv_mt = 1.0 / acc
 
-    # friction at the link centres (model.md §5), centre velocities walked along the chain
+    # friction at the link centres (docs/model.md §5), centre velocities walked along the chain
     vx = y[nf]
     vy = y[nf + 1]
     for i in range(n):
@@ -194,7 +194,7 @@ def dynamics_into(
         sy += work[FY + i]
     fu0 += sx
     fu1 += sy
-    # passive joints j = 0 .. N-3 between links j and j+1 (model.md §4)
+    # passive joints j = 0 .. N-3 between links j and j+1 (docs/model.md §4)
     for j in range(n - 2):
         bend = work[TH + j + 1] - work[TH + j]
         bend_rate = work[DTH + j + 1] - work[DTH + j]
