@@ -297,6 +297,7 @@ def fit_friction(speed_m_s: np.ndarray, mu: np.ndarray, *, law: str | None = Non
 
 
 def _law_value(law: Any, speed: float) -> float | None:
+    """``mu`` at ``speed`` of a validated config law; None for a law with no fit parameters."""
     kind = getattr(law, "law", None)
     if kind in PARAMETERS:
         return float(

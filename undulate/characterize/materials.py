@@ -1,8 +1,9 @@
 """Joint materials from bench tests: ``characterize_stiffness`` and ``characterize_damping``.
 
-Each entry point checks its options, then hands a :class:`~undulate.characterize.workflow.
-BenchTest` to :func:`~undulate.characterize.workflow.characterize`, which writes a material
-YAML that validates against :class:`undulate.config.Material`, a figure and ``fit.json``.
+Each entry point checks its options, then hands a bench test (:class:`CantileverTest`,
+:class:`FreeDecayTest`) to :func:`undulate.characterize.workflow.characterize`, which writes a
+material YAML that validates against :class:`undulate.config.Material`, a figure and
+``fit.json``.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Substrates from bench tests: ``characterize_friction``.
 
 The entry point checks its options, then hands a :class:`PullingTest` to
-:func:`~undulate.characterize.workflow.characterize`, which writes a substrate YAML that
+:func:`undulate.characterize.workflow.characterize`, which writes a substrate YAML that
 validates against :class:`undulate.config.Substrate`, ``friction.png`` and ``fit.json``.
 """
 
