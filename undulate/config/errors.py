@@ -1,0 +1,97 @@
+"""Pydantic validation errors flattened to one ``field.path: message`` line per problem.
+
+A range error also says what is allowed (``allowed: 0 < value <= 1000``), read from the field's
+constraints; union tags (``exp_plateau``, ``trapezoid``) are left out of the field path.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from undulate.config.loader import short_repr
+from undulate.config.schema.base import model_classes, walk_types
+
+_BOUND_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
+
+
+def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if none)."""
+    import annotated_types as at
+
+    classes: list[Any] = [root]  # the model class(es) the next part belongs to (several: a union)
+    info = None
+    for part in loc:
+        if isinstance(part, int):
+            continue  # a list index: same item type
+        owner = [c for c in classes if part in c.model_fields]
+        if not owner:
+            # a union tag ('exp_plateau', 'trapezoid'): keep the member class it names
+            classes = [
+                c
+                for c in classes
+                if any(
+                    f"'{part}'" in repr(c.model_fields[t].annotation)
+                    for t in ("law", "shape")
+                    if t in c.model_fields
+                )
+            ]
+            if not classes:
+                return ""
+            continue
+        info = owner[0].model_fields[part]
+        classes = model_classes(info.annotation)
+    if info is None:
+        return ""
+    nested = [m for a in walk_types(info.annotation) for m in getattr(a, "__metadata__", ())]
+    metadata = (
+        list(info.metadata) + nested + [x for m in nested for x in getattr(m, "metadata", ())]
+    )
+    lo = next((f"{m.gt:g} < " for m in metadata if isinstance(m, at.Gt)), None) or next(
+        (f"{m.ge:g} <= " for m in metadata if isinstance(m, at.Ge)), ""
+    )
+    hi = next((f" < {m.lt:g}" for m in metadata if isinstance(m, at.Lt)), None) or next(
+        (f" <= {m.le:g}" for m in metadata if isinstance(m, at.Le)), ""
+    )
+    return f"; allowed: {lo}value{hi}" if lo or hi else ""
+
+
+def format_validation_error(
+    exc: ValidationError, source: str, model: type[BaseModel] | None = None
+) -> str:
+    """Flatten a pydantic error to ``field.path: message; allowed: ... (got value)`` lines."""
+    lines = []
+    for err in exc.errors(include_url=False):
+        loc = ".".join(_loc_part(p) for p in err["loc"] if not _is_union_tag(p)) or "(top level)"
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] in _BOUND_ERRORS and model is not None:
+            # the range is a courtesy; never let it hide the error
+            with contextlib.suppress(Exception):
+                msg += _field_bounds(model, tuple(err["loc"]))
+        got = err.get("input")
+        shown = (
+            ""
+            if isinstance(got, (dict, list)) or err["type"] == "missing"
+            else f" (got {short_repr(got)})"
+        )
+        lines.append(f"  {loc}: {msg}{shown}")
+    head = f"invalid configuration {source}" if source else "invalid configuration"
+    return head + ":\n" + "\n".join(dict.fromkeys(lines))
+
+
+def _loc_part(part: Any) -> str:
+    text = str(part)
+    return text if text.isprintable() and text.strip() == text and text else repr(text)
+
+
+def _is_union_tag(part: Any) -> bool:
+    return isinstance(part, str) and part in {
+        "constant",
+        "linear",
+        "exp_plateau",
+        "table",
+        "trapezoid",
+        "sine",
+    }
