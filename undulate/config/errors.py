@@ -7,13 +7,19 @@ constraints; union tags (``exp_plateau``, ``trapezoid``) are left out of the fie
 from __future__ import annotations
 
 import contextlib
+import typing
 from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
 from undulate.config.loader import short_repr
-from undulate.config.schema.base import model_classes, walk_types
+from undulate.config.schema.actuation import Waveform
+from undulate.config.schema.base import model_classes, variant_tags, walk_types
+from undulate.config.schema.friction import FrictionLaw
 
+# pydantic puts the tag of a union member in an error's location ('exp_plateau', 'trapezoid');
+# the field path a user reads leaves it out
+_UNION_TAGS = frozenset(variant_tags(FrictionLaw) + variant_tags(Waveform))
 _BOUND_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 
 
@@ -29,14 +35,11 @@ def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
         owner = [c for c in classes if part in c.model_fields]
         if not owner:
             # a union tag ('exp_plateau', 'trapezoid'): keep the member class it names
+            tag = info.discriminator if info is not None else None
             classes = [
                 c
                 for c in classes
-                if any(
-                    f"'{part}'" in repr(c.model_fields[t].annotation)
-                    for t in ("law", "shape")
-                    if t in c.model_fields
-                )
+                if tag in c.model_fields and part in typing.get_args(c.model_fields[tag].annotation)
             ]
             if not classes:
                 return ""
@@ -87,11 +90,4 @@ def _loc_part(part: Any) -> str:
 
 
 def _is_union_tag(part: Any) -> bool:
-    return isinstance(part, str) and part in {
-        "constant",
-        "linear",
-        "exp_plateau",
-        "table",
-        "trapezoid",
-        "sine",
-    }
+    return isinstance(part, str) and part in _UNION_TAGS

@@ -130,3 +130,14 @@ def walk_types(annotation: Any) -> list[Any]:
     for arg in typing.get_args(annotation):
         out.extend(walk_types(arg))
     return out
+
+
+def variant_tags(union: Any) -> tuple[str, ...]:
+    """The tags of a tagged union (``FrictionLaw``, ``Waveform``): each member's discriminator
+    value, in member order."""
+    (discriminator,) = {m.discriminator for m in typing.get_args(union)[1:] if m.discriminator}
+    return tuple(
+        tag
+        for member in model_classes(union)
+        for tag in typing.get_args(member.model_fields[discriminator].annotation)
+    )
