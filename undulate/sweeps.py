@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -29,6 +29,9 @@ import pandas as pd
 from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import IntegrationError, StorageError, UndulateError
+
+if TYPE_CHECKING:
+    from concurrent.futures import Future
 
 STATUSES = ("ok", "not_converged", "failed")
 TIMING_COLUMNS = (
@@ -428,7 +431,8 @@ def warm_up_kernels(point: Point) -> None:
 # --------------------------------------------------------------------------- interrupts
 class _Interrupts:
     """SIGINT and SIGTERM become KeyboardInterrupt, except inside :meth:`protected`, where
-    the signal is held until the block ends (a point being stored is always stored whole)."""
+    the signal is held until the block ends or :meth:`poll` is called (a point being stored is
+    always stored whole; a process pool is never interrupted half-way through a call)."""
 
     def __init__(self) -> None:
         self.depth = 0
@@ -460,7 +464,13 @@ class _Interrupts:
             yield
         finally:
             self.depth -= 1
-        if not self.depth and self.pending:
+        if not self.depth:
+            self.poll()
+
+    def poll(self) -> None:
+        """Raise the KeyboardInterrupt held since the last poll, if any: the one safe place
+        for it inside a protected block."""
+        if self.pending:
             self.pending = False
             raise KeyboardInterrupt
 
@@ -514,12 +524,23 @@ def _execute(
         _execute_local(todo, store, interrupts, n_jobs=n_jobs)
 
 
+INTERRUPT_POLL_S = 0.1  # how often the local executor looks for a held Ctrl-C or SIGTERM
+SETTLE_TIMEOUT_S = 5.0  # longest wait for the pool to take up points already submitted
+
+
 def _execute_local(
     todo: list[Point], store: Store, interrupts: _Interrupts, *, n_jobs: int
 ) -> None:
     """A fresh loky process pool, at most two points in flight per worker (so an interrupt
-    has little to cancel), killed (SIGKILL) when the sweep ends or is interrupted."""
-    from concurrent.futures import FIRST_COMPLETED, Future, wait
+    has little to cancel), killed (SIGKILL) when the sweep ends or is interrupted.
+
+    The whole loop is protected: a signal is held and taken up between calls into loky, never
+    raised inside one (it used to leave loky's queues half-updated). And the pool is killed
+    only once every submitted point has left loky's queue of work ids: killing it before made
+    loky's manager thread fail with a KeyError and leave its queues unclosed, and the resource
+    tracker then warned at exit of a leaked semaphore.
+    """
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     from joblib.externals.loky.process_executor import ProcessPoolExecutor
 
@@ -535,31 +556,39 @@ def _execute_local(
 
     def store_done(done: Iterable[Future]) -> None:
         for fut in done:
-            with interrupts.protected():
-                running.discard(fut)
-                if fut.cancelled():
-                    continue
-                exc = fut.exception()
-                if exc is not None:  # run_point never raises: a worker died (killed, memory)
-                    raise UndulateError(
-                        f"a worker process died ({_one_line(exc)}); finished points are "
-                        "stored, run the same command again to resume"
-                    )
-                store(*fut.result())
+            running.discard(fut)
+            if fut.cancelled():
+                continue
+            exc = fut.exception()
+            if exc is not None:  # run_point never raises: a worker died (killed, memory)
+                raise UndulateError(
+                    f"a worker process died ({_one_line(exc)}); finished points are "
+                    "stored, run the same command again to resume"
+                )
+            store(*fut.result())
 
-    try:
-        top_up()
-        while running:
-            done, _ = wait(running, timeout=PARENT_POLL_S, return_when=FIRST_COMPLETED)
-            store_done(done)
+    with interrupts.protected():  # a second Ctrl-C waits until the workers are gone
+        try:
             top_up()
-    except KeyboardInterrupt:
-        with interrupts.protected():  # points that finished while we were told to stop
-            store_done([f for f in list(running) if f.done()])
-        raise
-    finally:
-        with interrupts.protected():  # a second Ctrl-C waits until the workers are gone
+            while running:
+                done, _ = wait(running, timeout=INTERRUPT_POLL_S, return_when=FIRST_COMPLETED)
+                store_done(done)
+                interrupts.poll()
+                top_up()
+        except KeyboardInterrupt:
+            store_done([f for f in list(running) if f.done()])  # finished while told to stop
+            raise
+        finally:
+            _settle(running)
             executor.shutdown(wait=True, kill_workers=True)
+
+
+def _settle(futures: Iterable[Future]) -> None:
+    """Wait until loky has taken up every submitted point (it is running or done): a work id
+    still queued when the pool is killed is looked up after loky has dropped its work item."""
+    deadline = time.monotonic() + SETTLE_TIMEOUT_S
+    while time.monotonic() < deadline and not all(f.running() or f.done() for f in futures):
+        time.sleep(0.005)
 
 
 def _execute_dask(
