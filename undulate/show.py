@@ -211,7 +211,7 @@ def _describe_fit(run: Path) -> list[str]:
 def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
     import pandas as pd
 
-    from undulate.sweeps import NOT_CONVERGED_WHY, used_statuses
+    from undulate.sweeps.tables import NOT_CONVERGED_WHY, used_statuses
 
     out = []
     if (run / "points.parquet").is_file():

@@ -110,7 +110,7 @@ def _free_port() -> int:
 )
 def test_unreachable_or_malformed_dask_scheduler_is_one_line_and_exit_2(tmp_path, monkeypatch):
     pytest.importorskip("distributed", reason="dask.distributed is a test dependency")
-    monkeypatch.setattr(sweeps, "DASK_CONNECT_TIMEOUT_S", 1)
+    monkeypatch.setattr(sweeps.execution, "DASK_CONNECT_TIMEOUT_S", 1)
     for i, address in enumerate([f"tcp://127.0.0.1:{_free_port()}", "no-port-here"]):
         t0 = time.perf_counter()
         dask = ["--backend", "dask", "--scheduler", address]

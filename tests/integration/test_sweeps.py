@@ -335,12 +335,12 @@ def test_unknown_substrate_option_is_a_clean_error(tmp_path):
 def test_a_grid_too_big_for_memory_is_refused_before_it_is_built(monkeypatch):
     """4 substrates x 5 materials over 5 joints: 12500 points of about 7 KB each (88 MB), with
     50 MB available. It used to build every point description first (25 GB near the limit)."""
-    monkeypatch.setattr(sweeps, "available_memory_bytes", lambda: 50_000_000)
+    monkeypatch.setattr(sweeps.grid, "available_memory_bytes", lambda: 50_000_000)
 
     def no_work(**kwargs):
         raise AssertionError("the sweep started")
 
-    monkeypatch.setattr(sweeps, "run_sweep", no_work)
+    monkeypatch.setattr(sweeps.runner, "run_sweep", no_work)
     start = time.perf_counter()
     code, output = run_cli("sweep-stiffness", "--set", "body.n_links=7", "--out", "unused")
     elapsed = time.perf_counter() - start

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from undulate import characterize as ch
-from undulate.cli_characterize import app
+from undulate.cli.characterize import app
 from undulate.config import CONFIG_ROOT, Experiment, Material, Substrate, load_config, validate
 from undulate.errors import ConfigError, DataError
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from undulate.cli_support import reports_errors
+from undulate.cli.support import reports_errors
 
 app = typer.Typer(
     name="characterize",

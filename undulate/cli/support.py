@@ -1,4 +1,5 @@
-"""What every ``undulate`` command shares: UndulateError -> one ``error:`` line and an exit code.
+"""What every ``undulate`` command shares: UndulateError -> one ``error:`` line and an exit code,
+and the options of more than one command.
 
 Exit statuses (the README's "What happens when things go wrong" lists them): 0 success, 1 a run
 that failed (integration error), 2 bad input or environment (usage, config, data, output folder,
@@ -21,6 +22,22 @@ from undulate.errors import UndulateError
 # the shipped experiments: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
 EXPERIMENTS_DIR = Path(str(resources.files("undulate.configs"))) / "experiments"
 INTERRUPTED = 130
+
+SetOption = typer.Option(
+    None,
+    "--set",
+    metavar="KEY.PATH=VALUE",
+    help="Override a config field: key.path=value (YAML value). Repeatable.",
+)
+UnconvergedOption = typer.Option(
+    False,
+    "--include-unconverged",
+    help="Also rank points whose per-period displacement had not converged (left out by default).",
+)
+
+
+def echo(text: str = "") -> None:
+    typer.echo(text)
 
 
 def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:

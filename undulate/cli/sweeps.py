@@ -1,0 +1,130 @@
+"""The sweep commands, one per kind of study in :mod:`undulate.sweeps.kinds`, over
+:func:`undulate.sweeps.sweep_from_config`. Every sweep command takes the same options; a kind
+brings its command name, default config and help."""
+
+from __future__ import annotations
+
+import sys
+from importlib import resources
+from pathlib import Path
+
+import typer
+
+from undulate.cli.support import (
+    SetOption,
+    UnconvergedOption,
+    config_option,
+    echo,
+    reports_errors,
+    user_path,
+)
+
+# the shipped configs: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
+CONFIGS = Path(str(resources.files("undulate.configs")))
+SHIPPED_SUBSTRATES = sorted(p.stem for p in (CONFIGS / "substrates").glob("*.yaml"))
+
+
+def _sweep(
+    kind: str,
+    config: Path,
+    set_: list[str] | None,
+    substrate: list[str] | None,
+    n_jobs: int,
+    out: Path | None,
+    backend: str,
+    scheduler: str | None,
+    retry_failed: bool,
+    include_unconverged: bool = False,
+) -> None:
+    from undulate.errors import ConfigError
+    from undulate.sweeps import PointsFailed, sweep_from_config
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    result = sweep_from_config(
+        kind=kind,
+        config_path=user_path(config),
+        overrides=set_ or [],
+        substrates=substrate,
+        out_dir=out,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        retry_failed=retry_failed,
+        include_unconverged=include_unconverged,
+        command=sys.argv,
+    )
+    echo(result.report())
+    if result.n_failed:
+        raise PointsFailed(
+            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
+            "(re-run with --retry-failed to try them again)"
+        )
+
+
+SubstrateOption = typer.Option(
+    None,
+    "--substrate",
+    "-s",
+    metavar="NAME",
+    help="Only this substrate (repeatable): a name among the config's substrates (shipped: "
+    f"{', '.join(SHIPPED_SUBSTRATES)}). Default: all in the config.",
+)
+JobsOption = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes (local backend).")
+BackendOption = typer.Option(
+    "local",
+    "--backend",
+    metavar="local|dask",
+    help="local (joblib processes) or dask (dask.distributed).",
+)
+SchedulerOption = typer.Option(
+    None, "--scheduler", metavar="ADDRESS", help="dask scheduler address, e.g. tcp://10.0.0.5:8786."
+)
+RetryOption = typer.Option(False, "--retry-failed", help="Recompute points stored as failed.")
+OutOption = typer.Option(
+    None,
+    "--out",
+    "-o",
+    help="Sweep folder (default results/<command>/<config hash>; re-running resumes).",
+)
+
+
+def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text: str) -> None:
+    """The sweep commands share every option; only their config and help differ."""
+    config_default = config_option(default_config, "Sweep YAML.")
+
+    @reports_errors
+    def command(
+        config: Path = config_default,
+        set_: list[str] | None = SetOption,
+        substrate: list[str] | None = SubstrateOption,
+        n_jobs: int = JobsOption,
+        out: Path | None = OutOption,
+        backend: str = BackendOption,
+        scheduler: str | None = SchedulerOption,
+        retry_failed: bool = RetryOption,
+        include_unconverged: bool = UnconvergedOption,
+    ) -> None:
+        _sweep(
+            kind,
+            config,
+            set_,
+            substrate,
+            n_jobs,
+            out,
+            backend,
+            scheduler,
+            retry_failed,
+            include_unconverged,
+        )
+
+    command.__doc__ = help_text
+    app.command(kind)(command)
+
+
+def register(app: typer.Typer) -> None:
+    """One command per kind of study, in the registry's order."""
+    from undulate.sweeps.kinds import KINDS
+
+    for kind in KINDS.values():
+        _register_sweep(app, kind.command, kind.default_config, kind.help)

@@ -1,0 +1,306 @@
+"""Running points: one point in a worker, kernel warm-up, interrupts, and the executors (this
+process, local loky worker processes with a parent watchdog, or a dask cluster).
+
+An executor calls ``store(key, row)`` for each point as it finishes; on an interrupt, every
+point that has finished is stored before the KeyboardInterrupt propagates.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import time
+from collections.abc import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Any
+
+from undulate import config as cfg
+from undulate.errors import IntegrationError, UndulateError
+
+if TYPE_CHECKING:
+    from concurrent.futures import Future
+
+    from undulate.sweeps.grid import Point
+
+
+def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """Simulate one point; any failure becomes a row with its message (never an exception)."""
+    from undulate.metrics import compute_metrics
+    from undulate.simulation import simulate
+
+    exp = cfg.Experiment.model_validate(experiment_doc)
+    _ensure_warm(exp)
+    start = time.perf_counter()
+    row: dict[str, Any]
+    try:
+        traj = simulate(exp)
+        metrics = compute_metrics(traj, exp)
+        row = {
+            **metrics.flat(),
+            "n_rhs_evals": traj.n_rhs_evals,
+            "integrator": traj.integrator,
+            "integration_wall_s": traj.integration_wall_s,
+        }
+        if metrics.converged:
+            row.update(status="ok", message="")
+        else:
+            row.update(
+                status="not_converged",
+                message=(
+                    f"per-period displacement changed by {metrics.convergence_rel_change:.3g} "
+                    f"> convergence_tol {exp.protocol.convergence_tol:g}"
+                ),
+            )
+    except IntegrationError as exc:
+        row = {
+            "status": "failed",
+            "message": str(exc),
+            "n_rhs_evals": None,
+            "integrator": exp.solver.integrator,
+        }
+    except Exception as exc:
+        row = {
+            "status": "failed",
+            "message": f"internal error: {type(exc).__name__}: {exc}",
+            "n_rhs_evals": None,
+            "integrator": exp.solver.integrator,
+        }
+    row["wall_time_s"] = time.perf_counter() - start
+    return key, row
+
+
+_WARMED: set[tuple[str, str]] = set()  # (integrator, method) whose kernels this process has run
+
+
+def _ensure_warm(exp: cfg.Experiment) -> None:
+    """Run the kernels of this experiment's solver once in this process, on a two-period copy.
+
+    A process's first call of a kernel loads it from numba's cache (or compiles it), which
+    takes far longer than a short integration; done here, before a point's clock starts, it
+    never counts against ``solver.max_wall_s``, so no point fails for being a worker's first.
+    """
+    signature = (exp.solver.integrator, exp.solver.method)
+    if signature in _WARMED:
+        return
+    _WARMED.add(signature)
+    from undulate.metrics import compute_metrics
+    from undulate.simulation import simulate
+
+    doc = exp.model_dump(mode="json")
+    doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
+    # generous, so loading the kernels completes; bounded, so a pathological point cannot hang
+    doc["solver"]["max_wall_s"] = max(exp.solver.max_wall_s, 30.0)
+    warm = cfg.Experiment.model_validate(doc)
+    with contextlib.suppress(Exception):  # the point itself reports whatever goes wrong
+        compute_metrics(simulate(warm), warm)
+
+
+def warm_up_kernels(point: Point) -> None:
+    """Compile (or load from the numba cache) every kernel a point uses, once, in this process,
+    so that worker processes start from a warm cache instead of compiling side by side."""
+    _ensure_warm(cfg.Experiment.model_validate(point.experiment))
+
+
+# --------------------------------------------------------------------------- interrupts
+class Interrupts:
+    """SIGINT and SIGTERM become KeyboardInterrupt, except inside :meth:`protected`, where
+    the signal is held until the block ends or :meth:`poll` is called (a point being stored is
+    always stored whole; a process pool is never interrupted half-way through a call)."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.pending = False
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.depth:
+            self.pending = True
+        else:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def installed(self) -> Iterator[None]:
+        try:
+            previous = {s: signal.signal(s, self._handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        except ValueError:  # not the main thread: leave signals alone
+            yield
+            return
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    @contextlib.contextmanager
+    def protected(self) -> Iterator[None]:
+        self.depth += 1
+        try:
+            yield
+        finally:
+            self.depth -= 1
+        if not self.depth:
+            self.poll()
+
+    def poll(self) -> None:
+        """Raise the KeyboardInterrupt held since the last poll, if any: the one safe place
+        for it inside a protected block."""
+        if self.pending:
+            self.pending = False
+            raise KeyboardInterrupt
+
+
+PARENT_POLL_S = 0.5
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Set up a worker process: signals are the parent's to handle (Ctrl-C reaches the whole
+    process group; the parent stores what finished and kills the workers), and the worker
+    exits within a second of losing its parent, even one killed with SIGKILL."""
+    import threading
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="undulate-parent-watchdog", daemon=True).start()
+
+
+# --------------------------------------------------------------------------- executors
+DASK_CONNECT_TIMEOUT_S = 5  # a scheduler that does not answer within this is unreachable
+
+Store = Callable[[str, dict[str, Any]], None]
+
+
+def execute(
+    todo: list[Point],
+    store: Store,
+    interrupts: Interrupts,
+    *,
+    n_jobs: int,
+    backend: str,
+    scheduler: str | None,
+) -> None:
+    """Run the points and ``store(key, row)`` each as it finishes, on this process, local
+    worker processes or a dask cluster. On an interrupt, every point that has finished is
+    stored before the KeyboardInterrupt propagates."""
+    if backend == "dask":
+        _execute_dask(todo, store, interrupts, n_jobs=n_jobs, scheduler=scheduler)
+    elif n_jobs == 1:
+        for pt in todo:
+            result = run_point(pt.key, pt.experiment)
+            with interrupts.protected():
+                store(*result)
+    else:
+        _execute_local(todo, store, interrupts, n_jobs=n_jobs)
+
+
+INTERRUPT_POLL_S = 0.1  # how often the local executor looks for a held Ctrl-C or SIGTERM
+SETTLE_TIMEOUT_S = 5.0  # longest wait for the pool to take up points already submitted
+
+
+def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n_jobs: int) -> None:
+    """A fresh loky process pool, at most two points in flight per worker (so an interrupt
+    has little to cancel), killed (SIGKILL) when the sweep ends or is interrupted.
+
+    The whole loop is protected: a signal is held and taken up between calls into loky, never
+    raised inside one (it used to leave loky's queues half-updated). And the pool is killed
+    only once every submitted point has left loky's queue of work ids: killing it before made
+    loky's manager thread fail with a KeyError and leave its queues unclosed, and the resource
+    tracker then warned at exit of a leaked semaphore.
+    """
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    from joblib.externals.loky.process_executor import ProcessPoolExecutor
+
+    executor = ProcessPoolExecutor(
+        max_workers=n_jobs, initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    pending = iter(todo)
+    running: set[Future] = set()
+
+    def top_up() -> None:
+        while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
+            running.add(executor.submit(run_point, pt.key, pt.experiment))
+
+    def store_done(done: Iterable[Future]) -> None:
+        for fut in done:
+            running.discard(fut)
+            if fut.cancelled():
+                continue
+            exc = fut.exception()
+            if exc is not None:  # run_point never raises: a worker died (killed, memory)
+                raise UndulateError(
+                    f"a worker process died ({one_line(exc)}); finished points are "
+                    "stored, run the same command again to resume"
+                )
+            store(*fut.result())
+
+    with interrupts.protected():  # a second Ctrl-C waits until the workers are gone
+        try:
+            top_up()
+            while running:
+                done, _ = wait(running, timeout=INTERRUPT_POLL_S, return_when=FIRST_COMPLETED)
+                store_done(done)
+                interrupts.poll()
+                top_up()
+        except KeyboardInterrupt:
+            store_done([f for f in list(running) if f.done()])  # finished while told to stop
+            raise
+        finally:
+            _settle(running)
+            executor.shutdown(wait=True, kill_workers=True)
+
+
+def _settle(futures: Iterable[Future]) -> None:
+    """Wait until loky has taken up every submitted point (it is running or done): a work id
+    still queued when the pool is killed is looked up after loky has dropped its work item."""
+    deadline = time.monotonic() + SETTLE_TIMEOUT_S
+    while time.monotonic() < deadline and not all(f.running() or f.done() for f in futures):
+        time.sleep(0.005)
+
+
+def _execute_dask(
+    todo: list[Point],
+    store: Store,
+    interrupts: Interrupts,
+    *,
+    n_jobs: int,
+    scheduler: str | None,
+) -> None:
+    from joblib import Parallel, delayed, parallel_config
+
+    from undulate.errors import BackendError
+
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise BackendError(
+            "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
+        ) from None
+    try:
+        client = (
+            Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+            if scheduler
+            else Client(processes=True, n_workers=n_jobs)
+        )
+    except (OSError, ValueError) as exc:  # unreachable (OSError) or malformed (ValueError)
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise BackendError(f"cannot reach the dask scheduler {scheduler}: {reason}") from None
+    tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
+    with client, parallel_config(backend="dask"):
+        gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
+        try:
+            for result in gen:
+                with interrupts.protected():
+                    store(*result)
+        finally:
+            gen.close()
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception in one short line: its type and the first line of its message."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ")

@@ -1,0 +1,116 @@
+"""Frequency sweeps: drive frequencies x joint sets x substrates; the summary is every peak of
+forward speed against omega, one curve per substrate and body."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from undulate.sweeps.kinds.base import SweepKind
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from undulate import config as cfg
+    from undulate.sweeps.grid import Point
+
+
+class FrequencyKind(SweepKind):
+    command = "sweep-frequency"
+    default_config = "sweep_frequency.yaml"
+    help = "Drive-frequency grid x stiffness distributions x substrates; speed peaks per curve."
+    summary_file = "peaks.parquet"
+    summary_users = "ranks and peaks"
+
+    def config_model(self) -> type[cfg.Model]:
+        from undulate.config import FrequencySweep
+
+        return FrequencySweep
+
+    def points(self, sweep: cfg.FrequencySweep) -> list[Point]:
+        from undulate.sweeps.grid import frequency_points
+
+        return frequency_points(sweep)
+
+    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
+        return frequency_peaks(table, include_unconverged)
+
+    def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
+        """Speed against omega, one curve per substrate and body, peaks marked."""
+        from undulate.plots import sweep as plots
+
+        return [plots.plot_frequency(table, summary, out_dir / "speed_vs_omega.png")]
+
+    def report_lines(self, summary: pd.DataFrame) -> list[str]:
+        if not len(summary):
+            return []
+        lines = ["highest forward-speed peak per curve (omega rad/s: speed mm/s):"]
+        for _, r in summary[summary["is_curve_maximum"]].iterrows():
+            lines.append(
+                f"  {r['substrate']:<10} {r['combination']:>10}  "
+                f"{r['omega_rad_s']:6.2f}: {r['speed_mm_s']:.2f}"
+            )
+        return lines
+
+
+PEAK_COLUMNS = [
+    "substrate",
+    "combination",
+    "body_hash",
+    "omega_rad_s",
+    "speed_mm_s",
+    "prominence_mm_s",
+    "is_curve_maximum",
+    "neighbours_adjacent",
+    "n_curve_points",
+    "n_left_out",
+]
+
+
+def frequency_peaks(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+    """Every local maximum of forward speed against omega, one curve per substrate and body.
+
+    A curve is one body (``body_hash``, its content: never a label or name) on one substrate,
+    through its converged points (``include_unconverged`` adds the ``not_converged`` ones).
+    A local maximum at a speed <= 0 is not listed: it is the slowest backward motion, not a
+    peak of forward speed. ``is_curve_maximum`` marks the peak at the curve's highest point;
+    ``neighbours_adjacent`` is False when points left out of the curve lie between the peak
+    and a neighbour it was compared with; ``n_left_out`` counts the curve's unused points.
+    """
+    import numpy as np
+    import pandas as pd
+    from scipy.signal import find_peaks
+
+    from undulate.sweeps.tables import used_statuses
+
+    used = used_statuses(include_unconverged)
+    key = "body_hash" if "body_hash" in table else "combination"
+    out = []
+    for (substrate, _), group in table.groupby(["substrate", key], sort=False):
+        grid = group.sort_values("omega_rad_s").reset_index(drop=True)
+        keep = grid["status"].isin(used).to_numpy()
+        curve = grid[keep]
+        speed = curve["speed_mm_s"].to_numpy()
+        if speed.size < 3:
+            continue
+        idx, props = find_peaks(speed, prominence=0.0)
+        top = int(np.argmax(speed))
+        at = curve.index.to_numpy()  # positions on the full grid
+        for i, prom in zip(idx, props["prominences"]):
+            if speed[i] <= 0.0:
+                continue
+            out.append(
+                {
+                    "substrate": substrate,
+                    "combination": curve["combination"].iloc[i],
+                    "body_hash": curve[key].iloc[i],
+                    "omega_rad_s": float(curve["omega_rad_s"].iloc[i]),
+                    "speed_mm_s": float(speed[i]),
+                    "prominence_mm_s": float(prom),
+                    "is_curve_maximum": bool(i == top),
+                    "neighbours_adjacent": bool(at[i + 1] - at[i - 1] == 2),
+                    "n_curve_points": int(speed.size),
+                    "n_left_out": int((~keep).sum()),
+                }
+            )
+    return pd.DataFrame(out, columns=PEAK_COLUMNS)

@@ -1,0 +1,127 @@
+"""Stiffness sweeps: every combination of joint materials over the passive joints, per
+substrate; the summary is each substrate's optimum against its best uniform body."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from undulate.sweeps.kinds.base import SweepKind
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from undulate import config as cfg
+    from undulate.sweeps.grid import Point
+
+
+class StiffnessKind(SweepKind):
+    command = "sweep-stiffness"
+    default_config = "sweep_stiffness.yaml"
+    help = "Every combination of joint materials over the passive joints, per substrate."
+    summary_file = "summary.parquet"
+    summary_users = "ranks and summary"
+
+    def config_model(self) -> type[cfg.Model]:
+        from undulate.config import StiffnessSweep
+
+        return StiffnessSweep
+
+    def points(self, sweep: cfg.StiffnessSweep) -> list[Point]:
+        from undulate.sweeps.grid import stiffness_points
+
+        return stiffness_points(sweep)
+
+    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
+        return stiffness_summary(table, include_unconverged)
+
+    def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
+        """Per substrate a ranking and heatmaps (three joints only), and the uniform bodies."""
+        from undulate.plots import sweep as plots
+
+        figs: list[Path] = []
+        for substrate, sub in table.groupby("substrate", sort=False):
+            if "law_k1_le_k2_gt_k3" in sub:
+                figs.append(
+                    plots.plot_stiffness_ranking(
+                        sub, out_dir / f"ranking_{substrate}.png", substrate
+                    )
+                )
+                figs.append(
+                    plots.plot_stiffness_heatmaps(
+                        sub, out_dir / f"heatmaps_{substrate}.png", substrate
+                    )
+                )
+        figs.append(plots.plot_uniform(table, out_dir / "uniform.png"))
+        return figs
+
+    def report_lines(self, summary: pd.DataFrame) -> list[str]:
+        if not len(summary):
+            return []
+        lines = [
+            f"{'substrate':<10} {'optimum':>10} {'speed':>8}  {'best uniform':>12} "
+            f"{'speed':>8} {'gain':>7}  law top5/top10"
+        ]
+        for _, r in summary.iterrows():
+            law = f"{r.get('law_top5', '-')}/{r.get('law_top10', '-')}"
+            lines.append(
+                f"{r['substrate']:<10} {r['optimum']!s:>10} {r['optimum_speed_mm_s']:8.2f}  "
+                f"{r['best_uniform']!s:>12} {r['best_uniform_speed_mm_s']:8.2f} "
+                f"{r['gain_over_uniform_pct']:6.1f}%  {law}"
+            )
+        lines.append("(speeds in mm/s)")
+        return lines
+
+
+def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+    """Per substrate: optimum, best uniform body, gain, how the top 5/10 obey ``k1 <= k2 > k3``.
+
+    Only converged points are ranked unless ``include_unconverged``; ``n_left_out`` says how
+    many points of the substrate were not (failed ones never are). A uniform body has the same
+    material (by content hash) on every joint.
+    """
+    import pandas as pd
+
+    from undulate.sweeps.tables import n_joints_of, shared_names_note, used_statuses
+
+    out = []
+    n_joints = n_joints_of(table)
+    used = used_statuses(include_unconverged)
+    note = shared_names_note(table)
+    for substrate, sub in table.groupby("substrate", sort=False):
+        valid = sub[sub["status"].isin(used)].sort_values(
+            ["speed_mm_s", "point"], ascending=[False, True]
+        )
+        same = [f"k{j}_material_hash" for j in range(1, n_joints + 1)]
+        if not all(c in valid for c in same):  # a table from before material hashes
+            same = [f"k{j}_stiffness_N_m_per_rad" for j in range(1, n_joints + 1)]
+        uniform = valid[valid[same].nunique(axis=1) == 1]
+        best = valid.iloc[0] if len(valid) else None
+        best_u = uniform.iloc[0] if len(uniform) else None
+        rec: dict[str, Any] = {
+            "substrate": substrate,
+            "n_points": len(sub),
+            "n_ok": int((sub["status"] == "ok").sum()),
+            "n_not_converged": int((sub["status"] == "not_converged").sum()),
+            "n_failed": int((sub["status"] == "failed").sum()),
+            "n_used": len(valid),
+            "n_left_out": len(sub) - len(valid),
+            "includes_unconverged": include_unconverged,
+            "optimum": best["combination"] if best is not None else None,
+            "optimum_speed_mm_s": float(best["speed_mm_s"]) if best is not None else math.nan,
+            "best_uniform": best_u["combination"] if best_u is not None else None,
+            "best_uniform_speed_mm_s": float(best_u["speed_mm_s"])
+            if best_u is not None
+            else math.nan,
+        }
+        rec["gain_over_uniform_pct"] = 100.0 * (
+            rec["optimum_speed_mm_s"] / rec["best_uniform_speed_mm_s"] - 1.0
+        )
+        if "law_k1_le_k2_gt_k3" in valid:
+            rec["law_top5"] = int(valid["law_k1_le_k2_gt_k3"].head(5).sum())
+            rec["law_top10"] = int(valid["law_k1_le_k2_gt_k3"].head(10).sum())
+            rec["law_all"] = int(valid["law_k1_le_k2_gt_k3"].sum())
+        rec["shared_material_names"] = note
+        out.append(rec)
+    return pd.DataFrame(out)

@@ -1,0 +1,310 @@
+"""The sweep runner: run (or resume) a grid of points into a folder and write its tables,
+summary and figures. It knows kinds of study only through :mod:`undulate.sweeps.kinds`.
+
+The tables are rebuilt from the point store in grid order, so they do not depend on the
+number of workers or on the order in which points finish; a re-run whose points are all
+stored rewrites nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from undulate import __version__, storage
+from undulate import config as cfg
+from undulate.errors import UndulateError
+from undulate.sweeps.execution import Interrupts, execute, one_line, warm_up_kernels
+from undulate.sweeps.grid import Point
+from undulate.sweeps.kinds import get_kind
+from undulate.sweeps.progress import Progress
+from undulate.sweeps.store import STATUSES, PointStore, folder_lock
+from undulate.sweeps.tables import NOT_CONVERGED_WHY, build_table, shared_names_note
+
+
+class SweepInterrupted(UndulateError):
+    """Ctrl-C or SIGTERM: finished points are kept; re-running resumes."""
+
+    exit_code = 130
+
+
+class PointsFailed(UndulateError):
+    """The sweep completed but some points failed (they are rows of the table)."""
+
+    exit_code = 3
+
+
+def _stderr_warning(message: str) -> None:
+    sys.stderr.write(f"warning: {message}\n")
+    sys.stderr.flush()
+
+
+@dataclass
+@dataclass
+class SweepResult:
+    kind: str
+    out_dir: Path
+    table: pd.DataFrame
+    extra: pd.DataFrame
+    n_computed: int
+    n_reused: int
+    wall_time_s: float
+    figures: list[Path] = field(default_factory=list)
+    include_unconverged: bool = False
+
+    @property
+    def n_failed(self) -> int:
+        return int((self.table["status"] == "failed").sum())
+
+    def report(self) -> str:
+        t = self.table
+        counts = ", ".join(f"{(t['status'] == s).sum()} {s}" for s in STATUSES)
+        lines = [
+            f"{self.kind}: {len(t)} points ({counts}); computed {self.n_computed}, "
+            f"reused {self.n_reused}, {self.wall_time_s:.1f} s wall"
+        ]
+        lines += self._left_out_lines()
+        note = shared_names_note(t)
+        if note:
+            lines.append(f"note: {note} (kept apart by content hash)")
+        lines += get_kind(self.kind).report_lines(self.extra)
+        lines.append(f"files: {self.out_dir}")
+        return "\n".join(lines)
+
+    def _left_out_lines(self) -> list[str]:
+        """How many points the summary, ranks and peaks leave out, and why."""
+        t = self.table
+        n_nc = int((t["status"] == "not_converged").sum())
+        n_failed = int((t["status"] == "failed").sum())
+        what = get_kind(self.kind).summary_users
+        lines = []
+        if n_nc and self.include_unconverged:
+            lines.append(
+                f"{what} include {n_nc} not_converged points (--include-unconverged): "
+                "their speeds are not steady-state values"
+            )
+        elif n_nc:
+            lines.append(f"{what} leave out {n_nc} not_converged points: {NOT_CONVERGED_WHY}")
+        if n_failed:
+            lines.append(f"{what} leave out {n_failed} failed points (reason in 'message')")
+        return lines
+
+
+def run_sweep(
+    *,
+    kind: str,
+    sweep: cfg.Model,
+    points: list[Point],
+    out_dir: Path,
+    n_jobs: int = 2,
+    backend: str = "local",
+    scheduler: str | None = None,
+    retry_failed: bool = False,
+    progress: bool = True,
+    figures: bool = True,
+    command: list[str] | None = None,
+    include_unconverged: bool = False,
+    warn: Callable[[str], None] = _stderr_warning,
+) -> SweepResult:
+    """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
+
+    Summaries, peaks and ranks use converged points only unless ``include_unconverged``.
+    Stored points are checked first (:meth:`PointStore.load`); ``warn`` receives one line per
+    file moved to quarantine or table rebuilt.
+    """
+    from undulate.provenance import describe, now_iso
+
+    sweep_kind = get_kind(kind)
+    if n_jobs < 1:
+        raise cfg.ConfigError(f"--n-jobs: must be at least 1 (got {n_jobs})")
+    if backend not in ("local", "dask"):
+        raise cfg.ConfigError(f"--backend: {backend!r} is not one of: local, dask")
+    started = now_iso()
+    t0 = time.perf_counter()
+    out_dir = storage.ensure_writable_dir(out_dir)
+    sweep_hash = cfg.config_hash(sweep)
+    store = PointStore(out_dir / "points")
+    wanted_keys = {pt.key for pt in points}
+    interrupts = Interrupts()
+    rows: dict[str, dict[str, Any]] = {}
+    with folder_lock(out_dir), interrupts.installed():
+        try:
+            storage.remove_stale_temporaries(out_dir, out_dir / "points")
+            storage.write_yaml(
+                out_dir / "sweep.resolved.yaml",
+                sweep.model_dump(mode="json"),
+                header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
+            )
+            wanted = {pt.key: len(pt.materials) + 2 for pt in points}
+            rows.update(store.load(wanted, warn))
+            done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
+            todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
+            n_reused = len(wanted) - len(todo)
+            bar = Progress(len(todo), kind, enabled=progress)
+
+            def keep(key: str, row: dict[str, Any]) -> None:
+                rows[key] = store.write(key, row)
+                bar.advance(row["status"] == "failed")
+
+            try:
+                if todo and backend == "local":
+                    warm_up_kernels(todo[0])
+                execute(todo, keep, interrupts, n_jobs=n_jobs, backend=backend, scheduler=scheduler)
+            finally:
+                bar.close()
+
+            extra_name = sweep_kind.summary_file
+            digest = points_digest(points, rows)
+            current = (
+                _current_outputs(
+                    out_dir,
+                    extra_name,
+                    sweep_hash,
+                    points,
+                    digest,
+                    figures,
+                    warn,
+                    include_unconverged,
+                )
+                if not todo
+                else None
+            )
+            if current is not None:  # nothing new: the tables and figures on disk are these points'
+                table, extra, figs = current
+            else:
+                table = build_table(points, rows, sweep_hash, include_unconverged)
+                extra = sweep_kind.summarise(table, include_unconverged)
+                figs = sweep_kind.figures(table, extra, out_dir) if figures else []
+                meta = {
+                    "sweep_hash": sweep_hash,
+                    "points_digest": digest,
+                    "kind": kind,
+                    "include_unconverged": include_unconverged,
+                    "undulate_version": __version__,
+                    "figures": [f.name for f in figs],
+                }
+                storage.write_parquet(
+                    out_dir / extra_name,
+                    extra,
+                    {**meta, "units": storage.column_units(list(extra))},
+                )
+                # the points table last: its metadata vouches for everything written before it
+                storage.write_parquet(
+                    out_dir / "points.parquet",
+                    table,
+                    {**meta, "units": storage.column_units(list(table))},
+                )
+            wall = time.perf_counter() - t0
+            if current is None:
+                storage.write_json(
+                    out_dir / "provenance.json",
+                    describe(
+                        command=list(command or []),
+                        config_hash=sweep_hash,
+                        integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
+                        started=started,
+                        n_points=len(points),
+                        n_computed=len(todo),
+                        n_reused=n_reused,
+                        backend=backend,
+                        n_jobs=n_jobs,
+                        wall_time_s=wall,
+                    ),
+                )
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM at any moment: what is stored stays
+            raise SweepInterrupted(
+                f"interrupted: {len(rows)} of {len(wanted_keys)} points are stored in "
+                f"{out_dir / 'points'}; run the same command again to resume"
+            ) from None
+    return SweepResult(
+        kind=kind,
+        out_dir=out_dir,
+        table=table,
+        extra=extra,
+        n_computed=len(todo),
+        n_reused=n_reused,
+        wall_time_s=wall,
+        figures=figs,
+        include_unconverged=include_unconverged,
+    )
+
+
+def points_digest(points: list[Point], rows: dict[str, dict[str, Any]]) -> str:
+    """What a sweep's tables were made from: every point's hash and its row's checksum, in
+    grid order."""
+    lines = (f"{pt.key} {storage.content_sha256(rows[pt.key])}" for pt in points)
+    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+
+
+def _current_outputs(
+    out_dir: Path,
+    extra_name: str,
+    sweep_hash: str,
+    points: list[Point],
+    digest: str,
+    figures: bool,
+    warn: Callable[[str], None],
+    include_unconverged: bool = False,
+) -> tuple[pd.DataFrame, pd.DataFrame, list[Path]] | None:
+    """The tables and figures on disk, if they were made from exactly these stored points (and
+    with the same choice of whether unconverged points are used); None (rebuild them)
+    otherwise, with a warning if a table cannot be read."""
+    table_path, extra_path = out_dir / "points.parquet", out_dir / extra_name
+    if not (table_path.is_file() and extra_path.is_file()):
+        return None
+    try:
+        meta = storage.read_parquet_metadata(table_path)
+    except Exception as exc:  # any damage to a file we wrote: rebuild it from the store
+        warn(f"{table_path} cannot be read ({one_line(exc)}); rebuilding it from the point store")
+        return None
+    if meta.get("sweep_hash") != sweep_hash or meta.get("points_digest") != digest:
+        return None
+    if meta.get("include_unconverged") is not include_unconverged:
+        return None
+    figs = [out_dir / name for name in meta.get("figures", [])]
+    if figures and (not figs or not all(f.is_file() for f in figs)):
+        return None
+    frames = []
+    for path in (table_path, extra_path):
+        try:
+            frames.append(pd.read_parquet(path))
+        except Exception as exc:
+            warn(f"{path} cannot be read ({one_line(exc)}); rebuilding it from the point store")
+            return None
+    table, extra = frames
+    if list(table.get("config_hash", [])) != [pt.key for pt in points]:
+        warn(f"{table_path} does not list this sweep's points; rebuilding the tables")
+        return None
+    return table, extra, figs
+
+
+def default_out_dir(kind: str, sweep: cfg.Model) -> Path:
+    """``results/<kind>/<sweep hash>``: the same config lands in the same folder and resumes."""
+    return Path("results") / kind / cfg.config_hash(sweep)[:12]
+
+
+def sweep_from_config(
+    *,
+    kind: str,
+    config_path: str | Path,
+    overrides: list[str],
+    substrates: list[str] | None = None,
+    out_dir: str | Path | None = None,
+    **run_options: Any,
+) -> SweepResult:
+    """Load a sweep YAML (with ``--set`` overrides and a ``--substrate`` selection) and run it."""
+    sweep_kind = get_kind(kind)
+    sweep = cfg.load_config(sweep_kind.config_model(), config_path, overrides)
+    if substrates:
+        sweep = sweep.select_substrates(substrates)  # type: ignore[attr-defined]
+    points = sweep_kind.points(sweep)
+    out = storage.check_output_dir(Path(out_dir) if out_dir else default_out_dir(kind, sweep))
+    result = run_sweep(kind=kind, sweep=sweep, points=points, out_dir=out, **run_options)
+    return result
