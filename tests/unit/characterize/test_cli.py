@@ -16,7 +16,7 @@ from tests.unit.characterize.synthetic import (
     pulls,
     write_csv,
 )
-from undulate.cli_characterize import app
+from undulate.cli.characterize import app
 
 runner = CliRunner()
 
