@@ -133,6 +133,24 @@ def test_a_peak_next_to_a_left_out_point_says_so():
     assert pk["omega_rad_s"] == 12.0 and not pk["neighbours_adjacent"]
 
 
+def test_the_report_names_every_curve_even_without_a_curve_maximum_peak():
+    """A curve whose highest point is at an end of the grid still has its highest peak
+    reported (flagged), and a curve without any peak is named, not silently dropped."""
+    from undulate.sweeps.kinds import get_kind
+
+    omegas = [10.0, 12.0, 14.0, 16.0, 18.0, 20.0]
+    a = [(w, s, "ok") for w, s in zip(omegas, [10, 12, 11, 13, 15, 17])]  # peak at 12, max at end
+    b = [(w, s, "ok") for w, s in zip(omegas, [9, 10, 11, 12, 13, 14])]  # rising: no peak
+    c = [(w, s, "ok") for w, s in zip(omegas, [9, 10, 14, 12, 13, 11])]  # peak 14 = maximum
+    table = frequency_table({"A": a, "B": b, "C": c})
+    lines = get_kind("sweep-frequency").report_lines(table, sweeps.frequency_peaks(table))
+    assert lines[0].startswith("highest forward-speed peak per curve")
+    assert len(lines) == 4  # one line per curve
+    assert lines[1].endswith("12.00: 12.00  (the curve is higher at an end)")
+    assert lines[2].endswith("no forward-speed peak among its used points")
+    assert lines[3].endswith("14.00: 14.00")
+
+
 # --------------------------------------------------------------------------- whole tables
 def small_sweep(tmp_path: Path, materials: list) -> tuple[cfg.StiffnessSweep, list]:
     doc = cfg.read_yaml(ROOT / "configs" / "experiments" / "sweep_stiffness.yaml")

@@ -74,7 +74,7 @@ class SweepResult:
         note = shared_names_note(t)
         if note:
             lines.append(f"note: {note} (kept apart by content hash)")
-        lines += get_kind(self.kind).report_lines(self.extra)
+        lines += get_kind(self.kind).report_lines(self.table, self.extra)
         lines.append(f"files: {self.out_dir}")
         return "\n".join(lines)
 

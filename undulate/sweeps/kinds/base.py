@@ -45,5 +45,5 @@ class SweepKind(ABC):
         """Write this kind's figures into ``out_dir``; return their paths."""
 
     @abstractmethod
-    def report_lines(self, summary: pd.DataFrame) -> list[str]:
+    def report_lines(self, table: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
         """The lines of the sweep's report that show its summary (none for an empty one)."""

@@ -41,15 +41,22 @@ class FrequencyKind(SweepKind):
 
         return [plots.plot_frequency(table, summary, out_dir / "speed_vs_omega.png")]
 
-    def report_lines(self, summary: pd.DataFrame) -> list[str]:
-        if not len(summary):
+    def report_lines(self, table: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
+        """Per curve (every substrate and body of the table), its highest forward-speed peak,
+        or that it has none; a peak below the curve's highest used point says so."""
+        if not len(table):
             return []
         lines = ["highest forward-speed peak per curve (omega rad/s: speed mm/s):"]
-        for _, r in summary[summary["is_curve_maximum"]].iterrows():
-            lines.append(
-                f"  {r['substrate']:<10} {r['combination']:>10}  "
-                f"{r['omega_rad_s']:6.2f}: {r['speed_mm_s']:.2f}"
-            )
+        key = "body_hash" if "body_hash" in table else "combination"
+        for (substrate, body), rows in table.groupby(["substrate", key], sort=False):
+            peaks = summary[(summary["substrate"] == substrate) & (summary[key] == body)]
+            name = f"  {substrate:<10} {rows['combination'].iloc[0]:>10}  "
+            if not len(peaks):
+                lines.append(name + "no forward-speed peak among its used points")
+                continue
+            best = peaks.loc[peaks["speed_mm_s"].idxmax()]
+            note = "" if best["is_curve_maximum"] else "  (the curve is higher at an end)"
+            lines.append(name + f"{best['omega_rad_s']:6.2f}: {best['speed_mm_s']:.2f}{note}")
         return lines
 
 

@@ -56,7 +56,7 @@ class StiffnessKind(SweepKind):
         figs.append(plots.plot_uniform(table, out_dir / "uniform.png"))
         return figs
 
-    def report_lines(self, summary: pd.DataFrame) -> list[str]:
+    def report_lines(self, table: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
         if not len(summary):
             return []
         lines = [
