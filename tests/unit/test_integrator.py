@@ -339,3 +339,34 @@ def test_the_integrator_runs_the_current_kernel(case):
     integrator._start(METHODS["DOP853"], p, t_eval, y0, f, state, ys, 1e-8, 1e-10)
     ref = reference_rhs(reference_model(exp), 0.37, y0)
     np.testing.assert_allclose(f, ref, rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(ref))))
+
+
+def test_the_integrator_runs_scipys_coefficients_bit_for_bit():
+    """The tableaux the compiled core sees (frozen into numba's cache) are scipy's arrays, to
+    the last bit, and the error-estimator order is scipy's."""
+    from scipy.integrate import DOP853, RK23, RK45
+
+    def same(ours, theirs):
+        theirs = np.asarray(theirs, dtype=np.float64)
+        assert ours.shape == theirs.shape
+        assert ours.tobytes() == theirs.tobytes()
+
+    for name, solver in (("RK23", RK23), ("RK45", RK45), ("DOP853", DOP853)):
+        tab = integrator._tableau(METHODS[name])
+        assert (tab.n_stages, tab.error_order) == (solver.n_stages, solver.error_estimator_order)
+        same(tab.b, solver.B)
+        if name == "DOP853":
+            s = solver.n_stages
+            same(tab.a[:s, :s], solver.A)
+            same(tab.a[s, :s], solver.B)  # the FSAL stage
+            same(tab.a[s + 1 :], solver.A_EXTRA)
+            assert not tab.a[:s, s:].any() and not tab.a[s, s:].any()
+            same(tab.c, np.concatenate([solver.C, [1.0], solver.C_EXTRA]))
+            same(tab.e, solver.E5)
+            same(tab.e3, solver.E3)
+            same(tab.dense, solver.D)
+        else:
+            same(tab.a, solver.A)
+            same(tab.c, solver.C)
+            same(tab.e, solver.E)
+            same(tab.dense, solver.P)
