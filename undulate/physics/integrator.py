@@ -36,9 +36,9 @@ Failures are status codes of the core that the wrapper turns into
 Numba's cache key is the source file of each cached function only, so a cached integrator
 could keep an inlined copy of an edited kernel; :mod:`undulate.physics` therefore puts the cache
 in a folder named by a hash of all physics sources (unless ``NUMBA_CACHE_DIR`` is set).
-The tableaux are frozen into the cache as constants too (a scipy upgrade does not rename the
-folder). ``tests/unit/test_integrator.py`` checks that the integrator runs the current kernel
-and scipy's current coefficients.
+The tableaux are frozen into the cache as constants too (a regenerated ``tableaux.json`` does
+not rename the folder). ``tests/unit/test_integrator.py`` checks that the integrator runs the
+current kernel and scipy's current coefficients.
 """
 
 from __future__ import annotations

@@ -1,11 +1,14 @@
-"""Butcher tableaux of the compiled integrator, read from scipy's solvers at import time.
+"""Butcher tableaux of the compiled integrator: scipy's coefficients, in one data file.
 
 The compiled integrator (:mod:`undulate.physics.integrator`) follows ``solve_ivp`` step for
-step, so it takes its coefficients from the same place: the class attributes of
+step, so its coefficients are scipy's: :func:`from_scipy` reads the class attributes of
 :class:`scipy.integrate.RK23`, :class:`~scipy.integrate.RK45` and
 :class:`~scipy.integrate.DOP853` (``A``, ``B``, ``C``, ``E``, ``P``, ``n_stages``,
 ``error_estimator_order``; for DOP853 ``E3``, ``E5`` and the interpolant's ``A_EXTRA``,
-``C_EXTRA`` and ``D``). Nothing is copied by hand, and the method order is read here once.
+``C_EXTRA`` and ``D``). Importing ``scipy.integrate`` takes about 0.6 s and 40 MB, paid by every
+run and sweep worker, so runs read the same numbers from ``tableaux.json`` (``repr`` floats,
+which JSON reads back exactly), written by ``python -m undulate.physics.tableaux``;
+``tests/unit/test_integrator.py`` checks that the integrator's arrays are scipy's, bit for bit.
 
 A tableau is stored in the form the core indexes it: ``a[s, j]`` and ``c[s]`` give stage ``s``
 (``s >= 1``) from the stages ``j < s``. For the RK pairs these are scipy's arrays as they are;
@@ -16,10 +19,13 @@ as stage 12 with weights ``b`` and node 1, and 3 of the interpolant), as in scip
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import json
+from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.integrate import DOP853, RK23, RK45
+
+DATA_FILE = Path(__file__).with_name("tableaux.json")
 
 
 class Tableau(NamedTuple):
@@ -49,11 +55,11 @@ class Tableau(NamedTuple):
     error_order: int
 
 
-def _f64(x: np.ndarray) -> np.ndarray:
+def _f64(x: Any) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=np.float64)
 
 
-def _runge_kutta(solver: type[RK23] | type[RK45]) -> Tableau:
+def _runge_kutta(solver: Any) -> Tableau:
     """The tableau of one of scipy's ``RungeKutta`` pairs with a ``P`` interpolant."""
     return Tableau(
         a=_f64(solver.A),
@@ -67,30 +73,60 @@ def _runge_kutta(solver: type[RK23] | type[RK45]) -> Tableau:
     )
 
 
-def _dop853() -> Tableau:
+def _dop853(solver: Any) -> Tableau:
     """DOP853's tableau extended by the FSAL stage and the interpolant's stages."""
-    n_stages = int(DOP853.n_stages)
-    extra = DOP853.A_EXTRA.shape[0]
-    size = n_stages + 1 + extra
+    n_stages = int(solver.n_stages)
+    size = n_stages + 1 + solver.A_EXTRA.shape[0]
     a = np.zeros((size, size))
-    a[:n_stages, :n_stages] = DOP853.A
-    a[n_stages, :n_stages] = DOP853.B
-    a[n_stages + 1 :, :] = DOP853.A_EXTRA
+    a[:n_stages, :n_stages] = solver.A
+    a[n_stages, :n_stages] = solver.B
+    a[n_stages + 1 :, :] = solver.A_EXTRA
     return Tableau(
         a=a,
-        c=_f64(np.concatenate([DOP853.C, [1.0], DOP853.C_EXTRA])),
-        b=_f64(DOP853.B),
-        e=_f64(DOP853.E5),
-        e3=_f64(DOP853.E3),
-        dense=_f64(DOP853.D),
+        c=_f64(np.concatenate([solver.C, [1.0], solver.C_EXTRA])),
+        b=_f64(solver.B),
+        e=_f64(solver.E5),
+        e3=_f64(solver.E3),
+        dense=_f64(solver.D),
         n_stages=n_stages,
-        error_order=int(DOP853.error_estimator_order),
+        error_order=int(solver.error_estimator_order),
     )
 
 
-TABLEAUX: dict[str, Tableau] = {
-    "RK23": _runge_kutta(RK23),
-    "RK45": _runge_kutta(RK45),
-    "DOP853": _dop853(),
-}
+def from_scipy() -> dict[str, Tableau]:
+    """The tableaux read from scipy's solver classes (imports ``scipy.integrate``)."""
+    from scipy.integrate import DOP853, RK23, RK45
+
+    return {"RK23": _runge_kutta(RK23), "RK45": _runge_kutta(RK45), "DOP853": _dop853(DOP853)}
+
+
+def load(path: Path = DATA_FILE) -> dict[str, Tableau]:
+    """The tableaux of the data file, by method name in the order of their codes."""
+    raw = json.loads(path.read_text())
+    return {
+        name: Tableau(
+            **{f: _f64(v) for f, v in fields.items() if f not in ("n_stages", "error_order")},
+            n_stages=int(fields["n_stages"]),
+            error_order=int(fields["error_order"]),
+        )
+        for name, fields in raw["methods"].items()
+    }
+
+
+def write(path: Path = DATA_FILE) -> None:
+    """Write the data file from scipy (``python -m undulate.physics.tableaux``)."""
+    import scipy
+
+    methods = {
+        name: {f: v.tolist() if isinstance(v, np.ndarray) else v for f, v in tab._asdict().items()}
+        for name, tab in from_scipy().items()
+    }
+    doc = {"source": f"scipy {scipy.__version__}, undulate.physics.tableaux.from_scipy()"}
+    path.write_text(json.dumps({**doc, "methods": methods}, indent=1) + "\n")
+
+
+if __name__ == "__main__":  # before reading the file, which may be missing or stale
+    write()
+
+TABLEAUX: dict[str, Tableau] = load()
 """The compiled integrator's methods by scipy's names, in the order of their codes."""
