@@ -5,8 +5,9 @@ float64 vector whose layout is defined in :mod:`undulate.physics.layout`.
 
 Numba's on-disk cache checks only the source file of each cached function, so a compiled
 integrator would keep an inlined copy of an edited kernel from another file. To make that
-impossible, the cache lives in a folder named by a hash of every source file of this package
-(unless ``NUMBA_CACHE_DIR`` is set): any edit to the physics starts a fresh cache.
+impossible, the cache lives in a folder named by a hash of every source and data file of this
+package (``*.py`` and the integrator's ``tableaux.json``; unless ``NUMBA_CACHE_DIR`` is set): any
+edit to the physics starts a fresh cache.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from pathlib import Path
 
 def _source_digest() -> str:
     digest = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.glob("*.py")):
+    here = Path(__file__).parent
+    for path in sorted([*here.glob("*.py"), *here.glob("*.json")]):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
