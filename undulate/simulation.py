@@ -63,19 +63,10 @@ def integrate(
     Raises :class:`IntegrationError` on solver failure, non-finite states or the time limit.
     """
     if solver.integrator == "compiled":
-        from undulate.physics.integrator import integrate_compiled
-
-        ys, nfev = integrate_compiled(
-            p,
-            y0,
-            t_eval,
-            method=solver.method,
-            rtol=solver.rtol,
-            atol=solver.atol,
-            max_wall_s=solver.max_wall_s,
-        )
-        return ys, nfev, f"compiled:{solver.method}"
-    ys, nfev = integrate_solve_ivp(
+        from undulate.physics.integrator import integrate_compiled as integrate
+    else:
+        integrate = integrate_solve_ivp
+    ys, nfev = integrate(
         p,
         y0,
         t_eval,
@@ -84,7 +75,7 @@ def integrate(
         atol=solver.atol,
         max_wall_s=solver.max_wall_s,
     )
-    return ys, nfev, f"solve_ivp:{solver.method}"
+    return ys, nfev, f"{solver.integrator}:{solver.method}"
 
 
 def integrate_solve_ivp(
