@@ -6,6 +6,7 @@ See :mod:`undulate.physics.layout` for the layout of the packed parameter vector
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -26,21 +27,26 @@ from undulate.config import (
 from undulate.physics import layout as L
 
 
-def friction_block(law: FrictionLaw) -> list[float]:
-    """Kernel block of one friction law."""
+def friction_fields(law: FrictionLaw) -> dict[str, Any]:
+    """Fields of the kernel block of one friction law (:data:`undulate.physics.layout.FRICTION`)."""
     if isinstance(law, ConstantLaw):
-        return [L.LAW_CONSTANT, law.mu0, 0.0, 0.0, 0.0]
+        return {"code": L.LAW_CONSTANT, "a": law.mu0}
     if isinstance(law, LinearLaw):
-        return [L.LAW_LINEAR, law.mu0, law.slope_s_per_m, 0.0, 0.0]
+        return {"code": L.LAW_LINEAR, "a": law.mu0, "b": law.slope_s_per_m}
     if isinstance(law, ExpPlateauLaw):
-        return [L.LAW_EXP_PLATEAU, law.mu0, law.mu_inf, law.v_c_m_s, 0.0]
+        return {"code": L.LAW_EXP_PLATEAU, "a": law.mu0, "b": law.mu_inf, "c": law.v_c_m_s}
     assert isinstance(law, TableLaw)
     from scipy.interpolate import PchipInterpolator
 
     x = np.asarray(law.speed_m_s, dtype=float)
     y = np.asarray(law.mu, dtype=float)
     d = PchipInterpolator(x, y).derivative()(x)
-    return [L.LAW_TABLE, 0.0, 0.0, 0.0, float(len(x)), *x, *y, *d]
+    return {"code": L.LAW_TABLE, "x": x, "y": y, "d": d}
+
+
+def friction_block(law: FrictionLaw) -> np.ndarray:
+    """Kernel block of one friction law."""
+    return L.pack_block(L.FRICTION, friction_fields(law))
 
 
 def table_waveform_spline(wave: TableWave) -> tuple[object, float, float]:
@@ -64,18 +70,32 @@ def table_waveform_spline(wave: TableWave) -> tuple[object, float, float]:
     return spline, float(rising[0]), scale
 
 
-def actuation_block(actuation: Actuation) -> list[float]:
-    """Kernel block of the drive."""
-    head = [actuation.amplitude_rad, actuation.omega_rad_s]
+def actuation_fields(actuation: Actuation) -> dict[str, Any]:
+    """Fields of the kernel block of the drive (:data:`undulate.physics.layout.ACTUATION`)."""
+    fields: dict[str, Any] = {
+        "amplitude": actuation.amplitude_rad,
+        "omega": actuation.omega_rad_s,
+        "scale": 1.0,
+    }
     wave = actuation.waveform
     if isinstance(wave, TrapezoidWave):
-        return [*head, L.WAVE_TRAPEZOID, wave.beta, 0.0, 1.0, 0.0]
+        return {**fields, "wave": L.WAVE_TRAPEZOID, "beta": wave.beta}
     if isinstance(wave, SineWave):
-        return [*head, L.WAVE_SINE, 0.0, 0.0, 1.0, 0.0]
+        return {**fields, "wave": L.WAVE_SINE}
     spline, s0, scale = table_waveform_spline(wave)
-    breaks = np.asarray(spline.x, dtype=float)  # type: ignore[attr-defined]
-    coeffs = np.asarray(spline.c, dtype=float)  # type: ignore[attr-defined]
-    return [*head, L.WAVE_TABLE, 0.0, s0, scale, float(len(breaks) - 1), *breaks, *coeffs.ravel()]
+    return {
+        **fields,
+        "wave": L.WAVE_TABLE,
+        "s0": s0,
+        "scale": scale,
+        "breaks": np.asarray(spline.x, dtype=float),  # type: ignore[attr-defined]
+        "coefficients": np.asarray(spline.c, dtype=float),  # type: ignore[attr-defined]
+    }
+
+
+def actuation_block(actuation: Actuation) -> np.ndarray:
+    """Kernel block of the drive."""
+    return L.pack_block(L.ACTUATION, actuation_fields(actuation))
 
 
 def pack_parameters(
@@ -90,28 +110,17 @@ def pack_parameters(
     n = body.n_links
     if len(joints) != n - 2:
         raise ValueError(f"{len(joints)} joint materials for {n} links (need {n - 2})")
-    blocks = [
-        body.lengths_m(),
-        body.masses_kg(),
-        body.inertias_kg_m2(),
-        [mat.stiffness_N_m_per_rad for mat in joints],
-        [mat.damping_N_m_s_per_rad for mat in joints],
-        actuation_block(actuation),
-        friction_block(substrate.normal),
-        friction_block(substrate.tangential),
-    ]
-    header = [0.0] * L.HEADER
-    header[L.I_N] = float(n)
-    header[L.I_MODE] = L.MODE_RELATIVE if actuation.mode == "relative" else L.MODE_ABSOLUTE
-    header[L.I_G] = gravity_m_s2
-    header[L.I_EPS] = substrate.eps_m2_s2
-    offset = L.HEADER
-    body_parts: list[float] = []
-    for index, block in zip(
-        (L.I_LEN, L.I_MASS, L.I_INERTIA, L.I_STIFF, L.I_DAMP, L.I_ACT, L.I_FRIC_N, L.I_FRIC_T),
-        blocks,
-    ):
-        header[index] = float(offset)
-        body_parts.extend(float(v) for v in block)
-        offset += len(block)
-    return np.asarray(header + body_parts, dtype=np.float64)
+    return L.pack(
+        n_links=n,
+        mode=L.MODE_RELATIVE if actuation.mode == "relative" else L.MODE_ABSOLUTE,
+        g=gravity_m_s2,
+        eps=substrate.eps_m2_s2,
+        lengths=body.lengths_m(),
+        masses=body.masses_kg(),
+        inertias=body.inertias_kg_m2(),
+        stiffness=[mat.stiffness_N_m_per_rad for mat in joints],
+        damping=[mat.damping_N_m_s_per_rad for mat in joints],
+        actuation=actuation_fields(actuation),
+        friction_normal=friction_fields(substrate.normal),
+        friction_tangential=friction_fields(substrate.tangential),
+    )

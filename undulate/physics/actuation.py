@@ -7,15 +7,26 @@ import math
 import numpy as np
 from numba import njit
 
-from undulate.physics.layout import WAVE_SINE, WAVE_TRAPEZOID
+from undulate.physics.layout import (
+    ACT_AMPLITUDE,
+    ACT_BETA,
+    ACT_BREAKS,
+    ACT_N_SEG,
+    ACT_OMEGA,
+    ACT_S0,
+    ACT_SCALE,
+    ACT_WAVE,
+    WAVE_SINE,
+    WAVE_TRAPEZOID,
+)
 
 
 @njit(cache=True)
 def waveform(s: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
     """``w(s), w'(s), w''(s)`` of the waveform whose block starts at ``p[o]``."""
-    code = p[o + 2]
+    code = p[o + ACT_WAVE]
     if code == WAVE_TRAPEZOID:
-        beta = p[o + 3]
+        beta = p[o + ACT_BETA]
         u = beta * math.sin(s)
         th = math.tanh(u)
         sech2 = 1.0 - th * th
@@ -28,10 +39,10 @@ def waveform(s: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
     if code == WAVE_SINE:
         return math.sin(s), math.cos(s), -math.sin(s)
     # table: periodic cubic spline of the mean-removed samples, shifted by s0, scaled
-    s0 = p[o + 4]
-    scale = p[o + 5]
-    n_seg = int(p[o + 6])
-    b0 = o + 7
+    s0 = p[o + ACT_S0]
+    scale = p[o + ACT_SCALE]
+    n_seg = int(p[o + ACT_N_SEG])
+    b0 = o + ACT_BREAKS
     c0 = b0 + n_seg + 1
     x_first = p[b0]
     period = p[b0 + n_seg] - x_first
@@ -55,7 +66,7 @@ def waveform(s: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
 @njit(cache=True)
 def drive(t: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
     """``phi, dphi/dt, d2phi/dt2`` at time ``t`` [rad, rad/s, rad/s^2]."""
-    amplitude = p[o]
-    omega = p[o + 1]
+    amplitude = p[o + ACT_AMPLITUDE]
+    omega = p[o + ACT_OMEGA]
     w, dw, ddw = waveform(omega * t, p, o)
     return amplitude * w, amplitude * omega * dw, amplitude * omega * omega * ddw

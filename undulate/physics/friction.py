@@ -7,25 +7,35 @@ import math
 import numpy as np
 from numba import njit
 
-from undulate.physics.layout import LAW_CONSTANT, LAW_EXP_PLATEAU, LAW_LINEAR
+from undulate.physics.layout import (
+    FRIC_A,
+    FRIC_B,
+    FRIC_C,
+    FRIC_CODE,
+    FRIC_N_TAB,
+    FRIC_X,
+    LAW_CONSTANT,
+    LAW_EXP_PLATEAU,
+    LAW_LINEAR,
+)
 
 
 @njit(cache=True)
 def friction_coefficient(v: float, p: np.ndarray, o: int) -> float:
     """``mu(v)`` for a speed ``v >= 0`` [m/s] and the law block starting at ``p[o]``."""
-    code = p[o]
-    a = p[o + 1]
+    code = p[o + FRIC_CODE]
+    a = p[o + FRIC_A]
     if code == LAW_CONSTANT:
         return a
     if code == LAW_LINEAR:
-        mu = a + p[o + 2] * v
+        mu = a + p[o + FRIC_B] * v
         return mu if mu > 0.0 else 0.0
     if code == LAW_EXP_PLATEAU:
-        mu_inf = p[o + 2]
-        return mu_inf - (mu_inf - a) * math.exp(-v / p[o + 3])
+        mu_inf = p[o + FRIC_B]
+        return mu_inf - (mu_inf - a) * math.exp(-v / p[o + FRIC_C])
     # table: cubic Hermite on PCHIP derivatives, constant outside the data
-    n = int(p[o + 4])
-    x0 = o + 5
+    n = int(p[o + FRIC_N_TAB])
+    x0 = o + FRIC_X
     y0 = x0 + n
     d0 = y0 + n
     if v <= p[x0]:

@@ -1,36 +1,232 @@
 """Layout of the packed parameter vector ``p`` that every kernel takes.
 
 One float64 vector keeps one compiled signature for every parameter set (no recompilation
-across sweep points). ``p[:HEADER]`` holds scalars and the offsets of the variable-length blocks:
+across sweep points). The layout is declared once, below, as tuples of field names in order;
+the offset constants the kernels read (``p[o + FRIC_A]``), :func:`pack` and :func:`unpack` are
+all derived from them. Module-level integers are compile-time constants to numba, so a named
+offset costs nothing in the kernel.
 
-======  ===============================================================
-index   content
-======  ===============================================================
-0       N, number of links
-1       actuation mode: 0 = absolute (theta_N = phi), 1 = relative (theta_N - theta_{N-1} = phi)
-2       g [m/s^2]
-3       eps, sign regularisation [(m/s)^2]
-4..8    offsets of the link lengths l [m], masses m [kg], inertias J [kg m^2] (N each),
-        joint stiffness k [N m/rad], damping b [N m s/rad] (N-2 each)
-9       offset of the actuation block
-10, 11  offsets of the normal and tangential friction-law blocks
-======  ===============================================================
+``p[:HEADER]`` (:data:`HEADER_FIELDS`) holds ``N`` (number of links), the actuation mode
+(0 = absolute, ``theta_N = phi``; 1 = relative, ``theta_N - theta_{N-1} = phi``), ``g`` [m/s^2],
+``eps`` (sign regularisation [(m/s)^2]) and the offsets of the variable-length blocks
+(:data:`BODY_BLOCKS`): link lengths l [m], masses m [kg], inertias J [kg m^2] (N each), joint
+stiffness k [N m/rad] and damping b [N m s/rad] (N - 2 each), the actuation block and the
+normal and tangential friction-law blocks.
 
-Actuation block: ``A [rad], omega [rad/s], wave code, beta, s0, scale, n_seg,
-breaks (n_seg + 1), coefficients (4 n_seg, scipy CubicSpline order c[k, i] row-major)``.
-Wave codes: 0 trapezoid, 1 sine, 2 table (periodic cubic spline of the mean-removed samples,
-evaluated at ``s + s0`` and divided by ``scale``).
+A block (:class:`Block`) is its scalar fields, then its arrays, each ``factor * count + extra``
+long for one of its scalar count fields (none when the count is 0):
 
-Friction block: ``law code, a, b, c, n_tab, x (n_tab), y (n_tab), d (n_tab)``.
-Law codes: 0 constant (a = mu0), 1 linear (a = mu0, b = slope [s/m]),
-2 exp_plateau (a = mu0, b = mu_inf, c = v_c [m/s]), 3 table (PCHIP knots x [m/s], values y,
-derivatives d, held constant outside).
+* actuation (:data:`ACTUATION`): ``amplitude [rad], omega [rad/s], wave code, beta, s0, scale,
+  n_seg``, then ``breaks`` (n_seg + 1) and ``coefficients`` (4 n_seg, scipy CubicSpline order
+  ``c[k, i]`` row-major). Wave codes: 0 trapezoid, 1 sine, 2 table (periodic cubic spline of the
+  mean-removed samples, evaluated at ``s + s0`` and divided by ``scale``).
+* friction law (:data:`FRICTION`): ``law code, a, b, c, n_tab``, then ``x, y, d`` (n_tab each).
+  Law codes: 0 constant (a = mu0), 1 linear (a = mu0, b = slope [s/m]), 2 exp_plateau
+  (a = mu0, b = mu_inf, c = v_c [m/s]), 3 table (PCHIP knots x [m/s], values y, derivatives d,
+  held constant outside).
 """
 
-HEADER = 12
-I_N, I_MODE, I_G, I_EPS = 0, 1, 2, 3
-I_LEN, I_MASS, I_INERTIA, I_STIFF, I_DAMP, I_ACT, I_FRIC_N, I_FRIC_T = 4, 5, 6, 7, 8, 9, 10, 11
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Array:
+    """An array field of a block: ``factor * c + extra`` floats for ``c = block[count] > 0``, and
+    none for ``c = 0`` (no table)."""
+
+    name: str
+    count: str
+    factor: int = 1
+    extra: int = 0
+
+    def length(self, count: int) -> int:
+        return self.factor * count + self.extra if count > 0 else 0
+
+    def count_of(self, size: int) -> int:
+        return (size - self.extra) // self.factor if size > 0 else 0
+
+
+@dataclass(frozen=True)
+class Block:
+    """A block of ``p``: scalar fields in order, then array fields in order."""
+
+    scalars: tuple[str, ...]
+    arrays: tuple[Array, ...] = ()
+
+    def at(self, field: str) -> int:
+        """Offset of a scalar field from the start of the block."""
+        return self.scalars.index(field)
+
+    def array_lengths(self, scalars: Mapping[str, float]) -> list[int]:
+        return [a.length(int(scalars[a.count])) for a in self.arrays]
+
+
+# -- the declarative description ---------------------------------------------------------------
+
+BODY_BLOCKS = (
+    "lengths",
+    "masses",
+    "inertias",
+    "stiffness",
+    "damping",
+    "actuation",
+    "friction_normal",
+    "friction_tangential",
+)
+HEADER_FIELDS = ("n_links", "mode", "g", "eps", *(f"offset_{b}" for b in BODY_BLOCKS))
+
+ACTUATION = Block(
+    scalars=("amplitude", "omega", "wave", "beta", "s0", "scale", "n_seg"),
+    arrays=(Array("breaks", "n_seg", 1, 1), Array("coefficients", "n_seg", 4, 0)),
+)
+FRICTION = Block(
+    scalars=("code", "a", "b", "c", "n_tab"),
+    arrays=(Array("x", "n_tab"), Array("y", "n_tab"), Array("d", "n_tab")),
+)
 
 MODE_ABSOLUTE, MODE_RELATIVE = 0.0, 1.0
 WAVE_TRAPEZOID, WAVE_SINE, WAVE_TABLE = 0.0, 1.0, 2.0
 LAW_CONSTANT, LAW_LINEAR, LAW_EXP_PLATEAU, LAW_TABLE = 0.0, 1.0, 2.0, 3.0
+
+# -- named offsets, derived (what the kernels read) ------------------------------------------
+
+HEADER = len(HEADER_FIELDS)
+I_N = HEADER_FIELDS.index("n_links")
+I_MODE = HEADER_FIELDS.index("mode")
+I_G = HEADER_FIELDS.index("g")
+I_EPS = HEADER_FIELDS.index("eps")
+I_LEN = HEADER_FIELDS.index("offset_lengths")
+I_MASS = HEADER_FIELDS.index("offset_masses")
+I_INERTIA = HEADER_FIELDS.index("offset_inertias")
+I_STIFF = HEADER_FIELDS.index("offset_stiffness")
+I_DAMP = HEADER_FIELDS.index("offset_damping")
+I_ACT = HEADER_FIELDS.index("offset_actuation")
+I_FRIC_N = HEADER_FIELDS.index("offset_friction_normal")
+I_FRIC_T = HEADER_FIELDS.index("offset_friction_tangential")
+
+ACT_AMPLITUDE = ACTUATION.at("amplitude")
+ACT_OMEGA = ACTUATION.at("omega")
+ACT_WAVE = ACTUATION.at("wave")
+ACT_BETA = ACTUATION.at("beta")
+ACT_S0 = ACTUATION.at("s0")
+ACT_SCALE = ACTUATION.at("scale")
+ACT_N_SEG = ACTUATION.at("n_seg")
+ACT_BREAKS = len(ACTUATION.scalars)  # breaks, then the coefficients right after them
+
+FRIC_CODE = FRICTION.at("code")
+FRIC_A = FRICTION.at("a")
+FRIC_B = FRICTION.at("b")
+FRIC_C = FRICTION.at("c")
+FRIC_N_TAB = FRICTION.at("n_tab")
+FRIC_X = len(FRICTION.scalars)  # x, then y and d right after it
+
+
+# -- pure-numpy pack / unpack ------------------------------------------------------------------
+
+
+def pack_block(block: Block, values: Mapping[str, Any]) -> np.ndarray:
+    """One block as float64: scalar fields (0.0 when omitted; a count field defaults to its
+    arrays' length), then the arrays (empty when omitted). Unknown names and arrays whose length
+    disagrees with their count are errors."""
+    names = set(block.scalars) | {a.name for a in block.arrays}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ValueError(f"unknown fields {unknown}; the block has {sorted(names)}")
+    arrays = [np.asarray(values.get(a.name, ()), dtype=np.float64).ravel() for a in block.arrays]
+    scalars = {name: float(values.get(name, 0.0)) for name in block.scalars}
+    for spec, arr in zip(block.arrays, arrays, strict=True):
+        if spec.count not in values:
+            scalars[spec.count] = float(spec.count_of(arr.size))
+    for spec, arr, n in zip(block.arrays, arrays, block.array_lengths(scalars), strict=True):
+        if arr.size != n:
+            raise ValueError(f"{spec.name} has {arr.size} values, the layout says {n}")
+    head = np.array([scalars[name] for name in block.scalars], dtype=np.float64)
+    return np.concatenate([head, *arrays])
+
+
+def unpack_block(block: Block, p: np.ndarray, o: int) -> dict[str, Any]:
+    """The block starting at ``p[o]`` by field name (arrays as copies)."""
+    out: dict[str, Any] = {name: float(p[o + i]) for i, name in enumerate(block.scalars)}
+    start = o + len(block.scalars)
+    for spec, n in zip(block.arrays, block.array_lengths(out), strict=True):
+        out[spec.name] = np.array(p[start : start + n], dtype=np.float64)
+        start += n
+    return out
+
+
+def _body_sizes(n: int) -> dict[str, int]:
+    return {"lengths": n, "masses": n, "inertias": n, "stiffness": n - 2, "damping": n - 2}
+
+
+_STRUCTURED = {"actuation": ACTUATION, "friction_normal": FRICTION, "friction_tangential": FRICTION}
+
+
+def pack(
+    *,
+    n_links: float,
+    mode: float,
+    g: float,
+    eps: float,
+    lengths: Any,
+    masses: Any,
+    inertias: Any,
+    stiffness: Any,
+    damping: Any,
+    actuation: Mapping[str, Any],
+    friction_normal: Mapping[str, Any],
+    friction_tangential: Mapping[str, Any],
+) -> np.ndarray:
+    """The packed vector: header, then the blocks of :data:`BODY_BLOCKS` in order.
+
+    Takes exactly what :func:`unpack` returns (``pack(**unpack(p))`` gives ``p`` back); the
+    header offsets are computed here.
+    """
+    n = int(n_links)
+    given = {
+        "lengths": lengths,
+        "masses": masses,
+        "inertias": inertias,
+        "stiffness": stiffness,
+        "damping": damping,
+        "actuation": actuation,
+        "friction_normal": friction_normal,
+        "friction_tangential": friction_tangential,
+    }
+    sizes = _body_sizes(n)
+    header = {"n_links": float(n_links), "mode": float(mode), "g": float(g), "eps": float(eps)}
+    blocks: list[np.ndarray] = []
+    offset = HEADER
+    for name in BODY_BLOCKS:
+        if name in _STRUCTURED:
+            block = pack_block(_STRUCTURED[name], given[name])
+        else:
+            block = np.asarray(given[name], dtype=np.float64).ravel()
+            if block.size != sizes[name]:
+                raise ValueError(f"{name}: {block.size} values for {n} links (need {sizes[name]})")
+        header[f"offset_{name}"] = float(offset)
+        offset += block.size
+        blocks.append(block)
+    head = np.array([header[field] for field in HEADER_FIELDS], dtype=np.float64)
+    return np.concatenate([head, *blocks])
+
+
+def unpack(p: np.ndarray) -> dict[str, Any]:
+    """Every field of a packed vector by name, the keywords of :func:`pack`: header scalars (not
+    the offsets), the body arrays, and the actuation and friction blocks as dicts
+    (:func:`unpack_block`)."""
+    scalars = [(i, f) for i, f in enumerate(HEADER_FIELDS) if not f.startswith("offset_")]
+    out: dict[str, Any] = {field: float(p[i]) for i, field in scalars}
+    sizes = _body_sizes(int(p[I_N]))
+    for name in BODY_BLOCKS:
+        o = int(p[HEADER_FIELDS.index(f"offset_{name}")])
+        if name in _STRUCTURED:
+            out[name] = unpack_block(_STRUCTURED[name], p, o)
+        else:
+            out[name] = np.array(p[o : o + sizes[name]], dtype=np.float64)
+    return out
