@@ -51,7 +51,7 @@ from numba import njit
 
 from undulate.errors import IntegrationError
 from undulate.physics.layout import I_N
-from undulate.physics.rhs import rhs_into, work_size
+from undulate.physics.rhs import rhs_into, work_size_for_state
 from undulate.physics.tableaux import TABLEAUX, Tableau
 
 METHODS = {name: code for code, name in enumerate(TABLEAUX)}
@@ -156,7 +156,7 @@ def _start(
     n = y.shape[0]
     t0 = t_eval[0]
     t_bound = t_eval[t_eval.shape[0] - 1]
-    work = np.empty(work_size(n // 2 - 1))
+    work = np.empty(work_size_for_state(n))
     rhs_into(t0, y, p, f, work)
     state[S_T] = t0
     state[S_NFEV] = 1.0
@@ -481,7 +481,7 @@ def _advance(
     dense = np.empty((_n_dense(tab, dop853), n))
     ytmp = np.empty(n)
     ynew = np.empty(n)
-    work = np.empty(work_size(n // 2 - 1))
+    work = np.empty(work_size_for_state(n))
 
     t = state[S_T]
     h_abs = state[S_H]

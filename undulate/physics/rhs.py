@@ -80,10 +80,50 @@ def full_coordinates(
     return q, dq, ddphi
 
 
+# Scratch layout of dynamics_into / rhs_into, the one place it is defined: WORK_VECTORS vectors
+# of N floats (offset W_* times N), then the N x N angle mass matrix about the centre of mass
+# (row-major, lower triangle used), then the full accelerations ddq (N + 2) that rhs_into reads.
+WORK_VECTORS = (
+    "theta",  # angles theta_k
+    "dtheta",  # rates
+    "cos",  # cos theta_k
+    "sin",  # sin theta_k
+    "S",  # S_k = l_k (m_k / 2 + sum_{i>k} m_i)
+    "Gkk",  # G_kk = l_k^2 (m_k / 4 + sum_{i>k} m_i)
+    "fx",  # friction force on link k, x and y
+    "fy",
+    "ftheta",  # angle forces, then reduced by the translation
+    "ddtheta",  # angular accelerations
+)
+W_TH = WORK_VECTORS.index("theta")
+W_DTH = WORK_VECTORS.index("dtheta")
+W_CT = WORK_VECTORS.index("cos")
+W_ST = WORK_VECTORS.index("sin")
+W_S = WORK_VECTORS.index("S")
+W_GKK = WORK_VECTORS.index("Gkk")
+W_FX = WORK_VECTORS.index("fx")
+W_FY = WORK_VECTORS.index("fy")
+W_FTH = WORK_VECTORS.index("ftheta")
+W_DDTH = WORK_VECTORS.index("ddtheta")
+W_MATRIX = len(WORK_VECTORS)  # the matrix starts at W_MATRIX * N
+
+
+@njit(cache=True)
+def work_ddq_offset(n_links: int) -> int:
+    """Start of the ``ddq`` slice (``N + 2``) in the scratch vector, after the matrix."""
+    return W_MATRIX * n_links + n_links * n_links
+
+
 @njit(cache=True)
 def work_size(n_links: int) -> int:
     """Length of the scratch vector that :func:`dynamics_into` and :func:`rhs_into` need."""
-    return n_links * n_links + 11 * n_links + 2
+    return work_ddq_offset(n_links) + n_links + 2
+
+
+@njit(cache=True)
+def work_size_for_state(n_state: int) -> int:
+    """:func:`work_size` for a free state of ``n_state = 2 (N + 1)`` floats."""
+    return work_size(n_state // 2 - 1)
 
 
 @njit(cache=True)
@@ -122,19 +162,19 @@ def dynamics_into(
     o_ft = int(p[I_FRIC_T])
     relative = p[I_MODE] == MODE_RELATIVE
 
-    # scratch offsets into work (indexing, not views: views cost refcounting in the hot loop):
-    # blocks of n, then the n x n angle mass matrix (row-major, lower triangle used)
-    TH = 0  # angles theta_k
-    DTH = n  # rates
-    CT = 2 * n  # cos theta_k
-    ST = 3 * n  # sin theta_k
-    S = 4 * n  # S_k = l_k (m_k / 2 + sum_{i>k} m_i)
-    GKK = 5 * n  # G_kk = l_k^2 (m_k / 4 + sum_{i>k} m_i)
-    FX = 6 * n  # friction force on link k, x and y
-    FY = 7 * n
-    FTH = 8 * n  # angle forces, then reduced by the translation
-    DDTH = 9 * n  # angular accelerations
-    MM = 10 * n  # angle mass matrix about the centre of mass
+    # scratch offsets into work (WORK_VECTORS; indexing, not views: views cost refcounting in
+    # the hot loop)
+    TH = W_TH * n
+    DTH = W_DTH * n
+    CT = W_CT * n
+    ST = W_ST * n
+    S = W_S * n
+    GKK = W_GKK * n
+    FX = W_FX * n
+    FY = W_FY * n
+    FTH = W_FTH * n
+    DDTH = W_DDTH * n
+    MM = W_MATRIX * n
 
     phi, dphi, ddphi = drive(t, p, int(p[I_ACT]))
     for k in range(nt):
@@ -272,7 +312,8 @@ def rhs_into(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray, work: np.n
     """Write ``dy/dt`` of the free state into ``out``, allocation-free (:func:`dynamics_into`)."""
     nf = y.shape[0] // 2
     n = nf - 1
-    ddq = work[n * n + 10 * n : n * n + 11 * n + 2]
+    o = work_ddq_offset(n)
+    ddq = work[o : o + n + 2]
     dynamics_into(t, y, p, ddq, work)
     for i in range(nf):
         out[i] = y[nf + i]
