@@ -132,3 +132,13 @@ def test_pack_block_refuses_unknown_fields_and_wrong_lengths():
         L.pack_block(L.FRICTION, {"code": L.LAW_CONSTANT, "mu0": 0.3})
     with pytest.raises(ValueError, match="the layout says"):
         L.pack_block(L.FRICTION, {"code": L.LAW_TABLE, "x": [0.0, 1.0], "y": [0.1], "d": [0, 0]})
+
+
+@pytest.mark.parametrize("n", [3, 5, 7])
+def test_the_scratch_layout_ends_with_ddq_and_the_state_gives_its_size(n):
+    from undulate.physics import rhs
+
+    assert len(rhs.WORK_VECTORS) == rhs.W_MATRIX
+    assert rhs.work_ddq_offset(n) == rhs.W_MATRIX * n + n * n
+    assert rhs.work_size(n) == rhs.work_ddq_offset(n) + n + 2
+    assert rhs.work_size_for_state(2 * (n + 1)) == rhs.work_size(n)
