@@ -11,14 +11,11 @@ from typer.testing import CliRunner
 
 from undulate.cli import app
 
+from . import helpers
+
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = [
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
+    *helpers.SHORT,
     "--substrate",
     "cardboard",
     "--n-jobs",

@@ -14,6 +14,8 @@ from typer.testing import CliRunner
 from undulate import __version__, errors, sweeps
 from undulate.cli import app
 
+from .helpers import FEW_PERIODS
+
 ROOT = Path(__file__).resolve().parents[2]
 COMMANDS = [
     ["simulate"],
@@ -27,10 +29,7 @@ COMMANDS = [
 ]
 SHORT_SWEEP = [
     "sweep-stiffness",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
+    *FEW_PERIODS,
     "--set",
     "materials=[1, 5]",
     "--substrate",

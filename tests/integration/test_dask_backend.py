@@ -9,18 +9,15 @@ from typer.testing import CliRunner
 from undulate import sweeps
 from undulate.cli import app
 
+from .helpers import SHORT
+
 distributed = pytest.importorskip(
     "distributed", reason="dask.distributed is a test dependency (pyproject [test])"
 )
 
 ARGS = [
     "sweep-stiffness",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
+    *SHORT,
     "--set",
     "materials=[1, 5]",
     "--substrate",

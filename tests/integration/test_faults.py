@@ -18,15 +18,12 @@ from typer.testing import CliRunner
 from undulate import storage, sweeps
 from undulate.cli import app
 
+from .helpers import SHORT, start_cli, wait_for_points
+
 ROOT = Path(__file__).resolve().parents[2]
 ARGS = [
     "sweep-stiffness",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
+    *SHORT,
     "--set",
     "materials=[1, 3, 5]",
     "--substrate",
@@ -54,9 +51,7 @@ def test_an_interrupt_keeps_finished_points_and_says_how_to_resume(tmp_path, sig
         text=True,
         start_new_session=True,
     )
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
-        time.sleep(0.02)
+    wait_for_points(out, 3)
     if whole_group:  # the terminal sends SIGINT to the workers too
         os.killpg(proc.pid, signum)
     else:
@@ -138,13 +133,7 @@ def test_workers_exit_soon_after_their_parent_is_killed(tmp_path):
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "orphans"
     slow = ["--set", "protocol.n_periods=400"]  # a point takes seconds: workers are busy
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "undulate.cli", *ARGS, *slow, "--n-jobs", "2", "--out", str(out)],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
+    proc = start_cli(*ARGS, *slow, "--n-jobs", "2", "--out", str(out))
     try:
         parent = psutil.Process(proc.pid)
         deadline = time.time() + 120
@@ -204,17 +193,9 @@ def test_second_sweep_process_on_a_running_folder_is_refused(tmp_path):
         "--set",
         "protocol.n_periods=60",
     ]  # about 0.2 s a point: still running when the second comes
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "undulate.cli", *ARGS, *slow, "--n-jobs", "1", "--out", str(out)],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
+    proc = start_cli(*ARGS, *slow, "--n-jobs", "1", "--out", str(out))
     try:
-        deadline = time.time() + 120
-        while time.time() < deadline and not list((out / "points").glob("*.json")):
-            time.sleep(0.02)
+        wait_for_points(out, 1)
         assert proc.poll() is None, "the first sweep must still be running"
         result = CliRunner().invoke(app, [*ARGS, "--out", str(out)])
         assert result.exit_code == 2, result.output

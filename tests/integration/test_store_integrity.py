@@ -15,18 +15,15 @@ from typer.testing import CliRunner
 from undulate import storage, sweeps
 from undulate.cli import app
 
+from .helpers import SHORT
+
 TINY = [
     "sweep-stiffness",
     "--set",
     "body.n_links=3",
     "--set",
     "materials=[1, 5]",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
+    *SHORT,
     "--substrate",
     "cardboard",
     "--n-jobs",

@@ -12,21 +12,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from typer.testing import CliRunner
 
 from undulate import sweeps
-from undulate.cli import app
 from undulate.errors import IntegrationError, StorageError
 
+from .helpers import SHORT, run_cli, start_cli, wait_for_points
+
 ROOT = Path(__file__).resolve().parents[2]
-SHORT = [
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
-]
 SMALL_STIFFNESS = [
     *SHORT,
     "--set",
@@ -34,11 +26,6 @@ SMALL_STIFFNESS = [
     "--substrate",
     "cardboard",
 ]  # 2 x 2 x 2 = 8 points
-
-
-def run_cli(*args: str) -> tuple[int, str]:
-    result = CliRunner().invoke(app, list(args))
-    return result.exit_code, result.output
 
 
 def stiffness(out: Path, *extra: str, n_jobs: int = 2) -> pd.DataFrame:
@@ -212,27 +199,10 @@ def test_time_limit_counts_integration_only(tmp_path):
 
 def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     out = tmp_path / "killed"
-    args = [
-        sys.executable,
-        "-m",
-        "undulate.cli",
-        "sweep-stiffness",
-        *SHORT,
-        "--set",
-        "materials=[1, 3, 5]",
-        "--substrate",
-        "cardboard",
-        "--n-jobs",
-        "2",
-        "--out",
-        str(out),
-    ]
-    proc = subprocess.Popen(
-        args, cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-    )
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
-        time.sleep(0.02)
+    sweep = ["sweep-stiffness", *SHORT, "--set", "materials=[1, 3, 5]", "--substrate", "cardboard"]
+    sweep += ["--n-jobs", "2"]
+    proc = start_cli(*sweep, "--out", str(out))
+    wait_for_points(out, 3)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     stored = list((out / "points").glob("*.json"))
@@ -241,34 +211,12 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     for f in stored:  # nothing visible is half-written (a write in flight stays a hidden temporary)
         json.loads(f.read_text())
 
-    code, output = run_cli(
-        "sweep-stiffness",
-        *SHORT,
-        "--set",
-        "materials=[1, 3, 5]",
-        "--substrate",
-        "cardboard",
-        "--n-jobs",
-        "2",
-        "--out",
-        str(out),
-    )
+    code, output = run_cli(*sweep, "--out", str(out))
     assert code == 0, output
     assert f"reused {len(stored)}" in output
     assert not list(out.rglob(".*.tmp")), "the resumed sweep removes temporaries of the killed one"
     resumed = pd.read_parquet(out / "points.parquet")
-    code, _ = run_cli(
-        "sweep-stiffness",
-        *SHORT,
-        "--set",
-        "materials=[1, 3, 5]",
-        "--substrate",
-        "cardboard",
-        "--n-jobs",
-        "2",
-        "--out",
-        str(tmp_path / "clean"),
-    )
+    code, _ = run_cli(*sweep, "--out", str(tmp_path / "clean"))
     clean = pd.read_parquet(tmp_path / "clean" / "points.parquet")
     pd.testing.assert_frame_equal(sweeps.comparable(resumed), sweeps.comparable(clean))
 

@@ -9,15 +9,12 @@ from typer.testing import CliRunner
 from undulate.cli import app
 from undulate.storage import read_parquet_metadata
 
+from .helpers import SHORT
+
 # 4 periods are too few for most of these bodies to settle: 6 of the 8 do not converge
 SMALL = [
     "sweep-stiffness",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
+    *SHORT,
     "--set",
     "materials=[1, 5]",
     "--substrate",

@@ -1,0 +1,43 @@
+"""What the integration tests share: the short protocol of their sweeps, one CLI call in-process
+and one in a process of its own, and the wait for a sweep to store its first points."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from undulate.cli import app
+
+ROOT = Path(__file__).resolve().parents[2]
+# few periods, averaged over fewer: most bodies do not settle, which several tests rely on
+FEW_PERIODS = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+SHORT = [*FEW_PERIODS, "--set", "protocol.samples_per_period=25"]
+
+
+def run_cli(*args: str) -> tuple[int, str]:
+    """Run the command line in-process: its exit code and output."""
+    result = CliRunner().invoke(app, list(args))
+    return result.exit_code, result.output
+
+
+def start_cli(*args: str) -> subprocess.Popen:
+    """Start the command line in a process and session of its own (a test can kill its whole
+    group), from the repository root, output discarded."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "undulate.cli", *args],
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+
+
+def wait_for_points(out: Path, n: int, timeout_s: float = 120) -> None:
+    """Wait until the sweep writing to ``out`` has stored ``n`` points (or the time is up)."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < n:
+        time.sleep(0.02)
