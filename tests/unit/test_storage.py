@@ -344,10 +344,18 @@ def test_check_output_dir_refuses_a_name_that_is_not_utf8(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
-def test_check_output_dir_refuses_an_unwritable_parent(tmp_path):
+def test_check_output_dir_refuses_an_unwritable_parent(tmp_path, monkeypatch):
     locked = tmp_path / "locked"
     locked.mkdir(mode=0o500)
+    if os.access(locked, os.W_OK):  # root may write anywhere: let the folder say no instead
+        real_access = os.access
+
+        def access(path, mode, **kwargs):
+            if Path(path) == locked and mode & os.W_OK:
+                return False
+            return real_access(path, mode, **kwargs)
+
+        monkeypatch.setattr(os, "access", access)
     try:
         with pytest.raises(StorageError, match="is not writable"):
             storage.check_output_dir(locked)
