@@ -394,30 +394,25 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
     scratch in a temporary folder with the warm compile cache, then the instant re-run."""
     import tempfile
 
-    from undulate.sweeps import sweep_from_config
+    from undulate.sweeps import SweepResult, sweep_from_config
 
     config = ROOT / "configs" / "experiments" / "sweep_stiffness.yaml"
-    with tempfile.TemporaryDirectory(prefix="undulate-bench-sweep-") as tmp:
+
+    def timed_sweep(out_dir: Path) -> tuple[SweepResult, float]:
         t0 = time.perf_counter()
-        res = sweep_from_config(
+        result = sweep_from_config(
             kind="sweep-stiffness",
             config_path=config,
             overrides=[],
-            out_dir=Path(tmp),
+            out_dir=out_dir,
             n_jobs=n_jobs,
             progress=False,
         )
-        wall = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        again = sweep_from_config(
-            kind="sweep-stiffness",
-            config_path=config,
-            overrides=[],
-            out_dir=Path(tmp),
-            n_jobs=n_jobs,
-            progress=False,
-        )
-        rerun = time.perf_counter() - t1
+        return result, time.perf_counter() - t0
+
+    with tempfile.TemporaryDirectory(prefix="undulate-bench-sweep-") as tmp:
+        res, wall = timed_sweep(Path(tmp))
+        again, rerun = timed_sweep(Path(tmp))  # every point stored: the re-run cost
     t = res.table
     point_wall = float(t["wall_time_s"].sum())
     integration = float(t["integration_wall_s"].sum())
