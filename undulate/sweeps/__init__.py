@@ -7,6 +7,7 @@ One module per concern; kinds of study (stiffness, frequency) are a registry:
 - :mod:`~undulate.sweeps.store`: the point store, the row schema, quarantine, the folder lock
 - :mod:`~undulate.sweeps.tables`: the points table, its columns, display names, body identity
 - :mod:`~undulate.sweeps.progress`: progress on stderr
+- :mod:`~undulate.sweeps.batch`: a batch of points through the store (every study's rows)
 - :mod:`~undulate.sweeps.kinds`: the kinds of study, each with its points, summary table,
   figures and report lines (a new kind is added there)
 - :mod:`~undulate.sweeps.runner`: ``run_sweep``, resumption, ``SweepResult``
@@ -65,6 +66,7 @@ _HOMES = {
         "used_statuses",
     ),
     "progress": ("Progress",),
+    "batch": ("Computed", "compute_points", "evaluate", "point_of"),
     "kinds": ("KINDS", "SweepKind", "get_kind"),
     "kinds.stiffness": ("stiffness_summary",),
     "kinds.frequency": ("PEAK_COLUMNS", "frequency_peaks"),
@@ -80,7 +82,7 @@ _HOMES = {
 }
 _WHERE = {name: (module, name) for module, names in _HOMES.items() for name in names}
 _WHERE["_shared_names_note"] = ("tables", "shared_names_note")  # its name before the split
-_SUBMODULES = {"execution", "grid", "kinds", "progress", "runner", "store", "tables"}
+_SUBMODULES = {"batch", "execution", "grid", "kinds", "progress", "runner", "store", "tables"}
 
 __all__ = sorted(n for n in _WHERE if not n.startswith("_"))
 

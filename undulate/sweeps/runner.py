@@ -21,10 +21,10 @@ import pandas as pd
 from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import UndulateError
-from undulate.sweeps.execution import Interrupts, execute, one_line, warm_up_kernels
+from undulate.sweeps.batch import compute_points
+from undulate.sweeps.execution import Interrupts, one_line
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
-from undulate.sweeps.progress import Progress
 from undulate.sweeps.store import STATUSES, PointStore, folder_lock
 from undulate.sweeps.tables import NOT_CONVERGED_WHY, build_table, shared_names_note
 
@@ -133,7 +133,6 @@ def run_sweep(
     store = PointStore(out_dir / "points")
     wanted_keys = {pt.key for pt in points}
     interrupts = Interrupts()
-    rows: dict[str, dict[str, Any]] = {}
     with folder_lock(out_dir), interrupts.installed():
         try:
             storage.remove_stale_temporaries(out_dir, out_dir / "points")
@@ -142,23 +141,19 @@ def run_sweep(
                 sweep.model_dump(mode="json"),
                 header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
             )
-            wanted = {pt.key: len(pt.materials) + 2 for pt in points}
-            rows.update(store.load(wanted, warn))
-            done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
-            todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
-            n_reused = len(wanted) - len(todo)
-            bar = Progress(len(todo), kind, enabled=progress)
-
-            def keep(key: str, row: dict[str, Any]) -> None:
-                rows[key] = store.write(key, row)
-                bar.advance(row["status"] == "failed")
-
-            try:
-                if todo and backend == "local":
-                    warm_up_kernels(todo[0])
-                execute(todo, keep, interrupts, n_jobs=n_jobs, backend=backend, scheduler=scheduler)
-            finally:
-                bar.close()
+            computed = compute_points(
+                points,
+                store,
+                interrupts,
+                label=kind,
+                warn=warn,
+                n_jobs=n_jobs,
+                backend=backend,
+                scheduler=scheduler,
+                retry_failed=retry_failed,
+                progress=progress,
+            )
+            rows, n_computed, n_reused = computed.rows, computed.n_computed, computed.n_reused
 
             extra_name = sweep_kind.summary_file
             digest = points_digest(points, rows)
@@ -173,7 +168,7 @@ def run_sweep(
                     warn,
                     include_unconverged,
                 )
-                if not todo
+                if not n_computed
                 else None
             )
             if current is not None:  # nothing new: the tables and figures on disk are these points'
@@ -211,7 +206,7 @@ def run_sweep(
                         integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
                         started=started,
                         n_points=len(points),
-                        n_computed=len(todo),
+                        n_computed=n_computed,
                         n_reused=n_reused,
                         backend=backend,
                         n_jobs=n_jobs,
@@ -219,8 +214,9 @@ def run_sweep(
                     ),
                 )
         except KeyboardInterrupt:  # Ctrl-C or SIGTERM at any moment: what is stored stays
+            n_stored = len(store.stored_keys() & wanted_keys)
             raise SweepInterrupted(
-                f"interrupted: {len(rows)} of {len(wanted_keys)} points are stored in "
+                f"interrupted: {n_stored} of {len(wanted_keys)} points are stored in "
                 f"{out_dir / 'points'}; run the same command again to resume"
             ) from None
     return SweepResult(
@@ -228,7 +224,7 @@ def run_sweep(
         out_dir=out_dir,
         table=table,
         extra=extra,
-        n_computed=len(todo),
+        n_computed=n_computed,
         n_reused=n_reused,
         wall_time_s=wall,
         figures=figs,

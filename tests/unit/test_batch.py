@@ -1,0 +1,31 @@
+"""A batch of experiments through the point store (undulate.sweeps.batch.evaluate)."""
+
+from __future__ import annotations
+
+import json
+
+from undulate import config as cfg
+from undulate.sweeps.batch import evaluate
+
+
+def _short(omega: float) -> cfg.Experiment:
+    doc = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
+    data = doc.model_dump(mode="json")
+    data["actuation"]["omega_rad_s"] = omega
+    data["protocol"].update(n_periods=4, n_avg=2)
+    return cfg.Experiment.model_validate(data)
+
+
+def test_rows_in_order_each_point_once_and_reused(tmp_path):
+    exps = [_short(15.7), _short(10.0), _short(15.7)]
+    rows = evaluate(exps, store_dir=tmp_path / "store", n_jobs=1)
+    assert [r["status"] for r in rows] != ["failed"] * 3
+    assert rows[0] == rows[2]
+    assert rows[0]["speed_mm_s"] != rows[1]["speed_mm_s"]
+    stored = sorted((tmp_path / "store").glob("*.json"))
+    assert len(stored) == 2  # the repeated experiment is computed and stored once
+    stamp = {p: p.stat().st_mtime_ns for p in stored}
+    again = evaluate(exps[::-1], store_dir=tmp_path / "store", n_jobs=1)
+    assert again == rows[::-1]
+    assert {p: p.stat().st_mtime_ns for p in stored} == stamp  # nothing recomputed
+    assert json.loads(stored[0].read_text())["config_hash"] == stored[0].stem
