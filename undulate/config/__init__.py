@@ -17,7 +17,8 @@ names every public object:
 - ``errors``: pydantic errors flattened to ``field.path: message`` lines;
 - ``loading``: read, override, resolve and validate in one call;
 - ``hashing``: the content hash of a resolved config;
-- ``limits``: the bounds that keep every accepted config cheap to check and bounded to run.
+- ``limits``: the bounds that keep every accepted config cheap to check and bounded to run;
+- ``space``: numeric variables over config paths (bounds, scale), for fits and searches.
 """
 
 from undulate.config.errors import _field_bounds, format_validation_error
