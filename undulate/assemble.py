@@ -13,14 +13,10 @@ import numpy as np
 from undulate.config import (
     Actuation,
     Body,
-    ConstantLaw,
-    ExpPlateauLaw,
     FrictionLaw,
-    LinearLaw,
     Material,
     SineWave,
     Substrate,
-    TableLaw,
     TableWave,
     TrapezoidWave,
 )
@@ -29,19 +25,7 @@ from undulate.physics import layout as L
 
 def friction_fields(law: FrictionLaw) -> dict[str, Any]:
     """Fields of the kernel block of one friction law (:data:`undulate.physics.layout.FRICTION`)."""
-    if isinstance(law, ConstantLaw):
-        return {"code": L.LAW_CONSTANT, "a": law.mu0}
-    if isinstance(law, LinearLaw):
-        return {"code": L.LAW_LINEAR, "a": law.mu0, "b": law.slope_s_per_m}
-    if isinstance(law, ExpPlateauLaw):
-        return {"code": L.LAW_EXP_PLATEAU, "a": law.mu0, "b": law.mu_inf, "c": law.v_c_m_s}
-    assert isinstance(law, TableLaw)
-    from scipy.interpolate import PchipInterpolator
-
-    x = np.asarray(law.speed_m_s, dtype=float)
-    y = np.asarray(law.mu, dtype=float)
-    d = PchipInterpolator(x, y).derivative()(x)
-    return {"code": L.LAW_TABLE, "x": x, "y": y, "d": d}
+    return {"code": L.LAW_CODES[law.law], **law.kernel_fields()}
 
 
 def friction_block(law: FrictionLaw) -> np.ndarray:

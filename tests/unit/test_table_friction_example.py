@@ -28,7 +28,7 @@ def test_table_friction_example_loads_and_runs():
     assert exp.substrate.name == "table_friction"
     for law in (exp.substrate.normal, exp.substrate.tangential):
         assert isinstance(law, cfg.TableLaw) and len(law.speed_m_s) == len(law.mu) >= 5
-    assert cfg.mu_max(exp.substrate.normal) == max(exp.substrate.normal.mu)
+    assert exp.substrate.normal.maximum() == max(exp.substrate.normal.mu)
     metrics = compute_metrics(simulate(exp), exp)
     assert math.isfinite(metrics.speed_mm_s) and metrics.speed_mm_s > 0.0
 

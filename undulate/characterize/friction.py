@@ -1,9 +1,9 @@
 """Friction coefficient laws from constant-speed pulling tests (docs/model.md §5).
 
 ``mu`` per sample, averaged per speed; the ``constant``, ``linear`` and ``exp_plateau`` laws
-fitted to the per-speed means, the best one by AIC. The laws' parameters (:data:`PARAMETERS`)
-and their ``mu(v)`` (:func:`law_mu`) are defined here and nowhere else in this package. Pure
-functions of arrays: no files, no printing.
+fitted to the per-speed means, the best one by AIC. Each law's parameters, ``mu(v)``, bounds
+and starts come from its definition in :mod:`undulate.config.schema.friction` (every law there
+with fitted parameters is fitted here). Pure functions of arrays: no files, no printing.
 """
 
 from __future__ import annotations
@@ -12,36 +12,26 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from undulate.characterize.numerics import numerical_failures, r_squared
 from undulate.characterize.reader import BenchData
+from undulate.config.schema.friction import FITTED_LAWS, FRICTION_LAWS
 from undulate.errors import DataError
 
-LawName = Literal["constant", "linear", "exp_plateau"]
-LAWS: tuple[LawName, ...] = ("constant", "linear", "exp_plateau")
+LAWS: tuple[str, ...] = FITTED_LAWS
 PARAMETERS: dict[str, tuple[str, ...]] = {
-    "constant": ("mu0",),
-    "linear": ("mu0", "slope_s_per_m"),
-    "exp_plateau": ("mu0", "mu_inf", "v_c_m_s"),
+    name: FRICTION_LAWS[name].fitted_parameters for name in FITTED_LAWS
 }
 
 
 def law_mu(law: str, params: dict[str, float], speed_m_s: np.ndarray) -> np.ndarray:
     """``mu(v)`` of a fitted law (docs/model.md §5; the linear law unclipped)."""
-    v = np.asarray(speed_m_s, dtype=np.float64)
-    if law == "constant":
-        return np.full_like(v, params["mu0"])
-    if law == "linear":
-        return params["mu0"] + params["slope_s_per_m"] * v
-    if law == "exp_plateau":
-        with np.errstate(under="ignore"):
-            return params["mu_inf"] - (params["mu_inf"] - params["mu0"]) * np.exp(
-                -v / params["v_c_m_s"]
-            )
-    raise DataError(f"unknown friction law {law!r}; allowed: {', '.join(LAWS)}")
+    if law not in PARAMETERS:
+        raise DataError(f"unknown friction law {law!r}; allowed: {', '.join(LAWS)}")
+    return FRICTION_LAWS[law].formula(params, np.asarray(speed_m_s, dtype=np.float64))
 
 
 def _model(law: str) -> Callable[..., np.ndarray]:
@@ -119,29 +109,8 @@ def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
     n = v.size
     if n <= p:
         return LawFit(law, False, message=f"needs at least {p + 1} speeds, the data has {n}")
-    vmax = float(v.max())
-    vpos = v[v > 0]
-    vmin = float(vpos.min()) if vpos.size else vmax
-    lo_mu, hi_mu = float(mu[np.argmin(v)]), float(mu[np.argmax(v)])
-    if law == "constant":
-        bounds = ([0.0], [10.0])
-        starts = [[float(np.clip(mu.mean(), 0.0, 10.0))]]
-    elif law == "linear":
-        bounds = ([0.0, -1e3], [10.0, 1e3])
-        slope = (hi_mu - lo_mu) / (vmax - float(v.min())) if vmax > v.min() else 0.0
-        starts = [
-            [
-                float(np.clip(lo_mu - slope * float(v.min()), 0.0, 10.0)),
-                float(np.clip(slope, -1e3, 1e3)),
-            ]
-        ]
-    else:
-        vc_lo, vc_hi = max(1e-3 * vmin, 1e-9), min(100.0, 100.0 * vmax)
-        bounds = ([0.0, 0.0, vc_lo], [10.0, 10.0, vc_hi])
-        guesses = (
-            np.geomspace(max(0.2 * vmin, vc_lo), min(2.0 * vmax, vc_hi), 6) if vmax > 0 else [1.0]
-        )
-        starts = [[np.clip(lo_mu, 0, 10), np.clip(hi_mu, 0, 10), float(g)] for g in guesses]
+    lower_list, upper_list, starts = FRICTION_LAWS[law].fit_starts(v, mu)
+    bounds = (lower_list, upper_list)
     lower, upper = np.array(bounds[0]), np.array(bounds[1])
     best: tuple[float, np.ndarray, np.ndarray] | None = None
     message = ""
@@ -298,9 +267,6 @@ def fit_friction(speed_m_s: np.ndarray, mu: np.ndarray, *, law: str | None = Non
 
 def _law_value(law: Any, speed: float) -> float | None:
     """``mu`` at ``speed`` of a validated config law; None for a law with no fit parameters."""
-    kind = getattr(law, "law", None)
-    if kind in PARAMETERS:
-        return float(
-            law_mu(kind, {k: getattr(law, k) for k in PARAMETERS[kind]}, np.array([speed]))[0]
-        )
+    if getattr(law, "law", None) in PARAMETERS:
+        return float(law.formula(law.parameters(), np.array([speed]))[0])
     return None

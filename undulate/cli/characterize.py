@@ -30,12 +30,6 @@ class Direction(StrEnum):
     tangential = "tangential"
 
 
-class Law(StrEnum):
-    constant = "constant"
-    linear = "linear"
-    exp_plateau = "exp_plateau"
-
-
 DataArg = typer.Argument(..., help="Bench-data CSV (header row, SI units).", show_default=False)
 NameOption = typer.Option(
     None, "--name", help="Name in the YAML and its file name (default: the data file stem)."
@@ -136,13 +130,18 @@ def friction(
         "--base",
         help="Substrate (shipped name or .yaml path) whose other direction is kept.",
     ),
-    law: Law | None = typer.Option(None, "--law", help="Force this law (default: lowest AIC)."),
+    law: str | None = typer.Option(
+        None,
+        "--law",
+        help="Force this law, one of the fitted laws of docs/model.md §5 (default: lowest AIC).",
+    ),
     name: str | None = NameOption,
     out: Path | None = OutOption,
 ) -> None:
     """Pulling tests (speed_m_s,force_N,weight_N or speed_m_s,mu) -> substrate YAML.
 
-    Fits constant, linear and exp_plateau laws to the per-speed mean mu and keeps the best.
+    Fits each friction law that characterize can fit (docs/model.md §5) to the per-speed mean
+    mu and keeps the best.
     """
     from undulate.characterize import characterize_friction
 
@@ -152,7 +151,7 @@ def friction(
         data_path=data,
         direction=direction.value,
         base=base,
-        law=law.value if law is not None else None,
+        law=law,
         name=name,
         out_dir=out,
     )

@@ -58,14 +58,16 @@ from undulate.config.schema.actuation import (
 from undulate.config.schema.base import Model, Provenance, Tag, value_sources
 from undulate.config.schema.body import Body, Inertia, Length, Mass
 from undulate.config.schema.friction import (
+    FITTED_LAWS,
+    FRICTION_LAWS,
     ConstantLaw,
     ExpPlateauLaw,
     FrictionLaw,
+    FrictionLawBase,
     LinearLaw,
     Mu,
     Substrate,
     TableLaw,
-    mu_max,
 )
 from undulate.config.schema.material import Material
 from undulate.config.schema.run import (
@@ -86,6 +88,8 @@ from undulate.errors import ConfigError
 __all__ = [
     "CONFIG_ROOT",
     "COST_REFUSAL_FACTOR",
+    "FITTED_LAWS",
+    "FRICTION_LAWS",
     "MAX_DOCUMENT_BYTES",
     "MAX_NESTING",
     "MAX_NODES",
@@ -109,6 +113,7 @@ __all__ = [
     "Experiment",
     "FrequencySweep",
     "FrictionLaw",
+    "FrictionLawBase",
     "Inertia",
     "Length",
     "LinearLaw",
@@ -140,7 +145,6 @@ __all__ = [
     "estimate_run_cost",
     "format_validation_error",
     "load_config",
-    "mu_max",
     "parse_override",
     "parse_yaml",
     "read_text",

@@ -17,12 +17,14 @@ from undulate.physics.layout import (
     LAW_CONSTANT,
     LAW_EXP_PLATEAU,
     LAW_LINEAR,
+    LAW_TABLE,
 )
 
 
 @njit(cache=True)
 def friction_coefficient(v: float, p: np.ndarray, o: int) -> float:
-    """``mu(v)`` for a speed ``v >= 0`` [m/s] and the law block starting at ``p[o]``."""
+    """``mu(v)`` for a speed ``v >= 0`` [m/s] and the law block starting at ``p[o]`` (NaN for a
+    code with no branch here, so that a law added to the config without its kernel fails)."""
     code = p[o + FRIC_CODE]
     a = p[o + FRIC_A]
     if code == LAW_CONSTANT:
@@ -33,6 +35,8 @@ def friction_coefficient(v: float, p: np.ndarray, o: int) -> float:
     if code == LAW_EXP_PLATEAU:
         mu_inf = p[o + FRIC_B]
         return mu_inf - (mu_inf - a) * math.exp(-v / p[o + FRIC_C])
+    if code != LAW_TABLE:
+        return math.nan
     # table: cubic Hermite on PCHIP derivatives, constant outside the data
     n = int(p[o + FRIC_N_TAB])
     x0 = o + FRIC_X

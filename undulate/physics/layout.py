@@ -92,7 +92,13 @@ FRICTION = Block(
 
 MODE_ABSOLUTE, MODE_RELATIVE = 0.0, 1.0
 WAVE_TRAPEZOID, WAVE_SINE, WAVE_TABLE = 0.0, 1.0, 2.0
-LAW_CONSTANT, LAW_LINEAR, LAW_EXP_PLATEAU, LAW_TABLE = 0.0, 1.0, 2.0, 3.0
+# the code of each friction law (by its config name) in a friction block; the kernel branch of
+# each code is in undulate.physics.friction
+LAW_CODES = {"constant": 0.0, "linear": 1.0, "exp_plateau": 2.0, "table": 3.0}
+LAW_CONSTANT = LAW_CODES["constant"]
+LAW_LINEAR = LAW_CODES["linear"]
+LAW_EXP_PLATEAU = LAW_CODES["exp_plateau"]
+LAW_TABLE = LAW_CODES["table"]
 
 # -- named offsets, derived (what the kernels read) ------------------------------------------
 
