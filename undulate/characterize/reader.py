@@ -18,6 +18,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from undulate.config.loader import decode_text
 from undulate.errors import DataError
 
 Kind = Literal["stiffness", "damping", "friction"]
@@ -80,7 +81,7 @@ def read_bench_csv(path: str | Path, kind: Kind) -> BenchData:
         raise DataError(f"unknown bench-data kind {kind!r}; allowed: {', '.join(COLUMN_SETS)}")
     path = Path(path)
     raw = _read_bytes(path)
-    text = _decode(path, raw)
+    text = decode_text(raw, path, DataError, "a CSV text file")
     rows = _csv_rows(path, text)
     if not rows:
         raise DataError(f"{path}: the file is empty (expected a header row: {FORMATS[kind]})")
@@ -125,18 +126,6 @@ def _read_bytes(path: Path) -> bytes:
         return path.read_bytes()
     except OSError as exc:
         raise DataError(f"cannot read data file {path}: {exc.strerror or exc}") from None
-
-
-def _decode(path: Path, raw: bytes) -> str:
-    if b"\x00" in raw:
-        raise DataError(f"{path}: binary content (NUL bytes); expected a CSV text file")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(
-            f"{path}: not UTF-8 text (undecodable byte at offset {exc.start}); expected a CSV "
-            "text file"
-        ) from None
 
 
 def _csv_rows(path: Path, text: str) -> list[tuple[int, list[str]]]:

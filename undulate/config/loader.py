@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from undulate.config.limits import MAX_DOCUMENT_BYTES, MAX_NESTING, MAX_NODES
-from undulate.errors import ConfigError
+from undulate.errors import ConfigError, UndulateError
 
 
 class YamlRefused(yaml.YAMLError):
@@ -143,6 +143,24 @@ def parse_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)
 
 
+def decode_text(
+    data: bytes, path: Path, error: type[UndulateError], expected: str = "a text file"
+) -> str:
+    """The UTF-8 text of a file's bytes (a BOM is dropped); UTF-16, binary content and bytes
+    that are not UTF-8 are one ``error`` naming the file and the offset."""
+    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise error(f"{path}: the file is UTF-16; save it as UTF-8")
+    if b"\x00" in data:
+        raise error(f"{path}: binary content (NUL bytes); expected {expected}")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(
+            f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            "save it as UTF-8"
+        ) from None
+
+
 def read_text(path: Path, what: str = "config file") -> str:
     """A UTF-8 text file of at most ``MAX_DOCUMENT_BYTES``; anything else is a ConfigError."""
     try:
@@ -152,15 +170,7 @@ def read_text(path: Path, what: str = "config file") -> str:
         raise ConfigError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
     if len(data) > MAX_DOCUMENT_BYTES:
         raise ConfigError(f"{path}: larger than {MAX_DOCUMENT_BYTES} bytes; is it a {what}?")
-    if data.startswith((b"\xff\xfe", b"\xfe\xff")):
-        raise ConfigError(f"{path}: the file is UTF-16; save it as UTF-8")
-    try:
-        return data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(
-            f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
-            "save it as UTF-8"
-        ) from None
+    return decode_text(data, path, ConfigError, "a YAML text file")
 
 
 def read_yaml(path: Path) -> dict[str, Any]:

@@ -367,20 +367,11 @@ def figure_body_wave(frame: pd.DataFrame, period_s: float, n_avg: int) -> tuple[
     amp.set_xlabel("link (1 = tail)")
     amp.set_ylabel("lateral amplitude [mm]")
     amp.set_title("Amplitude envelope", fontsize=10)
-    lag.plot(
-        wave["link"],
-        wave["phase_lag_deg"],
-        "-o",
-        color="tab:blue",
-        label="link centre (behind the head)",
-    )
-    lag.plot(
-        wave["link"],
-        wave["bend_phase_lag_deg"],
-        "--s",
-        color="tab:orange",
-        label="joint bend (behind the servo joint)",
-    )
+    for column, style, colour, label in (
+        ("phase_lag_deg", "-o", "tab:blue", "link centre (behind the head)"),
+        ("bend_phase_lag_deg", "--s", "tab:orange", "joint bend (behind the servo joint)"),
+    ):
+        lag.plot(wave["link"], wave[column], style, color=colour, label=label)
     lag.set_xlabel("link i (1 = tail); joint i joins links i and i+1")
     lag.set_ylabel("phase lag [deg]")
     lag.legend(fontsize=8)
