@@ -9,10 +9,10 @@ does not parse) is a :class:`~undulate.errors.StorageError`: one line, exit stat
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
+from undulate.characterize.workflow import show_number as _num
 from undulate.errors import StorageError
 from undulate.paths import display_path
 
@@ -102,13 +102,6 @@ def _read_json(path: Path) -> dict[str, Any]:
     return data
 
 
-def _num(value: Any, spec: str) -> str:
-    """``value`` formatted with ``spec``, or ``n/a`` for a missing or non-numeric value."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return "n/a"
-    return format(value, spec) if math.isfinite(value) else str(value)
-
-
 def _describe_simulation(run: Path, prov: dict[str, Any]) -> list[str]:
     summary = _read_json(run / "summary.json")
     m = summary.get("metrics")
@@ -159,11 +152,6 @@ def _describe_experiment(cfg_path: Path) -> str:
         ) from None
 
 
-def _pm(value: Any, se: Any, spec: str = ".4g") -> str:
-    text = _num(value, spec)
-    return text if _num(se, ".2g") == "n/a" else f"{text} ± {_num(se, '.2g')}"
-
-
 def _describe_fit(run: Path) -> list[str]:
     """A characterize folder: what was fitted, from what data, with which result."""
     fit = _read_json(run / "fit.json")
@@ -177,32 +165,12 @@ def _describe_fit(run: Path) -> list[str]:
         f"made         {fit.get('created')}  undulate "
         f"{(fit.get('versions') or {}).get('undulate')}  git {fit.get('git_commit') or 'unknown'}",
     ]
-    if kind == "stiffness":
-        k = _pm(fit.get("stiffness_N_m_per_rad"), fit.get("stiffness_se_N_m_per_rad"))
-        lines.append(
-            f"result       k = {k} N m/rad, R^2 {_num(fit.get('r2'), '.4f')}, "
-            f"{fit.get('n_points')} points "
-            f"(l = {_num(fit.get('length_m'), 'g')} m)"
-        )
-    elif kind == "damping":
-        lines.append(
-            f"result       zeta = {_pm(fit.get('damping_ratio'), fit.get('damping_ratio_se'))}, "
-            f"b = {_pm(fit.get('damping_N_m_s_per_rad'), fit.get('damping_se_N_m_s_per_rad'))} "
-            f"N m s/rad over {fit.get('cycles')} cycles, damped frequency "
-            f"{_num(fit.get('damped_frequency_hz'), '.4g')} Hz"
-        )
-    elif kind == "friction":
-        best = fit.get("best")
-        law = (fit.get("laws") or {}).get(best) or {}
-        params, se = law.get("params") or {}, law.get("se") or {}
-        values = ", ".join(f"{k} = {_pm(v, se.get(k))}" for k, v in params.items())
-        how = "forced with --law" if fit.get("forced") else "lowest AIC"
-        lines.append(
-            f"result       {fit.get('direction')} friction: {best} ({how}): {values}; "
-            f"R^2 {_num(law.get('r2'), '.4f')}"
-        )
-    else:
+    from undulate.characterize import BENCH_TESTS
+
+    test = BENCH_TESTS.get(kind) if isinstance(kind, str) else None
+    if test is None:
         raise StorageError(f"{display_path(run / 'fit.json')} is corrupt (unknown kind {kind!r})")
+    lines.append(f"result       {test.result_line(fit)}")
     written = sorted(p.name for p in run.glob("*.yaml"))
     lines.append(f"wrote        {', '.join(written) if written else '(no YAML: removed?)'}")
     return lines

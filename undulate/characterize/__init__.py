@@ -24,7 +24,12 @@ from undulate.characterize.friction import (
     friction_samples,
     law_mu,
 )
-from undulate.characterize.materials import characterize_damping, characterize_stiffness
+from undulate.characterize.materials import (
+    CantileverTest,
+    FreeDecayTest,
+    characterize_damping,
+    characterize_stiffness,
+)
 from undulate.characterize.reader import (
     COLUMN_SETS,
     FORMATS,
@@ -37,10 +42,16 @@ from undulate.characterize.reader import (
     read_bench_csv,
 )
 from undulate.characterize.stiffness import SpecimenStiffness, StiffnessFit, fit_stiffness
-from undulate.characterize.substrates import DIRECTIONS, characterize_friction
-from undulate.characterize.workflow import CharacterizeResult
+from undulate.characterize.substrates import DIRECTIONS, PullingTest, characterize_friction
+from undulate.characterize.workflow import BenchTest, CharacterizeResult
+
+# every kind of bench test by its kind (the ``kind`` of its fit.json)
+BENCH_TESTS: dict[str, type[BenchTest]] = {
+    t.kind: t for t in (CantileverTest, FreeDecayTest, PullingTest)
+}
 
 __all__ = [
+    "BENCH_TESTS",
     "COLUMN_SETS",
     "DIRECTIONS",
     "FORMATS",

@@ -27,6 +27,8 @@ from undulate.characterize.workflow import (
     load_reference,
     output_name,
     plus_minus,
+    show_number,
+    show_pm,
     significant,
 )
 from undulate.errors import DataError
@@ -48,6 +50,14 @@ class CantileverTest(_MaterialTest[StiffnessFit]):
     """``characterize stiffness``: a cantilever test, with the damping to write alongside."""
 
     kind: ClassVar[Kind] = "stiffness"
+
+    @staticmethod
+    def result_line(fit: dict[str, Any]) -> str:
+        k = show_pm(fit.get("stiffness_N_m_per_rad"), fit.get("stiffness_se_N_m_per_rad"))
+        return (
+            f"k = {k} N m/rad, R^2 {show_number(fit.get('r2'), '.4f')}, "
+            f"{fit.get('n_points')} points (l = {show_number(fit.get('length_m'), 'g')} m)"
+        )
 
     length_m: float
     damping_N_m_s_per_rad: float
@@ -170,6 +180,15 @@ class FreeDecayTest(_MaterialTest[DampingFit]):
     """``characterize damping``: a free-decay trace, optionally into an existing material."""
 
     kind: ClassVar[Kind] = "damping"
+
+    @staticmethod
+    def result_line(fit: dict[str, Any]) -> str:
+        zeta = show_pm(fit.get("damping_ratio"), fit.get("damping_ratio_se"))
+        b = show_pm(fit.get("damping_N_m_s_per_rad"), fit.get("damping_se_N_m_s_per_rad"))
+        return (
+            f"zeta = {zeta}, b = {b} N m s/rad over {fit.get('cycles')} cycles, damped "
+            f"frequency {show_number(fit.get('damped_frequency_hz'), '.4g')} Hz"
+        )
 
     mass_kg: float
     length_m: float

@@ -32,6 +32,8 @@ from undulate.characterize.workflow import (
     load_reference,
     output_name,
     plus_minus,
+    show_number,
+    show_pm,
     significant,
 )
 from undulate.errors import DataError
@@ -44,6 +46,19 @@ class PullingTest(BenchTest[FrictionFit]):
     """``characterize friction``: pulls in one ``direction``, on top of a ``base`` substrate."""
 
     kind: ClassVar[Kind] = "friction"
+
+    @staticmethod
+    def result_line(fit: dict[str, Any]) -> str:
+        best = fit.get("best")
+        law = (fit.get("laws") or {}).get(best) or {}
+        params, se = law.get("params") or {}, law.get("se") or {}
+        values = ", ".join(f"{k} = {show_pm(v, se.get(k))}" for k, v in params.items())
+        how = "forced with --law" if fit.get("forced") else "lowest AIC"
+        return (
+            f"{fit.get('direction')} friction: {best} ({how}): {values}; "
+            f"R^2 {show_number(law.get('r2'), '.4f')}"
+        )
+
     model: ClassVar[str] = "substrate"
 
     direction: str

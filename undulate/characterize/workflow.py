@@ -110,6 +110,11 @@ class BenchTest(ABC, Generic[FitT]):
         """Fields of ``fit.json`` after ``kind``, before the data file; by default none."""
         return {}
 
+    @staticmethod
+    @abstractmethod
+    def result_line(fit: dict[str, Any]) -> str:
+        """What ``undulate show`` says a ``fit.json`` of this kind found, in one line."""
+
 
 def characterize(test: BenchTest[Any], *, out_dir: str | Path | None) -> CharacterizeResult:
     """Read, fit, document, validate and write ``<name>.yaml``, ``<kind>.png`` and ``fit.json``.
@@ -175,6 +180,20 @@ def load_reference(schema: type, folder: str, option: str, ref: str | Path) -> A
     except ValueError as exc:
         raise ConfigError(f"{option}: {exc}") from None
     return validate(schema, doc, source=f"({option} {ref})")
+
+
+def show_number(value: Any, spec: str = ".4g") -> str:
+    """``value`` formatted with ``spec``, or ``n/a`` for a missing or non-numeric value (how
+    ``undulate show`` prints the numbers of a run folder)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return "n/a"
+    return format(value, spec) if math.isfinite(value) else str(value)
+
+
+def show_pm(value: Any, se: Any, spec: str = ".4g") -> str:
+    """``value ± se`` of a ``fit.json`` (just the value when the error is absent)."""
+    text = show_number(value, spec)
+    return text if show_number(se, ".2g") == "n/a" else f"{text} ± {show_number(se, '.2g')}"
 
 
 def significant(value: float, digits: int = 6) -> float:
