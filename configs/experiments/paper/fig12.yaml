@@ -1,0 +1,41 @@
+# Figure 12 of Yaqoob et al. 2023: the uniform bodies over 1-30 rad/s (the paper's range for
+# uniform bodies), grid step 0.66 rad/s, on all four substrates (44 frequencies).
+substrates: [cardboard, cloth, panel, pomc]
+omega:
+  start_rad_s: 1.0
+  stop_rad_s: 30.0
+  step_rad_s: 0.66          # 1, 1.66, ..., 29.38 rad/s
+joint_sets:
+  - [1, 1, 1]
+  - [2, 2, 2]
+  - [3, 3, 3]
+  - [4, 4, 4]
+  - [5, 5, 5]
+actuation: default        # configs/actuation/default.yaml (omega 15.7 rad/s, published)
+body: default             # configs/body/default.yaml
+gravity_m_s2: 9.81        # [m/s^2]
+protocol:
+  n_periods: 20           # drive periods integrated (estimated)
+  n_avg: 5                # periods in the averaging window (estimated)
+  samples_per_period: 100 # output samples per period
+  convergence_tol: 0.01   # max relative change of the last two per-period displacements [-]
+solver:
+  integrator: compiled    # compiled (numba loop) | solve_ivp (reference; LSODA, Radau, BDF)
+  method: DOP853
+  rtol: 1.0e-8
+  atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
+  max_wall_s: 120         # [s] time limit per run
+provenance:
+  source: estimated       # the run protocol and tolerances are our choices
+  values:
+    gravity_m_s2: published
+    protocol.n_periods: estimated
+    protocol.n_avg: estimated
+    protocol.samples_per_period: estimated
+    protocol.convergence_tol: estimated
+    solver.rtol: estimated
+    solver.atol: estimated
+    solver.max_wall_s: estimated
+    omega.start_rad_s: published
+    omega.stop_rad_s: published
+    omega.step_rad_s: published

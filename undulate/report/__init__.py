@@ -1,0 +1,9 @@
+"""The paper reproduced: its studies (`undulate reproduce`), its claims against ours and the
+self-contained report (`undulate report`).
+
+- :mod:`~undulate.report.spec`: the study manifest and the claims file (validated configs)
+- :mod:`~undulate.report.reproduce`: run every study, sharing points between them
+- :mod:`~undulate.report.claims`: each claim evaluated on the study tables; the regression check
+- :mod:`~undulate.report.build`: figures, ``claims.json``/``.parquet``, ``report.md``,
+  ``index.html`` (Jinja2, every figure embedded) and the README block
+"""
