@@ -1,0 +1,348 @@
+"""The paper's claims on hand-made tables with known answers, the regression check, the README
+block, and the shipped study manifest and claims file."""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from undulate import config as cfg
+from undulate.report import build, claims
+from undulate.report.spec import PAPER_DIR, Claim, load_claims, load_manifest, resolve
+from undulate.sweeps.kinds import get_kind
+
+ROOT = Path(__file__).resolve().parents[2]
+STIFFNESS = {1: 0.0064, 2: 0.017, 3: 0.02, 4: 0.05, 5: 0.2}
+
+
+def table(entries: list[tuple], omega: float = 15.7) -> pd.DataFrame:
+    """Rows ``(substrate, (k1, k2, k3), speed[, status[, omega]])`` as a points table."""
+    rows = []
+    for i, entry in enumerate(entries):
+        substrate, body, speed = entry[:3]
+        status = entry[3] if len(entry) > 3 else "ok"
+        w = entry[4] if len(entry) > 4 else omega
+        k = [STIFFNESS[b] for b in body]
+        rows.append(
+            {
+                "point": i,
+                "substrate": substrate,
+                "combination": claims.combo(body),
+                "omega_rad_s": w,
+                "status": status,
+                "speed_mm_s": speed,
+                "config_hash": f"{i:064x}",
+                **{f"k{j + 1}_label": b for j, b in enumerate(body)},
+                **{f"k{j + 1}_stiffness_N_m_per_rad": s for j, s in enumerate(k)},
+                "law_k1_le_k2_gt_k3": k[0] <= k[1] > k[2],
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def claim(**kw) -> Claim:
+    base = {"id": "c", "study": "s", "source": "here", "statement": "it", "paper": "p"}
+    return Claim.model_validate({**base, **kw})
+
+
+def evaluate(c: Claim, t: pd.DataFrame) -> dict:
+    (record,) = claims.evaluate_claims(claims=[c], tables={"s": t})
+    return record
+
+
+def test_optimum_holds_only_for_the_fastest_converged_body():
+    t = table(
+        [
+            ("panel", (3, 5, 4), 30.0),
+            ("panel", (5, 5, 4), 31.0, "not_converged"),  # faster, but not a steady speed
+            ("panel", (1, 1, 1), 10.0),
+            ("cloth", (5, 5, 4), 99.0),  # another substrate
+        ]
+    )
+    r = evaluate(claim(test="optimum", substrate="panel", body=[3, 5, 4]), t)
+    assert r["holds"] is True and r["ours"].startswith("(3,5,4)") and r["our_value"] == 1
+    r = evaluate(claim(test="optimum", substrate="panel", body=[1, 1, 1]), t)
+    assert r["holds"] is False and r["our_value"] == 2 and r["verdict"] == "fails"
+    assert set(r["rows"]) == {"s/0", "s/2"}
+    assert evaluate(claim(test="optimum", substrate="pomc", body=[1, 1, 1]), t)["holds"] is None
+
+
+def test_speed_within_relative_tolerance_of_the_optimum():
+    t = table([("panel", (3, 5, 4), 30.0), ("panel", (1, 1, 1), 10.0)])
+    c = dict(test="speed", substrate="panel", tolerance=0.25)
+    assert evaluate(claim(paper_value=24.5, **c), t)["holds"] is True  # 30 / 24.5 = 1.22
+    assert evaluate(claim(paper_value=23.9, **c), t)["holds"] is False  # 1.255
+    r = evaluate(claim(paper_value=10.0, body=[1, 1, 1], **c), t)
+    assert r["holds"] is True and r["our_value"] == 10.0 and r["rows"] == ["s/1"]
+
+
+def test_factor_of_two_both_ways_and_unconverged_is_no_data():
+    t = table([("panel", (3, 5, 4), 20.0), ("panel", (4, 5, 2), 20.0, "not_converged")])
+    c = dict(test="factor", substrate="panel", tolerance=2.0)
+    assert evaluate(claim(paper_value=39.9, body=[3, 5, 4], **c), t)["holds"] is True
+    assert evaluate(claim(paper_value=40.1, body=[3, 5, 4], **c), t)["holds"] is False
+    assert evaluate(claim(paper_value=10.1, body=[3, 5, 4], **c), t)["holds"] is True
+    assert evaluate(claim(paper_value=9.9, body=[3, 5, 4], **c), t)["holds"] is False
+    r = evaluate(claim(paper_value=20.0, body=[4, 5, 2], **c), t)
+    assert r["holds"] is None and r["verdict"] == "no data"
+    assert evaluate(claim(paper_value=20.0, body=[1, 2, 3], **c), t)["holds"] is None
+
+
+def test_gain_over_the_fastest_converged_uniform_body():
+    t = table(
+        [
+            ("panel", (3, 5, 4), 20.0),
+            ("panel", (3, 3, 3), 16.0),
+            ("panel", (4, 4, 4), 25.0, "failed"),
+            ("panel", (5, 5, 2), 15.0),
+        ]
+    )
+    r = evaluate(claim(test="gain_positive", substrate="panel", body=[3, 5, 4]), t)
+    assert r["holds"] is True and r["our_value"] == pytest.approx(25.0)
+    assert set(r["rows"]) == {"s/0", "s/1"}
+    r = evaluate(claim(test="gain_positive", substrate="panel", body=[5, 5, 2]), t)
+    assert r["holds"] is False and r["our_value"] == pytest.approx(-6.25)
+
+
+def test_law_top_needs_every_top_body_of_every_substrate_to_obey():
+    obey = [(1, 2, 1), (2, 3, 1), (3, 5, 4), (1, 5, 4), (2, 2, 1)]
+    assert all(claims.combo(b) for b in obey)
+    rows = [("cardboard", b, 30.0 - i) for i, b in enumerate(obey)]
+    rows += [("cardboard", (5, 1, 5), 1.0)]  # breaks the law but is slow
+    rows += [("panel", b, 30.0 - i) for i, b in enumerate(obey)]
+    r = evaluate(claim(test="law_top", top=5), table(rows))
+    assert r["holds"] is True and r["our_value"] == 5
+    rows[-1] = ("panel", (5, 1, 5), 29.5)  # a law breaker among the panel's top 5
+    r = evaluate(claim(test="law_top", top=5), table(rows))
+    assert r["holds"] is False and r["our_value"] == 4 and "panel 4/5" in r["ours"]
+
+
+def test_best_uniform_accepts_the_listed_labels():
+    t = table(
+        [
+            ("pomc", (3, 3, 3), 20.0),
+            ("pomc", (4, 4, 4), 21.0),
+            ("pomc", (5, 5, 4), 40.0),  # not uniform
+        ]
+    )
+    assert evaluate(claim(test="best_uniform", substrate="pomc", accepted=[3, 4]), t)["holds"]
+    r = evaluate(claim(test="best_uniform", substrate="pomc", accepted=[3]), t)
+    assert r["holds"] is False and r["our_value"] == 4 and r["ours"].startswith("(4,4,4)")
+
+
+def _false_law_table(slow: bool) -> pd.DataFrame:
+    false = [c for c in itertools.product(range(1, 6), repeat=3) if c[0] > c[1] <= c[2]]
+    rows = [("panel", (3, 5, 4), 25.0)]
+    rows += [("panel", c, 10.0 + 0.1 * i) for i, c in enumerate(false)]
+    if not slow:
+        rows[7] = ("panel", rows[7][1], 26.0)
+    return table(rows)
+
+
+def test_false_law_all_forty_slower_than_the_reference():
+    c = claim(test="false_law", substrate="panel", against=[3, 5, 4], paper_value=40)
+    r = evaluate(c, _false_law_table(slow=True))
+    assert r["holds"] is True and r["our_value"] == 40 and len(r["rows"]) == 41
+    r = evaluate(c, _false_law_table(slow=False))
+    assert r["holds"] is False and r["our_value"] == 39
+    fewer = _false_law_table(slow=True).iloc[:30]  # 29 of the 40: not the paper's test
+    assert evaluate(c, fewer)["holds"] is False
+
+
+def _frequency_table(peaks: dict[tuple[str, tuple], float], heights: dict | None = None):
+    rows = []
+    for (substrate, body), peak in peaks.items():
+        top = (heights or {}).get((substrate, body), 20.0)
+        for w in (5.0, 10.0, 15.0, 20.0, 25.0):
+            rows.append((substrate, body, top - abs(w - peak), "ok", w))
+    return table(rows)
+
+
+def test_optimum_frequency_depends_on_stiffness_not_substrate():
+    same = {
+        ("cardboard", (1, 1, 1)): 10.0,
+        ("panel", (1, 1, 1)): 10.0,
+        ("cardboard", (5, 5, 5)): 20.0,
+        ("panel", (5, 5, 5)): 20.0,
+    }
+    t = _frequency_table(same)
+    spread = claim(test="frequency_spread", tolerance=1.32)
+    span = claim(test="frequency_range", tolerance=1.32)
+    assert evaluate(spread, t)["holds"] is True and evaluate(spread, t)["our_value"] == 0
+    assert evaluate(span, t)["holds"] is True and evaluate(span, t)["our_value"] == 10
+    moved = {**same, ("panel", (5, 5, 5)): 25.0}
+    assert evaluate(spread, _frequency_table(moved))["holds"] is False
+    flat = {k: 15.0 for k in same}
+    assert evaluate(span, _frequency_table(flat))["holds"] is False
+
+
+def test_the_substrate_sets_the_height_of_the_peak():
+    peaks = {(s, b): 15.0 for s in ("cardboard", "panel") for b in ((1, 1, 1), (5, 5, 5))}
+    heights = {
+        ("cardboard", (1, 1, 1)): 20.0,
+        ("panel", (1, 1, 1)): 25.0,
+        ("cardboard", (5, 5, 5)): 20.0,
+        ("panel", (5, 5, 5)): 23.0,
+    }
+    c = claim(test="peak_height_spread", tolerance=0.10)
+    r = evaluate(c, _frequency_table(peaks, heights))
+    assert r["holds"] is True and r["our_value"] == pytest.approx(0.15)
+    heights[("panel", (5, 5, 5))] = 21.0
+    assert evaluate(c, _frequency_table(peaks, heights))["holds"] is False
+
+
+def test_band_of_effective_frequencies():
+    rows = []
+    for w, wide, narrow in [(1.0, 5, 1), (1.66, 12, 11), (2.32, 11, 2), (2.98, 2, 1)]:
+        rows += [("panel", (3, 5, 4), float(wide), "ok", w)]
+        rows += [("panel", (5, 1, 5), float(narrow), "ok", w)]
+    c = claim(
+        test="band_wider", substrate="panel", body=[3, 5, 4], against=[5, 1, 5], tolerance=0.5
+    )
+    r = evaluate(c, table(rows))  # threshold 6 mm/s: 2 points against 1
+    assert r["holds"] is True and r["our_value"] == pytest.approx(0.66)
+    rows[5] = ("panel", (5, 1, 5), 7.0, "ok", 2.32)  # now 2 against 2
+    assert evaluate(c, table(rows))["holds"] is False
+
+
+# ------------------------------------------------------------------------- the regression check
+def _records() -> list[dict]:
+    t = table([("panel", (3, 5, 4), 30.0), ("panel", (3, 3, 3), 20.0)])
+    cs = [
+        claim(id="a", test="optimum", substrate="panel", body=[3, 5, 4]),
+        claim(id="b", test="speed", substrate="panel", paper_value=29.0, tolerance=0.25),
+        claim(id="c", test="optimum", substrate="panel", body=[3, 3, 3]),
+    ]
+    return claims.evaluate_claims(claims=cs, tables={"s": t})
+
+
+def test_check_passes_on_itself_and_fails_when_an_expected_claim_flips():
+    current = _records()
+    assert [r["holds"] for r in current] == [True, True, False]
+    assert claims.check_claims(current=current, expected=current) == ([], [])
+    flipped = copy.deepcopy(current)
+    flipped[0]["holds"] = False  # what held now fails
+    problems, _ = claims.check_claims(current=flipped, expected=current)
+    assert len(problems) == 1 and problems[0].startswith("a: held")
+    # a claim that failed and now holds is a note, not a problem
+    expected = copy.deepcopy(current)
+    expected[2]["holds"] = False
+    now = copy.deepcopy(current)
+    now[2]["holds"] = True
+    assert claims.check_claims(current=now, expected=expected)[0] == []
+
+
+def test_check_flags_a_number_moved_beyond_its_tolerance_and_a_changed_body():
+    current = _records()
+    moved = copy.deepcopy(current)
+    moved[1]["our_value"] *= 1.009  # within 1 %
+    assert claims.check_claims(current=moved, expected=current)[0] == []
+    moved[1]["our_value"] = current[1]["our_value"] * 1.02
+    problems, _ = claims.check_claims(current=moved, expected=current)
+    assert problems and problems[0].startswith("b: our value moved")
+    changed = copy.deepcopy(current)
+    changed[2]["ours"] = "(4,4,4) (20.00 mm/s)"
+    assert any(
+        "changed from" in p for p in claims.check_claims(current=changed, expected=current)[0]
+    )
+    gone = current[:2]
+    assert claims.check_claims(current=gone, expected=current)[0] == [
+        "c: expected, but no longer evaluated"
+    ]
+
+
+def test_claims_frame_keeps_verdicts_and_rows():
+    frame = claims.claims_frame(_records())
+    assert list(frame["claim"]) == ["a", "b", "c"]
+    assert list(frame["verdict"]) == ["holds", "holds", "fails"]
+    assert frame["holds"].dtype == "boolean" and list(frame["rows"][0]) == ["s/0"]
+
+
+# ------------------------------------------------------------------------------ README block
+def _with_titles(records: list[dict]) -> list[dict]:
+    return [{**r, "study_title": "Figure 10: the stiffness grid"} for r in records]
+
+
+def test_readme_block_is_deterministic_and_replaces_only_its_block(tmp_path):
+    records = _with_titles(_records())
+    block = build.readme_block(records)
+    assert block == build.readme_block(copy.deepcopy(records))
+    assert block.startswith(build.README_BEGIN) and block.endswith(build.README_END)
+    assert (
+        "**2 hold**, 1 fail" in block and "| it | p | (3,5,4) (30.00 mm/s) | **holds** |" in block
+    )
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\nbefore\n\n{build.README_BEGIN}\nold\n{build.README_END}\n\nafter\n")
+    assert build.update_readme(readme, block) is True
+    text = readme.read_text()
+    assert text.startswith("# x\n\nbefore\n\n") and text.endswith("\n\nafter\n")
+    assert build.readme_block_of(text) == block
+    assert build.update_readme(readme, block) is False  # unchanged: not rewritten
+
+
+def test_readme_block_needs_its_markers_once(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("no markers\n")
+    with pytest.raises(Exception, match="markers exactly once"):
+        build.update_readme(readme, build.readme_block(_with_titles(_records())))
+
+
+def test_the_readme_shows_the_tables_of_the_shipped_expected_claims():
+    """The README's generated block is what the report makes of expected.json, the claims of the
+    last full `make reproduce` (both are written by it)."""
+    expected = json.loads((PAPER_DIR / "expected.json").read_text())
+    text = (ROOT / "README.md").read_text()
+    assert build.readme_block_of(text) == build.readme_block(expected["claims"])
+
+
+# ---------------------------------------------------------------------- the shipped studies
+def test_shipped_manifest_and_claims_validate_and_name_known_studies():
+    manifest = load_manifest()
+    spec = load_claims()
+    ids = [s.id for s in manifest.studies]
+    assert ids == ["fig08", "fig10", "fig11", "fig12", "fig13", "table1", "false_law"]
+    assert {c.study for c in spec.claims} <= set(ids)
+    assert len(spec.claims) == len({c.id for c in spec.claims}) == 35
+    for c in spec.claims:
+        assert c.test in claims.TESTS and c.source
+
+
+def _points(study):
+    kind = get_kind(study.kind)
+    sweep = cfg.load_config(kind.config_model(), resolve(PAPER_DIR / "studies.yaml", study.config))
+    return sweep, kind.points(sweep)
+
+
+def test_shipped_study_configs_share_their_points_with_the_stiffness_grid():
+    manifest = load_manifest()
+    keys = {}
+    for study in manifest.studies:
+        if study.kind == "optima-runs":
+            cfg.load_config(cfg.Experiment, resolve(PAPER_DIR / "studies.yaml", study.config))
+            continue
+        _sweep, points = _points(study)
+        keys[study.id] = {p.key for p in points}
+    for subset in ("fig08", "table1", "false_law"):
+        assert keys[subset] <= keys["fig10"], subset
+    assert len(keys["fig10"]) == 500 and len(keys["fig12"]) == 880 and len(keys["fig13"]) == 300
+    assert len(set().union(*keys.values())) == 1680
+
+
+def test_shipped_frequency_grids_are_the_papers():
+    manifest = load_manifest()
+    sweep, _ = _points(manifest.study("fig12"))
+    w = sweep.omega.values()
+    assert (w[0], w[-1], len(w)) == (1.0, 29.38, 44)
+    assert [s.name for s in sweep.substrates] == ["cardboard", "cloth", "panel", "pomc"]
+    sweep, _ = _points(manifest.study("fig13"))
+    w = sweep.omega.values()
+    assert (w[0], w[-1], len(w)) == (1.0, 49.84, 75)
+    sweep, _ = _points(manifest.study("false_law"))
+    bodies = [tuple(m.label for m in js) for js in sweep.joint_sets]
+    assert bodies[0] == (3, 5, 4) and len(bodies) == 41
+    assert all(a > b <= c for a, b, c in bodies[1:])
