@@ -24,7 +24,7 @@ RESULTS_ROOT = Path("results")
 # A simulate folder holds only files (no sub-folders) with these suffixes, among them at least one
 # of the marker files; anything else is not emptied by --overwrite. The provenance is written
 # last, so a folder without it is an unfinished run.
-RUN_FILE_SUFFIXES = (".parquet", ".json", ".yaml", ".png", ".tmp")
+RUN_FILE_SUFFIXES = (".parquet", ".json", ".yaml", ".png", ".gif", ".tmp")
 RUN_MARKERS = ("provenance.json", "summary.json", "config.resolved.yaml", "trajectory.parquet")
 PROVENANCE = "provenance.json"
 

@@ -27,6 +27,9 @@ def simulate(
         "--overwrite",
         help="Empty a non-empty --out first (only a folder of simulate run files).",
     ),
+    animate: bool = typer.Option(
+        False, "--animate", help="Also write animation.gif (see undulate animate)."
+    ),
 ) -> None:
     """Run one simulation and write trajectory, summary, resolved config and figures."""
     from undulate.runs import run_simulation
@@ -39,6 +42,11 @@ def simulate(
         overwrite=overwrite,
     )
     echo(result.report())
+    if animate:
+        from undulate.animation import animate_run
+        from undulate.paths import display_path
+
+        echo(f"animation        {display_path(animate_run(run_dir=result.run_dir))}")
 
 
 def register(app: typer.Typer) -> None:
