@@ -1,0 +1,340 @@
+"""``undulate reproduce``: run every study of the paper's manifest into one results folder.
+
+Each sweep study runs with the ordinary sweep runner into ``<out>/<study id>/`` (its tables,
+figures and point store, resumable like any sweep). Studies share points: before a study runs,
+every point it needs that another study of the folder has stored is linked into its store (a
+hard link, else a copy), where the store checks it like any stored point; so the points of
+figure 8, table 1 and the false-law test, all points of the figure 10 grid, are computed once.
+An ``optima-runs`` study runs each substrate's optimum of an earlier stiffness study as a
+simulate run folder (``<out>/<study id>/<substrate>/``) with its centreline snapshots and an
+animation, reused while its config hash is unchanged.
+
+``<out>/reproduce.json`` records what ran: the manifest, every study's folder and counts, the
+overrides, the wall time and the machine's load.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from undulate import __version__, storage
+from undulate import config as cfg
+from undulate.errors import StorageError
+from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, Manifest, Study, resolve
+
+RECORD = "reproduce.json"
+ANIMATION = "animation.gif"
+SNAPSHOTS = "snapshots.png"
+# the report's animations: small enough to embed four in one page
+ANIMATION_OPTIONS = {"n_frames": 40, "n_periods": 10.0, "fps": 8, "width_px": 480, "height_px": 200}
+
+
+@dataclass
+class StudyRun:
+    study: Study
+    out_dir: Path
+    n_points: int
+    n_computed: int
+    n_reused: int
+    n_linked: int
+    wall_time_s: float
+    statuses: dict[str, int] = field(default_factory=dict)
+
+    def line(self) -> str:
+        counts = ", ".join(f"{n} {s}" for s, n in self.statuses.items() if n)
+        linked = f" ({self.n_linked} from other studies)" if self.n_linked else ""
+        return (
+            f"{self.study.id:<10} {self.study.kind:<16} {self.n_points:5d} points ({counts}); "
+            f"computed {self.n_computed}, reused {self.n_reused}{linked}; "
+            f"{self.wall_time_s:.1f} s"
+        )
+
+
+@dataclass
+class Reproduced:
+    out_dir: Path
+    runs: list[StudyRun]
+    wall_time_s: float
+
+    @property
+    def n_computed(self) -> int:
+        return sum(r.n_computed for r in self.runs)
+
+    def report(self) -> str:
+        from undulate.paths import display_path
+
+        lines = [r.line() for r in self.runs]
+        n_points = sum(r.n_points for r in self.runs)
+        lines.append(
+            f"{len(self.runs)} studies, {n_points} points ({self.n_computed} computed); "
+            f"{self.wall_time_s:.1f} s wall"
+        )
+        lines.append(f"files: {display_path(self.out_dir)}")
+        return "\n".join(lines)
+
+
+def _stderr(message: str) -> None:
+    import sys
+
+    sys.stderr.write(f"warning: {message}\n")
+
+
+def _link_points(keys: list[str], store_dir: Path, pool: dict[str, Path]) -> int:
+    """Link every stored point of ``pool`` that ``keys`` needs and ``store_dir`` lacks."""
+    store_dir.mkdir(parents=True, exist_ok=True)
+    n = 0
+    for key in dict.fromkeys(keys):
+        src, dst = pool.get(key), store_dir / f"{key}.json"
+        if src is None or dst.exists():
+            continue
+        try:
+            os.link(src, dst)
+        except FileExistsError:
+            continue
+        except OSError:  # another file system, or no hard links: a copy, written atomically
+            with storage.atomic_path(dst) as tmp:
+                shutil.copyfile(src, tmp)
+        n += 1
+    return n
+
+
+def _pool(out_dir: Path, but: Path) -> dict[str, Path]:
+    """Every stored point of the folder's studies other than ``but``, by config hash."""
+    found: dict[str, Path] = {}
+    for path in sorted(out_dir.glob("*/points/*.json")):
+        if path.parent.parent != but:
+            found.setdefault(path.stem, path)
+    return found
+
+
+def _run_sweep_study(
+    study: Study,
+    config_path: Path,
+    out_dir: Path,
+    overrides: list[str],
+    run_options: dict[str, Any],
+) -> tuple[StudyRun, Any]:
+    from undulate.sweeps import run_sweep
+    from undulate.sweeps.kinds import get_kind
+    from undulate.sweeps.store import STATUSES
+
+    kind = get_kind(study.kind)
+    sweep = cfg.load_config(kind.config_model(), config_path, overrides)
+    points = kind.points(sweep)
+    study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
+    linked = _link_points([p.key for p in points], study_dir / "points", _pool(out_dir, study_dir))
+    result = run_sweep(
+        kind=study.kind,
+        sweep=sweep,
+        points=points,
+        out_dir=study_dir,
+        figures=study.figures,
+        **run_options,
+    )
+    statuses = {s: int((result.table["status"] == s).sum()) for s in STATUSES}
+    run = StudyRun(
+        study=study,
+        out_dir=study_dir,
+        n_points=len(points),
+        n_computed=result.n_computed,
+        n_reused=result.n_reused,
+        n_linked=linked,
+        wall_time_s=result.wall_time_s,
+        statuses=statuses,
+    )
+    return run, result
+
+
+def optimum_overrides(summary_row: Any, table: Any) -> list[str]:
+    """``--set`` overrides that make an experiment the optimum of a stiffness summary row."""
+    best = table[
+        (table["substrate"] == summary_row["substrate"])
+        & (table["combination"] == summary_row["optimum"])
+    ].iloc[0]
+    n = sum(1 for c in table.columns if c.endswith("_stiffness_N_m_per_rad"))
+    joints = []
+    for j in range(1, n + 1):
+        label = best.get(f"k{j}_label")
+        joints.append(str(int(label)) if label is not None and label == label else None)
+    if any(j is None for j in joints):
+        raise StorageError(
+            f"the optimum {summary_row['optimum']} on {summary_row['substrate']} has a material "
+            "without a stiffness label; optima runs need labelled materials"
+        )
+    return [f"substrate={summary_row['substrate']}", f"joints=[{','.join(joints)}]"]
+
+
+def _current_run(run_dir: Path, digest: str) -> bool:
+    """Whether ``run_dir`` holds a finished run of this config with its report figures."""
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    needed = ("provenance.json", "trajectory.parquet", SNAPSHOTS, ANIMATION)
+    return summary.get("config_hash") == digest and all((run_dir / n).is_file() for n in needed)
+
+
+def _run_optima(
+    study: Study,
+    config_path: Path,
+    out_dir: Path,
+    overrides: list[str],
+    source: Any,
+    command: list[str],
+) -> StudyRun:
+    from undulate.runs import run_simulation
+
+    t0 = time.perf_counter()
+    study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
+    n_computed = n_reused = 0
+    statuses = {"ok": 0, "not_converged": 0}
+    for _, row in source.extra.iterrows():
+        if row["optimum"] is None:
+            continue
+        sets = optimum_overrides(row, source.table) + list(overrides)
+        experiment = cfg.load_config(cfg.Experiment, config_path, sets)
+        digest = cfg.config_hash(experiment)
+        run_dir = study_dir / str(row["substrate"])
+        if _current_run(run_dir, digest):
+            n_reused += 1
+            status = json.loads((run_dir / "summary.json").read_text())["status"]
+        else:
+            result = run_simulation(
+                config_path=config_path,
+                overrides=sets,
+                out_dir=run_dir,
+                command=command,
+                figures=False,
+                overwrite=True,
+            )
+            _run_figures(run_dir, result.metrics.period_s, experiment.protocol.n_avg)
+            n_computed += 1
+            status = "ok" if result.metrics.converged else "not_converged"
+        statuses[status] += 1
+    return StudyRun(
+        study=study,
+        out_dir=study_dir,
+        n_points=n_computed + n_reused,
+        n_computed=n_computed,
+        n_reused=n_reused,
+        n_linked=0,
+        wall_time_s=time.perf_counter() - t0,
+        statuses=statuses,
+    )
+
+
+def _run_figures(run_dir: Path, period_s: float, n_avg: int) -> None:
+    import pandas as pd
+
+    from undulate.animation import animate_run
+    from undulate.plots.run import plot_snapshots
+
+    frame = pd.read_parquet(run_dir / "trajectory.parquet")
+    plot_snapshots(frame, run_dir / SNAPSHOTS, period_s)
+    animate_run(run_dir=run_dir, out=run_dir / ANIMATION, **ANIMATION_OPTIONS)
+
+
+def run_studies(
+    *,
+    manifest_path: str | Path = DEFAULT_MANIFEST,
+    out_dir: str | Path = Path("results") / "paper",
+    overrides: list[str] | None = None,
+    only: list[str] | None = None,
+    n_jobs: int = 2,
+    backend: str = "local",
+    scheduler: str | None = None,
+    progress: bool = True,
+    command: list[str] | None = None,
+    warn: Callable[[str], None] = _stderr,
+) -> Reproduced:
+    """Run the manifest's studies in order into ``out_dir`` (``only``: these ids, and the
+    studies their optima runs need); ``overrides`` apply to every study's config."""
+    from undulate.provenance import now_iso
+
+    t0 = time.perf_counter()
+    started = now_iso()
+    load_start = os.getloadavg()
+    manifest_path = Path(manifest_path)
+    manifest: Manifest = cfg.load_config(Manifest, manifest_path)
+    wanted = set(only or [s.id for s in manifest.studies])
+    unknown = wanted - {s.id for s in manifest.studies}
+    if unknown:
+        raise cfg.ConfigError(
+            f"--only: no study {', '.join(sorted(unknown))}; "
+            f"known: {', '.join(s.id for s in manifest.studies)}"
+        )
+    for s in manifest.studies:
+        if s.id in wanted and s.optima_of:
+            wanted.add(s.optima_of)
+    out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir)))
+    options = {
+        "n_jobs": n_jobs,
+        "backend": backend,
+        "scheduler": scheduler,
+        "progress": progress,
+        "command": list(command or []),
+        "warn": warn,
+    }
+    runs: list[StudyRun] = []
+    results: dict[str, Any] = {}
+    for study in manifest.studies:
+        if study.id not in wanted:
+            continue
+        config_path = resolve(manifest_path, study.config)
+        if study.kind == OPTIMA_RUNS:
+            run = _run_optima(
+                study,
+                config_path,
+                out,
+                list(overrides or []),
+                results[study.optima_of],
+                list(command or []),
+            )
+        else:
+            run, results[study.id] = _run_sweep_study(
+                study, config_path, out, list(overrides or []), options
+            )
+        runs.append(run)
+    wall = time.perf_counter() - t0
+    storage.write_json(
+        out / RECORD,
+        {
+            "manifest": str(manifest_path.resolve()),
+            "paper": manifest.paper,
+            "overrides": list(overrides or []),
+            "studies": [
+                {
+                    "id": r.study.id,
+                    "kind": r.study.kind,
+                    "title": r.study.title,
+                    "config": str(resolve(manifest_path, r.study.config).resolve()),
+                    "folder": r.out_dir.name,
+                    "n_points": r.n_points,
+                    "n_computed": r.n_computed,
+                    "n_reused": r.n_reused,
+                    "n_linked": r.n_linked,
+                    "wall_time_s": r.wall_time_s,
+                    "statuses": r.statuses,
+                }
+                for r in runs
+            ],
+            "n_jobs": n_jobs,
+            "backend": backend,
+            "started": started,
+            "finished": now_iso(),
+            "wall_time_s": wall,
+            "load_average_start": list(load_start),
+            "load_average_end": list(os.getloadavg()),
+            "cpu_count": os.cpu_count(),
+            "undulate_version": __version__,
+            "command": list(command or []),
+        },
+    )
+    return Reproduced(out_dir=out, runs=runs, wall_time_s=wall)
