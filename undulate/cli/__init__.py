@@ -1,8 +1,9 @@
 """The ``undulate`` command line: thin typer commands over keyword-only library functions.
 
 One module per command group: :mod:`~undulate.cli.simulate`, :mod:`~undulate.cli.sweeps` (one
-command per kind of study), :mod:`~undulate.cli.show` and :mod:`~undulate.cli.characterize`;
-:mod:`~undulate.cli.support` holds what they share.
+command per kind of study), :mod:`~undulate.cli.show`, :mod:`~undulate.cli.report` (reproduce,
+report, animate) and :mod:`~undulate.cli.characterize`; :mod:`~undulate.cli.support` holds what
+they share.
 
 Heavy imports (numba, matplotlib, pandas) happen inside the commands so ``undulate --help`` is
 instant. Every :class:`~undulate.errors.UndulateError` becomes a one-line message on stderr and
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import typer
 
-from undulate.cli import show, simulate, sweeps
+from undulate.cli import report, show, simulate, sweeps
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -51,6 +52,7 @@ def _root(
 simulate.register(app)
 sweeps.register(app)
 show.register(app)
+report.register(app)
 app.add_typer(characterize_app, name="characterize")
 
 

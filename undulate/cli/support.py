@@ -3,8 +3,8 @@ and the options of more than one command.
 
 Exit statuses (the README's "What happens when things go wrong" lists them): 0 success, 1 a run
 that failed (integration error), 2 bad input or environment (usage, config, data, output folder,
-compute backend; also click's own usage errors), 3 a sweep finished with failed points, 130
-interrupted.
+compute backend; also click's own usage errors), 3 a sweep finished with failed points, 4
+``report --check`` found a changed claim, 130 interrupted.
 """
 
 from __future__ import annotations
