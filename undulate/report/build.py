@@ -181,7 +181,11 @@ def _value_at(doc: Any, dotted: str) -> str:
 
 # ------------------------------------------------------------------------------------ figures
 def _copy(src: Path, figures_dir: Path, name: str) -> Path:
+    import filecmp
+
     dst = figures_dir / name
+    if dst.is_file() and filecmp.cmp(src, dst, shallow=False):
+        return dst
     with storage.atomic_path(dst) as tmp:
         shutil.copyfile(src, tmp)
     return dst
@@ -203,14 +207,44 @@ def _sweep_figures(study_dir: Path, study_id: str, figures_dir: Path) -> list[Fi
     return out
 
 
+class _Drawn:
+    """The report's own figures, redrawn only when what they show changed: each one's key is
+    the checksum of its inputs, kept in ``figures/.keys.json``."""
+
+    VERSION = 1  # raise when a drawing changes
+
+    def __init__(self, figures_dir: Path) -> None:
+        self.file = figures_dir / ".keys.json"
+        try:
+            self.keys = json.loads(self.file.read_text())
+        except (OSError, ValueError):
+            self.keys = {}
+
+    def get(self, path: Path, inputs: Any, draw: Any) -> Path:
+        key = storage.content_sha256({"version": self.VERSION, "inputs": inputs})
+        if self.keys.get(path.name) != key or not path.is_file():
+            draw()
+            self.keys[path.name] = key
+        return path
+
+    def save(self, kept: set[str]) -> None:
+        storage.write_json(self.file, {k: v for k, v in self.keys.items() if k in kept})
+
+
+def _shown(table: Any) -> list[dict[str, Any]]:
+    cols = ["substrate", "combination", "status", "speed_mm_s"]
+    return table[cols].to_dict(orient="records")
+
+
 def _section_figures(
     study: Any,
     studies_dir: Path,
     tables: dict[str, Any],
     records: list[dict[str, Any]],
     figures_dir: Path,
+    drawn: _Drawn,
 ) -> list[Figure]:
-    from undulate.plots import report as plots
+    from undulate.plots import report as plots  # matplotlib itself only when one is drawn
 
     study_dir = studies_dir / study.id
     mine = [r for r in records if r["study"] == study.id]
@@ -239,21 +273,27 @@ def _section_figures(
         ref = next(r for r in mine if r["test"] == "false_law")
         against = ref["rows"][0] if ref["rows"] else ""
         reference = _combination_of(table, against) or "(3,5,4)"
-        return [Figure(plots.plot_false_law(table, path, reference), "speeds, fastest first")]
+        drawn.get(
+            path, [_shown(table), reference], lambda: plots.plot_false_law(table, path, reference)
+        )
+        return [Figure(path, "speeds, fastest first")]
     factor = [r for r in mine if r["test"] == "factor" and r["our_value"] is not None]
     if factor:
         labels = [_label_of(r, table) for r in factor]
-        plots.plot_against_paper(
-            labels,
-            [r["our_value"] for r in factor],
-            [r["paper_value"] for r in factor],
+        ours = [r["our_value"] for r in factor]
+        paper = [r["paper_value"] for r in factor]
+        title = "Our simulated speeds against the robot's (table 1)"
+        drawn.get(
             path,
-            "Our simulated speeds against the robot's (table 1)",
+            [labels, ours, paper, title],
+            lambda: plots.plot_against_paper(labels, ours, paper, path, title),
         )
         return [Figure(path, "our speeds beside the robot's")]
     if "best_uniform" in tests:
         marked = {s: _paper_bodies(r) for s, r in _by_substrate(mine).items()}
-        plots.plot_uniform_bars(table, path, marked)
+        drawn.get(
+            path, [_shown(table), marked], lambda: plots.plot_uniform_bars(table, path, marked)
+        )
         return [Figure(path, "speeds of the bodies on each substrate")]
     return []
 
@@ -448,9 +488,7 @@ def build_report(
     expected = _read_expected(Path(check)) if check is not None else None
     out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir), "report folder"))
     figures_dir = storage.ensure_writable_dir(out / "figures")
-    for old in figures_dir.glob("*"):
-        if old.is_file() and old.suffix in MIME:
-            old.unlink()
+    drawn = _Drawn(figures_dir)
 
     tables = read_tables(studies_dir, manifest)
     titles = {s.id: s.title for s in manifest.studies}
@@ -461,8 +499,13 @@ def build_report(
     sections = []
     for study in manifest.studies:
         mine = [r for r in records if r["study"] == study.id]
-        figs = _section_figures(study, studies_dir, tables, records, figures_dir)
+        figs = _section_figures(study, studies_dir, tables, records, figures_dir, drawn)
         sections.append(Section(study.id, study.title, study.about, figs, mine))
+    kept = {f.name for sec in sections for f in sec.figures}
+    drawn.save(kept)
+    for old in figures_dir.glob("*"):  # figures of an earlier report that this one has not
+        if old.is_file() and old.suffix in MIME and old.name not in kept:
+            old.unlink()
     params = parameter_set(studies_dir, manifest)
     run = {
         "n_points": sum(s["n_points"] for s in record["studies"]),

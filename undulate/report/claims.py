@@ -306,6 +306,15 @@ def _fastest_omegas(table: pd.DataFrame, study: str) -> tuple[dict[str, dict[str
     return out, refs
 
 
+def _at_grid_end(fastest: dict[str, dict[str, Any]], table: pd.DataFrame) -> str:
+    """Which bodies are fastest at the grid's highest frequency (their optimum may lie above)."""
+    top = float(table["omega_rad_s"].max())
+    ends = [b for b, per in fastest.items() if any(abs(o - top) < EPS for o, _ in per.values())]
+    if not ends:
+        return ""
+    return f"; fastest at the grid's highest frequency {top:.2f} rad/s: {', '.join(ends)}"
+
+
 def _complete(fastest: dict[str, dict[str, Any]], table: pd.DataFrame) -> str:
     n = table["substrate"].nunique()
     missing = [b for b, per in fastest.items() if len(per) < n]
@@ -330,7 +339,8 @@ def _frequency_spread(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
         our_value=worst,
         holds=worst <= float(claim.tolerance or 0.0) + EPS,
         rows=refs,
-        detail=f"largest spread between substrates {worst:.2f} rad/s",
+        detail=f"largest spread between substrates {worst:.2f} rad/s"
+        + _at_grid_end(fastest, table),
     )
 
 
@@ -348,7 +358,8 @@ def _frequency_range(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
         our_value=span,
         holds=span > float(claim.tolerance or 0.0) + EPS,
         rows=refs,
-        detail=f"median fastest frequency per body; span {span:.2f} rad/s",
+        detail=f"median fastest frequency per body; span {span:.2f} rad/s"
+        + _at_grid_end(fastest, table),
     )
 
 
