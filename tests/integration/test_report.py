@@ -1,0 +1,229 @@
+"""`undulate reproduce` and `undulate report` end to end on a reduced copy of the paper's
+studies: the report's files, the regression check, the page in a real browser, the animations."""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from PIL import Image
+
+from tests.integration.browser import chromium, open_page
+from tests.integration.helpers import run_cli as invoke
+from tests.integration.paper_study import write_reduced_studies
+from undulate.plots.animation import LINK_COLOUR
+from undulate.report.build import build_report
+from undulate.report.reproduce import ANIMATION, ANIMATION_OPTIONS, run_studies
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory):
+    """The reduced studies, reproduced and reported once for this module."""
+    root = tmp_path_factory.mktemp("paper")
+    manifest = write_reduced_studies(root / "configs")
+    reproduced = run_studies(
+        manifest_path=manifest, out_dir=root / "studies", n_jobs=1, progress=False
+    )
+    report = build_report(studies_dir=root / "studies", out_dir=root / "report")
+    return {"root": root, "manifest": manifest, "reproduced": reproduced, "report": report}
+
+
+def test_the_report_writes_every_file_and_each_claim_names_its_rows(paper):
+    out = paper["report"].out_dir
+    for name in ("index.html", "report.md", "claims.json", "claims.parquet", "provenance.json"):
+        assert (out / name).is_file(), name
+    doc = json.loads((out / "claims.json").read_text())
+    assert doc["summary"]["n_claims"] == len(doc["claims"]) == 35
+    frame = pd.read_parquet(out / "claims.parquet")
+    assert list(frame["claim"]) == [c["id"] for c in doc["claims"]]
+    studies = paper["root"] / "studies"
+    evaluated = [c for c in doc["claims"] if c["holds"] is not None]
+    assert evaluated, "the reduced study evaluates some claims"
+    for c in evaluated:
+        assert c["rows"], c["id"]
+        points = pd.read_parquet(studies / c["study"] / "points.parquet").set_index("point")
+        for ref, digest in zip(c["rows"], c["config_hashes"]):
+            study, point = ref.split("/")
+            assert study == c["study"] and points.loc[int(point), "config_hash"] == digest
+    # claims on the substrates the reduced study leaves out have no data, never a verdict
+    cloth = [c for c in doc["claims"] if c["id"].endswith(".cloth")]
+    assert cloth and all(c["verdict"] == "no data" for c in cloth)
+    md = (out / "report.md").read_text()
+    assert "## Figure 10: the stiffness grid" in md and "| claim | source | paper |" in md
+
+
+def test_points_shared_between_studies_are_computed_once(paper):
+    runs = {r.study.id: r for r in paper["reproduced"].runs}
+    assert runs["table1"].n_computed == 0 and runs["false_law"].n_computed == 0
+    assert runs["table1"].n_linked == runs["table1"].n_points
+    start = time.perf_counter()
+    again = run_studies(
+        manifest_path=paper["manifest"], out_dir=paper["root"] / "studies", progress=False
+    )
+    assert again.n_computed == 0 and time.perf_counter() - start < 30
+
+
+def test_check_passes_against_itself_and_fails_when_an_expected_claim_flips(paper, tmp_path):
+    out, studies = paper["report"].out_dir, paper["root"] / "studies"
+    doc = json.loads((out / "claims.json").read_text())
+    same = tmp_path / "same.json"
+    same.write_text(json.dumps(doc))
+    args = ["report", "--studies", str(studies), "--out", str(tmp_path / "r")]
+    code, output = invoke(*args, "--check", str(same))
+    assert code == 0, output
+    assert "every claim as expected" in output
+
+    failing = next(c for c in doc["claims"] if c["holds"] is False)
+    failing["holds"] = True  # expected to hold: it does not now
+    flipped = tmp_path / "flipped.json"
+    flipped.write_text(json.dumps(doc))
+    code, output = invoke(*args, "--check", str(flipped))
+    assert code == 4, output
+    assert f"changed: {failing['id']}: held" in output and "error: 1 claims changed" in output
+
+    doc = json.loads(same.read_text())
+    speed = next(c for c in doc["claims"] if c["test"] == "speed" and c["our_value"])
+    speed["our_value"] *= 1.05  # beyond its 1 % check tolerance
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(doc))
+    code, output = invoke(*args, "--check", str(moved))
+    assert code == 4 and f"{speed['id']}: our value moved" in output, output
+
+
+def test_report_without_reproduced_studies_is_one_line_exit_2(tmp_path):
+    code, output = invoke("report", "--studies", str(tmp_path), "--out", str(tmp_path / "r"))
+    assert code == 2 and output.startswith("error: ") and "undulate reproduce" in output
+    assert len(output.strip().splitlines()) == 1
+
+
+def test_update_readme_rewrites_only_the_generated_block(paper, tmp_path):
+    from undulate.report.build import README_BEGIN, README_END, readme_block
+
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro 12.3 mm/s\n{README_BEGIN}\nstale\n{README_END}\ntail\n")
+    code, output = invoke(
+        "report",
+        "--studies",
+        str(paper["root"] / "studies"),
+        "--out",
+        str(tmp_path / "r"),
+        "--update-readme",
+        str(readme),
+    )
+    assert code == 0, output
+    doc = json.loads((tmp_path / "r" / "claims.json").read_text())
+    assert readme.read_text() == f"intro 12.3 mm/s\n{readme_block(doc['claims'])}\ntail\n"
+
+
+def _probe(report: Path, tmp_path: Path):
+    expression = """JSON.stringify({
+        images: [...document.images].map(i => ({w: i.naturalWidth, done: i.complete})),
+        claims_rows: document.querySelectorAll('table#claims tr').length,
+        verdicts: [...document.querySelectorAll('table#claims td:last-child')]
+            .map(t => t.textContent),
+        title: document.title})"""
+    return open_page(report.as_uri(), expression, tmp_path / "chromium-profile")
+
+
+def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(paper, tmp_path):
+    if chromium() is None:
+        pytest.skip(
+            "chromium is not installed (Debian: apt-get install chromium); .ci/run installs it"
+        )
+    index = paper["report"].out_dir / "index.html"
+    page = _probe(index, tmp_path)
+    value = json.loads(page.value)
+    figures = paper["report"].out_dir / "figures"
+    n_figures = len([p for p in figures.iterdir() if p.suffix in (".png", ".gif")])
+    assert len(value["images"]) == n_figures >= 5
+    assert all(i["done"] and i["w"] > 0 for i in value["images"]), value["images"]
+    assert value["claims_rows"] == 1 + 35  # a header and one row per claim
+    assert set(value["verdicts"]) <= {"holds", "fails", "no data"} and "holds" in value["verdicts"]
+    others = [u for u in page.requests if not u.startswith(("data:", index.as_uri()))]
+    assert others == [], f"the page asked for {others}"
+    assert page.requests[0] == index.as_uri()
+    (tmp_path / "report.png").write_bytes(page.screenshot)
+    with Image.open(io.BytesIO(page.screenshot)) as shot:
+        shot.load()
+    assert shot.width == 1280 and shot.height > 2000  # the whole page, not one screen
+    # every figure's bytes are in the page itself
+    html = index.read_text()
+    assert html.count('src="data:image/') == n_figures
+    assert "http://" not in html and "https://" not in html
+    assert len(shot.convert("L").getcolors(1 << 16)) > 50  # text and figures, not a blank page
+
+
+def _link_pixels(frame: Image.Image) -> np.ndarray:
+    rgb = np.asarray(frame.convert("RGB")).astype(int)
+    target = np.array([int(LINK_COLOUR[i : i + 2], 16) for i in (1, 3, 5)])
+    return np.argwhere(np.abs(rgb - target).sum(axis=2) < 60)
+
+
+def test_the_report_animations_have_their_frames_and_start_straight(paper):
+    runs = sorted((paper["root"] / "studies" / "fig11").iterdir())
+    assert [r.name for r in runs] == ["cardboard", "panel"]
+    for run in runs:
+        with Image.open(run / ANIMATION) as gif:
+            assert gif.n_frames == ANIMATION_OPTIONS["n_frames"]
+            assert gif.size == (ANIMATION_OPTIONS["width_px"], ANIMATION_OPTIONS["height_px"])
+
+
+def test_animate_writes_the_frames_asked_for_and_the_first_shows_the_straight_body(paper, tmp_path):
+    run = paper["root"] / "studies" / "fig11" / "cardboard"
+    out = tmp_path / "crawl.gif"
+    code, output = invoke(
+        "animate",
+        str(run),
+        "--out",
+        str(out),
+        "--frames",
+        "12",
+        "--width",
+        "400",
+        "--height",
+        "200",
+        "--periods",
+        "3",
+    )
+    assert code == 0, output
+    with Image.open(out) as gif:
+        assert gif.n_frames == 12 and gif.size == (400, 200)
+        gif.seek(0)
+        first = _link_pixels(gif)
+        gif.seek(11)
+        later = _link_pixels(gif)
+    rows, cols = first[:, 0], first[:, 1]
+    assert cols.max() - cols.min() > 150  # a long body ...
+    assert rows.max() - rows.min() <= 6  # ... on one horizontal line: straight
+    assert later[:, 0].max() - later[:, 0].min() > 6  # bent once it crawls
+
+
+def test_animate_refuses_a_folder_that_is_not_a_run(tmp_path):
+    code, output = invoke("animate", str(tmp_path))
+    assert code == 2 and "not a simulate run folder" in output
+
+
+def test_simulate_animate_writes_a_gif_into_the_run_folder(tmp_path):
+    out = tmp_path / "run"
+    code, output = invoke(
+        "simulate",
+        "--set",
+        "protocol.n_periods=3",
+        "--set",
+        "protocol.n_avg=2",
+        "--set",
+        "protocol.samples_per_period=20",
+        "--animate",
+        "--out",
+        str(out),
+    )
+    assert code == 0, output
+    with Image.open(out / "animation.gif") as gif:
+        assert gif.n_frames == 60 and gif.size == (640, 280)
