@@ -227,3 +227,18 @@ def test_simulate_animate_writes_a_gif_into_the_run_folder(tmp_path):
     assert code == 0, output
     with Image.open(out / "animation.gif") as gif:
         assert gif.n_frames == 60 and gif.size == (640, 280)
+
+
+def test_compare_shows_another_reproduced_folder_beside_each_claim(paper, tmp_path):
+    studies = paper["root"] / "studies"
+    out = tmp_path / "r"
+    code, output = invoke(
+        "report", "--studies", str(studies), "--out", str(out), "--compare", str(studies)
+    )
+    assert code == 0, output
+    doc = json.loads((out / "claims.json").read_text())
+    (other,) = doc["compared"]
+    assert [c["verdict"] for c in other["claims"]] == [c["verdict"] for c in doc["claims"]]
+    assert all("_compare" not in c for c in doc["claims"])
+    assert 'id="compared-claims"' in (out / "index.html").read_text()
+    assert "## Compared with other parameter sets" in (out / "report.md").read_text()

@@ -62,6 +62,12 @@ def report(
     write_expected: Path | None = typer.Option(
         None, "--write-expected", metavar="FILE.json", help="Store these claims as expected ones."
     ),
+    compare: list[Path] | None = typer.Option(
+        None,
+        "--compare",
+        metavar="DIR",
+        help="Another undulate reproduce folder to show beside (repeatable).",
+    ),
 ) -> None:
     """Compare the reproduced studies with the paper: index.html, report.md, claims.json."""
     from undulate.report.build import ClaimsChanged, build_report
@@ -72,6 +78,7 @@ def report(
         check=user_path(check) if check else None,
         update_readme_path=update_readme,
         write_expected=write_expected,
+        compare=[user_path(p) for p in compare or []],
     )
     echo(result.report())
     if result.problems:

@@ -156,10 +156,15 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
         notes = sorted(
             {s["provenance"]["note"] for s in dump.get("substrates", []) if s["provenance"]["note"]}
         )
-        fitted = counts.get("fitted", 0)
+        if counts.get("fitted"):
+            name, kind = "calibrated", "calibrated (some values fitted)"
+        elif notes and all("paper-estimate" in n for n in notes):
+            name, kind = "paper-estimate", "estimated (the shipped defaults)"
+        else:
+            name, kind = "custom", "user values (see the tags)"
         return {
-            "name": "calibrated" if fitted else "paper-estimate",
-            "kind": "calibrated (some values fitted)" if fitted else "estimated",
+            "name": name,
+            "kind": kind,
             "counts": counts,
             "values": rows,
             "notes": notes,
@@ -415,7 +420,11 @@ def readme_block_of(text: str) -> str:
 
 
 def _report_md(
-    paper: str, params: dict[str, Any], run: dict[str, Any], sections: list[Section]
+    paper: str,
+    params: dict[str, Any],
+    run: dict[str, Any],
+    sections: list[Section],
+    compared: list[dict[str, Any]],
 ) -> str:
     s = claims_mod.summary([r for sec in sections for r in sec.claims])
     lines = [
@@ -437,6 +446,15 @@ def _report_md(
     lines += [f"- {n}" for n in params["notes"]]
     lines += ["", "| field | value | tag |", "|---|---|---|"]
     lines += [f"| `{v['field']}` | {_md_cell(v['value'])} | {v['tag']} |" for v in params["values"]]
+    if compared:
+        lines += ["", "## Compared with other parameter sets", ""]
+        head = ["claim", "this report", *(_md_cell(c["label"]) for c in compared)]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for sec in sections:
+            for r in sec.claims:
+                cells = [r["statement"], f"{r['ours']} ({r['verdict']})"]
+                cells += [f"{x['ours']} ({x['verdict']})" for x in r["_compare"]]
+                lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
     for sec in sections:
         lines += ["", f"## {sec.title}", "", sec.about, ""]
         for fig in sec.figures:
@@ -472,8 +490,12 @@ def build_report(
     check: str | Path | None = None,
     update_readme_path: str | Path | None = None,
     write_expected: str | Path | None = None,
+    compare: list[str | Path] | None = None,
 ) -> ReportResult:
     """Evaluate the claims on a reproduced folder and write the report; see the module doc.
+
+    ``compare``: other reproduced folders (another parameter set, say), whose verdicts are shown
+    beside each claim's; the claims, the check and the README use ``studies_dir`` only.
 
     Everything is written before ``check`` is applied: a failed check raises
     :class:`ClaimsChanged` after the report and the README are up to date.
@@ -496,6 +518,16 @@ def build_report(
     for r, c in zip(records, spec.claims):
         r["study_title"] = titles[c.study]
         r["substrate"] = c.substrate
+    compared = [_compared(Path(d), manifest, spec) for d in compare or []]
+    for i, r in enumerate(records):
+        r["_compare"] = [
+            {
+                "label": c["label"],
+                "ours": c["claims"][i]["ours"],
+                "verdict": c["claims"][i]["verdict"],
+            }
+            for c in compared
+        ]
     sections = []
     for study in manifest.studies:
         mine = [r for r in records if r["study"] == study.id]
@@ -513,14 +545,27 @@ def build_report(
         "wall_time_s": record.get("wall_time_s"),
         "load": record.get("load_average_start"),
     }
-    doc = {
+    plain = [{k: v for k, v in r.items() if k != "_compare"} for r in records]
+    doc: dict[str, Any] = {
         "paper": manifest.paper,
         "parameter_set": {k: params[k] for k in ("name", "kind", "counts", "notes")},
-        "summary": claims_mod.summary(records),
-        "claims": records,
+        "summary": claims_mod.summary(plain),
+        "claims": plain,
     }
+    if compared:
+        doc["compared"] = [
+            {
+                "label": c["label"],
+                "studies": c["studies"],
+                "overrides": c["overrides"],
+                "parameter_set": c["parameter_set"],
+                "summary": claims_mod.summary(c["claims"]),
+                "claims": c["claims"],
+            }
+            for c in compared
+        ]
     storage.write_json(out / "claims.json", doc)
-    frame = claims_mod.claims_frame(records)
+    frame = claims_mod.claims_frame(plain)
     storage.write_parquet(
         out / "claims.parquet",
         frame,
@@ -531,8 +576,11 @@ def build_report(
             "units": {**storage.column_units(list(frame)), "our_value": "see unit"},
         },
     )
-    storage.write_text(out / "report.md", _report_md(manifest.paper, params, run, sections))
+    storage.write_text(
+        out / "report.md", _report_md(manifest.paper, params, run, sections, compared)
+    )
     context = {
+        "compared": compared,
         "paper": manifest.paper,
         "params": params,
         "run": run,
@@ -554,17 +602,33 @@ def build_report(
             "reproduce": record,
         },
     )
-    result = ReportResult(out_dir=out, records=records)
+    result = ReportResult(out_dir=out, records=plain)
     if update_readme_path is not None:
         path = Path(update_readme_path)
-        update_readme(path, readme_block(records))
+        update_readme(path, readme_block(plain))
         result.readme = path
     if write_expected is not None:
         storage.write_json(Path(write_expected), doc)
     if expected is not None:
-        result.problems, result.notes = claims_mod.check_claims(current=records, expected=expected)
+        result.problems, result.notes = claims_mod.check_claims(current=plain, expected=expected)
         result.checked_against = Path(check)  # type: ignore[arg-type]
     return result
+
+
+def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[str, Any]:
+    """The claims of another reproduced folder, for ``--compare``."""
+    record = _read_record(studies_dir)
+    tables = read_tables(studies_dir, manifest)
+    overrides = list(record.get("overrides", []))
+    label = studies_dir.name + (f" ({', '.join(overrides)})" if overrides else "")
+    params = parameter_set(studies_dir, manifest)
+    return {
+        "label": label,
+        "studies": str(studies_dir.resolve()),
+        "overrides": overrides,
+        "parameter_set": {k: params[k] for k in ("name", "kind", "counts", "notes")},
+        "claims": claims_mod.evaluate_claims(claims=list(spec.claims), tables=tables),
+    }
 
 
 def _read_expected(path: Path) -> list[dict[str, Any]]:
