@@ -148,13 +148,13 @@ def _kernel_loop_fn() -> Any:
     """A jitted loop making ``n_calls`` kernel calls, cycling over the sampled states of a run."""
     from numba import njit
 
-    from undulate.physics.rhs import rhs_into, work_size_for_state
+    from undulate.physics.rhs import rhs_into, work_size_for_parameters
 
     @njit(cache=False)
     def kernel_loop(p: np.ndarray, ts: np.ndarray, ys: np.ndarray, n_calls: int) -> float:
         n = ys.shape[1]
         out = np.empty(n)
-        work = np.empty(work_size_for_state(n))
+        work = np.empty(work_size_for_parameters(p))
         acc = 0.0  # returned, so the calls cannot be optimised away
         s = 0
         for _ in range(n_calls):

@@ -5,11 +5,11 @@ See :mod:`undulate.physics.layout` for the layout of the packed parameter vector
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from undulate import waveforms
 from undulate.config import (
     Actuation,
     Body,
@@ -18,11 +18,12 @@ from undulate.config import (
     FrictionLaw,
     LinearLaw,
     Material,
-    SineWave,
+    MotorServo,
+    RateLimitedServo,
+    Servo,
     Substrate,
     TableLaw,
     TableWave,
-    TrapezoidWave,
 )
 from undulate.physics import layout as L
 
@@ -50,46 +51,40 @@ def friction_block(law: FrictionLaw) -> np.ndarray:
 
 
 def table_waveform_spline(wave: TableWave) -> tuple[object, float, float]:
-    """Periodic cubic spline of the mean-removed samples, the phase shift ``s0`` that puts a
-    rising zero crossing at ``s = 0``, and the scale ``max |w|`` (docs/model.md §3)."""
-    from scipy.interpolate import CubicSpline
+    """Periodic cubic spline, phase shift and scale of a table waveform
+    (:func:`undulate.waveforms.table_spline`)."""
+    return waveforms.table_spline(wave)
 
-    phase = np.asarray(wave.phase_rad, dtype=float)
-    angle = np.asarray(wave.angle_rad, dtype=float)
-    x = np.append(phase, phase[0] + 2.0 * math.pi)
-    y = np.append(angle, angle[0])
-    raw = CubicSpline(x, y, bc_type="periodic")
-    mean = float(raw.integrate(x[0], x[-1])) / (2.0 * math.pi)
-    spline = CubicSpline(x, y - mean, bc_type="periodic")
-    extrema = np.concatenate([spline.derivative().roots(extrapolate=False), x[:1]])
-    scale = float(np.max(np.abs(spline(extrema))))
-    roots = spline.roots(extrapolate=False)
-    rising = [r for r in roots if spline(r, 1) > 0.0 and r < x[-1]]
-    if not rising:
-        raise ValueError("table waveform has no rising zero crossing")
-    return spline, float(rising[0]), scale
+
+def servo_fields(servo: Servo) -> dict[str, Any]:
+    """The servo's fields of the drive's kernel block (docs/model.md §3.1); the ideal servo
+    leaves them all 0, as they were before servo models existed."""
+    if isinstance(servo, RateLimitedServo):
+        return {
+            "servo": L.SERVO_RATE_LIMITED,
+            "time_constant": servo.time_constant_s,
+            "max_rate": servo.max_rate_rad_s,
+        }
+    if isinstance(servo, MotorServo):
+        return {
+            "servo": L.SERVO_MOTOR,
+            "kp": servo.kp_N_m_per_rad,
+            "kd": servo.kd_N_m_s_per_rad,
+            "stall_torque": servo.stall_torque_N_m,
+            "no_load_rate": servo.no_load_rate_rad_s,
+            "rotor_inertia": servo.rotor_inertia_kg_m2,
+        }
+    return {"servo": L.SERVO_IDEAL}
 
 
 def actuation_fields(actuation: Actuation) -> dict[str, Any]:
-    """Fields of the kernel block of the drive (:data:`undulate.physics.layout.ACTUATION`)."""
-    fields: dict[str, Any] = {
+    """Fields of the kernel block of the drive (:data:`undulate.physics.layout.ACTUATION`): the
+    waveform's from its definition (:mod:`undulate.waveforms`), then the servo's."""
+    return {
         "amplitude": actuation.amplitude_rad,
         "omega": actuation.omega_rad_s,
-        "scale": 1.0,
-    }
-    wave = actuation.waveform
-    if isinstance(wave, TrapezoidWave):
-        return {**fields, "wave": L.WAVE_TRAPEZOID, "beta": wave.beta}
-    if isinstance(wave, SineWave):
-        return {**fields, "wave": L.WAVE_SINE}
-    spline, s0, scale = table_waveform_spline(wave)
-    return {
-        **fields,
-        "wave": L.WAVE_TABLE,
-        "s0": s0,
-        "scale": scale,
-        "breaks": np.asarray(spline.x, dtype=float),  # type: ignore[attr-defined]
-        "coefficients": np.asarray(spline.c, dtype=float),  # type: ignore[attr-defined]
+        **waveforms.wave_fields(actuation.waveform),
+        **servo_fields(actuation.servo),
     }
 
 

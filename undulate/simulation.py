@@ -17,8 +17,11 @@ class Trajectory:
     """A sampled run. Full coordinates include the prescribed head angle (docs/model.md §2).
 
     Attributes: ``t_s`` (samples,), ``q``/``dq``/``ddq`` (samples, N + 2) in m, rad and their
-    rates, ``tau_N_m`` (samples,) the servo couple, link ``lengths_m`` and ``masses_kg`` (N,),
-    the number of right-hand-side evaluations and the integrator that made it.
+    rates, ``tau_N_m`` (samples,) the servo couple (the motor torque for the ``motor`` servo),
+    link ``lengths_m`` and ``masses_kg`` (N,), the number of right-hand-side evaluations and the
+    integrator that made it; the servo (samples,): its command ``phi_cmd_rad``, the achieved
+    angle ``phi_rad`` and rate ``dphi_rad_s`` (docs/model.md §3.1), ``servo_saturated`` (bool).
+    ``None`` for the servo arrays means the ideal servo, which follows its command exactly.
     """
 
     t_s: np.ndarray
@@ -31,6 +34,10 @@ class Trajectory:
     n_rhs_evals: int
     integrator: str
     integration_wall_s: float
+    phi_cmd_rad: np.ndarray | None = None
+    phi_rad: np.ndarray | None = None
+    dphi_rad_s: np.ndarray | None = None
+    servo_saturated: np.ndarray | None = None
 
     @property
     def n_links(self) -> int:
@@ -45,9 +52,10 @@ def sample_times(omega_rad_s: float, n_periods: int, samples_per_period: int) ->
     return t
 
 
-def initial_state(n_links: int) -> np.ndarray:
-    """Straight along +x, tail tip at the origin, at rest but for the prescribed coordinate."""
-    return np.zeros(2 * (n_links + 1))
+def initial_state(n_links: int, n_servo_states: int = 0) -> np.ndarray:
+    """Straight along +x, tail tip at the origin, at rest but for the prescribed coordinate;
+    a servo's own states (its angle and rate) start at 0, on the command ``phi_cmd(0) = 0``."""
+    return np.zeros(2 * (n_links + 1) + n_servo_states)
 
 
 class _TimeLimit(Exception):
@@ -58,7 +66,7 @@ def integrate(
     p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver
 ) -> tuple[np.ndarray, int, str]:
     """Integrate the kernel from ``t_eval[0]``; return the states sampled at ``t_eval``
-    ``(samples, 2N + 2)``, the number of right-hand-side evaluations and the integrator's name.
+    ``(samples, state size)``, the number of right-hand-side evaluations and the integrator's name.
 
     Raises :class:`IntegrationError` on solver failure, non-finite states or the time limit.
     """
@@ -127,6 +135,7 @@ def integrate_solve_ivp(
 def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Kernel parameters ``p``, the initial state and the output times of one experiment."""
     from undulate.assemble import pack_parameters
+    from undulate.physics import layout
 
     p = pack_parameters(
         body=experiment.body,
@@ -139,7 +148,8 @@ def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     t_eval = sample_times(
         experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period
     )
-    return p, initial_state(experiment.body.n_links), t_eval
+    servo_states = layout.state_size(p) - 2 * (experiment.body.n_links + 1)
+    return p, initial_state(experiment.body.n_links, servo_states), t_eval
 
 
 def trajectory(
@@ -152,10 +162,21 @@ def trajectory(
     integrator: str,
     integration_wall_s: float,
 ) -> Trajectory:
-    """The Trajectory of sampled free states: full coordinates, accelerations and servo couple."""
-    from undulate.physics.rhs import sample_outputs
+    """The Trajectory of sampled states: full coordinates, accelerations, servo couple and, for
+    a physical servo, its command, achieved angle and saturation."""
+    from undulate.physics.rhs import sample_outputs, servo_samples
 
-    q, dq, ddq, tau = sample_outputs(t_eval, np.ascontiguousarray(ys), p)
+    ys = np.ascontiguousarray(ys)
+    q, dq, ddq, tau = sample_outputs(t_eval, ys, p)
+    servo: dict[str, np.ndarray] = {}
+    if experiment.actuation.servo.model != "ideal":
+        phi_cmd, phi, dphi, saturated = servo_samples(t_eval, ys, p)
+        servo = {
+            "phi_cmd_rad": phi_cmd,
+            "phi_rad": phi,
+            "dphi_rad_s": dphi,
+            "servo_saturated": saturated > 0.5,
+        }
     return Trajectory(
         t_s=t_eval,
         q=q,
@@ -167,6 +188,7 @@ def trajectory(
         n_rhs_evals=n_rhs_evals,
         integrator=integrator,
         integration_wall_s=integration_wall_s,
+        **servo,
     )
 
 

@@ -1,4 +1,9 @@
-"""Servo drive ``phi(t) = A w(omega t)`` and its first two time derivatives (docs/model.md §3)."""
+"""Servo drive: the command ``phi_cmd(t) = A w(omega t)`` and its first two time derivatives
+(docs/model.md §3), and the servo models that follow it (docs/model.md §3.1).
+
+Each waveform shape's branch of :func:`waveform` is keyed by its code in
+:mod:`undulate.physics.layout`; :mod:`undulate.waveforms` holds the rest of each shape's
+definition (config model, packing, a numpy evaluation that a test compares with this one)."""
 
 from __future__ import annotations
 
@@ -11,21 +16,33 @@ from undulate.physics.layout import (
     ACT_AMPLITUDE,
     ACT_BETA,
     ACT_BREAKS,
+    ACT_KD,
+    ACT_KP,
+    ACT_MAX_RATE,
     ACT_N_SEG,
+    ACT_NO_LOAD,
     ACT_OMEGA,
     ACT_S0,
     ACT_SCALE,
+    ACT_STALL,
+    ACT_TIME_CONSTANT,
     ACT_WAVE,
     WAVE_SINE,
+    WAVE_SQUARE,
     WAVE_TRAPEZOID,
 )
+
+RATE_SATURATION = 0.95
+"""A rate-limited servo counts as rate-saturated while ``|phi'| >= RATE_SATURATION r``
+(``tanh`` argument above 1.83: the error is more than 1.8 time constants' worth of rate)."""
 
 
 @njit(cache=True)
 def waveform(s: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
     """``w(s), w'(s), w''(s)`` of the waveform whose block starts at ``p[o]``."""
     code = p[o + ACT_WAVE]
-    if code == WAVE_TRAPEZOID:
+    # the same formula, square at a large beta (an explicit test: numba compiles it to two compares)
+    if code == WAVE_TRAPEZOID or code == WAVE_SQUARE:  # noqa: SIM109
         beta = p[o + ACT_BETA]
         u = beta * math.sin(s)
         th = math.tanh(u)
@@ -70,3 +87,34 @@ def drive(t: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
     omega = p[o + ACT_OMEGA]
     w, dw, ddw = waveform(omega * t, p, o)
     return amplitude * w, amplitude * omega * dw, amplitude * omega * omega * ddw
+
+
+@njit(cache=True)
+def rate_limited(t: float, phi: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
+    """The rate-limited servo at angle ``phi`` [rad]: ``phi, phi', phi''`` (docs/model.md §3.1).
+
+    ``phi' = r tanh(e / (T r))`` with ``e = phi_cmd - phi``, so ``|phi'| < r`` always and
+    ``phi' ~ e / T`` for small errors; its time derivative along the motion, in closed form,
+    ``phi'' = (1 - tanh^2) (phi_cmd' - phi') / T``.
+    """
+    phi_c, dphi_c, _ = drive(t, p, o)
+    tc = p[o + ACT_TIME_CONSTANT]
+    r = p[o + ACT_MAX_RATE]
+    th = math.tanh((phi_c - phi) / (tc * r))
+    dphi = r * th
+    return phi, dphi, (1.0 - th * th) * (dphi_c - dphi) / tc
+
+
+@njit(cache=True)
+def motor_torque(
+    t: float, phi: float, dphi: float, p: np.ndarray, o: int
+) -> tuple[float, float, float]:
+    """The motor servo's torque [N m] at ``(phi, phi')``, the PD loop's demand and the envelope.
+
+    Demand ``kp (phi_cmd - phi) + kd (phi_cmd' - phi')``, clipped to the DC-motor envelope
+    ``|tau| <= stall (1 - |phi'| / no_load)``, 0 beyond the no-load rate (docs/model.md §3.1).
+    """
+    phi_c, dphi_c, _ = drive(t, p, o)
+    demand = p[o + ACT_KP] * (phi_c - phi) + p[o + ACT_KD] * (dphi_c - dphi)
+    limit = p[o + ACT_STALL] * max(0.0, 1.0 - abs(dphi) / p[o + ACT_NO_LOAD])
+    return min(max(demand, -limit), limit), demand, limit

@@ -50,8 +50,7 @@ import numpy as np
 from numba import njit
 
 from undulate.errors import IntegrationError
-from undulate.physics.layout import I_N
-from undulate.physics.rhs import rhs_into, work_size_for_state
+from undulate.physics.rhs import rhs_into, state_size, work_size_for_parameters
 from undulate.physics.tableaux import TABLEAUX, Tableau
 
 METHODS = {name: code for code, name in enumerate(TABLEAUX)}
@@ -156,7 +155,7 @@ def _start(
     n = y.shape[0]
     t0 = t_eval[0]
     t_bound = t_eval[t_eval.shape[0] - 1]
-    work = np.empty(work_size_for_state(n))
+    work = np.empty(work_size_for_parameters(p))
     rhs_into(t0, y, p, f, work)
     state[S_T] = t0
     state[S_NFEV] = 1.0
@@ -481,7 +480,7 @@ def _advance(
     dense = np.empty((_n_dense(tab, dop853), n))
     ytmp = np.empty(n)
     ynew = np.empty(n)
-    work = np.empty(work_size_for_state(n))
+    work = np.empty(work_size_for_parameters(p))
 
     t = state[S_T]
     h_abs = state[S_H]
@@ -545,7 +544,7 @@ def integrate_compiled(
     Parameters
     ----------
     p : (P,) float64, the packed parameter vector (:mod:`undulate.physics.layout`).
-    y0 : (2N + 2,) initial free state at ``t_eval[0]``.
+    y0 : (2N + 2 + servo states,) initial state at ``t_eval[0]`` (:func:`state_size`).
     t_eval : (samples,) strictly increasing output times [s]; the integration ends at the last.
     method : ``RK23``, ``RK45`` or ``DOP853`` (scipy's methods of the same names).
     rtol, atol : solve_ivp's tolerances on the SI state.
@@ -555,7 +554,7 @@ def integrate_compiled(
 
     Returns
     -------
-    ys : (samples, 2N + 2) states at ``t_eval``; nfev : number of right-hand-side evaluations.
+    ys : (samples, state size) states at ``t_eval``; nfev : number of right-hand-side evaluations.
 
     Raises :class:`IntegrationError` on step-size underflow, a non-finite state, too many steps
     or the time limit.
@@ -571,7 +570,7 @@ def integrate_compiled(
     t_eval = np.array(t_eval, dtype=np.float64, order="C")
     if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0):
         raise IntegrationError("t_eval must be a non-empty, strictly increasing 1-D array of times")
-    n_state = 2 * (int(p[I_N]) + 1)
+    n_state = state_size(p)
     if y.ndim != 1 or y.size != n_state:
         raise IntegrationError(f"y0 has {y.size} entries; the kernel's state has {n_state}")
     rtol = max(float(rtol), 100.0 * EPS)  # scipy's floor on rtol

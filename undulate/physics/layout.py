@@ -17,9 +17,17 @@ A block (:class:`Block`) is its scalar fields, then its arrays, each ``factor * 
 long for one of its scalar count fields (none when the count is 0):
 
 * actuation (:data:`ACTUATION`): ``amplitude [rad], omega [rad/s], wave code, beta, s0, scale,
-  n_seg``, then ``breaks`` (n_seg + 1) and ``coefficients`` (4 n_seg, scipy CubicSpline order
-  ``c[k, i]`` row-major). Wave codes: 0 trapezoid, 1 sine, 2 table (periodic cubic spline of the
-  mean-removed samples, evaluated at ``s + s0`` and divided by ``scale``).
+  n_seg``, the servo ``servo code, time_constant [s], max_rate [rad/s], kp [N m/rad],
+  kd [N m s/rad], stall_torque [N m], no_load_rate [rad/s], rotor_inertia [kg m^2]``, then
+  ``breaks`` (n_seg + 1) and ``coefficients`` (4 n_seg, scipy CubicSpline order ``c[k, i]``
+  row-major). Wave codes: 0 trapezoid, 1 sine, 2 table (periodic cubic spline of the
+  mean-removed samples, evaluated at ``s + s0`` and divided by ``scale``), 3 square (the
+  trapezoid's formula with a large beta). Servo codes: 0 ideal, 1 rate_limited, 2 motor; each
+  reads only its own fields (:mod:`undulate.waveforms` and ``assemble`` fill them in).
+
+The state ``y`` the kernels integrate is ``2 (N + 1)`` free coordinates and rates, then the
+servo's own states (:data:`SERVO_STATES`, :func:`n_servo_states`): ``phi`` (rate_limited), or
+``phi, dphi`` (motor), at offsets :data:`X_PHI`, :data:`X_DPHI` after the free ones.
 * friction law (:data:`FRICTION`): ``law code, a, b, c, n_tab``, then ``x, y, d`` (n_tab each).
   Law codes: 0 constant (a = mu0), 1 linear (a = mu0, b = slope [s/m]), 2 exp_plateau
   (a = mu0, b = mu_inf, c = v_c [m/s]), 3 table (PCHIP knots x [m/s], values y, derivatives d,
@@ -82,7 +90,11 @@ BODY_BLOCKS = (
 HEADER_FIELDS = ("n_links", "mode", "g", "eps", *(f"offset_{b}" for b in BODY_BLOCKS))
 
 ACTUATION = Block(
-    scalars=("amplitude", "omega", "wave", "beta", "s0", "scale", "n_seg"),
+    scalars=(
+        *("amplitude", "omega", "wave", "beta", "s0", "scale", "n_seg"),
+        *("servo", "time_constant", "max_rate", "kp", "kd", "stall_torque", "no_load_rate"),
+        "rotor_inertia",
+    ),
     arrays=(Array("breaks", "n_seg", 1, 1), Array("coefficients", "n_seg", 4, 0)),
 )
 FRICTION = Block(
@@ -91,7 +103,12 @@ FRICTION = Block(
 )
 
 MODE_ABSOLUTE, MODE_RELATIVE = 0.0, 1.0
-WAVE_TRAPEZOID, WAVE_SINE, WAVE_TABLE = 0.0, 1.0, 2.0
+WAVE_TRAPEZOID, WAVE_SINE, WAVE_TABLE, WAVE_SQUARE = 0.0, 1.0, 2.0, 3.0
+SERVO_IDEAL, SERVO_RATE_LIMITED, SERVO_MOTOR = 0.0, 1.0, 2.0
+# the servo's own states, appended to the free state in this order (docs/model.md §3.1): the
+# servo angle phi for rate_limited, phi and its rate for motor; none for ideal
+SERVO_STATES = ("phi", "dphi")
+SERVO_STATE_COUNTS = (0, 1, 2)  # by servo code: ideal, rate_limited, motor
 LAW_CONSTANT, LAW_LINEAR, LAW_EXP_PLATEAU, LAW_TABLE = 0.0, 1.0, 2.0, 3.0
 
 # -- named offsets, derived (what the kernels read) ------------------------------------------
@@ -117,7 +134,18 @@ ACT_BETA = ACTUATION.at("beta")
 ACT_S0 = ACTUATION.at("s0")
 ACT_SCALE = ACTUATION.at("scale")
 ACT_N_SEG = ACTUATION.at("n_seg")
+ACT_SERVO = ACTUATION.at("servo")
+ACT_TIME_CONSTANT = ACTUATION.at("time_constant")
+ACT_MAX_RATE = ACTUATION.at("max_rate")
+ACT_KP = ACTUATION.at("kp")
+ACT_KD = ACTUATION.at("kd")
+ACT_STALL = ACTUATION.at("stall_torque")
+ACT_NO_LOAD = ACTUATION.at("no_load_rate")
+ACT_ROTOR = ACTUATION.at("rotor_inertia")
 ACT_BREAKS = len(ACTUATION.scalars)  # breaks, then the coefficients right after them
+
+X_PHI = SERVO_STATES.index("phi")  # offsets of the servo states after the 2 (N + 1) free ones
+X_DPHI = SERVO_STATES.index("dphi")
 
 FRIC_CODE = FRICTION.at("code")
 FRIC_A = FRICTION.at("a")
@@ -125,6 +153,18 @@ FRIC_B = FRICTION.at("b")
 FRIC_C = FRICTION.at("c")
 FRIC_N_TAB = FRICTION.at("n_tab")
 FRIC_X = len(FRICTION.scalars)  # x, then y and d right after it
+
+
+def n_servo_states(servo: float) -> int:
+    """How many states the servo model of code ``servo`` adds to the free state (the kernels
+    index :data:`SERVO_STATE_COUNTS` the same way)."""
+    return SERVO_STATE_COUNTS[int(servo)]
+
+
+def state_size(p: np.ndarray) -> int:
+    """Length of the state ``y`` of the packed parameters ``p``: ``2 (N + 1)`` plus the servo's."""
+    n = int(p[I_N])
+    return 2 * (n + 1) + n_servo_states(p[int(p[I_ACT]) + ACT_SERVO])
 
 
 # -- pure-numpy pack / unpack ------------------------------------------------------------------

@@ -40,9 +40,17 @@ import math
 import numpy as np
 from numba import njit
 
-from undulate.physics.actuation import drive
+from undulate.physics.actuation import (
+    RATE_SATURATION,
+    drive,
+    motor_torque,
+    rate_limited,
+)
 from undulate.physics.friction import friction_coefficient
 from undulate.physics.layout import (
+    ACT_MAX_RATE,
+    ACT_ROTOR,
+    ACT_SERVO,
     I_ACT,
     I_DAMP,
     I_EPS,
@@ -56,17 +64,41 @@ from undulate.physics.layout import (
     I_N,
     I_STIFF,
     MODE_RELATIVE,
+    SERVO_IDEAL,
+    SERVO_MOTOR,
+    SERVO_RATE_LIMITED,
+    SERVO_STATE_COUNTS,
+    SERVO_STATES,
+    X_DPHI,
+    X_PHI,
 )
+
+
+@njit(cache=True)
+def servo_angle(t: float, y: np.ndarray, p: np.ndarray) -> tuple[float, float, float]:
+    """The servo angle ``phi`` [rad] and its rate at ``(t, y)``, and ``phi''`` where it is known
+    before the accelerations are solved (ideal: the command; rate_limited: closed form;
+    motor: 0, it is one of the unknowns). ``phi`` is the head's world angle (absolute mode) or
+    the servo joint's bend (relative)."""
+    o = int(p[I_ACT])
+    servo = p[o + ACT_SERVO]
+    if servo == SERVO_IDEAL:
+        return drive(t, p, o)
+    base = 2 * (int(p[I_N]) + 1)
+    if servo == SERVO_RATE_LIMITED:
+        return rate_limited(t, y[base + X_PHI], p, o)
+    return y[base + X_PHI], y[base + X_DPHI], 0.0
 
 
 @njit(cache=True)
 def full_coordinates(
     t: float, y: np.ndarray, p: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Full ``q``, ``dq`` (``N + 2`` each) from the free state, and ``ddphi`` [rad/s^2]."""
+    """Full ``q``, ``dq`` (``N + 2`` each) from the state, and ``ddphi`` [rad/s^2] (0 for the
+    motor servo, whose ``ddphi`` comes from :func:`dynamics`)."""
     n = int(p[I_N])
     nf = n + 1
-    phi, dphi, ddphi = drive(t, p, int(p[I_ACT]))
+    phi, dphi, ddphi = servo_angle(t, y, p)
     q = np.empty(n + 2)
     dq = np.empty(n + 2)
     q[:nf] = y[:nf]
@@ -82,7 +114,9 @@ def full_coordinates(
 
 # Scratch layout of dynamics_into / rhs_into, the one place it is defined: WORK_VECTORS vectors
 # of N floats (offset W_* times N), then the N x N angle mass matrix about the centre of mass
-# (row-major, lower triangle used), then the full accelerations ddq (N + 2) that rhs_into reads.
+# (row-major, lower triangle used), then the full accelerations ddq (N + 2) that rhs_into reads,
+# then the time derivatives of the servo's own states (layout.SERVO_STATES; the unused ones are
+# left as they are).
 WORK_VECTORS = (
     "theta",  # angles theta_k
     "dtheta",  # rates
@@ -115,15 +149,29 @@ def work_ddq_offset(n_links: int) -> int:
 
 
 @njit(cache=True)
-def work_size(n_links: int) -> int:
-    """Length of the scratch vector that :func:`dynamics_into` and :func:`rhs_into` need."""
+def work_servo_offset(n_links: int) -> int:
+    """Start of the servo states' derivatives (``len(SERVO_STATES)``), after ``ddq``."""
     return work_ddq_offset(n_links) + n_links + 2
 
 
 @njit(cache=True)
-def work_size_for_state(n_state: int) -> int:
-    """:func:`work_size` for a free state of ``n_state = 2 (N + 1)`` floats."""
-    return work_size(n_state // 2 - 1)
+def work_size(n_links: int) -> int:
+    """Length of the scratch vector that :func:`dynamics_into` and :func:`rhs_into` need."""
+    return work_servo_offset(n_links) + len(SERVO_STATES)
+
+
+@njit(cache=True)
+def work_size_for_parameters(p: np.ndarray) -> int:
+    """:func:`work_size` for the body of the packed parameters ``p``."""
+    return work_size(int(p[I_N]))
+
+
+@njit(cache=True)
+def state_size(p: np.ndarray) -> int:
+    """Length of the state: ``2 (N + 1)`` free coordinates and rates, then the servo's own
+    (:func:`undulate.physics.layout.state_size`, the same count)."""
+    n = int(p[I_N])
+    return 2 * (n + 1) + SERVO_STATE_COUNTS[int(p[int(p[I_ACT]) + ACT_SERVO])]
 
 
 @njit(cache=True)
@@ -133,9 +181,10 @@ def dynamics_into(
     """Write the full accelerations ``ddq`` (``N + 2``) at ``(t, y)``; return the couple [N m].
 
     Allocation-free: every temporary lives in ``work`` (``work_size(N)`` floats, contents
-    irrelevant). The translation is eliminated in closed form first: the rows ``u`` of
-    ``M ddq = f`` read ``(sum m) ddu + sum_k S_k n_k ddtheta_k = f_u``; substituting ``ddu`` into
-    the angle rows leaves the ``N x N`` system about the centre of mass (the Schur complement of the
+    irrelevant); the servo states' derivatives are left at ``work_servo_offset(N)``. The
+    translation is eliminated in closed form first: the rows ``u`` of ``M ddq = f`` read
+    ``(sum m) ddu + sum_k S_k n_k ddtheta_k = f_u``; substituting ``ddu`` into the angle rows
+    leaves the ``N x N`` system about the centre of mass (the Schur complement of the
     translational block, symmetric positive-definite)
 
         (H_jk cos(theta_j - theta_k) + J_j delta_jk) ddtheta_k = f_j - S_j n_j . f_u / sum m,
@@ -146,6 +195,13 @@ def dynamics_into(
     translational rows. The servo couple is the residual of the head angle's row (the same as
     that of the full system, since ``ddu`` satisfies the translational rows). A matrix that is
     not positive-definite (non-finite state) gives NaN.
+
+    The servo angle ``phi`` comes from :func:`servo_angle`. For the ``motor`` servo it is a
+    degree of freedom: nothing is eliminated, the motor torque (:func:`motor_torque`) acts on
+    the head link (absolute mode; and its reaction on link N-1 in relative mode, where the last
+    coordinate is ``phi`` itself, ``theta_h = theta_c + phi``), the reflected rotor inertia adds
+    to ``phi``'s diagonal, the ``N x N`` system is solved, and the couple returned is the motor
+    torque.
     """
     n = int(p[I_N])
     nf = n + 1
@@ -176,7 +232,10 @@ def dynamics_into(
     DDTH = W_DDTH * n
     MM = W_MATRIX * n
 
-    phi, dphi, ddphi = drive(t, p, int(p[I_ACT]))
+    o_act = int(p[I_ACT])
+    motor = p[o_act + ACT_SERVO] == SERVO_MOTOR
+    phi, dphi, ddphi = servo_angle(t, y, p)
+    tau_m = motor_torque(t, phi, dphi, p, o_act)[0] if motor else 0.0
     for k in range(nt):
         work[TH + k] = y[2 + k]
         work[DTH + k] = y[nf + 2 + k]
@@ -255,18 +314,35 @@ def dynamics_into(
     for j in range(n):
         work[FTH + j] -= work[S + j] * (work[CT + j] * fu1 - work[ST + j] * fu0) * inv_mt
 
-    # eliminate the prescribed angle: P^T M P x = P^T (f - M e_h ddphi); row h stays intact
-    for i in range(nt):
-        work[DDTH + i] = work[FTH + i] - work[MM + h * n + i] * ddphi
-    if relative:  # theta_h = theta_c + phi adds row/column h onto c (the last free angle)
-        c = nt - 1
-        work[DDTH + c] += work[FTH + h] - work[MM + h * n + h] * ddphi
-        for j in range(c):
-            work[MM + c * n + j] += work[MM + h * n + j]
-        work[MM + c * n + c] += 2.0 * work[MM + h * n + c] + work[MM + h * n + h]
+    c = nt - 1
+    if motor:
+        # phi is free: the motor torque on the head (and -tau on link c in relative mode, where
+        # the coordinates are theta_0 .. theta_c, phi: P adds column h onto c and keeps it as
+        # phi's, so row c gets (f_c - tau) + (f_h + tau) and phi's row f_h + tau)
+        ns = n
+        for i in range(n):
+            work[DDTH + i] = work[FTH + i]
+        work[DDTH + h] += tau_m
+        if relative:
+            work[DDTH + c] += work[FTH + h]
+            for j in range(c):
+                work[MM + c * n + j] += work[MM + h * n + j]
+            work[MM + c * n + c] += 2.0 * work[MM + h * n + c] + work[MM + h * n + h]
+            work[MM + h * n + c] += work[MM + h * n + h]
+        work[MM + h * n + h] += p[o_act + ACT_ROTOR]
+    else:
+        # eliminate the prescribed angle: P^T M P x = P^T (f - M e_h ddphi); row h stays intact
+        ns = nt
+        for i in range(nt):
+            work[DDTH + i] = work[FTH + i] - work[MM + h * n + i] * ddphi
+        if relative:  # theta_h = theta_c + phi adds row/column h onto c (the last free angle)
+            work[DDTH + c] += work[FTH + h] - work[MM + h * n + h] * ddphi
+            for j in range(c):
+                work[MM + c * n + j] += work[MM + h * n + j]
+            work[MM + c * n + c] += 2.0 * work[MM + h * n + c] + work[MM + h * n + h]
 
-    # Cholesky of the leading nt x nt block in place, forward and back substitution
-    for j in range(nt):
+    # Cholesky of the leading ns x ns block in place, forward and back substitution
+    for j in range(ns):
         d = work[MM + j * n + j]
         for k in range(j):
             d -= work[MM + j * n + k] * work[MM + j * n + k]
@@ -276,22 +352,30 @@ def dynamics_into(
             return np.nan
         d = math.sqrt(d)
         work[MM + j * n + j] = d
-        for i in range(j + 1, nt):
+        for i in range(j + 1, ns):
             v = work[MM + i * n + j]
             for k in range(j):
                 v -= work[MM + i * n + k] * work[MM + j * n + k]
             work[MM + i * n + j] = v / d
-    for i in range(nt):
+    for i in range(ns):
         v = work[DDTH + i]
         for k in range(i):
             v -= work[MM + i * n + k] * work[DDTH + k]
         work[DDTH + i] = v / work[MM + i * n + i]
-    for i in range(nt - 1, -1, -1):
+    for i in range(ns - 1, -1, -1):
         v = work[DDTH + i]
-        for k in range(i + 1, nt):
+        for k in range(i + 1, ns):
             v -= work[MM + k * n + i] * work[DDTH + k]
         work[DDTH + i] = v / work[MM + i * n + i]
-    work[DDTH + h] = work[DDTH + nt - 1] + ddphi if relative else ddphi
+    if motor:
+        ddphi = work[DDTH + h]
+        if relative:
+            work[DDTH + h] = work[DDTH + c] + ddphi
+    else:
+        work[DDTH + h] = work[DDTH + nt - 1] + ddphi if relative else ddphi
+    sv = work_servo_offset(n)
+    work[sv + X_PHI] = dphi
+    work[sv + X_DPHI] = ddphi
 
     # servo couple: residual of the head angle's row; translation from its two rows
     tau = -work[FTH + h]
@@ -304,20 +388,24 @@ def dynamics_into(
         ddq[2 + k] = work[DDTH + k]
     ddq[0] = (fu0 - a0) * inv_mt
     ddq[1] = (fu1 - a1) * inv_mt
-    return tau
+    return tau_m if motor else tau
 
 
 @njit(cache=True)
 def rhs_into(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray, work: np.ndarray) -> None:
-    """Write ``dy/dt`` of the free state into ``out``, allocation-free (:func:`dynamics_into`)."""
-    nf = y.shape[0] // 2
-    n = nf - 1
+    """Write ``dy/dt`` of the state into ``out``, allocation-free (:func:`dynamics_into`): the
+    free coordinates' rates and accelerations, then the servo states' derivatives."""
+    n = int(p[I_N])
+    nf = n + 1
     o = work_ddq_offset(n)
     ddq = work[o : o + n + 2]
     dynamics_into(t, y, p, ddq, work)
     for i in range(nf):
         out[i] = y[nf + i]
         out[nf + i] = ddq[i]
+    sv = work_servo_offset(n)
+    for k in range(SERVO_STATE_COUNTS[int(p[int(p[I_ACT]) + ACT_SERVO])]):
+        out[2 * nf + k] = work[sv + k]
 
 
 @njit(cache=True)
@@ -332,7 +420,7 @@ def dynamics(t: float, y: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, float]
 
 @njit(cache=True)
 def rhs(t: float, y: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``dy/dt`` of the free state (the function solve_ivp integrates)."""
+    """``dy/dt`` of the state (the function solve_ivp integrates)."""
     n = int(p[I_N])
     dy = np.empty_like(y)
     rhs_into(t, y, p, dy, np.empty(work_size(n)))
@@ -358,3 +446,31 @@ def sample_outputs(
         ddqs[s] = ddq
         taus[s] = tau
     return qs, dqs, ddqs, taus
+
+
+@njit(cache=True)
+def servo_samples(
+    ts: np.ndarray, ys: np.ndarray, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The servo at sampled states: command ``phi_cmd`` [rad], achieved ``phi`` [rad] and its
+    rate [rad/s], and whether it is saturated (1.0) or not (0.0): rate_limited while
+    ``|phi'| >= RATE_SATURATION max_rate``, motor while the envelope clips the PD demand, the
+    ideal servo never."""
+    n_s = ts.shape[0]
+    o = int(p[I_ACT])
+    servo = p[o + ACT_SERVO]
+    phi_cmd = np.empty(n_s)
+    phi = np.empty(n_s)
+    dphi = np.empty(n_s)
+    saturated = np.zeros(n_s)
+    for s in range(n_s):
+        phi_cmd[s] = drive(ts[s], p, o)[0]
+        phi[s], dphi[s], _ = servo_angle(ts[s], ys[s], p)
+        if servo == SERVO_RATE_LIMITED:
+            if abs(dphi[s]) >= RATE_SATURATION * p[o + ACT_MAX_RATE]:
+                saturated[s] = 1.0
+        elif servo == SERVO_MOTOR:
+            tau, demand, _ = motor_torque(ts[s], phi[s], dphi[s], p, o)
+            if tau != demand:
+                saturated[s] = 1.0
+    return phi_cmd, phi, dphi, saturated

@@ -6,7 +6,13 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, ValidationInfo, model_validator
+from pydantic import (
+    Field,
+    SerializerFunctionWrapHandler,
+    ValidationInfo,
+    model_serializer,
+    model_validator,
+)
 
 from undulate.config.limits import MIN_WAVE_SPAN_RAD, OMEGA_MAX_RAD_S, OMEGA_MIN_RAD_S
 from undulate.config.resolution import read_waveform_csv
@@ -78,7 +84,65 @@ class TableWave(Model):
         return self
 
 
-Waveform = Annotated[TrapezoidWave | SineWave | TableWave, Field(discriminator="shape")]
+class SquareWave(Model):
+    """A near-step command ``w(s) = tanh(beta sin s) / tanh(beta)`` with a large sharpness.
+
+    The trapezoid's formula at ``beta >= 5``: a true square wave has a jump that no right-hand
+    side can follow, this one switches within a phase of about ``2 / beta`` rad, smooth (all
+    derivatives finite), so a rate-limited servo commanded with it gives a differentiable
+    right-hand side. Only for a physical servo (``servo.model`` ``rate_limited`` or ``motor``):
+    the ideal servo would have to turn at ``A omega beta / tanh(beta)`` (docs/model.md §3).
+    """
+
+    shape: Literal["square"]
+    beta: float = Field(25.0, ge=5.0, le=1000.0, description="sharpness [-]")
+
+
+WAVE_MODELS = (TrapezoidWave, SineWave, TableWave, SquareWave)
+"""Every waveform shape's config model; :mod:`undulate.waveforms` defines each one's packing and
+numpy evaluation, and a test checks the two name the same shapes."""
+
+Waveform = Annotated[
+    TrapezoidWave | SineWave | TableWave | SquareWave, Field(discriminator="shape")
+]
+
+
+class IdealServo(Model):
+    """The head angle follows the command exactly, whatever torque and rate that takes."""
+
+    model: Literal["ideal"]
+
+
+class RateLimitedServo(Model):
+    """A position servo with a first-order loop and a slew-rate limit (docs/model.md §3.1):
+    ``phi' = r tanh((phi_cmd - phi) / (T r))``, ``T`` the time constant, ``r`` the maximum rate.
+    Any torque is available."""
+
+    model: Literal["rate_limited"]
+    time_constant_s: float = Field(
+        ge=1e-6, le=10.0, description="first-order time constant T of the position loop [s]"
+    )
+    max_rate_rad_s: float = Field(ge=1e-3, le=1e5, description="maximum slew rate r [rad/s]")
+
+
+class MotorServo(Model):
+    """The driven angle is a degree of freedom, driven by a PD loop whose torque is limited by
+    the DC-motor envelope ``|tau| <= stall (1 - |phi'| / no_load)`` (0 beyond the no-load rate),
+    with an optional reflected rotor inertia (docs/model.md §3.1)."""
+
+    model: Literal["motor"]
+    kp_N_m_per_rad: float = Field(ge=1e-6, le=1e6, description="proportional gain [N m/rad]")
+    kd_N_m_s_per_rad: float = Field(
+        0.0, ge=0.0, le=1e3, description="derivative gain [N m s/rad]"
+    )
+    stall_torque_N_m: float = Field(ge=1e-6, le=1e4, description="stall torque [N m]")
+    no_load_rate_rad_s: float = Field(ge=1e-3, le=1e5, description="no-load rate [rad/s]")
+    rotor_inertia_kg_m2: float = Field(
+        0.0, ge=0.0, le=1.0, description="rotor inertia reflected to the output [kg m^2]"
+    )
+
+
+Servo = Annotated[IdealServo | RateLimitedServo | MotorServo, Field(discriminator="model")]
 
 
 class Actuation(Model):
@@ -90,4 +154,23 @@ class Actuation(Model):
         ge=OMEGA_MIN_RAD_S, le=OMEGA_MAX_RAD_S, description="drive angular frequency [rad/s]"
     )
     waveform: Waveform = TrapezoidWave(shape="trapezoid", beta=3.0)
+    servo: Servo = IdealServo(model="ideal")
     provenance: Provenance = Provenance()
+
+    @model_validator(mode="after")
+    def _square_needs_a_physical_servo(self) -> Actuation:
+        if self.waveform.shape == "square" and self.servo.model == "ideal":
+            raise ValueError(
+                "waveform.shape: 'square' needs a physical servo (servo.model rate_limited or "
+                "motor): the ideal servo would follow its switch at an unbounded rate"
+            )
+        return self
+
+    @model_serializer(mode="wrap")
+    def _leave_out_the_ideal_servo(self, handler: SerializerFunctionWrapHandler) -> Any:
+        # the default servo is not written, so that every resolved config, hash and stored row
+        # of an ideal run stays what it was before servo models existed
+        data = handler(self)
+        if isinstance(data, dict) and self.servo.model == "ideal":
+            data.pop("servo", None)
+        return data
