@@ -11,6 +11,16 @@ and the joints hold together: the acceleration of joint point ``p_j`` computed f
 equals the one computed from link ``j + 1``. The servo adds one unknown couple ``tau`` and one
 equation (the prescribed head angle, or the prescribed joint angle). All unknowns (centre
 accelerations, angular accelerations, joint forces, tau) come from one dense linear solve.
+
+Servo models (docs/model.md §3.1), with their own states after the ``2 (N + 1)`` free ones:
+
+- ``ideal``: the servo angle is the command ``phi_cmd(t)``;
+- ``rate_limited``: state ``phi``; ``phi' = r tanh((phi_cmd - phi) / (T r))`` and ``phi''`` its
+  derivative along the motion, written here as ``(phi_cmd' - phi') / (T cosh^2(.))``;
+- ``motor``: states ``phi, phi'``; no constraint, ``tau`` is the couple the links feel, and the
+  last equation is the rotor's, ``tau + J_r phi'' = tau_motor`` with ``tau_motor`` the PD demand
+  clipped to the envelope ``stall (1 - |phi'| / no_load)^+``; the couple reported is
+  ``tau_motor``.
 """
 
 from __future__ import annotations
@@ -55,12 +65,43 @@ class Model:
     eps: float
     g: float
     wave_table: tuple | None = None  # (phase, angle) samples for wave == "table"
+    servo: str = "ideal"  # ideal | rate_limited | motor
+    time_constant: float = 0.0
+    max_rate: float = 0.0
+    kp: float = 0.0
+    kd: float = 0.0
+    stall: float = 0.0
+    no_load: float = 0.0
+    rotor: float = 0.0
+
+    def n_servo_states(self) -> int:
+        return {"ideal": 0, "rate_limited": 1, "motor": 2}[self.servo]
+
+    def servo_angle(self, t: float, y: np.ndarray) -> tuple[float, float, float | None]:
+        """phi, phi' and (but for the motor, where it is an unknown) phi''."""
+        base = 2 * (len(self.lengths) + 1)
+        if self.servo == "ideal":
+            return self.phi(t)
+        if self.servo == "rate_limited":
+            phi = y[base]
+            cmd, dcmd, _ = self.phi(t)
+            x = (cmd - phi) / (self.time_constant * self.max_rate)
+            dphi = self.max_rate * np.tanh(x)
+            return phi, dphi, (dcmd - dphi) / (self.time_constant * np.cosh(x) ** 2)
+        return y[base], y[base + 1], None
+
+    def motor_torque(self, t: float, phi: float, dphi: float) -> tuple[float, float, float]:
+        """The torque, the PD demand and the envelope's bound."""
+        cmd, dcmd, _ = self.phi(t)
+        demand = self.kp * (cmd - phi) + self.kd * (dcmd - dphi)
+        bound = self.stall * max(0.0, 1.0 - abs(dphi) / self.no_load)
+        return float(np.clip(demand, -bound, bound)), demand, bound
 
     def waveform(self, s: float) -> tuple[float, float, float]:
         """w, w', w'' by direct formulas (trapezoid, sine) or scipy's periodic spline."""
         if self.wave == "sine":
             return np.sin(s), np.cos(s), -np.sin(s)
-        if self.wave == "trapezoid":
+        if self.wave in ("trapezoid", "square"):  # the same formula (square: large beta)
             b = self.beta
             # w = tanh(b sin s)/tanh b; differentiate via sech^2 = 1 - tanh^2
             u = b * np.sin(s)
@@ -113,8 +154,8 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
     th = np.empty(N)
     dth = np.empty(N)
     th[: N - 1] = y[2:nf]
-    dth[: N - 1] = y[nf + 2 :]
-    phi, dphi, ddphi = model.phi(t)
+    dth[: N - 1] = y[nf + 2 : 2 * nf]
+    phi, dphi, ddphi = model.servo_angle(t, y)
     if model.relative:
         th[N - 1] = th[N - 2] + phi
         dth[N - 1] = dth[N - 2] + dphi
@@ -211,14 +252,24 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
                 0.5 * lj * dth[j] ** 2 * tang[j][d] + 0.5 * lk * dth[j + 1] ** 2 * tang[j + 1][d]
             )
             row += 1
-    # servo constraint
-    A[row, ith(N - 1)] = 1.0
-    if model.relative:
-        A[row, ith(N - 2)] = -1.0
-    b[row] = ddphi
+    if model.servo == "motor":
+        # the rotor: tau (on the links) + J_r phi'' = motor torque, phi'' from the link rates
+        A[row, itau] = 1.0
+        A[row, ith(N - 1)] = model.rotor
+        if model.relative:
+            A[row, ith(N - 2)] = -model.rotor
+        b[row] = model.motor_torque(t, phi, dphi)[0]
+    else:
+        # servo constraint
+        A[row, ith(N - 1)] = 1.0
+        if model.relative:
+            A[row, ith(N - 2)] = -1.0
+        b[row] = ddphi
     row += 1
     assert row == n_unk
     x = np.linalg.solve(A, b)
+    if model.servo == "motor":
+        x[itau] = model.motor_torque(t, phi, dphi)[0]  # the couple reported: the motor's
     ddth = x[2 * N : 3 * N]
     # tail tip acceleration from link 0's centre
     a0 = x[0:2]
@@ -227,20 +278,29 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
 
 
 def reference_rhs(model: Model, t: float, y: np.ndarray) -> np.ndarray:
-    nf = len(y) // 2
+    """dy/dt: free rates, free accelerations, then the servo states' derivatives."""
+    nf = len(model.lengths) + 1
     ddq, _ = newton_euler(model, t, y)
-    return np.concatenate([y[nf:], ddq[:nf]])
+    servo: list[float] = []
+    if model.servo != "ideal":
+        _, dphi, ddphi = model.servo_angle(t, y)
+        servo = [dphi]
+        if model.servo == "motor":
+            ddphi = ddq[-1] - ddq[-2] if model.relative else ddq[-1]
+            servo.append(ddphi)
+    return np.concatenate([y[nf : 2 * nf], ddq[:nf], servo])
 
 
 def energy_and_momenta(model: Model, t: float, y: np.ndarray) -> tuple[float, np.ndarray, float]:
-    """Mechanical energy (kinetic + spring), linear momentum, angular momentum about the origin."""
+    """Mechanical energy (kinetic, with the motor's rotor, + spring), linear momentum, angular
+    momentum about the origin."""
     N = len(model.lengths)
     nf = N + 1
     th = np.empty(N)
     dth = np.empty(N)
     th[: N - 1] = y[2:nf]
-    dth[: N - 1] = y[nf + 2 :]
-    phi, dphi, _ = model.phi(t)
+    dth[: N - 1] = y[nf + 2 : 2 * nf]
+    phi, dphi, _ = model.servo_angle(t, y)
     th[N - 1] = th[N - 2] + phi if model.relative else phi
     dth[N - 1] = dth[N - 2] + dphi if model.relative else dphi
     pos = np.array(y[:2], dtype=float)
@@ -259,7 +319,37 @@ def energy_and_momenta(model: Model, t: float, y: np.ndarray) -> tuple[float, np
         vel = vel + model.lengths[i] * dth[i] * n_i
     for j in range(N - 2):
         V += 0.5 * model.stiffness[j] * (th[j + 1] - th[j]) ** 2
+    if model.servo == "motor":
+        T += 0.5 * model.rotor * dphi**2
     return T + V, P, H
+
+
+def power_terms(model: Model, t: float, y: np.ndarray) -> tuple[float, float, float]:
+    """Servo power ``tau phi'`` [W], friction dissipation ``-sum F_i . v_i`` and joint-damping
+    dissipation ``sum b_j (bend rate)^2`` [W] at ``(t, y)``."""
+    N = len(model.lengths)
+    nf = N + 1
+    _, tau = newton_euler(model, t, y)
+    phi, dphi, _ = model.servo_angle(t, y)
+    th = np.empty(N)
+    dth = np.empty(N)
+    th[: N - 1] = y[2:nf]
+    dth[: N - 1] = y[nf + 2 : 2 * nf]
+    th[N - 1] = th[N - 2] + phi if model.relative else phi
+    dth[N - 1] = dth[N - 2] + dphi if model.relative else dphi
+    vel = np.array(y[nf : nf + 2], dtype=float)
+    friction = 0.0
+    for i in range(N):
+        t_i = np.array([np.cos(th[i]), np.sin(th[i])])
+        n_i = np.array([-np.sin(th[i]), np.cos(th[i])])
+        v = vel + 0.5 * model.lengths[i] * dth[i] * n_i
+        vt, vn = v @ t_i, v @ n_i
+        w = model.g * model.masses[i]
+        friction += w * model.tangential.mu(abs(vt)) * _regularised_sign(vt, model.eps) * vt
+        friction += w * model.normal.mu(abs(vn)) * _regularised_sign(vn, model.eps) * vn
+        vel = vel + model.lengths[i] * dth[i] * n_i
+    damping = sum(model.damping[j] * (dth[j + 1] - dth[j]) ** 2 for j in range(N - 2))
+    return tau * dphi, friction, float(damping)
 
 
 def model_from_experiment(exp) -> Model:
@@ -276,6 +366,7 @@ def model_from_experiment(exp) -> Model:
         return Law("table", (np.array(spec.speed_m_s), np.array(spec.mu)))
 
     wave = exp.actuation.waveform
+    servo = exp.actuation.servo
     return Model(
         lengths=np.array(exp.body.lengths_m()),
         masses=np.array(exp.body.masses_kg()),
@@ -294,4 +385,12 @@ def model_from_experiment(exp) -> Model:
         wave_table=(np.array(wave.phase_rad), np.array(wave.angle_rad))
         if wave.shape == "table"
         else None,
+        servo=servo.model,
+        time_constant=getattr(servo, "time_constant_s", 0.0),
+        max_rate=getattr(servo, "max_rate_rad_s", 0.0),
+        kp=getattr(servo, "kp_N_m_per_rad", 0.0),
+        kd=getattr(servo, "kd_N_m_s_per_rad", 0.0),
+        stall=getattr(servo, "stall_torque_N_m", 0.0),
+        no_load=getattr(servo, "no_load_rate_rad_s", 0.0),
+        rotor=getattr(servo, "rotor_inertia_kg_m2", 0.0),
     )

@@ -102,7 +102,7 @@ def full_coordinates(
     q = np.empty(n + 2)
     dq = np.empty(n + 2)
     q[:nf] = y[:nf]
-    dq[:nf] = y[nf:]
+    dq[:nf] = y[nf : 2 * nf]
     if p[I_MODE] == MODE_RELATIVE:
         q[nf] = y[nf - 1] + phi
         dq[nf] = y[2 * nf - 1] + dphi

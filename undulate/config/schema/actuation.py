@@ -132,9 +132,7 @@ class MotorServo(Model):
 
     model: Literal["motor"]
     kp_N_m_per_rad: float = Field(ge=1e-6, le=1e6, description="proportional gain [N m/rad]")
-    kd_N_m_s_per_rad: float = Field(
-        0.0, ge=0.0, le=1e3, description="derivative gain [N m s/rad]"
-    )
+    kd_N_m_s_per_rad: float = Field(0.0, ge=0.0, le=1e3, description="derivative gain [N m s/rad]")
     stall_torque_N_m: float = Field(ge=1e-6, le=1e4, description="stall torque [N m]")
     no_load_rate_rad_s: float = Field(ge=1e-3, le=1e5, description="no-load rate [rad/s]")
     rotor_inertia_kg_m2: float = Field(
