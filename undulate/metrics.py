@@ -79,6 +79,11 @@ class Metrics:
     tau_max_abs_N_m: float
     power_mean_positive_W: float
     cost_of_transport: float
+    servo_amplitude_rad: float
+    tracking_error_rms_rad: float
+    tracking_error_max_rad: float
+    servo_rate_max_rad_s: float
+    servo_saturated_pct: float
     period_displacement_mm: tuple[float, ...]
     convergence_rel_change: float
     converged: bool
@@ -175,6 +180,27 @@ def body_wave(
     )
 
 
+def servo_measures(
+    traj: Trajectory, window: slice, achieved_rad: np.ndarray, rate_rad_s: np.ndarray
+) -> dict[str, float]:
+    """The servo over the window (docs/model.md §7): achieved amplitude (half range of the
+    servo angle ``phi``), tracking error ``phi - phi_cmd`` (RMS and max |.|), peak |rate| and the
+    share of time saturated [%]. The ideal servo (no command recorded) tracks exactly."""
+    if traj.phi_cmd_rad is None or traj.servo_saturated is None:
+        error = np.zeros_like(achieved_rad)
+        saturated = 0.0
+    else:
+        error = achieved_rad - traj.phi_cmd_rad[window]
+        saturated = float(np.mean(traj.servo_saturated[window]))
+    return {
+        "servo_amplitude_rad": float(0.5 * np.ptp(achieved_rad)),
+        "tracking_error_rms_rad": float(np.sqrt(np.mean(error**2))),
+        "tracking_error_max_rad": float(np.max(np.abs(error))),
+        "servo_rate_max_rad_s": float(np.max(np.abs(rate_rad_s))),
+        "servo_saturated_pct": 100.0 * saturated,
+    }
+
+
 def _window(traj: Trajectory, n_avg: int, samples_per_period: int) -> slice:
     end = traj.t_s.size - 1
     return slice(end - n_avg * samples_per_period, end + 1)
@@ -233,9 +259,12 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
     tau = traj.tau_N_m[body]
     if experiment.actuation.mode == "relative":
         rate = traj.dq[body, -1] - traj.dq[body, -2]
+        achieved = traj.q[body, -1] - traj.q[body, -2]
     else:
         rate = traj.dq[body, -1]
+        achieved = traj.q[body, -1]
     power = tau * rate
+    servo = servo_measures(traj, body, achieved, rate)
     p_pos = float(np.mean(np.maximum(power, 0.0)))
     v_m_s = speed
     total_mass = float(masses.sum())
@@ -269,6 +298,7 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
         tau_max_abs_N_m=float(np.max(np.abs(tau))),
         power_mean_positive_W=p_pos,
         cost_of_transport=cot,
+        **servo,
         period_displacement_mm=tuple(float(d) for d in 1e3 * per_period),
         convergence_rel_change=rel_change,
         converged=bool(rel_change <= experiment.protocol.convergence_tol),

@@ -85,6 +85,11 @@ def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
     com = centre_of_mass(traj.q, traj.lengths_m, traj.masses_kg)
     cols["x_com_m"], cols["y_com_m"] = com[:, 0], com[:, 1]
     cols["tau_N_m"] = traj.tau_N_m
+    if traj.phi_cmd_rad is not None:  # a physical servo: its command and what it achieved
+        cols["phi_cmd_rad"] = traj.phi_cmd_rad
+        cols["phi_rad"] = traj.phi_rad
+        cols["dphi_rad_s"] = traj.dphi_rad_s
+        cols["servo_saturated"] = traj.servo_saturated
     return pd.DataFrame(cols)
 
 
@@ -96,6 +101,21 @@ class SimulationResult:
     wall_time_s: float
     n_rhs_evals: int
     integrator: str
+
+    def _servo_lines(self) -> list[str]:
+        """A physical servo's line: what it achieved against its command."""
+        servo = self.experiment.actuation.servo
+        if servo.model == "ideal":
+            return []
+        m = self.metrics
+        command = math.degrees(abs(self.experiment.actuation.amplitude_rad))
+        return [
+            f"servo angle      {servo.model}: amplitude {math.degrees(m.servo_amplitude_rad):.2f} "
+            f"deg of {command:.2f} commanded, tracking error rms "
+            f"{math.degrees(m.tracking_error_rms_rad):.2f} deg (max "
+            f"{math.degrees(m.tracking_error_max_rad):.2f}), peak rate "
+            f"{m.servo_rate_max_rad_s:.1f} rad/s, saturated {m.servo_saturated_pct:.0f} %"
+        ]
 
     def report(self) -> str:
         m = self.metrics
@@ -115,6 +135,7 @@ class SimulationResult:
                 f"servo            mean |tau| {1e3 * m.tau_mean_abs_N_m:.2f} mN m, "
                 f"mean positive power {1e3 * m.power_mean_positive_W:.2f} mW, "
                 f"CoT {m.cost_of_transport:.2f}",
+                *self._servo_lines(),
                 f"per-period disp. {status}: relative change {m.convergence_rel_change:.2e} "
                 f"(tol {self.experiment.protocol.convergence_tol:g})",
                 f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs "

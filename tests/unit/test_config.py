@@ -60,7 +60,11 @@ def test_shipped_defaults_are_the_paper_estimate_set():
         ("joints=[3, 5, 9]", "joints.2", "allowed labels: 1, 2, 3, 4, 5"),
         ("substrate.eps_m2_s2=0", "substrate.eps_m2_s2", "allowed: 1e-12 <= value <= 1"),
         ("body.n_links=2", "body.n_links", "greater than or equal to 3"),
-        ("actuation.waveform.shape=square", "actuation.waveform", "'trapezoid', 'sine', 'table'"),
+        (
+            "actuation.waveform.shape=sawtooth",
+            "actuation.waveform",
+            "'trapezoid', 'sine', 'table', 'square'",
+        ),
         ("solver.method=Euler", "solver.method", "'RK45'"),
         ("actuation.omega_rad_s=.nan", "actuation.omega_rad_s", "finite number"),
     ],

@@ -115,6 +115,8 @@ SIGNED_OR_ZERO = {
     "mu",
     "speed_m_s",
     "damping_N_m_s_per_rad",
+    "kd_N_m_s_per_rad",  # a servo's derivative gain: 0 is a P loop
+    "rotor_inertia_kg_m2",  # added to the links' inertia: 0 is no rotor
 }
 FLOAT_FIELDS = sorted(
     {p for m in MODELS for p in _float_fields(m) if p[1] not in METADATA_FIELDS},

@@ -49,6 +49,7 @@ EXPERIMENTS = {
         cfg.Experiment, SIMULATE, [f"actuation={MEASURED_SERVO}"]
     ),
     "relative": lambda: cfg.load_config(cfg.Experiment, SIMULATE, ["actuation=relative"]),
+    **{name: _with(f"actuation={name}") for name in ("servo_rate_limited", "servo_motor")},
     **{f"substrate_{s}": _with(f"substrate={s}") for s in ("cardboard", "cloth", "panel", "pomc")},
     **{
         name: (lambda name=name: _sweep_first_experiment(name))
@@ -135,10 +136,42 @@ def test_pack_block_refuses_unknown_fields_and_wrong_lengths():
 
 
 @pytest.mark.parametrize("n", [3, 5, 7])
-def test_the_scratch_layout_ends_with_ddq_and_the_state_gives_its_size(n):
+def test_the_scratch_layout_ends_with_ddq_and_the_servo_and_the_state_gives_its_size(n):
     from undulate.physics import rhs
 
     assert len(rhs.WORK_VECTORS) == rhs.W_MATRIX
     assert rhs.work_ddq_offset(n) == rhs.W_MATRIX * n + n * n
-    assert rhs.work_size(n) == rhs.work_ddq_offset(n) + n + 2
-    assert rhs.work_size_for_state(2 * (n + 1)) == rhs.work_size(n)
+    assert rhs.work_servo_offset(n) == rhs.work_ddq_offset(n) + n + 2
+    assert rhs.work_size(n) == rhs.work_servo_offset(n) + len(L.SERVO_STATES)
+    exp = cfg.load_config(
+        cfg.Experiment, SIMULATE, [f"body.n_links={n}", f"joints={[3] * (n - 2)}"]
+    )
+    p = packed(exp)
+    assert rhs.work_size_for_parameters(p) == rhs.work_size(n)
+    assert rhs.state_size(p) == L.state_size(p) == 2 * (n + 1)
+
+
+@pytest.mark.parametrize("name", ["servo_rate_limited", "servo_motor"])
+def test_a_servo_packs_its_code_and_fields_and_adds_its_states(name):
+    exp = EXPERIMENTS[name]()
+    p = packed(exp)
+    act = L.unpack(p)["actuation"]
+    servo = exp.actuation.servo
+    n = exp.body.n_links
+    if name == "servo_rate_limited":
+        assert act["servo"] == L.SERVO_RATE_LIMITED
+        assert (act["time_constant"], act["max_rate"]) == (
+            servo.time_constant_s,
+            servo.max_rate_rad_s,
+        )
+        assert L.state_size(p) == 2 * (n + 1) + 1
+    else:
+        assert act["servo"] == L.SERVO_MOTOR
+        assert (act["kp"], act["kd"], act["stall_torque"], act["no_load_rate"]) == (
+            servo.kp_N_m_per_rad,
+            servo.kd_N_m_s_per_rad,
+            servo.stall_torque_N_m,
+            servo.no_load_rate_rad_s,
+        )
+        assert act["rotor_inertia"] == servo.rotor_inertia_kg_m2
+        assert L.state_size(p) == 2 * (n + 1) + 2

@@ -220,3 +220,66 @@ def test_servo_work_is_dissipation_plus_the_change_of_energy(case):
     assert friction > 0.1 * work and damping > 0.0  # every term is there
     balance = work - (friction + damping + e1 - e0)
     assert abs(balance) <= 1e-7 * work, (work, friction, damping, e1 - e0)
+
+
+# ---------------------------------------------------------------- bad parameters
+@pytest.mark.parametrize(
+    "servo, field, shown",
+    [
+        (
+            "{model: rate_limited, time_constant_s: -0.01, max_rate_rad_s: 8.0}",
+            "actuation.servo.rate_limited.time_constant_s",
+            "allowed: 1e-06 <= value <= 10 (got -0.01)",
+        ),
+        (
+            "{model: rate_limited, time_constant_s: 0.01, max_rate_rad_s: 0.0}",
+            "actuation.servo.rate_limited.max_rate_rad_s",
+            "allowed: 0.001 <= value <= 100000 (got 0.0)",
+        ),
+        (
+            "{model: rate_limited, time_constant_s: .nan, max_rate_rad_s: 8.0}",
+            "actuation.servo.rate_limited.time_constant_s",
+            "finite number (got nan)",
+        ),
+        (
+            "{model: motor, kp_N_m_per_rad: -1.0, stall_torque_N_m: 0.2, no_load_rate_rad_s: 9}",
+            "actuation.servo.motor.kp_N_m_per_rad",
+            "allowed: 1e-06 <= value <= 1e+06 (got -1.0)",
+        ),
+        (
+            "{model: motor, kp_N_m_per_rad: 1.0, stall_torque_N_m: 0.2, no_load_rate_rad_s: 0}",
+            "actuation.servo.motor.no_load_rate_rad_s",
+            "allowed: 0.001 <= value <= 100000 (got 0)",
+        ),
+        (
+            "{model: motor, kp_N_m_per_rad: 1.0, stall_torque_N_m: .nan, no_load_rate_rad_s: 9}",
+            "actuation.servo.motor.stall_torque_N_m",
+            "finite number (got nan)",
+        ),
+        (
+            "{model: motor, kp_N_m_per_rad: 1.0, kd_N_m_s_per_rad: -0.1, stall_torque_N_m: 0.2, "
+            "no_load_rate_rad_s: 9}",
+            "actuation.servo.motor.kd_N_m_s_per_rad",
+            "allowed: 0 <= value <= 1000 (got -0.1)",
+        ),
+        (
+            "{model: motor, kp_N_m_per_rad: 1.0, stall_torque_N_m: 0.2, no_load_rate_rad_s: 9, "
+            "rotor_inertia_kg_m2: -1e-6}",
+            "actuation.servo.motor.rotor_inertia_kg_m2",
+            "allowed: 0 <= value <= 1 (got -1e-06)",
+        ),
+    ],
+)
+def test_bad_servo_parameters_end_in_one_config_line(tmp_path, servo, field, shown):
+    from typer.testing import CliRunner
+
+    from undulate.cli import app
+
+    result = CliRunner().invoke(
+        app, ["simulate", "--set", f"actuation.servo={servo}", "--out", str(tmp_path / "run")]
+    )
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith("error: invalid configuration")
+    lines = [ln.strip() for ln in result.output.splitlines()[1:] if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f"{field}:") and shown in lines[0], lines
+    assert not (tmp_path / "run").exists()

@@ -233,10 +233,11 @@ def figure_joints_and_torque(
     """Joint bends, the commanded head angle and the servo couple over the last two periods
     (left) beside the whole run's envelope, the half range of each in every period (right).
 
-    The commanded angle is read from the trajectory: the prescribed coordinate is eliminated,
-    so the head's world angle (``absolute``) or the servo joint's bend (``relative``) follows the
-    command exactly. ``achieved_rad`` is the place for a servo model's achieved angle (one value
-    per trajectory row): drawn dotted beside the command when given.
+    The commanded angle is read from the trajectory: with the ideal servo the prescribed
+    coordinate is eliminated, so the head's world angle (``absolute``) or the servo joint's bend
+    (``relative``) follows the command exactly; a physical servo's run carries its command
+    (``phi_cmd_rad``) and its achieved angle (``phi_rad``), drawn dotted beside the command
+    (``achieved_rad`` overrides it: one value per trajectory row).
     """
     plt = pyplot()
     n = _n_links(frame)
@@ -251,6 +252,10 @@ def figure_joints_and_torque(
     command_label = (
         f"commanded head angle theta_{n}" if mode == "absolute" else "commanded servo bend"
     )
+    if "phi_cmd_rad" in frame:  # a physical servo: the command, and the angle it achieved
+        commanded = frame["phi_cmd_rad"].to_numpy()
+        if achieved_rad is None:
+            achieved_rad = frame["phi_rad"].to_numpy()
     data: dict[str, Any] = {"time_s": t[rows]}
     envelopes: dict[str, pd.DataFrame] = {}
     for j in range(1, n):
