@@ -12,6 +12,11 @@ section gets its own peak-memory figure and none inherits another's warm-up:
 (b) solve_ivp + the jitted kernel (the ``solve_ivp`` integrator),
 (c) the compiled integrator (``undulate.physics.integrator``, the ``compiled`` integrator).
 
+Then the servo models: the default run with each (``ideal``, and the shipped
+``servo_rate_limited`` and ``servo_motor`` configs), timed in one worker, interleaved, with the
+cost per run as a ratio against ``ideal`` (:func:`section_servos`); and the motor servo's cost
+against its gain ``kp`` with the explicit and an implicit method (:func:`section_motor_kp`).
+
 For each: integration wall time (best of a few repeats), right-hand-side evaluations,
 microseconds per evaluation, simulated seconds per CPU second, the speed error against a
 tight-tolerance solve_ivp reference (rtol 1e-12) and the worker's peak RSS. Then the profile
@@ -389,6 +394,87 @@ def section_methods(reference_speed: float) -> list[dict[str, Any]]:
     return rows
 
 
+SERVOS = {
+    "ideal": (),
+    "rate_limited": ("actuation=servo_rate_limited",),
+    "motor": ("actuation=servo_motor",),
+}
+"""The servo models of section ``servos``: the default run with each shipped servo config."""
+MOTOR_KP = (0.3, 1.0, 3.0, 10.0, 30.0, 100.0)
+"""Proportional gains [N m/rad] of the motor-stiffness measurement (``motor_kp``)."""
+RADAU_KP = (1.0, 100.0)
+"""The gains also run with solve_ivp's implicit Radau (tens of seconds each)."""
+
+
+def section_servos(repeats: int = 3) -> list[dict[str, Any]]:
+    """The default run (compiled integrator) with each servo model, timed in turn in one worker
+    (best of ``repeats``, the models interleaved), with its cost relative to ``ideal``."""
+    from undulate.physics.integrator import integrate_compiled
+
+    setups = {}
+    for name, overrides in SERVOS.items():
+        exp = _experiment(overrides=overrides)
+        p, y0, t_eval = _setup(exp)
+        integrate_compiled(
+            p, y0, t_eval[:3], method=exp.solver.method, rtol=1e-6, atol=1e-9, max_wall_s=600.0
+        )  # compile outside the timing
+        setups[name] = (exp, p, y0, t_eval)
+    best: dict[str, tuple[float, Any]] = {}
+    for _ in range(repeats):
+        for name, (exp, p, y0, t_eval) in setups.items():
+            s = exp.solver
+            w0 = time.perf_counter()
+            ys, nfev = integrate_compiled(
+                p, y0, t_eval, method=s.method, rtol=s.rtol, atol=s.atol, max_wall_s=1e6
+            )
+            wall = time.perf_counter() - w0
+            if name not in best or wall < best[name][0]:
+                best[name] = (wall, (ys, nfev))
+    rows = []
+    for name, (wall, (ys, nfev)) in best.items():
+        exp, p, _, t_eval = setups[name]
+        rows.append(
+            {
+                "servo": name,
+                "config": ", ".join(SERVOS[name]) or "configs/experiments/simulate.yaml",
+                "wall_s": wall,
+                "nfev": int(nfev),
+                "us_per_eval": 1e6 * wall / nfev,
+                "speed_mm_s": _speed(exp, p, t_eval, ys, nfev, name),
+                "cost_over_ideal": wall / best["ideal"][0],
+                "nfev_over_ideal": nfev / best["ideal"][1][1],
+            }
+        )
+    return rows
+
+
+def section_motor_kp(n_periods: int = 4) -> list[dict[str, Any]]:
+    """How the motor servo's cost grows with ``kp`` (kd fixed): explicit DOP853 (compiled) and
+    the implicit Radau (solve_ivp), the first ``n_periods`` periods of the default run."""
+    from undulate.physics.integrator import integrate_compiled
+    from undulate.simulation import integrate_solve_ivp
+
+    rows = []
+    for kp in MOTOR_KP:
+        servo = ("actuation=servo_motor", f"actuation.servo.kp_N_m_per_rad={kp}")
+        exp = _experiment(n_periods, servo)
+        p, y0, t_eval = _setup(exp)
+        s = exp.solver
+        row: dict[str, Any] = {"kp_N_m_per_rad": kp}
+        methods = [("compiled_DOP853", integrate_compiled, "DOP853")]
+        if kp in RADAU_KP:
+            methods.append(("solve_ivp_Radau", integrate_solve_ivp, "Radau"))
+        for label, fn, method in methods:
+            fn(p, y0, t_eval[:3], method=method, rtol=s.rtol, atol=s.atol, max_wall_s=600.0)
+            w0 = time.perf_counter()
+            ys, nfev = fn(p, y0, t_eval, method=method, rtol=s.rtol, atol=s.atol, max_wall_s=600.0)
+            row[f"{label}_wall_s"] = time.perf_counter() - w0
+            row[f"{label}_nfev"] = int(nfev)
+            row[f"{label}_speed_mm_s"] = _speed(exp, p, t_eval, ys, nfev, label)
+        rows.append(row)
+    return rows
+
+
 def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
     """The full default stiffness sweep (4 substrates x 125 points) on ``n_jobs`` workers, from
     scratch in a temporary folder with the warm compile cache, then the instant re-run."""
@@ -537,6 +623,8 @@ def run_bench(*, out: Path = DEFAULT_OUT, a_periods: int | None = None) -> dict[
     ratios["b_over_c"] = sections["b"]["wall_s_per_sim_s"] / c["wall_s_per_sim_s"]
     results["ratios"] = ratios
     results["methods"] = _worker(["methods", f"--reference-speed={ref_full['speed_mm_s']!r}"])
+    results["servos"] = _worker(["servos"])
+    results["motor_kp"] = _worker(["motor_kp"])
     bench_sweep(results)
     results["compile"] = _compile_times()
     results["targets"] = _targets(results)
@@ -639,6 +727,7 @@ def format_table(r: dict[str, Any]) -> str:
             f"  {m['method']:7s} {m['rtol']:7.0e} {m['wall_s']:7.3f} {m['nfev']:9d} "
             f"{m['speed_error_mm_s']:+12.2e}"
         )
+    lines += format_servos(r)
     sw = r.get("sweep", {})
     if "wall_s" in sw:
         lines += [
@@ -670,6 +759,43 @@ def format_table(r: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def format_servos(r: dict[str, Any]) -> list[str]:
+    """The servo sections of the table: cost per run against ideal, and motor cost against kp."""
+    lines = [
+        "",
+        "servo models (default run, compiled): servo  wall s  rhs evals  us/eval  speed mm/s  "
+        "cost/ideal  evals/ideal",
+    ]
+    for m in r.get("servos", []):
+        lines.append(
+            f"  {m['servo']:13s} {m['wall_s']:7.3f} {m['nfev']:9d} {m['us_per_eval']:8.2f} "
+            f"{m['speed_mm_s']:10.3f} {m['cost_over_ideal']:10.2f} {m['nfev_over_ideal']:11.2f}"
+        )
+    rows = r.get("motor_kp", [])
+    if rows:
+        lines += [
+            "",
+            "motor servo against kp (4 periods): kp N m/rad  DOP853 wall s  evals  Radau wall s  "
+            "evals  speed mm/s (DOP853, Radau)",
+        ]
+        for k in rows:
+            radau = (
+                f"{k['solve_ivp_Radau_wall_s']:13.3f} {k['solve_ivp_Radau_nfev']:6d}"
+                if "solve_ivp_Radau_nfev" in k
+                else f"{'-':>13s} {'-':>6s}"
+            )
+            speeds = ", ".join(
+                f"{k[f'{m}_speed_mm_s']:.3f}"
+                for m in ("compiled_DOP853", "solve_ivp_Radau")
+                if f"{m}_speed_mm_s" in k
+            )
+            lines.append(
+                f"  {k['kp_N_m_per_rad']:8.3g} {k['compiled_DOP853_wall_s']:14.3f} "
+                f"{k['compiled_DOP853_nfev']:7d} {radau}   {speeds}"
+            )
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python benchmarks/bench.py", description=__doc__.splitlines()[0]
@@ -693,6 +819,10 @@ def main(argv: list[str] | None = None) -> int:
             result = section_reference(args.periods)
         elif what == "methods":
             result = section_methods(args.reference_speed)
+        elif what == "servos":
+            result = section_servos()
+        elif what == "motor_kp":
+            result = section_motor_kp()
         else:
             parser.error(f"unknown worker section {what!r}")
         print(json.dumps(result))

@@ -283,3 +283,27 @@ def test_bad_servo_parameters_end_in_one_config_line(tmp_path, servo, field, sho
     lines = [ln.strip() for ln in result.output.splitlines()[1:] if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith(f"{field}:") and shown in lines[0], lines
     assert not (tmp_path / "run").exists()
+
+
+# ---------------------------------------------------------------- the shipped, fitted servos
+@pytest.mark.parametrize(
+    "name, documented_rms_deg", [("servo_rate_limited", 1.04), ("servo_motor", 0.82)]
+)
+def test_the_shipped_servos_make_the_trapezoid_to_the_documented_residual(name, documented_rms_deg):
+    """configs/actuation/servo_*.yaml hold the values make fit-servo found: commanded with their
+    square wave they make the shipped trapezoid (beta 3) to the residual docs/parameters.md
+    states, at the best lag (a small scan; the fit found 23-26 ms)."""
+    from undulate import waveforms
+    from undulate.simulation import simulate
+
+    exp = load_experiment(f"actuation={name}", "protocol.n_periods=6", "protocol.n_avg=2")
+    assert exp.actuation.waveform.shape == "square"
+    traj = simulate(exp)
+    spp = exp.protocol.samples_per_period
+    t, phi = traj.t_s[-1 - spp : -1], traj.phi_rad[-1 - spp : -1]
+    trapezoid = load_experiment().actuation
+    rms = min(
+        np.sqrt(np.mean((phi - waveforms.command(trapezoid, t - lag)[0]) ** 2))
+        for lag in np.arange(0.015, 0.035, 0.0002)
+    )
+    assert np.degrees(rms) <= documented_rms_deg + 0.01
