@@ -293,6 +293,28 @@ def test_joints_figure_has_a_place_for_the_achieved_angle(short_run):
     assert info.legend[-1] == "achieved head angle (servo)"
 
 
+def test_joints_figure_of_a_physical_servo_shows_its_command_and_achieved_angle():
+    from undulate.runs import trajectory_frame
+    from undulate.simulation import simulate
+
+    exp = cfg.load_config(
+        cfg.Experiment,
+        cfg.CONFIG_ROOT / "experiments" / "simulate.yaml",
+        ["actuation=servo_rate_limited", "protocol.n_periods=2", "protocol.n_avg=2"],
+    )
+    frame = trajectory_frame(simulate(exp))
+    _, info = run_plots.figure_joints_and_torque(frame, 2 * np.pi / exp.actuation.omega_rad_s)
+    detail = info.data["detail"]
+    assert info.legend[-1] == "achieved head angle (servo)"
+    rows = frame["time_s"].isin(detail["time_s"])
+    commanded = detail["commanded head angle theta_5"].to_numpy()
+    np.testing.assert_array_equal(commanded, np.degrees(frame["phi_cmd_rad"][rows]))
+    np.testing.assert_array_equal(
+        detail["achieved head angle (servo)"], np.degrees(frame["theta5_rad"][rows])
+    )
+    assert np.max(np.abs(commanded - detail["achieved head angle (servo)"])) > 10.0  # it lags
+
+
 def test_body_wave_amplitudes_are_the_metric_and_the_tail_lags(short_run):
     exp, frame, metrics = short_run
     wave = run_plots.body_wave(frame, metrics.period_s, exp.protocol.n_avg)

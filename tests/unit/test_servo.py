@@ -307,3 +307,47 @@ def test_the_shipped_servos_make_the_trapezoid_to_the_documented_residual(name, 
         for lag in np.arange(0.015, 0.035, 0.0002)
     )
     assert np.degrees(rms) <= documented_rms_deg + 0.01
+
+
+@pytest.mark.parametrize("mode", ["absolute", "relative"])
+@pytest.mark.parametrize("servo", [RATE, MOTOR], ids=["rate_limited", "motor"])
+def test_solve_ivp_and_the_compiled_integrator_agree_for_every_servo(servo, mode):
+    from undulate.metrics import compute_metrics
+    from undulate.simulation import simulate
+
+    mode_set = ("actuation=relative",) if mode == "relative" else ()
+    speeds = []
+    for integrator in ("compiled", "solve_ivp"):
+        exp = load_experiment(*mode_set, servo, SQUARE, *SHORT, f"solver.integrator={integrator}")
+        traj = simulate(exp)
+        assert traj.integrator.startswith(integrator)
+        speeds.append(compute_metrics(traj, exp).speed_mm_s)
+    assert abs(speeds[0]) > 5.0
+    assert abs(speeds[0] - speeds[1]) <= 1e-4 * abs(speeds[0]), speeds
+
+
+def test_servo_peak_table_takes_the_fastest_converged_point_per_curve():
+    import pandas as pd
+
+    from undulate.servo_compare import peak_table
+
+    rows = []
+    for servo in ("ideal", "motor"):
+        for omega, speed, status in ((1.0, 5.0, "ok"), (2.0, 9.0, "ok"), (3.0, 50.0, "failed")):
+            rows.append(
+                {
+                    "servo": servo,
+                    "substrate": "cardboard",
+                    "combination": "(3,5,4)",
+                    "omega_rad_s": omega,
+                    "speed_mm_s": speed + (servo == "motor"),
+                    "status": status,
+                    "servo_amplitude_rad": 0.4,
+                    "servo_saturated_pct": 0.0,
+                }
+            )
+    table = peak_table(pd.DataFrame(rows))
+    assert list(table["servo"]) == ["ideal", "motor"]
+    assert list(table["peak_omega_rad_s"]) == [2.0, 2.0]
+    assert list(table["peak_speed_mm_s"]) == [9.0, 10.0]
+    assert not table["at_grid_edge"].any() and list(table["n_used"]) == [2, 2]
