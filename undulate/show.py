@@ -148,10 +148,13 @@ def _describe_experiment(cfg_path: Path) -> str:
         joints = ", ".join(
             f"{j['name']} ({j['stiffness_N_m_per_rad']} N m/rad)" for j in c["joints"]
         )
+        servo = c["actuation"].get("servo")  # absent: the ideal servo
+        servo_text = f", {servo['model']} servo" if isinstance(servo, dict) else ""
         return (
             f"experiment   substrate {c['substrate']['name']}; joints tail->head {joints}; "
             f"{c['actuation']['mode']} drive A = {c['actuation']['amplitude_rad']:.4f} rad, "
-            f"omega = {c['actuation']['omega_rad_s']} rad/s; {c['protocol']['n_periods']} periods"
+            f"omega = {c['actuation']['omega_rad_s']} rad/s{servo_text}; "
+            f"{c['protocol']['n_periods']} periods"
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise StorageError(

@@ -3,7 +3,9 @@
 Notation (docs/model.md §1-2, zero-based link index ``i = 0 .. N-1``, tail first):
 full coordinates ``q = (u1, u2, theta_0 .. theta_{N-1})`` (``N + 2``); the head angle
 ``theta_{N-1}`` is prescribed by the servo, so the state holds the ``N + 1`` free coordinates and
-their rates, ``y = (u1, u2, theta_0 .. theta_{N-2}, du1, du2, dtheta_0 .. dtheta_{N-2})``.
+their rates, ``y = (u1, u2, theta_0 .. theta_{N-2}, du1, du2, dtheta_0 .. dtheta_{N-2})``,
+then the servo's own states (:data:`undulate.physics.layout.SERVO_STATES`: ``phi`` for the
+rate-limited servo, ``phi, dphi`` for the motor; docs/model.md §3.1), ``state_size(p)`` in all.
 
 Link centre ``c_i = (u1, u2) + sum_k a_ik t_k`` with ``a_ik = l_k`` (k < i), ``l_i / 2`` (k = i),
 0 (k > i). With ``W_k = m_k / 2 + sum_{i>k} m_i`` the kinetic energy gives the mass matrix
