@@ -196,3 +196,35 @@ def test_every_summary_key_is_documented_in_the_readme(experiment):
     patterns = [re.compile(re.sub(r"\\{[ij]\\}", r"\\d+", re.escape(n))) for n in documented]
     missing = [k for k in keys if not any(p.fullmatch(k) for p in patterns)]
     assert not missing, missing
+
+
+def test_servo_measures_of_a_known_lag_and_saturation(experiment):
+    """Head angle ``phi = B sin(omega t - d)`` against the command ``B sin(omega t)``: achieved
+    amplitude ``B``, tracking error ``2 B sin(d / 2) |cos(.)|`` (RMS ``sqrt 2 B sin(d / 2)``, max
+    ``2 B sin(d / 2)``), peak rate ``B omega``, and the saturation flags' share of the window."""
+    from dataclasses import replace
+
+    t, q, dq, _ = travelling_wave(experiment, 0.2, 0.05, 0.01)
+    omega = experiment.actuation.omega_rad_s
+    b, d = 0.4, 0.3
+    q[:, -1] = b * np.sin(omega * t - d)
+    dq[:, -1] = b * omega * np.cos(omega * t - d)
+    ideal = compute_metrics(trajectory(t, q, dq), experiment)
+    assert ideal.tracking_error_rms_rad == 0.0 and ideal.servo_saturated_pct == 0.0
+    assert ideal.servo_amplitude_rad == pytest.approx(b, rel=1e-3)
+    assert ideal.servo_rate_max_rad_s == pytest.approx(b * omega, rel=1e-3)
+    saturated = np.zeros(t.size, dtype=bool)
+    saturated[::4] = True  # a quarter of the samples
+    servo = replace(
+        trajectory(t, q, dq),
+        phi_cmd_rad=b * np.sin(omega * t),
+        phi_rad=q[:, -1],
+        dphi_rad_s=dq[:, -1],
+        servo_saturated=saturated,
+    )
+    m = compute_metrics(servo, experiment)
+    gap = 2 * b * math.sin(d / 2)
+    assert m.tracking_error_rms_rad == pytest.approx(gap / math.sqrt(2), rel=1e-12)
+    assert m.tracking_error_max_rad == pytest.approx(gap, rel=1e-3)
+    assert m.servo_saturated_pct == pytest.approx(25.0)
+    assert m.servo_amplitude_rad == ideal.servo_amplitude_rad
