@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from undulate import waveforms
+from undulate import friction_laws, waveforms
 from undulate.config import (
     Actuation,
     Body,
@@ -26,7 +26,7 @@ from undulate.physics import layout as L
 
 def friction_fields(law: FrictionLaw) -> dict[str, Any]:
     """Fields of the kernel block of one friction law (:data:`undulate.physics.layout.FRICTION`)."""
-    return {"code": L.LAW_CODES[law.law], **law.kernel_fields()}
+    return friction_laws.kernel_fields(law)
 
 
 def friction_block(law: FrictionLaw) -> np.ndarray:

@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from undulate import storage
+from undulate import friction_laws, storage
 from undulate.config import Experiment
 from undulate.physics.kinematics import centre_of_mass, centre_velocities, centres, joint_points
 from undulate.simulation import Trajectory
@@ -250,7 +250,7 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
     v_c = centre_velocities(traj.q[win], traj.dq[win], lengths)
     th = traj.q[win, 2:]
     v_n = np.abs(-v_c[..., 0] * np.sin(th) + v_c[..., 1] * np.cos(th))
-    mu_n = experiment.substrate.normal.maximum(float(v_n.max()))
+    mu_n = friction_laws.mu_max(experiment.substrate.normal, float(v_n.max()))
     g = experiment.gravity_m_s2
     froude = wavelength / (mu_n * period**2 * g) if mu_n > 0 else math.nan
 

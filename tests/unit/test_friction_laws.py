@@ -1,4 +1,4 @@
-"""Every friction law is one definition (undulate.config.schema.friction): its numpy mu(v), the
+"""Every friction law is one definition (undulate.friction_laws): its numpy mu(v), the
 compiled kernel's branch, its maximum and its fit bounds must agree for each law of the
 registry. A law added to the registry without an example here, or without a kernel branch,
 fails these tests."""
@@ -11,6 +11,7 @@ import pytest
 from undulate import assemble
 from undulate import characterize as ch
 from undulate import config as cfg
+from undulate import friction_laws as FL
 from undulate.physics import layout as L
 from undulate.physics.friction import friction_coefficient
 
@@ -41,9 +42,13 @@ def _law(doc):
 
 
 def test_every_law_has_examples_and_a_kernel_code():
-    assert set(EXAMPLES) == set(cfg.FRICTION_LAWS)
-    assert set(L.LAW_CODES) == set(cfg.FRICTION_LAWS)
+    assert set(EXAMPLES) == set(FL.FRICTION_LAWS)
+    assert set(L.LAW_CODES) == set(FL.FRICTION_LAWS)
     assert len(set(L.LAW_CODES.values())) == len(L.LAW_CODES)
+    union = {m.model_fields["law"].annotation.__args__[0] for m in cfg.LAW_MODELS}
+    assert union == set(FL.FRICTION_LAWS)
+    for name, d in FL.FRICTION_LAWS.items():
+        assert d.law == name and d.model.model_fields["law"].annotation.__args__[0] == name
 
 
 @pytest.mark.parametrize("doc", [d for docs in EXAMPLES.values() for d in docs], ids=str)
@@ -51,7 +56,7 @@ def test_compiled_and_numpy_mu_agree(doc):
     law = _law(doc)
     p = assemble.friction_block(law)
     compiled = np.array([friction_coefficient(v, p, 0) for v in SPEEDS])
-    numpy = law.mu_at(SPEEDS)
+    numpy = FL.mu(law, SPEEDS)
     assert np.all(np.isfinite(compiled))
     np.testing.assert_allclose(compiled, numpy, rtol=1e-12, atol=1e-14)
     assert L.unpack_block(L.FRICTION, p, 0)["code"] == L.LAW_CODES[doc["law"]]
@@ -62,8 +67,8 @@ def test_maximum_bounds_mu_and_is_reached(doc):
     law = _law(doc)
     v_max = 0.5
     v = np.linspace(0.0, v_max, 2001)
-    mu = law.mu_at(v)
-    top = law.maximum(v_max)
+    mu = FL.mu(law, v)
+    top = FL.mu_max(law, v_max)
     assert np.all(mu <= top * (1 + 1e-12))
     if doc["law"] != "exp_plateau":  # the plateau is approached, never reached
         assert mu.max() == pytest.approx(top, rel=1e-9)
@@ -74,20 +79,20 @@ def test_an_unknown_code_is_nan_in_the_kernel():
     assert np.isnan(friction_coefficient(0.1, p, 0))
 
 
-@pytest.mark.parametrize("name", cfg.FITTED_LAWS)
+@pytest.mark.parametrize("name", FL.FITTED_LAWS)
 def test_fit_bounds_lie_inside_the_config_bounds(name):
     """A fitted law always validates as a config: every start and bound is a legal value."""
-    law_cls = cfg.FRICTION_LAWS[name]
-    assert ch.PARAMETERS[name] == law_cls.fitted_parameters
+    d = FL.FRICTION_LAWS[name]
+    assert ch.PARAMETERS[name] == d.fitted_parameters
     v = np.array([0.005, 0.01, 0.02, 0.05, 0.1])
     mu = np.array([0.2, 0.25, 0.3, 0.32, 0.33])
-    lower, upper, starts = law_cls.fit_starts(v, mu)
+    lower, upper, starts = d.fit_starts(v, mu)
     for corner in (lower, upper, *starts):
-        doc = {"law": name, **dict(zip(law_cls.fitted_parameters, corner))}
+        doc = {"law": name, **dict(zip(d.fitted_parameters, corner))}
         _law(doc)  # raises if a value is outside the config's bounds
         assert all(lo <= x <= hi for x, lo, hi in zip(corner, lower, upper))
 
 
 def test_characterize_fits_every_fitted_law():
-    assert ch.LAWS == cfg.FITTED_LAWS
-    assert "table" in cfg.FRICTION_LAWS and "table" not in cfg.FITTED_LAWS
+    assert ch.LAWS == FL.FITTED_LAWS
+    assert "table" in FL.FRICTION_LAWS and "table" not in FL.FITTED_LAWS

@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 
 from undulate import config as cfg
+from undulate import friction_laws
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "substrates" / "table_friction.yaml"
@@ -28,7 +29,7 @@ def test_table_friction_example_loads_and_runs():
     assert exp.substrate.name == "table_friction"
     for law in (exp.substrate.normal, exp.substrate.tangential):
         assert isinstance(law, cfg.TableLaw) and len(law.speed_m_s) == len(law.mu) >= 5
-    assert exp.substrate.normal.maximum() == max(exp.substrate.normal.mu)
+    assert friction_laws.mu_max(exp.substrate.normal) == max(exp.substrate.normal.mu)
     metrics = compute_metrics(simulate(exp), exp)
     assert math.isfinite(metrics.speed_mm_s) and metrics.speed_mm_s > 0.0
 

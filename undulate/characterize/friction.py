@@ -2,7 +2,7 @@
 
 ``mu`` per sample, averaged per speed; the ``constant``, ``linear`` and ``exp_plateau`` laws
 fitted to the per-speed means, the best one by AIC. Each law's parameters, ``mu(v)``, bounds
-and starts come from its definition in :mod:`undulate.config.schema.friction` (every law there
+and starts come from its definition in :mod:`undulate.friction_laws` (every law there
 with fitted parameters is fitted here). Pure functions of arrays: no files, no printing.
 """
 
@@ -18,8 +18,8 @@ import numpy as np
 
 from undulate.characterize.numerics import numerical_failures, r_squared
 from undulate.characterize.reader import BenchData
-from undulate.config.schema.friction import FITTED_LAWS, FRICTION_LAWS
 from undulate.errors import DataError
+from undulate.friction_laws import FITTED_LAWS, FRICTION_LAWS, parameters
 
 LAWS: tuple[str, ...] = FITTED_LAWS
 PARAMETERS: dict[str, tuple[str, ...]] = {
@@ -31,7 +31,9 @@ def law_mu(law: str, params: dict[str, float], speed_m_s: np.ndarray) -> np.ndar
     """``mu(v)`` of a fitted law (docs/model.md §5; the linear law unclipped)."""
     if law not in PARAMETERS:
         raise DataError(f"unknown friction law {law!r}; allowed: {', '.join(LAWS)}")
-    return FRICTION_LAWS[law].formula(params, np.asarray(speed_m_s, dtype=np.float64))
+    formula = FRICTION_LAWS[law].formula
+    assert formula is not None  # every fitted law has one
+    return formula(params, np.asarray(speed_m_s, dtype=np.float64))
 
 
 def _model(law: str) -> Callable[..., np.ndarray]:
@@ -109,7 +111,9 @@ def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
     n = v.size
     if n <= p:
         return LawFit(law, False, message=f"needs at least {p + 1} speeds, the data has {n}")
-    lower_list, upper_list, starts = FRICTION_LAWS[law].fit_starts(v, mu)
+    fit_starts = FRICTION_LAWS[law].fit_starts
+    assert fit_starts is not None  # every fitted law has them
+    lower_list, upper_list, starts = fit_starts(v, mu)
     bounds = (lower_list, upper_list)
     lower, upper = np.array(bounds[0]), np.array(bounds[1])
     best: tuple[float, np.ndarray, np.ndarray] | None = None
@@ -268,5 +272,5 @@ def fit_friction(speed_m_s: np.ndarray, mu: np.ndarray, *, law: str | None = Non
 def _law_value(law: Any, speed: float) -> float | None:
     """``mu`` at ``speed`` of a validated config law; None for a law with no fit parameters."""
     if getattr(law, "law", None) in PARAMETERS:
-        return float(law.formula(law.parameters(), np.array([speed]))[0])
+        return float(law_mu(law.law, parameters(law), np.array([speed]))[0])
     return None

@@ -64,12 +64,10 @@ from undulate.config.schema.actuation import (
 from undulate.config.schema.base import Model, Provenance, Tag, value_sources
 from undulate.config.schema.body import Body, Inertia, Length, Mass
 from undulate.config.schema.friction import (
-    FITTED_LAWS,
-    FRICTION_LAWS,
+    LAW_MODELS,
     ConstantLaw,
     ExpPlateauLaw,
     FrictionLaw,
-    FrictionLawBase,
     LinearLaw,
     Mu,
     Substrate,
@@ -94,8 +92,7 @@ from undulate.errors import ConfigError
 __all__ = [
     "CONFIG_ROOT",
     "COST_REFUSAL_FACTOR",
-    "FITTED_LAWS",
-    "FRICTION_LAWS",
+    "LAW_MODELS",
     "MAX_DOCUMENT_BYTES",
     "MAX_NESTING",
     "MAX_NODES",
@@ -120,7 +117,6 @@ __all__ = [
     "Experiment",
     "FrequencySweep",
     "FrictionLaw",
-    "FrictionLawBase",
     "IdealServo",
     "Inertia",
     "Length",
