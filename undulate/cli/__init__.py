@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import typer
 
-from undulate.cli import show, simulate, sweeps
+from undulate.cli import show, simulate, studies, sweeps
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -50,6 +50,7 @@ def _root(
 
 simulate.register(app)
 sweeps.register(app)
+studies.register(app)
 show.register(app)
 app.add_typer(characterize_app, name="characterize")
 

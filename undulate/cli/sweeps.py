@@ -127,4 +127,6 @@ def register(app: typer.Typer) -> None:
     from undulate.sweeps.kinds import KINDS
 
     for kind in KINDS.values():
+        if kind.own_command:
+            continue
         _register_sweep(app, kind.command, kind.default_config, kind.help)

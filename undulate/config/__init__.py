@@ -80,7 +80,13 @@ from undulate.config.schema.run import (
     check_run_cost,
     estimate_run_cost,
 )
-from undulate.config.schema.sweeps import FrequencySweep, OmegaGrid, StiffnessSweep
+from undulate.config.schema.sweeps import (
+    FieldAxis,
+    FieldSweep,
+    FrequencySweep,
+    OmegaGrid,
+    StiffnessSweep,
+)
 from undulate.errors import ConfigError
 
 __all__ = [
@@ -107,6 +113,8 @@ __all__ = [
     "ConstantLaw",
     "ExpPlateauLaw",
     "Experiment",
+    "FieldAxis",
+    "FieldSweep",
     "FrequencySweep",
     "FrictionLaw",
     "Inertia",

@@ -7,7 +7,7 @@ import itertools
 import json
 import os
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from undulate import config as cfg
@@ -23,6 +23,9 @@ class Point:
     omega_rad_s: float
     experiment: dict[str, Any]
     key: str
+    # the values of a grid over config fields (``undulate sweep``), by config path: they
+    # become columns of the points table named by their path; empty for the other kinds
+    coords: dict[str, Any] = field(default_factory=dict)
 
 
 def make_point(

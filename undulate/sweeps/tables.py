@@ -139,6 +139,7 @@ def build_table(
                 "body_hash": body_hash(pt),
                 **_material_columns(pt, names),
                 "omega_rad_s": pt.omega_rad_s,
+                **pt.coords,
                 **row,
                 "config_hash": pt.key,
                 "sweep_hash": sweep_hash,
@@ -173,7 +174,8 @@ def build_table(
         "speed_mm_s",
         "rank",
     ]
-    grid = ["body_hash"] + [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
+    fields = list(points[0].coords) if points else []  # a grid over config fields
+    grid = ["body_hash", *fields] + [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
     metrics = [c for c in metric_order(n_joints + 2) if c in frame.columns and c not in first]
     order = first + grid + metrics
     return frame[order + [c for c in frame.columns if c not in order]]

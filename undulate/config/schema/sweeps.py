@@ -12,7 +12,7 @@ from undulate.config.limits import OMEGA_MAX_RAD_S, OMEGA_MIN_RAD_S, OMEGA_STEP_
 from undulate.config.schema.base import Model
 from undulate.config.schema.friction import Substrate
 from undulate.config.schema.material import Material
-from undulate.config.schema.run import MaterialRef, RunSettings, SubstrateRef
+from undulate.config.schema.run import Experiment, MaterialRef, RunSettings, SubstrateRef
 from undulate.errors import ConfigError
 
 
@@ -156,3 +156,45 @@ class FrequencySweep(_SweepBase):
                 "twice; give each stiffness distribution once"
             )
         return joint_sets
+
+
+class FieldAxis(Model):
+    """One axis of a grid over config fields: a dotted config path and its values."""
+
+    path: str = Field(min_length=1)
+    values: list[int | float | str] = Field(min_length=1, max_length=10_000)
+
+
+class FieldSweep(Model):
+    """A grid over any config fields (``undulate sweep``): the experiment, the substrates it
+    runs on and the axes; every point is the experiment with one value of each axis set."""
+
+    experiment: Experiment
+    substrates: list[SubstrateRef] = Field(min_length=1)
+    grid: list[FieldAxis] = Field(min_length=1, max_length=8)
+
+    @property
+    def solver(self) -> Any:
+        return self.experiment.solver
+
+    @field_validator("substrates")
+    @classmethod
+    def _check_substrates(cls, substrates: list[Substrate]) -> list[Substrate]:
+        repeat = _first_repeat([s.name for s in substrates])
+        if repeat:
+            raise ValueError(
+                f"substrate {substrates[repeat[1]].name!r} is given twice "
+                f"(items {repeat[0]} and {repeat[1]}); give each substrate once"
+            )
+        return substrates
+
+    @model_validator(mode="after")
+    def _check_axes(self) -> FieldSweep:
+        paths = [a.path for a in self.grid]
+        for p in paths:
+            if paths.count(p) > 1:
+                raise ValueError(f"grid: {p} is given twice; give each path once")
+        n = len(self.substrates) * math.prod(len(a.values) for a in self.grid)
+        if n > 1_000_000:
+            raise ValueError(f"the grid has {n} points; at most 1000000 are allowed")
+        return self

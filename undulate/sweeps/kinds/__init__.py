@@ -7,10 +7,13 @@ its summary) and one entry in ``KINDS`` below; the runner, the store and the CLI
 from __future__ import annotations
 
 from undulate.sweeps.kinds.base import SweepKind
+from undulate.sweeps.kinds.fields import FieldsKind
 from undulate.sweeps.kinds.frequency import FrequencyKind
 from undulate.sweeps.kinds.stiffness import StiffnessKind
 
-KINDS: dict[str, SweepKind] = {k.command: k for k in (StiffnessKind(), FrequencyKind())}
+KINDS: dict[str, SweepKind] = {
+    k.command: k for k in (StiffnessKind(), FrequencyKind(), FieldsKind())
+}
 
 
 def get_kind(command: str) -> SweepKind:

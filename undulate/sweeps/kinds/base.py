@@ -27,6 +27,9 @@ class SweepKind(ABC):
     help: ClassVar[str]  # one line for ``undulate --help``
     summary_file: ClassVar[str]  # the summary table, next to points.parquet
     summary_users: ClassVar[str]  # what leaves out unconverged points, e.g. "ranks and peaks"
+    # a kind whose command takes options of its own (``undulate sweep --grid``) registers it
+    # itself; the others share the command of undulate.cli.sweeps
+    own_command: ClassVar[bool] = False
 
     @abstractmethod
     def config_model(self) -> type[cfg.Model]:

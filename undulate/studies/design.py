@@ -1,0 +1,243 @@
+"""Grid axes and design variables over config fields, and the experiment at a set of values.
+
+Command-line forms (docs/studies.md):
+
+- a grid axis (``undulate sweep --grid``): ``PATH=START:STOP:STEP`` (both ends included when
+  the step lands on them; integers if all three are), ``PATH=log:LOW:HIGH:N`` (``N`` values
+  spaced evenly in log between the bounds), or ``PATH=A,B,C`` (a list: numbers, or names and
+  stiffness labels where the field takes a reference, e.g. ``joints.1=1,3,5``);
+- a design variable (``undulate optimize --vary``, ``undulate sensitivity --vary``):
+  ``PATH=LOW:HIGH[:log|:int]`` (a :class:`~undulate.config.space.Variable`) or, for
+  ``optimize``, a categorical choice ``PATH=A,B,...`` (at least two options). A ``*`` in the path
+  stands for every index of a list (``joints.*.stiffness_N_m_per_rad``).
+
+Values reach an experiment as ``--set`` overrides and are validated by the same models as a
+YAML file. Changing ``body.n_links`` resizes the joint list first (see :func:`resize_joints`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from undulate import config as cfg
+from undulate.config.space import Variable, expand, parse_variable
+from undulate.errors import ConfigError
+
+MAX_AXIS_VALUES = 10_000
+GRID_FORMS = "PATH=START:STOP:STEP, PATH=log:LOW:HIGH:N or PATH=A,B,C"
+
+Value = float | int | str
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis of a grid sweep: a config path and its values, in order."""
+
+    path: str
+    values: tuple[Value, ...]
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A categorical design variable: one of ``options`` (names, labels or numbers)."""
+
+    path: str
+    options: tuple[Value, ...]
+
+    def from_unit(self, u: float) -> Value:
+        """The option at position ``u`` in [0, 1] (equal shares of the interval)."""
+        n = len(self.options)
+        return self.options[min(math.floor(u * n), n - 1)]
+
+
+DesignVariable = Variable | Choice
+
+
+def _path_of(text: str, option: str, forms: str) -> tuple[str, str]:
+    if "=" not in text:
+        raise ConfigError(f"{option} {text!r}: expected {forms}")
+    path, spec = (part.strip() for part in text.split("=", 1))
+    if not path or not all(path.split(".")):
+        raise ConfigError(f"{option} {text!r}: empty part in config path {path!r}")
+    return path, spec
+
+
+def _number(text: str, option: str, whole: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{option} {whole!r}: {text.strip()!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ConfigError(f"{option} {whole!r}: {text.strip()!r} is not a finite number")
+    return value
+
+
+def _is_int(text: str) -> bool:
+    return text.strip().lstrip("+-").isdigit()
+
+
+def scalar(text: str) -> Value:
+    """A list item: an int, a float, or text (a name or a path)."""
+    text = text.strip()
+    if _is_int(text):
+        return int(text)
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    return value if math.isfinite(value) else text
+
+
+def _list_items(path: str, spec: str, option: str, whole: str) -> tuple[Value, ...]:
+    items = [item.strip() for item in spec.split(",")]
+    if not spec or all(not item for item in items):
+        raise ConfigError(f"{option} {whole!r}: the list of values for {path} is empty")
+    if any(not item for item in items):
+        raise ConfigError(f"{option} {whole!r}: empty item in the list of values for {path}")
+    values = tuple(scalar(item) for item in items)
+    seen: set[str] = set()
+    for v in values:
+        if repr(v) in seen:
+            raise ConfigError(f"{option} {whole!r}: value {v!r} is given twice")
+        seen.add(repr(v))
+    return values
+
+
+def parse_axis(text: str, option: str = "--grid") -> Axis:
+    """``"actuation.omega_rad_s=5:30:1"`` (or ``log:...``, or a list) -> an :class:`Axis`."""
+    path, spec = _path_of(text, option, GRID_FORMS)
+    if spec.startswith("log:"):
+        parts = spec[4:].split(":")
+        if len(parts) != 3:
+            raise ConfigError(f"{option} {text!r}: expected PATH=log:LOW:HIGH:N")
+        low, high = (_number(p, option, text) for p in parts[:2])
+        if not _is_int(parts[2]) or int(parts[2]) < 2:
+            raise ConfigError(f"{option} {text!r}: N must be a whole number >= 2")
+        n = int(parts[2])
+        if low <= 0.0 or high <= 0.0:
+            raise ConfigError(
+                f"{option} {text!r}: a log range needs positive bounds (> 0); it cannot "
+                "reach or cross zero"
+            )
+        if not low < high:
+            raise ConfigError(f"{option} {text!r}: the lower bound must be below the upper bound")
+        inner = [float(f"{low * (high / low) ** (i / (n - 1)):.12g}") for i in range(1, n - 1)]
+        values: tuple[Value, ...] = (low, *inner, high)
+    elif ":" in spec and "," not in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise ConfigError(f"{option} {text!r}: expected {GRID_FORMS}")
+        start, stop, step = (_number(p, option, text) for p in parts)
+        if step <= 0.0:
+            raise ConfigError(f"{option} {text!r}: the step must be positive")
+        if stop < start:
+            raise ConfigError(f"{option} {text!r}: the stop value is below the start value")
+        n = math.floor((stop - start) / step + 1e-9) + 1
+        if n > MAX_AXIS_VALUES:
+            raise ConfigError(f"{option} {text!r}: {n} values; at most {MAX_AXIS_VALUES}")
+        if all(_is_int(p) for p in parts):
+            values = tuple(int(start) + i * int(step) for i in range(n))
+        else:
+            values = tuple(min(round(start + i * step, 12), stop) for i in range(n))
+    else:
+        values = _list_items(path, spec, option, text)
+    if len(values) > MAX_AXIS_VALUES:
+        raise ConfigError(f"{option} {text!r}: {len(values)} values; at most {MAX_AXIS_VALUES}")
+    return Axis(path, values)
+
+
+def parse_design_variable(text: str, option: str = "--vary") -> DesignVariable:
+    """``PATH=LOW:HIGH[:log|:int]`` -> a Variable; ``PATH=A,B[,...]`` -> a :class:`Choice`."""
+    path, spec = _path_of(text, option, "PATH=LOW:HIGH[:log|:int] or PATH=A,B,...")
+    if "," in spec or not spec:
+        options = _list_items(path, spec, option, text)
+        if len(options) < 2:
+            raise ConfigError(f"{option} {text!r}: a choice needs at least two options")
+        return Choice(path, options)
+    return parse_variable(text, option=option)
+
+
+def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> list[DesignVariable]:
+    """Every ``*`` expanded over the list it stands in (a choice too); no path twice."""
+    out: list[DesignVariable] = []
+    for var in variables:
+        if isinstance(var, Choice):
+            probe = expand(Variable(var.path, 0.0, 1.0), doc)
+            out += [Choice(v.path, var.options) for v in probe]
+        else:
+            out += expand(var, doc)
+    paths = [v.path for v in out]
+    for p in paths:
+        if paths.count(p) > 1:
+            raise ConfigError(f"{p}: varied twice; give each config path once")
+    return out
+
+
+def node_at(doc: Mapping[str, Any], path: str) -> Any:
+    """The value at a dotted config path of a resolved config dump, or a ConfigError naming
+    the first part that is not there."""
+    node: Any = doc
+    for part in path.split("."):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, Mapping) and part in node:
+            node = node[part]
+        else:
+            raise ConfigError(f"{path}: no such field in the experiment ({part!r})")
+    return node
+
+
+def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis]) -> None:
+    """Refuse a path that is not a field of ``base``, and bounds on a field that is not a
+    number (a choice or a list may replace a whole material, substrate or other reference)."""
+    doc = base.model_dump(mode="json")
+    for var in variables:
+        node = node_at(doc, var.path)
+        numeric = isinstance(var, Variable) or (
+            isinstance(var, Axis) and all(isinstance(v, (int, float)) for v in var.values)
+        )
+        is_number = isinstance(node, (int, float)) and not isinstance(node, bool)
+        reference = var.path.split(".")[0] in cfg.REFERENCE_KINDS and len(var.path.split(".")) <= 2
+        if numeric and not is_number and not (isinstance(var, Axis) and reference):
+            raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
+
+
+def resize_joints(joints: list[Any], n_joints: int) -> list[Any]:
+    """The joint list of a body with ``n_joints`` passive joints: each new joint takes the
+    material of the old joint at the same relative position from tail to head."""
+    n_old = len(joints)
+    return [joints[min(int((j + 0.5) * n_old / n_joints), n_old - 1)] for j in range(n_joints)]
+
+
+def _override_text(value: Value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def experiment_at(
+    base: cfg.Experiment, values: Mapping[str, Value], base_dir: Path | None = None
+) -> cfg.Experiment:
+    """``base`` with each config path set to its value, validated again.
+
+    A new ``body.n_links`` is applied first, with the joint list resized to the new body
+    (:func:`resize_joints`), so the other values can name its joints.
+    """
+    doc = base.model_dump(mode="json")
+    rest = dict(values)
+    if "body.n_links" in rest:
+        n_links = rest.pop("body.n_links")
+        if isinstance(n_links, int) and not isinstance(n_links, bool) and n_links >= 3:
+            doc["joints"] = resize_joints(doc["joints"], n_links - 2)
+        doc["body"]["n_links"] = n_links
+    overrides = [f"{path}={_override_text(v)}" for path, v in rest.items()]
+    doc = cfg.apply_overrides(doc, overrides, base_dir or Path.cwd())
+    return cfg.validate(cfg.Experiment, doc, source="(varied values)", base_dir=base_dir)

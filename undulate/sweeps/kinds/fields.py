@@ -1,0 +1,135 @@
+"""Grids over any config fields (``undulate sweep``): the experiment of ``--config``/``--set``
+with every combination of the axes' values, per substrate; the summary is each substrate's
+fastest point. The points table has one column per axis, named by its config path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from undulate.sweeps.kinds.base import SweepKind
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from undulate import config as cfg
+    from undulate.sweeps.grid import Point
+
+
+class FieldsKind(SweepKind):
+    command = "sweep"
+    default_config = "simulate.yaml"  # an experiment: the grid's axes come from --grid
+    help = "A grid over any config fields (--grid PATH=...), per substrate; line plot or heat maps."
+    summary_file = "summary.parquet"
+    summary_users = "the summary"
+    own_command = True  # its command (undulate.cli.studies) takes --grid besides the sweep options
+
+    def config_model(self) -> type[cfg.Model]:
+        from undulate.config import FieldSweep
+
+        return FieldSweep
+
+    def points(self, sweep: cfg.FieldSweep) -> list[Point]:
+        return field_points(sweep)
+
+    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
+        return fields_summary(table, include_unconverged)
+
+    def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
+        """Speed against the one varied field (a line per substrate), or heat maps of speed
+        over the first two fields (one per substrate; the fastest over any further fields)."""
+        from undulate.plots import studies as plots
+
+        axes = grid_columns(table)
+        if len(axes) == 1:
+            return [plots.plot_field_line(table, axes[0], out_dir / "speed_vs_field.png")]
+        return [
+            plots.plot_field_heatmap(
+                sub, axes, out_dir / f"heatmap_{substrate}.png", str(substrate)
+            )
+            for substrate, sub in table.groupby("substrate", sort=False)
+        ]
+
+    def report_lines(self, table: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
+        if not len(summary):
+            return []
+        axes = grid_columns(table)
+        lines = ["fastest point per substrate (speed mm/s):"]
+        for _, r in summary.iterrows():
+            if r["n_used"] == 0:
+                lines.append(f"  {r['substrate']:<10} no used points")
+                continue
+            at = ", ".join(f"{a}={r[a]}" for a in axes)
+            lines.append(f"  {r['substrate']:<10} {r['best_speed_mm_s']:8.2f}  at {at}")
+        return lines
+
+
+def grid_columns(table: pd.DataFrame) -> list[str]:
+    """The axes of a field grid's points table: its columns named by a dotted config path."""
+    return [c for c in table.columns if "." in c]
+
+
+def field_points(sweep: cfg.FieldSweep) -> list[Point]:
+    """Substrates x every combination of the axes' values (the first axis varies slowest)."""
+    import itertools
+    import math
+
+    from undulate import config as cfg
+    from undulate.studies.design import experiment_at
+    from undulate.sweeps.grid import Point, check_grid_memory
+
+    def point(index: int, substrate: cfg.Substrate, values: tuple[Any, ...]) -> Point:
+        coords = {axis.path: v for axis, v in zip(sweep.grid, values)}
+        base = sweep.experiment.model_copy(update={"substrate": substrate})
+        exp = experiment_at(base, coords)
+        return Point(
+            index=index,
+            substrate=exp.substrate.name,
+            materials=tuple(exp.joints),
+            omega_rad_s=exp.actuation.omega_rad_s,
+            experiment=exp.model_dump(mode="json"),
+            key=cfg.config_hash(exp),
+            coords=coords,
+        )
+
+    combos = list(itertools.product(*(axis.values for axis in sweep.grid)))
+    first = point(0, sweep.substrates[0], combos[0])
+    check_grid_memory(len(sweep.substrates) * math.prod(len(a.values) for a in sweep.grid), first)
+    grid = itertools.product(sweep.substrates, combos)
+    return [point(i, s, combo) for i, (s, combo) in enumerate(grid)]
+
+
+def fields_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+    """Per substrate: counts and the fastest used point with its axis values."""
+    import math
+
+    import pandas as pd
+
+    from undulate.sweeps.tables import used_statuses
+
+    axes = grid_columns(table)
+    used = used_statuses(include_unconverged)
+    out = []
+    for substrate, sub in table.groupby("substrate", sort=False):
+        valid = sub[sub["status"].isin(used)].sort_values(
+            ["speed_mm_s", "point"], ascending=[False, True]
+        )
+        best = valid.iloc[0] if len(valid) else None
+        rec: dict[str, Any] = {
+            "substrate": substrate,
+            "n_points": len(sub),
+            "n_ok": int((sub["status"] == "ok").sum()),
+            "n_not_converged": int((sub["status"] == "not_converged").sum()),
+            "n_failed": int((sub["status"] == "failed").sum()),
+            "n_used": len(valid),
+            "includes_unconverged": include_unconverged,
+            "best_point": int(best["point"]) if best is not None else -1,
+            "best_speed_mm_s": float(best["speed_mm_s"]) if best is not None else math.nan,
+            "best_cost_of_transport": float(best["cost_of_transport"])
+            if best is not None
+            else math.nan,
+        }
+        for a in axes:
+            rec[a] = best[a] if best is not None else None
+        out.append(rec)
+    return pd.DataFrame(out)
