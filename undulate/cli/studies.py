@@ -107,5 +107,110 @@ def sweep(
         )
 
 
+ObjectiveOption = typer.Option(
+    "speed",
+    "--objective",
+    metavar="speed|cost_of_transport|pareto",
+    help="Maximise speed, minimise cost of transport (CMA-ES), or both (NSGA-II).",
+)
+
+
+@reports_errors
+def optimize(
+    vary: list[str] = VaryOption,
+    config: Path = ExperimentOption,
+    set_: list[str] | None = SetOption,
+    objective: str = ObjectiveOption,
+    budget: int = typer.Option(200, "--budget", min=1, help="Evaluations at most."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the optimiser's random numbers."),
+    popsize: int | None = typer.Option(
+        None,
+        "--popsize",
+        min=2,
+        help="Designs per generation (default: CMA-ES 4 + 3 ln d, at least 6; NSGA-II 20).",
+    ),
+    allow_unconverged: bool = typer.Option(
+        False, "--allow-unconverged", help="Accept designs whose run had not converged."
+    ),
+    max_torque: float | None = typer.Option(
+        None, "--max-torque", metavar="N_m", help="Bound on the peak servo torque [N m]."
+    ),
+    max_power: float | None = typer.Option(
+        None, "--max-power", metavar="W", help="Bound on the mean positive servo power [W]."
+    ),
+    max_drift: float | None = typer.Option(
+        None, "--max-drift", metavar="RAD", help="Bound on |drift| [rad]."
+    ),
+    compare_materials: bool = typer.Option(
+        False,
+        "--compare-materials",
+        help="Also run every combination of the shipped materials (the paper's grid: 125 points "
+        "for 5 links) and report its optimum beside the continuous one.",
+    ),
+    no_snap: bool = typer.Option(
+        False, "--no-snap", help="Do not snap the best design to materials."
+    ),
+    n_jobs: int = JobsOption,
+    out: Path | None = OptimizeOutOption,
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+) -> None:
+    """Search config fields for the fastest design, the cheapest (cost of transport), or the
+    speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
+    from undulate.errors import ConfigError
+    from undulate.studies.design import check_design, expand_all, parse_design_variable
+    from undulate.studies.optimize import Constraints, load_base, optimize, study_hash
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    for name, bound in (
+        ("--max-torque", max_torque),
+        ("--max-power", max_power),
+        ("--max-drift", max_drift),
+    ):
+        if bound is not None and not bound > 0:
+            raise ConfigError(f"{name}: must be positive (got {bound:g})")
+    variables = [parse_design_variable(text) for text in vary]
+    base = load_base(user_path(config), set_ or [])
+    variables = expand_all(variables, base.model_dump(mode="json"))
+    check_design(base, variables)
+    if out is None:
+        out = (
+            Path("results")
+            / "optimize"
+            / study_hash(
+                experiment=base.model_dump(mode="json"),
+                vary=list(vary),
+                objective=objective,
+                seed=seed,
+                popsize=popsize,
+                budget=budget,
+            )[:12]
+        )
+    result = optimize(
+        base=base,
+        variables=variables,
+        objective=objective,  # type: ignore[arg-type]
+        budget=budget,
+        seed=seed,
+        popsize=popsize,
+        constraints=Constraints(
+            converged_only=not allow_unconverged,
+            max_torque_N_m=max_torque,
+            max_power_W=max_power,
+            max_drift_rad=max_drift,
+        ),
+        out_dir=out,
+        snap_materials=not no_snap,
+        compare_materials=compare_materials,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        progress=True,
+    )
+    echo(result.report())
+
+
 def register(app: typer.Typer) -> None:
     app.command("sweep")(sweep)
+    app.command("optimize")(optimize)
