@@ -1,0 +1,318 @@
+"""The design studies end to end on tiny problems: ``undulate sweep`` against the paper's named
+sweeps, optimisations (determinism, resumption after SIGKILL, a 1-D optimum against a fine
+scan), and the one-line errors of bad ``--grid``/``--vary`` specifications."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from undulate import config as cfg
+from undulate.studies.design import expand_all, parse_design_variable
+from undulate.studies.optimize import Constraints, optimize
+from undulate.sweeps.tables import comparable
+
+from ..conftest import SIMULATE_YAML
+from .helpers import SHORT, run_cli, start_cli
+
+TIMINGS = ["wall_time_s", "integration_wall_s", "generation_wall_s"]
+
+
+def _metrics(table: pd.DataFrame) -> pd.DataFrame:
+    """What two sweeps must agree on: every measured column, timings aside."""
+    keep = [
+        c
+        for c in comparable(table).columns
+        if c not in ("point", "sweep_hash", "config_hash", "rank") and "." not in c
+    ]
+    return table[keep].sort_values(["combination", "omega_rad_s"]).reset_index(drop=True)
+
+
+def test_sweep_matches_sweep_frequency_on_shared_points(tmp_path):
+    code, out = run_cli(
+        "sweep-frequency",
+        *SHORT,
+        "--set",
+        "joint_sets=[[3, 5, 4], [3, 2, 4]]",
+        "--set",
+        "omega={start_rad_s: 10.0, stop_rad_s: 11.0, step_rad_s: 1.0}",
+        "--substrate",
+        "cardboard",
+        "--out",
+        str(tmp_path / "freq"),
+    )
+    assert code == 0, out
+    code, out = run_cli(
+        "sweep",
+        *SHORT,
+        "--grid",
+        "joints.1=5,2",
+        "--grid",
+        "actuation.omega_rad_s=10:11:1",
+        "--out",
+        str(tmp_path / "fields"),
+    )
+    assert code == 0, out
+    freq = pd.read_parquet(tmp_path / "freq" / "points.parquet")
+    fields = pd.read_parquet(tmp_path / "fields" / "points.parquet")
+    assert len(freq) == len(fields) == 4
+    assert list(fields["joints.1"]) == [5, 5, 2, 2]
+    assert list(fields["actuation.omega_rad_s"]) == [10, 11, 10, 11]
+    pd.testing.assert_frame_equal(_metrics(freq), _metrics(fields[list(freq.columns)]))
+    assert (tmp_path / "fields" / "heatmap_cardboard.png").is_file()
+    summary = pd.read_parquet(tmp_path / "fields" / "summary.parquet")
+    ok = fields[fields["status"] == "ok"]
+    assert summary["n_used"].iloc[0] == len(ok)
+    if len(ok):
+        assert summary["best_speed_mm_s"].iloc[0] == ok["speed_mm_s"].max()
+
+
+def test_sweep_matches_sweep_stiffness_on_shared_points(tmp_path):
+    code, out = run_cli(
+        "sweep-stiffness",
+        *SHORT,
+        "--set",
+        "materials=[4, 5]",
+        "--substrate",
+        "cardboard",
+        "--out",
+        str(tmp_path / "stiff"),
+    )
+    assert code == 0, out
+    code, out = run_cli(
+        "sweep",
+        *SHORT,
+        "--grid",
+        "joints.0=4,5",
+        "--grid",
+        "joints.2=4,5",
+        "--set",
+        "joints.1=5",
+        "--out",
+        str(tmp_path / "fields"),
+    )
+    assert code == 0, out
+    stiff = pd.read_parquet(tmp_path / "stiff" / "points.parquet")
+    fields = pd.read_parquet(tmp_path / "fields" / "points.parquet")
+    shared = stiff[stiff["k2_label"] == 5]
+    assert len(shared) == len(fields) == 4
+    pd.testing.assert_frame_equal(
+        _metrics(shared).drop(columns=["law_k1_le_k2_gt_k3"]),
+        _metrics(fields[list(stiff.columns)]).drop(columns=["law_k1_le_k2_gt_k3"]),
+    )
+
+
+def test_one_field_gives_a_line_plot(tmp_path):
+    code, out = run_cli(
+        "sweep",
+        *SHORT,
+        "--grid",
+        "substrate.eps_m2_s2=log:1e-4:1e-2:3",
+        "-s",
+        "cardboard",
+        "-s",
+        "panel",
+        "--out",
+        str(tmp_path / "s"),
+        "--n-jobs",
+        "1",
+    )
+    assert code == 0, out
+    table = pd.read_parquet(tmp_path / "s" / "points.parquet")
+    assert list(table["substrate"]) == ["cardboard"] * 3 + ["panel"] * 3
+    assert (tmp_path / "s" / "speed_vs_field.png").is_file()
+
+
+BAD = [
+    ("sweep", "--grid", "actuation.omega=1:2:1", "no such field"),
+    ("sweep", "--grid", "actuation.omega_rad_s=20:10:1", "below the start"),
+    ("sweep", "--grid", "substrate.eps_m2_s2=log:-1e-3:1e-2:4", "positive bounds"),
+    ("sweep", "--grid", "joints.1=", "empty"),
+    ("sweep", "--grid", "joints.1=,", "empty"),
+    ("optimize", "--vary", "joints.9.stiffness_N_m_per_rad=1e-3:1:log", "no such field"),
+    ("optimize", "--vary", "joints.0.stiffness_N_m_per_rad=1:1e-3:log", "lower bound"),
+    ("optimize", "--vary", "joints.0.stiffness_N_m_per_rad=-1:1:log", "positive bounds"),
+    ("optimize", "--vary", "joints.0=", "empty"),
+    ("optimize", "--vary", "joints.0.stiffness_N_m_per_rad=1e-12:1:log", "refused"),
+    ("sensitivity", "--vary", "substrate.eps_m2_s2=1e-2:1e-3", "lower bound"),
+    ("sensitivity", "--vary", "substrate.nothing=0:1", "no such field"),
+]
+
+
+@pytest.mark.parametrize(("command", "option", "spec", "says"), BAD)
+def test_bad_specifications_are_one_line_exit_2(command, option, spec, says, tmp_path):
+    code, output = run_cli(command, option, spec, "--out", str(tmp_path / "o"))
+    assert code == 2, output
+    lines = [line for line in output.splitlines() if line.strip()]
+    assert lines[0].startswith("error: ") and says in lines[0], output
+    if "refused" not in says:
+        assert len(lines) == 1, output
+    assert not (tmp_path / "o" / "points").exists()  # nothing ran
+
+
+# ----------------------------------------------------------------------------- optimisation
+def _base(*overrides: str) -> cfg.Experiment:
+    return cfg.load_config(
+        cfg.Experiment,
+        SIMULATE_YAML,
+        ["protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=25", *overrides],
+    )
+
+
+def _variables(base: cfg.Experiment, *texts: str) -> list:
+    return expand_all([parse_design_variable(t) for t in texts], base.model_dump(mode="json"))
+
+
+def _trials(out: Path) -> pd.DataFrame:
+    t = pd.read_parquet(out / "trials.parquet")
+    return t.drop(columns=[c for c in TIMINGS if c in t])
+
+
+LOOSE = Constraints(converged_only=False)
+
+
+@pytest.mark.parametrize("objective", ["speed", "pareto"])
+def test_optimisation_is_deterministic_given_a_seed(objective, tmp_path):
+    base = _base()
+    variables = _variables(base, "joints.0.stiffness_N_m_per_rad=1e-3:1:log", "joints.2=1,3,5")
+    kwargs = dict(
+        base=base,
+        variables=variables,
+        objective=objective,
+        budget=12,
+        popsize=6,
+        seed=3,
+        constraints=LOOSE,
+        snap_materials=False,
+        tight_check=False,
+        figures=False,
+    )
+    a = optimize(**kwargs, out_dir=tmp_path / "a", n_jobs=2)
+    b = optimize(**kwargs, out_dir=tmp_path / "b", n_jobs=1)
+    pd.testing.assert_frame_equal(_trials(tmp_path / "a"), _trials(tmp_path / "b"))
+    assert len(a.trials) == 12 and list(a.trials["generation"]) == [0] * 6 + [1] * 6
+    assert a.best["optima"] == b.best["optima"]
+    assert set(a.trials["joints.2"]) <= {1, 3, 5}
+    optimize(**{**kwargs, "seed": 4}, out_dir=tmp_path / "c", n_jobs=1)
+    assert not _trials(tmp_path / "c")["joints.0.stiffness_N_m_per_rad"].equals(
+        _trials(tmp_path / "a")["joints.0.stiffness_N_m_per_rad"]
+    )
+
+
+def test_stopped_optimisation_resumes_to_the_same_result(tmp_path):
+    base = _base()
+    variables = _variables(base, "joints.*.stiffness_N_m_per_rad=1e-3:1:log")
+    kwargs = dict(
+        base=base,
+        variables=variables,
+        budget=18,
+        popsize=6,
+        seed=1,
+        constraints=LOOSE,
+        snap_materials=False,
+        tight_check=False,
+        figures=False,
+        n_jobs=1,
+    )
+    whole = optimize(**kwargs, out_dir=tmp_path / "whole")
+    part = optimize(**kwargs, out_dir=tmp_path / "part", stop_after_generations=1)
+    assert part.n_generations == 1 and not part.best
+    # a point computed but its generation never finished: the resumed run reuses it
+    with (tmp_path / "part" / "checkpoint.pkl").open("rb") as fh:
+        assert pickle.load(fh)["generation"] == 1
+    rest = optimize(**kwargs, out_dir=tmp_path / "part")
+    pd.testing.assert_frame_equal(_trials(tmp_path / "whole"), _trials(tmp_path / "part"))
+    assert rest.best["optima"] == whole.best["optima"]
+
+
+def test_sigkill_mid_optimisation_resumes_to_the_same_result(tmp_path):
+    args = [
+        "optimize",
+        *SHORT,
+        "--vary",
+        "joints.*.stiffness_N_m_per_rad=1e-3:1:log",
+        "--budget",
+        "48",
+        "--popsize",
+        "6",
+        "--seed",
+        "2",
+        "--allow-unconverged",
+        "--no-snap",
+        "--n-jobs",
+        "1",
+    ]
+    code, output = run_cli(*args, "--out", str(tmp_path / "whole"))
+    assert code == 0, output
+    killed = tmp_path / "killed"
+    proc = start_cli(*args, "--out", str(killed))
+    deadline = time.time() + 120
+    while time.time() < deadline and not (killed / "checkpoint.pkl").is_file():
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert (killed / "checkpoint.pkl").is_file() and not (killed / "best.json").exists()
+    code, output = run_cli(*args, "--out", str(killed))
+    assert code == 0, output
+    pd.testing.assert_frame_equal(_trials(tmp_path / "whole"), _trials(killed))
+    whole = (tmp_path / "whole" / "best.json").read_text()
+    assert '"optima"' in whole
+    import json
+
+    a, b = (
+        json.loads(p.read_text()) for p in (tmp_path / "whole" / "best.json", killed / "best.json")
+    )
+    assert a["optima"] == b["optima"]
+
+
+def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
+    """CMA-ES on the head-side joint's stiffness alone lands between the neighbours of the best
+    point of a fine log scan over the same range."""
+    short = [
+        "--set",
+        "protocol.n_periods=8",
+        "--set",
+        "protocol.n_avg=2",
+        "--set",
+        "protocol.samples_per_period=25",
+    ]
+    code, out = run_cli(
+        "sweep",
+        *short,
+        "--grid",
+        "joints.2.stiffness_N_m_per_rad=log:1e-3:1:25",
+        "--out",
+        str(tmp_path / "scan"),
+        "--include-unconverged",
+        "--n-jobs",
+        "1",
+    )
+    assert code == 0, out
+    scan = pd.read_parquet(tmp_path / "scan" / "points.parquet")
+    k = scan["joints.2.stiffness_N_m_per_rad"].to_numpy()
+    i = int(np.argmax(scan["speed_mm_s"].to_numpy()))
+    assert 0 < i < len(k) - 1, "the scan's best is at an end: no bracket"
+    base = _base("protocol.n_periods=8")
+    result = optimize(
+        base=base,
+        variables=_variables(base, "joints.2.stiffness_N_m_per_rad=1e-3:1:log"),
+        budget=36,
+        popsize=6,
+        seed=0,
+        constraints=LOOSE,
+        snap_materials=False,
+        tight_check=False,
+        figures=False,
+        out_dir=tmp_path / "opt",
+        n_jobs=1,
+    )
+    best = result.best["optima"][0]
+    assert k[i - 1] <= best["values"]["joints.2.stiffness_N_m_per_rad"] <= k[i + 1]
+    assert best["speed_mm_s"] >= scan["speed_mm_s"].iloc[i - 1]
