@@ -316,3 +316,33 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
     best = result.best["optima"][0]
     assert k[i - 1] <= best["values"]["joints.2.stiffness_N_m_per_rad"] <= k[i + 1]
     assert best["speed_mm_s"] >= scan["speed_mm_s"].iloc[i - 1]
+
+
+def test_sensitivity_of_runs_through_the_point_store(tmp_path):
+    args = [
+        "sensitivity",
+        *SHORT,
+        "--vary",
+        "substrate.tangential.mu0=0.02:0.04",
+        "--vary",
+        "actuation.waveform.beta=1.5:6:log",
+        "--samples",
+        "2",
+        "--n-jobs",
+        "1",
+        "--output",
+        "speed_mm_s",
+        "--out",
+        str(tmp_path / "s"),
+    ]
+    code, output = run_cli(*args)
+    assert code == 0, output
+    assert "ranking by mu_star" in output
+    indices = pd.read_parquet(tmp_path / "s" / "indices.parquet")
+    assert set(indices["parameter"]) == {"substrate.tangential.mu0", "actuation.waveform.beta"}
+    samples = pd.read_parquet(tmp_path / "s" / "samples.parquet")
+    assert len(samples) == 2 * 3 and samples["status"].notna().all()
+    assert len(list((tmp_path / "s" / "points").glob("*.json"))) == len(set(samples["config_hash"]))
+    code, again = run_cli(*args)  # every run is stored: the same indices again
+    assert code == 0, again
+    pd.testing.assert_frame_equal(indices, pd.read_parquet(tmp_path / "s" / "indices.parquet"))

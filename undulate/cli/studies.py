@@ -211,6 +211,98 @@ def optimize(
     echo(result.report())
 
 
+SensitivityVaryOption = typer.Option(
+    ...,
+    "--vary",
+    "-v",
+    metavar="PATH=LOW:HIGH[:log]",
+    help="An uncertain input and its range (repeatable); joints.*.x is one input per joint.",
+)
+OutputOption = typer.Option(
+    None,
+    "--output",
+    metavar="COLUMN",
+    help="A run output to analyse (repeatable): a points-table column such as speed_mm_s or "
+    "cost_of_transport. Default: both of these.",
+)
+
+
+@reports_errors
+def sensitivity(
+    vary: list[str] = SensitivityVaryOption,
+    config: Path = ExperimentOption,
+    set_: list[str] | None = SetOption,
+    method: str = typer.Option("morris", "--method", metavar="morris|sobol"),
+    samples: int = typer.Option(
+        20,
+        "--samples",
+        "-n",
+        min=2,
+        help="Morris: trajectories (d + 1 runs each); Sobol: base samples, a power of 2 "
+        "(N (d + 2) runs).",
+    ),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sample and the bootstrap."),
+    output: list[str] | None = OutputOption,
+    n_jobs: int = JobsOption,
+    out: Path | None = SensitivityOutOption,
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+) -> None:
+    """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
+    indices with bootstrap confidence intervals (SALib); samples run through the point store."""
+    from undulate import config as cfg
+    from undulate.config.space import parse_variable
+    from undulate.errors import ConfigError
+    from undulate.studies.design import check_design, expand_all
+    from undulate.studies.optimize import load_base, study_hash
+    from undulate.studies.sensitivity import (
+        check_variables,
+        experiment_model,
+    )
+    from undulate.studies.sensitivity import sensitivity as run_sensitivity
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    if method not in ("morris", "sobol"):
+        raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
+    variables = [parse_variable(text, option="--vary") for text in vary]
+    base = load_base(user_path(config), set_ or [])
+    variables = expand_all(variables, base.model_dump(mode="json"))  # type: ignore[assignment]
+    check_design(base, variables)
+    check_variables(base, variables)
+    if out is None:
+        out = (
+            Path("results")
+            / "sensitivity"
+            / study_hash(
+                experiment=base.model_dump(mode="json"),
+                vary=list(vary),
+                method=method,
+                samples=samples,
+                seed=seed,
+            )[:12]
+        )
+    result = run_sensitivity(
+        variables=variables,
+        outputs=output or ["speed_mm_s", "cost_of_transport"],
+        model=experiment_model(
+            base,
+            store_dir=Path(out) / "points",
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            progress=True,
+        ),
+        method=method,  # type: ignore[arg-type]
+        samples=samples,
+        seed=seed,
+        out_dir=out,
+        meta={"experiment_hash": cfg.config_hash(base)},
+    )
+    echo(result.report())
+
+
 def register(app: typer.Typer) -> None:
     app.command("sweep")(sweep)
     app.command("optimize")(optimize)
+    app.command("sensitivity")(sensitivity)
