@@ -68,10 +68,13 @@ OPT_POPSIZE ?= 12
 N_JOBS ?= 2
 
 # the continuous 3-joint stiffness optimum per substrate at 15.7 rad/s (CMA-ES, speed), the
-# material grid's 125 points beside it; then the speed-cost of transport front on cardboard
+# material grid's 125 points beside it; then the speed-cost of transport front on cardboard.
+# While a joint's stiffness is searched its damping stays that of the base material: PDMS
+# (joints=[3,3,3]) on every joint, in these studies and in the N-link study alike.
 optimize: $(STAMP)
 	for s in $(SUBSTRATES); do \
 	  $(BIN)/undulate optimize --vary '$(STIFFNESS_BOUNDS)' --set substrate=$$s \
+	    --set 'joints=[3,3,3]' \
 	    --set actuation.omega_rad_s=15.7 --objective speed --budget $(OPT_BUDGET) \
 	    --popsize $(OPT_POPSIZE) --seed 0 --compare-materials --n-jobs $(N_JOBS) \
 	    --out results/make/optimize/$$s || exit 1; \
@@ -80,15 +83,26 @@ optimize: $(STAMP)
 
 pareto: $(STAMP)
 	$(BIN)/undulate optimize --vary '$(STIFFNESS_BOUNDS)' --set substrate=cardboard \
-	  --set actuation.omega_rad_s=15.7 --objective pareto --budget 300 --popsize 20 --seed 0 \
+	  --set 'joints=[3,3,3]' --set actuation.omega_rad_s=15.7 --objective pareto --budget 300 --popsize 20 --seed 0 \
 	  --compare-materials --n-jobs $(N_JOBS) --out results/make/optimize/pareto-cardboard
 
-# Morris screening of the estimated parameters for the (3,5,4) cardboard speed
+# Morris screening of the estimated parameters for the (3,5,4) cardboard speed (the simulate
+# experiment): friction laws, waveform sharpness, joint damping (zeta 0.05 .. 0.2 around the
+# estimate 0.1, i.e. b x 0.5 .. 2) and the sign regularisation eps
+SENSITIVITY_INPUTS := \
+	--vary substrate.normal.mu0=0.35:0.55 --vary substrate.normal.mu_inf=0.70:1.00 \
+	--vary substrate.normal.v_c_m_s=0.01:0.04:log \
+	--vary substrate.tangential.mu0=0.020:0.040 --vary substrate.tangential.mu_inf=0.045:0.080 \
+	--vary substrate.tangential.v_c_m_s=0.025:0.1:log --vary actuation.waveform.beta=1.5:6:log \
+	--vary joints.0.damping_N_m_s_per_rad=1.095e-5:4.38e-5:log \
+	--vary joints.1.damping_N_m_s_per_rad=3.465e-5:1.386e-4:log \
+	--vary joints.2.damping_N_m_s_per_rad=1.73e-5:6.92e-5:log \
+	--vary substrate.eps_m2_s2=3e-4:3e-3:log
+
 sensitivity: $(STAMP)
-	$(BIN)/undulate sensitivity --config configs/experiments/sensitivity_cardboard.yaml \
-	  --method morris --samples 20 --seed 0 --output speed_mm_s --output cost_of_transport \
-	  --vary-file configs/experiments/sensitivity_cardboard_ranges.yaml \
-	  --n-jobs $(N_JOBS) --out results/make/sensitivity/morris-cardboard
+	$(BIN)/undulate sensitivity $(SENSITIVITY_INPUTS) --method morris --samples 20 --seed 0 \
+	  --output speed_mm_s --output cost_of_transport --n-jobs $(N_JOBS) \
+	  --out results/make/sensitivity/morris-cardboard
 
 # the optimal stiffness profile for 5, 7 and 9 links of the same total length and mass
 nlink: $(STAMP)

@@ -199,7 +199,6 @@ def optimize(
     scheduler: str | None = None,
     progress: bool = False,
     stop_after_generations: int | None = None,
-    warn: Callable[[str], None] | None = None,
 ) -> OptimizationResult:
     """Run (or resume) an optimisation into ``out_dir``; see the module docstring.
 
@@ -207,7 +206,6 @@ def optimize(
     (CMA-ES default ``4 + 3 ln d`` for ``d`` variables, at least 6; NSGA-II default 20).
     ``stop_after_generations`` ends this call early (the checkpoint stays; tests use it).
     """
-    from undulate.sweeps.batch import evaluate
 
     if objective not in OBJECTIVES:
         raise ConfigError(f"--objective: {objective!r} is not one of {', '.join(OBJECTIVES)}")
@@ -257,6 +255,62 @@ def optimize(
             "records": [],
             "wall_time_s": 0.0,
         }
+    from undulate.sweeps.execution import shared_workers
+
+    with shared_workers(n_jobs):
+        return _run(
+            base=base,
+            variables=variables,
+            objective=objective,
+            budget=budget,
+            seed=seed,
+            popsize=popsize,
+            constraints=constraints,
+            out_dir=out_dir,
+            store_dir=store_dir,
+            key=key,
+            state=state,
+            n_generations=n_generations,
+            snap_materials=snap_materials,
+            compare_materials=compare_materials,
+            tight_check=tight_check,
+            figures=figures,
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            progress=progress,
+            stop_after_generations=stop_after_generations,
+        )
+
+
+def _run(
+    *,
+    base: cfg.Experiment,
+    variables: Sequence[DesignVariable],
+    objective: str,
+    budget: int,
+    seed: int,
+    popsize: int,
+    constraints: Constraints,
+    out_dir: Path,
+    store_dir: Path,
+    key: str,
+    state: dict[str, Any],
+    n_generations: int,
+    snap_materials: bool,
+    compare_materials: bool,
+    tight_check: bool,
+    figures: bool,
+    n_jobs: int,
+    backend: str,
+    scheduler: str | None,
+    progress: bool,
+    stop_after_generations: int | None,
+) -> OptimizationResult:
+    """The generations still to run, then the optima (see :func:`optimize`)."""
+    from undulate.sweeps.batch import evaluate
+
+    d = len(variables)
     t0 = time.perf_counter()
     done_this_call = 0
     while state["generation"] < n_generations:

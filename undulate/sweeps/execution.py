@@ -202,8 +202,9 @@ SETTLE_TIMEOUT_S = 5.0  # longest wait for the pool to take up points already su
 
 
 def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n_jobs: int) -> None:
-    """A fresh loky process pool, at most two points in flight per worker (so an interrupt
-    has little to cancel), killed (SIGKILL) when the sweep ends or is interrupted.
+    """A fresh loky process pool (or the one of an open :func:`shared_workers` block), at most
+    two points in flight per worker (so an interrupt has little to cancel), killed (SIGKILL)
+    when the sweep ends or is interrupted.
 
     The whole loop is protected: a signal is held and taken up between calls into loky, never
     raised inside one (it used to leave loky's queues half-updated). And the pool is killed
@@ -215,9 +216,15 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
 
     from joblib.externals.loky.process_executor import ProcessPoolExecutor
 
-    executor = ProcessPoolExecutor(
-        max_workers=n_jobs, initializer=_worker_init, initargs=(os.getpid(),)
-    )
+    shared = _SHARED_POOL.get("n_jobs") == n_jobs
+    executor = _SHARED_POOL.get("executor") if shared else None
+    if executor is None:
+        executor = ProcessPoolExecutor(
+            max_workers=n_jobs, initializer=_worker_init, initargs=(os.getpid(),)
+        )
+        if shared:
+            _SHARED_POOL["executor"] = executor
+    finished = False
     pending = iter(todo)
     running: set[Future] = set()
 
@@ -246,11 +253,40 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
                 store_done(done)
                 interrupts.poll()
                 top_up()
+            finished = True
         except KeyboardInterrupt:
             store_done([f for f in list(running) if f.done()])  # finished while told to stop
             raise
         finally:
             _settle(running)
+            if not (shared and finished):  # a shared pool outlives a batch that finished
+                executor.shutdown(wait=True, kill_workers=True)
+                if shared:
+                    _SHARED_POOL.pop("executor", None)
+
+
+# While a shared_workers block is open: {"n_jobs": n} and, once started, {"executor": pool}.
+_SHARED_POOL: dict[str, Any] = {}
+
+
+@contextlib.contextmanager
+def shared_workers(n_jobs: int) -> Iterator[None]:
+    """Inside the block, local batches of ``n_jobs`` workers share one process pool, started
+    on first use and killed when the block ends (or when a batch is interrupted or a worker
+    dies: the next batch starts a new one). A study that runs many small batches one after
+    the other (an optimisation's generations) then pays for starting workers and loading their
+    kernels once instead of once per batch. Results do not depend on it. A nested block uses
+    the outer block's pool."""
+    if _SHARED_POOL:
+        yield
+        return
+    _SHARED_POOL["n_jobs"] = n_jobs
+    try:
+        yield
+    finally:
+        executor = _SHARED_POOL.pop("executor", None)
+        _SHARED_POOL.clear()
+        if executor is not None:
             executor.shutdown(wait=True, kill_workers=True)
 
 
