@@ -29,3 +29,20 @@ def test_rows_in_order_each_point_once_and_reused(tmp_path):
     assert again == rows[::-1]
     assert {p: p.stat().st_mtime_ns for p in stored} == stamp  # nothing recomputed
     assert json.loads(stored[0].read_text())["config_hash"] == stored[0].stem
+
+
+def test_batches_in_a_shared_workers_block_use_one_pool(tmp_path):
+    from undulate.sweeps import execution
+
+    with execution.shared_workers(2):
+        first = evaluate([_short(15.7), _short(12.0)], store_dir=tmp_path / "a", n_jobs=2)
+        pool = execution._SHARED_POOL.get("executor")
+        assert pool is not None
+        second = evaluate([_short(10.0), _short(11.0)], store_dir=tmp_path / "a", n_jobs=2)
+        assert execution._SHARED_POOL.get("executor") is pool
+    assert not execution._SHARED_POOL  # the block killed its pool
+    alone = evaluate(
+        [_short(15.7), _short(12.0), _short(10.0), _short(11.0)], store_dir=tmp_path / "b", n_jobs=1
+    )
+    strip = [{k: v for k, v in r.items() if "wall" not in k} for r in [*first, *second]]
+    assert strip == [{k: v for k, v in r.items() if "wall" not in k} for r in alone]
