@@ -129,6 +129,10 @@ def plot_pareto(
         )
     f = front.sort_values("cost_of_transport")
     ax.plot(f["cost_of_transport"], f["speed_mm_s"], "o-", color="C3", ms=5, label="Pareto front")
+    cot = pd.concat([feasible["cost_of_transport"], f["cost_of_transport"]]).to_numpy(float)
+    cot = cot[np.isfinite(cot) & (cot > 0)]
+    if cot.size and cot.max() / cot.min() > 20:
+        ax.set_xscale("log")
     ax.set_xlabel("cost of transport [-] (lower is better)")
     ax.set_ylabel("speed [mm/s] (higher is better)")
     ax.set_title("Speed against cost of transport", fontsize=10)
