@@ -346,3 +346,26 @@ def test_sensitivity_of_runs_through_the_point_store(tmp_path):
     code, again = run_cli(*args)  # every run is stored: the same indices again
     assert code == 0, again
     pd.testing.assert_frame_equal(indices, pd.read_parquet(tmp_path / "s" / "indices.parquet"))
+
+
+def test_a_grid_point_at_the_defaults_is_the_simulate_run(tmp_path):
+    code, out = run_cli("simulate", *SHORT, "--out", str(tmp_path / "sim"))
+    assert code == 0, out
+    code, out = run_cli(
+        "sweep",
+        *SHORT,
+        "--grid",
+        "actuation.omega_rad_s=15.7,10",
+        "--n-jobs",
+        "1",
+        "--out",
+        str(tmp_path / "s"),
+    )
+    assert code == 0, out
+    import json
+
+    summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
+    row = pd.read_parquet(tmp_path / "s" / "points.parquet").iloc[0]
+    assert row["config_hash"] == summary["config_hash"]
+    assert row["speed_mm_s"] == summary["metrics"]["speed_mm_s"]
+    assert row["cost_of_transport"] == summary["metrics"]["cost_of_transport"]
