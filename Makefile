@@ -105,12 +105,14 @@ sensitivity: $(STAMP)
 	  --out results/make/sensitivity/morris-cardboard
 
 # the optimal stiffness profile for 5, 7 and 9 links of the same total length and mass
+# (up to 7 variables: a larger budget than make optimize's)
+NLINK_BUDGET ?= 480
 nlink: $(STAMP)
 	for n in 5 7 9; do \
 	  joints=$$(python3 -c "print('[' + ','.join(['3'] * ($$n - 2)) + ']')"); \
 	  $(BIN)/undulate optimize --vary '$(STIFFNESS_BOUNDS)' --set body.n_links=$$n \
 	    --set "joints=$$joints" --set substrate=cardboard --set actuation.omega_rad_s=15.7 \
-	    --budget $(OPT_BUDGET) --popsize $(OPT_POPSIZE) --seed 0 --no-snap --n-jobs $(N_JOBS) \
+	    --budget $(NLINK_BUDGET) --popsize $(OPT_POPSIZE) --seed 0 --no-snap --n-jobs $(N_JOBS) \
 	    --out results/make/nlink/n$$n || exit 1; \
 	done
 	$(BIN)/python -m undulate.studies.profiles results/make/nlink/n5 results/make/nlink/n7 \

@@ -110,8 +110,9 @@ class OptimizationResult:
         b = self.best
         lines = [
             f"optimize ({self.objective}): {self.n_evaluations} evaluations in "
-            f"{self.n_generations} generations, {self.wall_time_s:.1f} s wall "
-            f"({b['total_wall_time_s']:.1f} s over all sessions)"
+            f"{self.n_generations} generations: search {b['search_wall_time_s']:.1f} s wall "
+            f"(over all sessions), closing runs {b['closing_wall_time_s']:.1f} s (material grid, "
+            f"snapping, re-simulations); this call {self.wall_time_s:.1f} s"
         ]
         for item in b["optima"]:
             lines.append(_optimum_line(item["name"], item))
@@ -351,11 +352,17 @@ def _run(
         _write_trials(out_dir, state["records"], key, variables)
         done_this_call += 1
     trials = _trials_frame(state["records"], variables)
-    wall = time.perf_counter() - t0
     if state["generation"] < n_generations:  # stopped early on purpose: no best yet
         return OptimizationResult(
-            out_dir, objective, trials, {}, len(trials), state["generation"], wall
+            out_dir,
+            objective,
+            trials,
+            {},
+            len(trials),
+            state["generation"],
+            time.perf_counter() - t0,
         )
+    t_close = time.perf_counter()
 
     best = _report_optima(
         base=base,
@@ -383,7 +390,9 @@ def _run(
         popsize=popsize,
         n_evaluations=len(trials),
         n_generations=state["generation"],
-        total_wall_time_s=state["wall_time_s"],
+        search_wall_time_s=state["wall_time_s"],
+        closing_wall_time_s=time.perf_counter() - t_close,
+        n_jobs=n_jobs,
         study_hash=key,
     )
     storage.write_json(out_dir / "best.json", best)
@@ -399,6 +408,7 @@ def _run(
     figs: list[Path] = []
     if figures:
         figs = _figures(out_dir, trials, best, objective, best_exp)
+    wall = time.perf_counter() - t0
     return OptimizationResult(
         out_dir=out_dir,
         objective=objective,
