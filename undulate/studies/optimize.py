@@ -120,11 +120,16 @@ class OptimizationResult:
             lines.append(_optimum_line("snapped to materials", b["snapped"]))
         grid = b.get("material_grid")
         if grid:
-            lines.append(
-                f"material grid ({grid['n_points']} points): optimum {grid['optimum']} at "
-                f"{grid['optimum_speed_mm_s']:.2f} mm/s; continuous optimum "
-                + ("at least as fast" if grid["continuous_at_least_grid"] else "SLOWER")
+            verdict = {True: "at least as fast", False: "SLOWER", None: ""}
+            line = (
+                f"material grid ({grid['n_points']} points): fastest {grid['optimum']} at "
+                f"{grid['optimum_speed_mm_s']:.2f} mm/s"
             )
+            if grid["continuous_at_least_grid"] is not None:
+                line += (
+                    f"; the fastest continuous design {verdict[grid['continuous_at_least_grid']]}"
+                )
+            lines.append(line)
         lines.append(f"files: {self.out_dir}")
         return "\n".join(lines)
 
@@ -771,8 +776,9 @@ def _report_optima(
             "n_ok": len(ok),
             "optimum": top[1],
             "optimum_speed_mm_s": top[0],
+            # the fastest reported design (the best, or the front's fastest) against the grid's
             "continuous_at_least_grid": bool(optima[0]["speed_mm_s"] >= top[0])
-            if objective == "speed"
+            if objective != "cost_of_transport"
             else None,
             "points": [{"combination": lab, **_summary(r)} for r, lab in zip(grid_rows, labels)],
         }
