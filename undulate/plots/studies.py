@@ -150,8 +150,9 @@ def plot_indices(indices: pd.DataFrame, path: Path) -> Path:
         len(outputs),
         figsize=(4.5 * len(outputs), 1.2 + 0.45 * indices["parameter"].nunique()),
         squeeze=False,
+        sharey=True,
     )
-    for ax, output in zip(axs[0], outputs):
+    for k_ax, (ax, output) in enumerate(zip(axs[0], outputs)):
         sub = indices[indices["output"] == output]
         names = list(dict.fromkeys(sub["parameter"]))
         y = np.arange(len(names))
@@ -171,8 +172,9 @@ def plot_indices(indices: pd.DataFrame, path: Path) -> Path:
                 capsize=3,
                 label=label,
             )
-        ax.set_yticks(y, names)
-        ax.invert_yaxis()
+        if k_ax == 0:  # the panels share the parameter axis: labels once, on the left
+            ax.set_yticks(y, names)
+            ax.invert_yaxis()
         ax.set_title(output, fontsize=10)
         ax.legend(fontsize=8)
     unit = " (in the output's units)" if method == "morris" else ""
