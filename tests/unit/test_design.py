@@ -89,6 +89,16 @@ def test_paths_are_checked(base):
         expand_all([Variable("a.b", 0, 1), Variable("a.b", 0, 2)], {})
 
 
+def test_integer_fields_become_integer_variables(base):
+    from undulate.studies.design import integer_fields
+
+    got = integer_fields(base, [Variable("body.n_links", 3, 12), Variable("gravity_m_s2", 9, 10)])
+    assert got == [Variable("body.n_links", 3, 12, "int"), Variable("gravity_m_s2", 9, 10)]
+    assert [got[0].from_unit(u) for u in (0.0, 0.5, 1.0)] == [3, 8, 12]
+    values = [experiment_at(base, {"body.n_links": got[0].from_unit(u)}) for u in (0.0, 1.0)]
+    assert [len(e.joints) for e in values] == [1, 10]
+
+
 def test_resize_joints_keeps_relative_positions():
     assert resize_joints([3, 5, 4], 3) == [3, 5, 4]
     assert resize_joints([3, 5, 4], 1) == [5]

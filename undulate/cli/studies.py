@@ -158,7 +158,12 @@ def optimize(
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
     from undulate.errors import ConfigError
-    from undulate.studies.design import check_design, expand_all, parse_design_variable
+    from undulate.studies.design import (
+        check_design,
+        expand_all,
+        integer_fields,
+        parse_design_variable,
+    )
     from undulate.studies.optimize import Constraints, load_base, optimize, study_hash
 
     if scheduler is not None and backend != "dask":
@@ -174,6 +179,7 @@ def optimize(
     base = load_base(user_path(config), set_ or [])
     variables = expand_all(variables, base.model_dump(mode="json"))
     check_design(base, variables)
+    variables = integer_fields(base, variables)
     if out is None:
         out = (
             Path("results")

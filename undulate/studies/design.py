@@ -206,6 +206,24 @@ def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis
             raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
 
 
+def integer_fields(
+    base: cfg.Experiment, variables: Sequence[DesignVariable]
+) -> list[DesignVariable]:
+    """A linear variable over a field that holds an integer (``body.n_links=3:12``) with
+    whole-number bounds becomes an integer variable; the others are returned unchanged."""
+    doc = base.model_dump(mode="json")
+    out: list[DesignVariable] = []
+    for var in variables:
+        if isinstance(var, Variable) and var.scale == "linear":
+            node = node_at(doc, var.path)
+            whole = var.low == int(var.low) and var.high == int(var.high)
+            if isinstance(node, int) and not isinstance(node, bool) and whole:
+                out.append(Variable(var.path, var.low, var.high, "int"))
+                continue
+        out.append(var)
+    return out
+
+
 def resize_joints(joints: list[Any], n_joints: int) -> list[Any]:
     """The joint list of a body with ``n_joints`` passive joints: each new joint takes the
     material of the old joint at the same relative position from tail to head."""
