@@ -104,19 +104,21 @@ sensitivity: $(STAMP)
 	  --output speed_mm_s --output cost_of_transport --n-jobs $(N_JOBS) \
 	  --out results/make/sensitivity/morris-cardboard
 
-# the optimal stiffness profile for 5, 7 and 9 links of the same total length and mass
-# (up to 7 variables: a larger budget than make optimize's)
+# the optimal stiffness profile for 5, 7 and 9 links of the same total length and mass, from two
+# seeds each (CMA-ES is a local search: two starts show whether the profile is reproducible);
+# up to 7 variables: a larger budget than make optimize's
 NLINK_BUDGET ?= 480
+NLINK_SEEDS ?= 0 1
 nlink: $(STAMP)
-	for n in 5 7 9; do \
+	for n in 5 7 9; do for seed in $(NLINK_SEEDS); do \
 	  joints=$$(python3 -c "print('[' + ','.join(['3'] * ($$n - 2)) + ']')"); \
 	  $(BIN)/undulate optimize --vary '$(STIFFNESS_BOUNDS)' --set body.n_links=$$n \
 	    --set "joints=$$joints" --set substrate=cardboard --set actuation.omega_rad_s=15.7 \
-	    --budget $(NLINK_BUDGET) --popsize $(OPT_POPSIZE) --seed 0 --no-snap --n-jobs $(N_JOBS) \
-	    --out results/make/nlink/n$$n || exit 1; \
-	done
-	$(BIN)/python -m undulate.studies.profiles results/make/nlink/n5 results/make/nlink/n7 \
-	  results/make/nlink/n9 --out results/make/nlink
+	    --budget $(NLINK_BUDGET) --popsize $(OPT_POPSIZE) --seed $$seed --no-snap \
+	    --n-jobs $(N_JOBS) --out results/make/nlink/n$$n-s$$seed || exit 1; \
+	done; done
+	$(BIN)/python -m undulate.studies.profiles $$(for n in 5 7 9; do for seed in $(NLINK_SEEDS); do \
+	  echo results/make/nlink/n$$n-s$$seed; done; done) --out results/make/nlink
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py

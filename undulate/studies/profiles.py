@@ -47,6 +47,7 @@ def profile_rows(folder: Path) -> list[dict[str, Any]]:
         rows.append(
             {
                 "n_links": n_links,
+                "seed": int(best.get("seed", 0)),
                 "joint": j + 1,
                 "position_from_tail": (j + 1) / n_links,
                 STIFFNESS: k,
@@ -84,11 +85,18 @@ def plot_profiles(table: Any, path: Path) -> Path:
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for n, sub in table.groupby("n_links"):
+    colours: dict[int, Any] = {}
+    for (n, seed), sub in table.groupby(["n_links", "seed"]):
         speed = sub["speed_mm_s"].iloc[0]
+        style = "o-" if seed == table["seed"].min() else "o--"
         (line,) = ax.plot(
-            sub["position_from_tail"], sub[STIFFNESS], "o-", label=f"N = {n}: {speed:.1f} mm/s"
+            sub["position_from_tail"],
+            sub[STIFFNESS],
+            style,
+            color=colours.get(n),
+            label=f"N = {n}, seed {seed}: {speed:.1f} mm/s",
         )
+        colours[n] = line.get_color()
         bound = sub["at_lower_bound"] | sub["at_upper_bound"]
         ax.plot(
             sub["position_from_tail"][bound],
@@ -101,7 +109,9 @@ def plot_profiles(table: Any, path: Path) -> Path:
     ax.set_yscale("log")
     ax.set_xlabel("joint position from the tail tip [fraction of the body length]; head at 1")
     ax.set_ylabel("optimal stiffness [N m/rad]")
-    ax.set_title("Optimal joint stiffness per number of links (square: at a search bound)")
+    ax.set_title(
+        "Optimal joint stiffness per number of links (square: at a search bound)", fontsize=10
+    )
     ax.legend()
     return save(fig, path)
 
@@ -112,7 +122,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
     table = profiles(args.folders, args.out)
-    with_units = table[["n_links", "joint", "position_from_tail", STIFFNESS, "speed_mm_s"]]
+    with_units = table[["n_links", "seed", "joint", "position_from_tail", STIFFNESS, "speed_mm_s"]]
     print(with_units.to_string(index=False))
 
 
