@@ -84,7 +84,7 @@ def plot_profiles(table: Any, path: Path) -> Path:
     from undulate.plots.style import pyplot, save
 
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(8.5, 4.5))
     colours: dict[int, Any] = {}
     for (n, seed), sub in table.groupby(["n_links", "seed"]):
         speed = sub["speed_mm_s"].iloc[0]
@@ -112,7 +112,7 @@ def plot_profiles(table: Any, path: Path) -> Path:
     ax.set_title(
         "Optimal joint stiffness per number of links (square: at a search bound)", fontsize=10
     )
-    ax.legend()
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     return save(fig, path)
 
 
