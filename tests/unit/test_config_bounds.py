@@ -115,6 +115,7 @@ SIGNED_OR_ZERO = {
     "mu",
     "speed_m_s",
     "damping_N_m_s_per_rad",
+    "values",  # a field grid's axis values (undulate sweep): each is validated by its field
 }
 FLOAT_FIELDS = sorted(
     {p for m in MODELS for p in _float_fields(m) if p[1] not in METADATA_FIELDS},

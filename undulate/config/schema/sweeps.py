@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any
+from typing import Annotated, Any
 
 from pydantic import BaseModel, Field, field_validator, model_validator
 
@@ -158,11 +158,16 @@ class FrequencySweep(_SweepBase):
         return joint_sets
 
 
+# An axis value: a number or a name. Each is validated again by the field it sets; the bounds
+# here only keep a value inside the widest range of any config number.
+AxisNumber = Annotated[float, Field(ge=-1e6, le=1e6)]
+
+
 class FieldAxis(Model):
     """One axis of a grid over config fields: a dotted config path and its values."""
 
     path: str = Field(min_length=1)
-    values: list[int | float | str] = Field(min_length=1, max_length=10_000)
+    values: list[int | AxisNumber | str] = Field(min_length=1, max_length=10_000)
 
 
 class FieldSweep(Model):
