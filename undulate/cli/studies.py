@@ -1,0 +1,314 @@
+"""``undulate sweep``, ``undulate optimize`` and ``undulate sensitivity``: thin commands over
+:mod:`undulate.studies`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from undulate.cli.support import (
+    SetOption,
+    UnconvergedOption,
+    config_option,
+    echo,
+    reports_errors,
+    user_path,
+)
+from undulate.cli.sweeps import (
+    SHIPPED_SUBSTRATES,
+    BackendOption,
+    JobsOption,
+    RetryOption,
+    SchedulerOption,
+)
+
+ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
+GridOption = typer.Option(
+    ...,
+    "--grid",
+    "-g",
+    metavar="PATH=SPEC",
+    help="An axis (repeatable): PATH=START:STOP:STEP, PATH=log:LOW:HIGH:N or PATH=A,B,C "
+    "(numbers, or names and stiffness labels for a reference such as joints.1=1,3,5).",
+)
+FieldSubstrateOption = typer.Option(
+    None,
+    "--substrate",
+    "-s",
+    metavar="NAME",
+    help="Run on this substrate (repeatable): a shipped name "
+    f"({', '.join(SHIPPED_SUBSTRATES)}) or a .yaml path. Default: the experiment's.",
+)
+VaryOption = typer.Option(
+    ...,
+    "--vary",
+    "-v",
+    metavar="PATH=SPEC",
+    help="A design variable (repeatable): PATH=LOW:HIGH[:log|:int], or PATH=A,B,... (a "
+    "choice, e.g. joints.0=1,2,3,4,5); joints.*.x varies every passive joint.",
+)
+
+
+def _out_option(command: str) -> typer.models.OptionInfo:
+    return typer.Option(
+        None,
+        "--out",
+        "-o",
+        help=f"Study folder (default results/{command}/<config hash>; re-running resumes).",
+    )
+
+
+SweepOutOption = _out_option("sweep")
+OptimizeOutOption = _out_option("optimize")
+SensitivityOutOption = _out_option("sensitivity")
+
+
+@reports_errors
+def sweep(
+    grid: list[str] = GridOption,
+    config: Path = ExperimentOption,
+    set_: list[str] | None = SetOption,
+    substrate: list[str] | None = FieldSubstrateOption,
+    n_jobs: int = JobsOption,
+    out: Path | None = SweepOutOption,
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+    retry_failed: bool = RetryOption,
+    include_unconverged: bool = UnconvergedOption,
+) -> None:
+    """A grid over any config fields of an experiment, per substrate (a line plot for one
+    field, heat maps for two)."""
+    from undulate.errors import ConfigError
+    from undulate.studies.fields import field_sweep
+    from undulate.sweeps import PointsFailed
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    result = field_sweep(
+        config_path=user_path(config),
+        overrides=set_ or [],
+        grid=grid,
+        substrates=substrate,
+        out_dir=out,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        retry_failed=retry_failed,
+        include_unconverged=include_unconverged,
+        command=sys.argv,
+    )
+    echo(result.report())
+    if result.n_failed:
+        raise PointsFailed(
+            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
+            "(re-run with --retry-failed to try them again)"
+        )
+
+
+ObjectiveOption = typer.Option(
+    "speed",
+    "--objective",
+    metavar="speed|cost_of_transport|pareto",
+    help="Maximise speed, minimise cost of transport (CMA-ES), or both (NSGA-II).",
+)
+
+
+@reports_errors
+def optimize(
+    vary: list[str] = VaryOption,
+    config: Path = ExperimentOption,
+    set_: list[str] | None = SetOption,
+    objective: str = ObjectiveOption,
+    budget: int = typer.Option(200, "--budget", min=1, help="Evaluations at most."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the optimiser's random numbers."),
+    popsize: int | None = typer.Option(
+        None,
+        "--popsize",
+        min=2,
+        help="Designs per generation (default: CMA-ES 4 + 3 ln d, at least 6; NSGA-II 20).",
+    ),
+    allow_unconverged: bool = typer.Option(
+        False, "--allow-unconverged", help="Accept designs whose run had not converged."
+    ),
+    max_torque: float | None = typer.Option(
+        None, "--max-torque", metavar="N_m", help="Bound on the peak servo torque [N m]."
+    ),
+    max_power: float | None = typer.Option(
+        None, "--max-power", metavar="W", help="Bound on the mean positive servo power [W]."
+    ),
+    max_drift: float | None = typer.Option(
+        None, "--max-drift", metavar="RAD", help="Bound on |drift| [rad]."
+    ),
+    compare_materials: bool = typer.Option(
+        False,
+        "--compare-materials",
+        help="Also run every combination of the shipped materials (the paper's grid: 125 points "
+        "for 5 links) and report its optimum beside the continuous one.",
+    ),
+    no_snap: bool = typer.Option(
+        False, "--no-snap", help="Do not snap the best design to materials."
+    ),
+    n_jobs: int = JobsOption,
+    out: Path | None = OptimizeOutOption,
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+) -> None:
+    """Search config fields for the fastest design, the cheapest (cost of transport), or the
+    speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
+    from undulate.errors import ConfigError
+    from undulate.studies.design import (
+        check_design,
+        expand_all,
+        integer_fields,
+        parse_design_variable,
+    )
+    from undulate.studies.optimize import Constraints, load_base, optimize, study_hash
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    for name, bound in (
+        ("--max-torque", max_torque),
+        ("--max-power", max_power),
+        ("--max-drift", max_drift),
+    ):
+        if bound is not None and not bound > 0:
+            raise ConfigError(f"{name}: must be positive (got {bound:g})")
+    variables = [parse_design_variable(text) for text in vary]
+    base = load_base(user_path(config), set_ or [])
+    variables = expand_all(variables, base.model_dump(mode="json"))
+    check_design(base, variables)
+    variables = integer_fields(base, variables)
+    if out is None:
+        out = (
+            Path("results")
+            / "optimize"
+            / study_hash(
+                experiment=base.model_dump(mode="json"),
+                vary=list(vary),
+                objective=objective,
+                seed=seed,
+                popsize=popsize,
+                budget=budget,
+            )[:12]
+        )
+    result = optimize(
+        base=base,
+        variables=variables,
+        objective=objective,  # type: ignore[arg-type]
+        budget=budget,
+        seed=seed,
+        popsize=popsize,
+        constraints=Constraints(
+            converged_only=not allow_unconverged,
+            max_torque_N_m=max_torque,
+            max_power_W=max_power,
+            max_drift_rad=max_drift,
+        ),
+        out_dir=out,
+        snap_materials=not no_snap,
+        compare_materials=compare_materials,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        progress=True,
+    )
+    echo(result.report())
+
+
+SensitivityVaryOption = typer.Option(
+    ...,
+    "--vary",
+    "-v",
+    metavar="PATH=LOW:HIGH[:log]",
+    help="An uncertain input and its range (repeatable); joints.*.x is one input per joint.",
+)
+OutputOption = typer.Option(
+    None,
+    "--output",
+    metavar="COLUMN",
+    help="A run output to analyse (repeatable): a points-table column such as speed_mm_s or "
+    "cost_of_transport. Default: both of these.",
+)
+
+
+@reports_errors
+def sensitivity(
+    vary: list[str] = SensitivityVaryOption,
+    config: Path = ExperimentOption,
+    set_: list[str] | None = SetOption,
+    method: str = typer.Option("morris", "--method", metavar="morris|sobol"),
+    samples: int = typer.Option(
+        20,
+        "--samples",
+        "-n",
+        min=2,
+        help="Morris: trajectories (d + 1 runs each); Sobol: base samples, a power of 2 "
+        "(N (d + 2) runs).",
+    ),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sample and the bootstrap."),
+    output: list[str] | None = OutputOption,
+    n_jobs: int = JobsOption,
+    out: Path | None = SensitivityOutOption,
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+) -> None:
+    """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
+    indices with bootstrap confidence intervals (SALib); samples run through the point store."""
+    from undulate import config as cfg
+    from undulate.config.space import parse_variable
+    from undulate.errors import ConfigError
+    from undulate.studies.design import check_design, expand_all
+    from undulate.studies.optimize import load_base, study_hash
+    from undulate.studies.sensitivity import (
+        check_variables,
+        experiment_model,
+    )
+    from undulate.studies.sensitivity import sensitivity as run_sensitivity
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    if method not in ("morris", "sobol"):
+        raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
+    variables = [parse_variable(text, option="--vary") for text in vary]
+    base = load_base(user_path(config), set_ or [])
+    variables = expand_all(variables, base.model_dump(mode="json"))  # type: ignore[assignment]
+    check_design(base, variables)
+    check_variables(base, variables)
+    if out is None:
+        out = (
+            Path("results")
+            / "sensitivity"
+            / study_hash(
+                experiment=base.model_dump(mode="json"),
+                vary=list(vary),
+                method=method,
+                samples=samples,
+                seed=seed,
+            )[:12]
+        )
+    result = run_sensitivity(
+        variables=variables,
+        outputs=output or ["speed_mm_s", "cost_of_transport"],
+        model=experiment_model(
+            base,
+            store_dir=Path(out) / "points",
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            progress=True,
+        ),
+        method=method,  # type: ignore[arg-type]
+        samples=samples,
+        seed=seed,
+        out_dir=out,
+        meta={"experiment_hash": cfg.config_hash(base)},
+    )
+    echo(result.report())
+
+
+def register(app: typer.Typer) -> None:
+    app.command("sweep")(sweep)
+    app.command("optimize")(optimize)
+    app.command("sensitivity")(sensitivity)
