@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import typer
 
-from undulate.cli import show, simulate, sweeps
+from undulate.cli import calibrate, show, simulate, sweeps
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -51,6 +51,7 @@ def _root(
 simulate.register(app)
 sweeps.register(app)
 show.register(app)
+calibrate.register(app)
 app.add_typer(characterize_app, name="characterize")
 
 

@@ -1,0 +1,480 @@
+"""The fit: bounded least squares from several starts, an optional global stage, standard
+errors and correlations from the Jacobian, profile likelihoods and identifiability labels.
+
+Everything runs in unit coordinates ``u`` in [0, 1] per parameter (log-spaced for a log
+parameter), so one finite-difference step and one tolerance fit every parameter. The fit is
+deterministic: the starts are a seeded Latin hypercube, the finite-difference steps are fixed
+(``fd_step`` in unit coordinates, forward, backward at the upper bound), and the solver is
+deterministic; with the point store keyed by config hash, a killed calibration re-run finds
+every run it had finished and repeats exactly the same steps.
+
+Each call of the model is one batch: the residuals of one parameter vector (every
+observation's runs), all the perturbations of one Jacobian, one generation of the global
+stage.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from undulate.calibration.problem import Evaluator, Problem
+
+# Delta chi^2 of a 95 % profile-likelihood interval for one parameter (chi^2 quantile, 1 dof)
+PROFILE_THRESHOLD = 3.841458820694124
+# a profile that rises by less than this fraction of the threshold anywhere within the bounds
+# is flat: the parameter is structurally non-identifiable
+FLAT_FRACTION = 1e-3
+# relative singular value below which a direction of the Jacobian is a null direction
+NULL_RTOL = 1e-7
+TR_SOLVER = (
+    "lsmr"  # copes with a singular Jacobian (a parameter without effect); "exact" crawls there
+)
+
+IDENTIFIABLE = "identifiable"
+PRACTICAL = "practically non-identifiable"
+STRUCTURAL = "structurally non-identifiable"
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """How hard to search. Every number here is recorded in ``fit.json``."""
+
+    n_starts: int = 4
+    seed: int = 0
+    fd_step: float = 1e-3
+    max_nfev: int = 40
+    ftol: float = 1e-8
+    xtol: float = 1e-8
+    gtol: float = 1e-8
+    global_stage: bool = False
+    global_maxiter: int = 8
+    global_popsize: int = 6
+    profiles: bool = True
+    profile_points: int = 8
+    profile_max_nfev: int = 15
+    profile_se_multiples: tuple[float, ...] = (2.0, 4.0)
+
+
+@dataclass
+class Evaluation:
+    """One evaluated parameter vector (a row of ``evaluations.parquet``)."""
+
+    index: int
+    purpose: str
+    values: np.ndarray
+    residuals: np.ndarray
+    n_failed: int
+    n_not_converged: int
+
+    @property
+    def chi2(self) -> float:
+        return float(np.sum(self.residuals**2))
+
+
+@dataclass
+class Objective:
+    """Residuals of unit vectors through the model, memoised, every evaluation logged."""
+
+    problem: Problem
+    evaluator: Evaluator
+    fd_step: float = 1e-3
+    evaluations: list[Evaluation] = field(default_factory=list)
+    _memo: dict[tuple[float, ...], np.ndarray] = field(default_factory=dict)
+    _rows: dict[tuple[float, ...], list[dict[str, Any]]] = field(default_factory=dict)
+    purpose: str = "fit"
+
+    def batch(self, units: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Residual vectors of several unit vectors: every run they need is one model call."""
+        keys = [tuple(float(x) for x in np.clip(u, 0.0, 1.0)) for u in units]
+        todo = list(dict.fromkeys(k for k in keys if k not in self._memo))
+        if todo:
+            requests = []
+            values = [self.problem.values(k) for k in todo]
+            for v in values:
+                requests += self.problem.requests(v)
+            rows = self.evaluator(requests)
+            n = len(self.problem.specs)
+            for j, (key, v) in enumerate(zip(todo, values)):
+                mine = rows[j * n : (j + 1) * n]
+                res = self.problem.residuals(mine)
+                self._memo[key] = res
+                self._rows[key] = mine
+                self.evaluations.append(
+                    Evaluation(
+                        index=len(self.evaluations),
+                        purpose=self.purpose,
+                        values=v,
+                        residuals=res,
+                        n_failed=sum(r.get("status") == "failed" for r in mine),
+                        n_not_converged=sum(r.get("status") == "not_converged" for r in mine),
+                    )
+                )
+        return [self._memo[k] for k in keys]
+
+    def residuals(self, u: np.ndarray) -> np.ndarray:
+        return self.batch([u])[0]
+
+    def rows(self, u: np.ndarray) -> list[dict[str, Any]]:
+        self.residuals(u)
+        return self._rows[tuple(float(x) for x in np.clip(u, 0.0, 1.0))]
+
+    def jacobian(self, u: np.ndarray, free: Sequence[int] | None = None) -> np.ndarray:
+        """Forward differences in unit coordinates (backward at the upper bound), for the
+        parameters ``free`` (all by default): one batch."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        free = list(range(len(u))) if free is None else list(free)
+        steps, points = [], []
+        for i in free:
+            h = self.fd_step if u[i] + self.fd_step <= 1.0 else -self.fd_step
+            p = u.copy()
+            p[i] += h
+            steps.append(h)
+            points.append(p)
+        base, *perturbed = self.batch([u, *points])
+        cols = [(r - base) / h for r, h in zip(perturbed, steps)]
+        return np.column_stack(cols) if cols else np.zeros((len(base), 0))
+
+
+@dataclass
+class StartResult:
+    start: int
+    initial_unit: list[float]
+    unit: list[float]
+    chi2: float
+    nfev: int
+    status: int
+    message: str
+
+
+def _least_squares(
+    objective: Objective,
+    u0: np.ndarray,
+    settings: FitSettings,
+    *,
+    free: Sequence[int] | None = None,
+    max_nfev: int | None = None,
+) -> tuple[np.ndarray, Any]:
+    """trf least squares over the parameters ``free`` (the others held at ``u0``)."""
+    from scipy.optimize import least_squares
+
+    u0 = np.asarray(u0, dtype=float)
+    free = list(range(len(u0))) if free is None else list(free)
+
+    def full(x: np.ndarray) -> np.ndarray:
+        u = u0.copy()
+        u[free] = x
+        return u
+
+    result = least_squares(
+        lambda x: objective.residuals(full(x)),
+        np.clip(u0[free], 0.0, 1.0),
+        jac=lambda x: objective.jacobian(full(x), free),
+        bounds=(0.0, 1.0),
+        method="trf",
+        x_scale=1.0,
+        tr_solver=TR_SOLVER,
+        ftol=settings.ftol,
+        xtol=settings.xtol,
+        gtol=settings.gtol,
+        max_nfev=max_nfev or settings.max_nfev,
+    )
+    return full(result.x), result
+
+
+def starting_points(problem: Problem, settings: FitSettings) -> list[np.ndarray]:
+    """The initial values, then ``n_starts - 1`` points of a seeded Latin hypercube."""
+    from scipy.stats import qmc
+
+    starts = [problem.initial_unit()]
+    extra = settings.n_starts - 1
+    if extra > 0 and problem.parameters:
+        lhs = qmc.LatinHypercube(d=len(problem.parameters), seed=settings.seed)
+        starts += list(lhs.random(extra))
+    return starts
+
+
+def global_stage(objective: Objective, settings: FitSettings) -> np.ndarray:
+    """A short differential evolution over the unit box (one batch per generation)."""
+    from scipy.optimize import differential_evolution
+
+    p = len(objective.problem.parameters)
+
+    def cost(x: np.ndarray) -> np.ndarray:
+        units = [x[:, j] for j in range(x.shape[1])]
+        return np.array([float(np.sum(r**2)) for r in objective.batch(units)])
+
+    objective.purpose = "global"
+    result = differential_evolution(
+        cost,
+        bounds=[(0.0, 1.0)] * p,
+        seed=settings.seed,
+        maxiter=settings.global_maxiter,
+        popsize=settings.global_popsize,
+        polish=False,
+        init="latinhypercube",
+        vectorized=True,
+        updating="deferred",
+        tol=0.0,
+    )
+    return np.asarray(result.x, dtype=float)
+
+
+@dataclass
+class Uncertainty:
+    standard_errors: list[float]
+    correlations: list[list[float]]
+    null_directions: list[list[float]]
+    singular_values: list[float]
+
+
+def uncertainty(problem: Problem, values: np.ndarray, jac_unit: np.ndarray) -> Uncertainty:
+    """Standard errors and correlations from the Jacobian at the optimum (residuals are in
+    standard deviations, so the covariance is ``(J^T J)^-1`` with J in parameter units).
+
+    A null direction of J (relative singular value below ``NULL_RTOL``) leaves every
+    parameter with weight in it undetermined: its standard error is infinite, and the
+    correlations are the limit of a vanishing ridge, so parameters that trade off exactly
+    (entering only as a product) come out perfectly correlated."""
+    scale = np.array([p.d_value_d_unit(float(v)) for p, v in zip(problem.parameters, values)])
+    jac = jac_unit / scale
+    if jac.size == 0:
+        return Uncertainty([], [], [], [])
+    _, s, vt = np.linalg.svd(jac, full_matrices=True)
+    k = jac.shape[1]
+    sv = np.zeros(k)
+    sv[: len(s)] = s
+    smax = float(sv.max()) if sv.size else 0.0
+    null = sv <= NULL_RTOL * smax if smax > 0 else np.ones(k, bool)
+    v = vt.T
+    inv = np.where(null, 0.0, 1.0 / np.where(null, 1.0, sv) ** 2)
+    cov = (v * inv) @ v.T
+    weight_null = (v[:, null] ** 2).sum(axis=1)
+    se = [
+        math.inf if weight_null[i] > 1e-12 else float(math.sqrt(max(cov[i, i], 0.0)))
+        for i in range(k)
+    ]
+    # correlations: the ridge limit (null directions dominate where present)
+    ridge = (NULL_RTOL * smax) ** 2 * 1e-6 if smax > 0 else 1.0
+    reg = (v / (sv**2 + ridge)) @ v.T
+    d = np.sqrt(np.diag(reg))
+    corr = reg / np.outer(d, d)
+    np.fill_diagonal(corr, 1.0)
+    return Uncertainty(
+        standard_errors=se,
+        correlations=[[float(x) for x in row] for row in np.clip(corr, -1.0, 1.0)],
+        null_directions=[[float(x) for x in v[:, j]] for j in np.flatnonzero(null)],
+        singular_values=[float(x) for x in sv],
+    )
+
+
+@dataclass
+class Profile:
+    name: str
+    values: list[float]
+    chi2: list[float]
+    lower: float | None  # None: the threshold is not crossed below the optimum
+    upper: float | None
+    label: str
+
+
+def profile_grid(
+    best: float, se_unit: float, n_points: int, multiples: Sequence[float] = (2.0, 4.0)
+) -> list[float]:
+    """Unit positions of one profile: ``n_points`` across the bounds, plus ``multiples`` of
+    the standard error either side of the optimum (where it is finite), so that the 95 %
+    crossing (at 1.96 SE for a quadratic profile) is bracketed closely."""
+    xs = set(np.linspace(0.0, 1.0, n_points).tolist())
+    if math.isfinite(se_unit) and se_unit > 0:
+        for k in multiples:
+            for x in (best - k * se_unit, best + k * se_unit):
+                if 0.0 < x < 1.0:
+                    xs.add(float(x))
+    xs.discard(best)
+    return sorted(xs)
+
+
+def profile(
+    objective: Objective,
+    best: np.ndarray,
+    i: int,
+    settings: FitSettings,
+    chi2_min: float,
+    se_unit: float = math.inf,
+) -> tuple[list[float], list[float]]:
+    """The profile of parameter ``i``: chi^2 minimised over the others with parameter ``i``
+    held at each value of :func:`profile_grid` (walking outwards from the optimum, each fit
+    started from its neighbour's solution)."""
+    grid = np.array(
+        profile_grid(
+            float(best[i]), se_unit, settings.profile_points, settings.profile_se_multiples
+        )
+    )
+    others = [j for j in range(len(best)) if j != i]
+    points: dict[float, float] = {float(best[i]): chi2_min}
+    for side in (grid[grid < best[i]][::-1], grid[grid > best[i]]):
+        u = best.copy()
+        for x in side:
+            u = u.copy()
+            u[i] = x
+            if others:
+                u, _ = _least_squares(
+                    objective, u, settings, free=others, max_nfev=settings.profile_max_nfev
+                )
+            points[float(x)] = float(np.sum(objective.residuals(u) ** 2))
+    xs = sorted(points)
+    return xs, [points[x] for x in xs]
+
+
+def _crossing(xs: list[float], d: list[float], start: int, step: int) -> float | None:
+    j = start
+    while 0 <= j + step < len(xs):
+        a, b = d[j], d[j + step]
+        if b >= PROFILE_THRESHOLD:
+            t = (PROFILE_THRESHOLD - a) / (b - a) if b != a else 0.0
+            return xs[j] + t * (xs[j + step] - xs[j])
+        j += step
+    return None
+
+
+def label_profile(
+    xs_unit: list[float], chi2: list[float], best_unit: float, chi2_min: float
+) -> tuple[float | None, float | None, str]:
+    """Profile interval (unit coordinates) and the identifiability label:
+    identifiable (the 95 % threshold is crossed on both sides within the bounds),
+    practically non-identifiable (not crossed on one side or both, yet not flat),
+    structurally non-identifiable (flat: never rises by ``FLAT_FRACTION`` of the threshold)."""
+    floor = min(*chi2, chi2_min)
+    d = [c - floor for c in chi2]
+    if max(d) < FLAT_FRACTION * PROFILE_THRESHOLD:
+        return None, None, STRUCTURAL
+    k = min(range(len(xs_unit)), key=lambda j: abs(xs_unit[j] - best_unit))
+    lower, upper = _crossing(xs_unit, d, k, -1), _crossing(xs_unit, d, k, +1)
+    label = IDENTIFIABLE if lower is not None and upper is not None else PRACTICAL
+    return lower, upper, label
+
+
+@dataclass
+class FitResult:
+    problem: Problem
+    settings: FitSettings
+    best_unit: np.ndarray
+    values: np.ndarray
+    initial_values: np.ndarray
+    chi2_initial: float
+    chi2: float
+    starts: list[StartResult]
+    uncertainty: Uncertainty
+    profiles: list[Profile]
+    labels: list[str]
+    rows: list[dict[str, Any]]
+    predictions: np.ndarray
+    residuals: np.ndarray
+    evaluations: list[Evaluation]
+    objective: Objective
+
+    @property
+    def n_residuals(self) -> int:
+        return len(self.problem.terms)
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.problem.parameters)
+
+    def information(self) -> dict[str, float]:
+        """chi^2 (= -2 log L up to a constant, sigmas known), AICc and BIC."""
+        n, k = self.n_residuals, self.n_parameters
+        aic = self.chi2 + 2 * k
+        aicc = aic + (2 * k * (k + 1) / (n - k - 1) if n - k - 1 > 0 else math.inf)
+        return {
+            "chi2": self.chi2,
+            "cost": 0.5 * self.chi2,
+            "dof": float(n - k),
+            "reduced_chi2": self.chi2 / (n - k) if n > k else math.nan,
+            "aic": aic,
+            "aicc": aicc,
+            "bic": self.chi2 + k * math.log(n) if n > 0 else math.nan,
+        }
+
+
+def fit(problem: Problem, evaluator: Evaluator, settings: FitSettings) -> FitResult:
+    """Calibrate ``problem``: multi-start trf (plus the global stage's best, if asked), then
+    uncertainty at the best optimum and, if ``settings.profiles``, a profile per parameter
+    (:func:`add_profiles`)."""
+    objective = Objective(problem, evaluator, fd_step=settings.fd_step)
+    u_init = problem.initial_unit()
+    objective.purpose = "initial"
+    chi2_initial = float(np.sum(objective.residuals(u_init) ** 2))
+    starts = starting_points(problem, settings)
+    if settings.global_stage and problem.parameters:
+        starts.append(global_stage(objective, settings))
+    results: list[StartResult] = []
+    best, best_chi2 = u_init, chi2_initial
+    for n, u0 in enumerate(starts):
+        objective.purpose = f"start {n}"
+        if problem.parameters:
+            u, res = _least_squares(objective, u0, settings)
+            nfev, status, message = int(res.nfev), int(res.status), str(res.message)
+        else:
+            u, nfev, status, message = u0, 0, 0, "no free parameters"
+        chi2 = float(np.sum(objective.residuals(u) ** 2))
+        results.append(
+            StartResult(
+                n, [float(x) for x in u0], [float(x) for x in u], chi2, nfev, status, message
+            )
+        )
+        if chi2 < best_chi2 or (n == 0 and chi2 <= best_chi2):
+            best, best_chi2 = u, chi2
+    objective.purpose = "uncertainty"
+    values = problem.values(best)
+    unc = uncertainty(problem, values, objective.jacobian(best))
+    labels = [STRUCTURAL if math.isinf(se) else "not profiled" for se in unc.standard_errors]
+    rows = objective.rows(best)
+    result = FitResult(
+        problem=problem,
+        settings=settings,
+        best_unit=best,
+        values=values,
+        initial_values=problem.values(u_init),
+        chi2_initial=chi2_initial,
+        chi2=best_chi2,
+        starts=results,
+        uncertainty=unc,
+        profiles=[],
+        labels=labels,
+        rows=rows,
+        predictions=problem.predictions(rows),
+        residuals=objective.residuals(best),
+        evaluations=objective.evaluations,
+        objective=objective,
+    )
+    if settings.profiles:
+        add_profiles(result)
+    return result
+
+
+def add_profiles(result: FitResult) -> None:
+    """Profile every parameter of a fit and label it from its profile."""
+    objective, best, problem = result.objective, result.best_unit, result.problem
+    result.profiles, result.labels = [], []
+    for i, par in enumerate(problem.parameters):
+        objective.purpose = f"profile {par.name}"
+        se = result.uncertainty.standard_errors[i]
+        se_unit = se / par.d_value_d_unit(float(result.values[i]))
+        xs, chi2s = profile(objective, best, i, result.settings, result.chi2, se_unit)
+        lo, hi, label = label_profile(xs, chi2s, float(best[i]), result.chi2)
+        result.profiles.append(
+            Profile(
+                name=par.name,
+                values=[par.from_unit(x) for x in xs],
+                chi2=chi2s,
+                lower=par.from_unit(lo) if lo is not None else None,
+                upper=par.from_unit(hi) if hi is not None else None,
+                label=label,
+            )
+        )
+        result.labels.append(label)

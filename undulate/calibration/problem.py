@@ -1,0 +1,455 @@
+"""A calibration problem: the free parameters as one vector, the experiments the observations
+need, the residuals, and the model that turns parameter values into rows.
+
+The model is pluggable (:class:`Evaluator`): :class:`SimulationEvaluator` runs every batch of
+experiments through :func:`undulate.sweeps.batch.evaluate` (point store keyed by config hash,
+joblib/dask workers); tests may pass a cheap stand-in with the same interface, and the fit
+code cannot tell them apart.
+
+Residuals are in units of their standard deviation. A run that failed (or whose metric is not
+a finite number) gives every residual that needs it the value ``FAILED_RESIDUAL`` (1000
+standard deviations): a documented, finite penalty that steers the fit away without breaking
+the least-squares solver. A run that did not converge (``not_converged``) is used as it is
+and counted; the summary says how many of the optimum's runs had not converged.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from undulate import config as cfg
+from undulate.calibration.targets import (
+    MetricObservation,
+    OrderObservation,
+    Parameter,
+    RatioObservation,
+    SpeedObservation,
+    Targets,
+)
+from undulate.config.overrides import apply_overrides
+from undulate.config.space import Variable, check_paths, expand
+from undulate.errors import ConfigError
+
+FAILED_RESIDUAL = 1000.0
+# a batch whose new points would take less than this in one process runs there: starting a
+# pool of workers costs seconds (imports, compiled kernels). Rows do not depend on where a
+# point runs, so this changes the wall time only.
+PARALLEL_MIN_SECONDS = 15.0
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """One entry of the parameter vector: a :class:`Parameter` of the targets file, for one
+    substrate if it is fitted per substrate (``substrate`` is None when shared)."""
+
+    name: str
+    paths: tuple[str, ...]
+    low: float
+    high: float
+    scale: str
+    initial: float
+    substrate: str | None = None
+    specimen_inertia_kg_m2: float | None = None  # set: a damping ratio
+
+    @property
+    def variable(self) -> Variable:
+        return Variable(self.name, self.low, self.high, self.scale)  # type: ignore[arg-type]
+
+    def to_unit(self, value: float) -> float:
+        return self.variable.to_unit(value)
+
+    def from_unit(self, u: float) -> float:
+        return float(self.variable.from_unit(min(max(u, 0.0), 1.0)))
+
+    def d_value_d_unit(self, value: float) -> float:
+        if self.scale == "log":
+            return value * math.log(self.high / self.low)
+        return self.high - self.low
+
+    def applies_to(self, spec: Spec) -> bool:
+        return self.substrate is None or self.substrate == spec.substrate
+
+    def overrides(self, value: float, doc: Mapping[str, Any]) -> dict[str, float]:
+        """Config path -> value for an experiment (``doc``: its resolved dump)."""
+        if self.specimen_inertia_kg_m2 is None:
+            out: dict[str, float] = {}
+            for path in self.paths:
+                for var in expand(Variable(path, self.low, self.high), doc):
+                    out[var.path] = value
+            return out
+        inertia = self.specimen_inertia_kg_m2
+        return {
+            f"joints.{i}.damping_N_m_s_per_rad": 2.0
+            * value
+            * math.sqrt(joint["stiffness_N_m_per_rad"] * inertia)
+            for i, joint in enumerate(doc["joints"])
+        }
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One experiment an observation needs: substrate, body and other overrides."""
+
+    substrate: str
+    joints: tuple[Any, ...]
+    overrides: tuple[tuple[str, Any], ...] = ()
+
+    def describe(self) -> str:
+        body = "(" + ",".join(str(j) for j in self.joints) + ")"
+        extra = "".join(f" {k}={v}" for k, v in self.overrides)
+        return f"{self.substrate} {body}{extra}"
+
+
+@dataclass(frozen=True)
+class Term:
+    """One residual: ``kind`` (speed, metric, order, ratio) over one or two specs."""
+
+    label: str
+    kind: str
+    specs: tuple[int, ...]
+    metric: str
+    observed: float
+    sigma: float
+    margin: float = 0.0
+    source: str = ""
+    observation: int = 0
+
+
+def term_prediction(term: Term, rows: Sequence[Mapping[str, Any]]) -> float:
+    """The model's value of a term: the metric, the difference (order) or the ratio; NaN when
+    a run it needs failed."""
+    values = []
+    for row in rows:
+        if row.get("status") == "failed":
+            return math.nan
+        v = row.get(term.metric)
+        if not isinstance(v, (int, float)) or not math.isfinite(v):
+            return math.nan
+        values.append(float(v))
+    if term.kind in ("speed", "metric"):
+        return values[0]
+    if term.kind == "order":
+        return values[0] - values[1]
+    if values[1] == 0.0:
+        return math.nan
+    return values[0] / values[1]
+
+
+def term_residual(term: Term, prediction: float) -> float:
+    """The residual in standard deviations: (predicted - observed) / sigma for speed, metric
+    and ratio; for an order, ``max(0, margin - (v_faster - v_slower)) / sigma`` (zero when
+    satisfied, linear in the violation). ``FAILED_RESIDUAL`` when the prediction is NaN."""
+    if not math.isfinite(prediction):
+        return FAILED_RESIDUAL
+    if term.kind == "order":
+        return max(0.0, term.margin - prediction) / term.sigma
+    return (prediction - term.observed) / term.sigma
+
+
+@dataclass(frozen=True)
+class Request:
+    """One model run: a spec and the free-parameter values that apply to it."""
+
+    spec: Spec
+    assignments: tuple[tuple[FreeParameter, float], ...]
+
+
+class Evaluator(Protocol):
+    """The model: rows (``status`` and metric columns) of a batch of requests, in order."""
+
+    def __call__(self, requests: Sequence[Request]) -> list[dict[str, Any]]: ...
+
+
+@dataclass
+class SimulationEvaluator:
+    """The real model: every batch is one call of :func:`undulate.sweeps.batch.evaluate`."""
+
+    base: cfg.Experiment
+    store_dir: Path
+    n_jobs: int = 2
+    backend: str = "local"
+    scheduler: str | None = None
+    progress: bool = False
+    base_dir: Path | None = None
+    n_runs_requested: int = 0
+    n_runs_computed: int = 0
+    _run_seconds: list[float] = field(default_factory=list)
+    _specs: dict[Spec, cfg.Experiment] = field(default_factory=dict)
+
+    def experiment(self, spec: Spec) -> cfg.Experiment:
+        """The resolved experiment of a spec (before free-parameter values)."""
+        if spec not in self._specs:
+            doc = self.base.model_dump(mode="json")
+            doc["substrate"] = spec.substrate
+            doc["joints"] = list(spec.joints)
+            texts = [f"{k}={_yaml(v)}" for k, v in spec.overrides]
+            doc = apply_overrides(doc, texts, self.base_dir or Path.cwd())
+            self._specs[spec] = cfg.validate(
+                cfg.Experiment, doc, source=f"({spec.describe()})", base_dir=self.base_dir
+            )
+        return self._specs[spec]
+
+    def build(self, request: Request) -> cfg.Experiment:
+        from undulate.config.space import with_values
+
+        exp = self.experiment(request.spec)
+        doc = exp.model_dump(mode="json")
+        values: dict[str, float] = {}
+        for param, value in request.assignments:
+            values.update(param.overrides(value, doc))
+        return with_values(cfg.Experiment, exp, values, self.base_dir) if values else exp
+
+    def __call__(self, requests: Sequence[Request]) -> list[dict[str, Any]]:
+        from undulate.sweeps.batch import evaluate
+
+        experiments = [self.build(r) for r in requests]
+        self.n_runs_requested += len(experiments)
+        # a fresh worker pool costs seconds: a batch with few new points runs in this process
+        stored = {p.stem for p in Path(self.store_dir).glob("*.json")}
+        missing = {cfg.config_hash(e) for e in experiments} - stored
+        per_run = float(np.median(self._run_seconds)) if self._run_seconds else math.inf
+        n_jobs = self.n_jobs if len(missing) * per_run >= PARALLEL_MIN_SECONDS else 1
+        self.n_runs_computed += len(missing)
+        rows = evaluate(
+            experiments,
+            store_dir=self.store_dir,
+            n_jobs=n_jobs,
+            backend=self.backend,
+            scheduler=self.scheduler,
+            progress=self.progress,
+            label="calibrate",
+        )
+        keys = [cfg.config_hash(e) for e in experiments]
+        seen = set()
+        for key, row in zip(keys, rows):
+            if key in missing and key not in seen and isinstance(row.get("wall_time_s"), float):
+                self._run_seconds.append(row["wall_time_s"])
+            seen.add(key)
+        self._run_seconds = self._run_seconds[-200:]
+        return rows
+
+
+def _yaml(value: Any) -> str:
+    import json
+
+    return json.dumps(value) if not isinstance(value, str) else value
+
+
+@dataclass
+class Problem:
+    """Parameters, specs and residual terms of one calibration (one discrete alternative)."""
+
+    parameters: list[FreeParameter]
+    specs: list[Spec]
+    terms: list[Term]
+    choice: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        return [p.name for p in self.parameters]
+
+    def initial_unit(self) -> np.ndarray:
+        return np.array([p.to_unit(p.initial) for p in self.parameters])
+
+    def values(self, u: Sequence[float]) -> np.ndarray:
+        return np.array([p.from_unit(float(x)) for p, x in zip(self.parameters, u)])
+
+    def requests(self, values: Sequence[float]) -> list[Request]:
+        out = []
+        for spec in self.specs:
+            assigned = tuple(
+                (p, float(v)) for p, v in zip(self.parameters, values) if p.applies_to(spec)
+            )
+            out.append(Request(spec=spec, assignments=assigned))
+        return out
+
+    def predictions(self, rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
+        return np.array([term_prediction(t, [rows[i] for i in t.specs]) for t in self.terms])
+
+    def residuals(self, rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
+        preds = self.predictions(rows)
+        return np.array([term_residual(t, p) for t, p in zip(self.terms, preds)])
+
+
+def _spec(obs: Any, joints: Sequence[Any]) -> Spec:
+    return Spec(obs.substrate, tuple(joints), tuple(sorted(obs.set.items())))
+
+
+def build_problem(
+    targets: Targets,
+    *,
+    parameters: Sequence[Parameter],
+    choice: Mapping[str, Any] | None = None,
+    initial_from: Callable[[Parameter, Spec], float] | None = None,
+) -> Problem:
+    """The residual terms and parameter vector of ``targets`` with the discrete ``choice``
+    (path -> value, added to every experiment's overrides). ``initial_from`` gives a
+    parameter's value in an experiment when its ``initial`` is left out."""
+    choice = dict(choice or {})
+    specs: list[Spec] = []
+    index: dict[Spec, int] = {}
+
+    def spec_index(obs: Any, joints: Sequence[Any]) -> int:
+        s = _spec(obs, joints)
+        s = Spec(s.substrate, s.joints, tuple(sorted({**dict(s.overrides), **choice}.items())))
+        if s not in index:
+            index[s] = len(specs)
+            specs.append(s)
+        return index[s]
+
+    terms: list[Term] = []
+    for n, obs in enumerate(targets.observations):
+        where = obs.label or f"observation {n + 1}"
+        if isinstance(obs, SpeedObservation):
+            i = spec_index(obs, obs.joints)
+            terms.append(
+                Term(
+                    where,
+                    "speed",
+                    (i,),
+                    "speed_mm_s",
+                    obs.value_mm_s,
+                    obs.sigma_mm_s,
+                    source=obs.source,
+                    observation=n,
+                )
+            )
+        elif isinstance(obs, MetricObservation):
+            i = spec_index(obs, obs.joints)
+            terms.append(
+                Term(
+                    where,
+                    "metric",
+                    (i,),
+                    obs.metric,
+                    obs.value,
+                    obs.sigma,
+                    source=obs.source,
+                    observation=n,
+                )
+            )
+        elif isinstance(obs, OrderObservation):
+            i = spec_index(obs, obs.faster)
+            for other in obs.than:
+                j = spec_index(obs, other)
+                label = f"{where}: {_body(obs.faster)} > {_body(other)}"
+                terms.append(
+                    Term(
+                        label,
+                        "order",
+                        (i, j),
+                        "speed_mm_s",
+                        obs.margin_mm_s,
+                        obs.sigma_mm_s,
+                        margin=obs.margin_mm_s,
+                        source=obs.source,
+                        observation=n,
+                    )
+                )
+        elif isinstance(obs, RatioObservation):
+            i, j = spec_index(obs, obs.numerator), spec_index(obs, obs.denominator)
+            terms.append(
+                Term(
+                    where,
+                    "ratio",
+                    (i, j),
+                    obs.metric,
+                    obs.value,
+                    obs.sigma,
+                    source=obs.source,
+                    observation=n,
+                )
+            )
+    substrates = list(dict.fromkeys(s.substrate for s in specs))
+    free: list[FreeParameter] = []
+    for par in parameters:
+        scopes: list[str | None] = list(substrates) if par.per_substrate else [None]
+        for scope in scopes:
+            name = f"{par.name}[{scope}]" if scope is not None else par.name
+            initial = par.initial
+            if initial is None:
+                first = next(s for s in specs if scope is None or s.substrate == scope)
+                initial = initial_from(par, first) if initial_from else None
+                if initial is None or not par.low <= initial <= par.high:
+                    shown = "no value" if initial is None else f"{initial:g}"
+                    raise ConfigError(
+                        f"parameter {par.name}: the experiment's value ({shown}) is outside "
+                        f"[{par.low:g}, {par.high:g}]; give an initial value inside the bounds"
+                    )
+            free.append(
+                FreeParameter(
+                    name=name,
+                    paths=tuple(par.paths),
+                    low=par.low,
+                    high=par.high,
+                    scale=par.scale,
+                    initial=float(initial),
+                    substrate=scope,
+                    specimen_inertia_kg_m2=(
+                        par.damping_ratio.specimen_inertia_kg_m2 if par.damping_ratio else None
+                    ),
+                )
+            )
+    return Problem(parameters=free, specs=specs, terms=terms, choice=choice)
+
+
+def _body(joints: Sequence[Any]) -> str:
+    return "(" + ",".join(str(j) for j in joints) + ")"
+
+
+def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
+    """Refuse, before any run, a spec that does not make an experiment (unknown substrate,
+    unknown stiffness label, wrong joint count) or a parameter path that is not a number of
+    it; each one readable :class:`ConfigError` naming the observation."""
+    for spec in problem.specs:
+        try:
+            exp = evaluator.experiment(spec)
+        except ConfigError as exc:
+            raise ConfigError(f"experiment {spec.describe()}: {exc}") from None
+        doc = exp.model_dump(mode="json")
+        paths = [
+            var
+            for p in problem.parameters
+            if p.applies_to(spec)
+            for path in p.paths
+            for var in expand(Variable(path, p.low, p.high), doc)
+        ]
+        check_paths(exp, paths)
+    # the initial values must make valid experiments too
+    for req in problem.requests([p.initial for p in problem.parameters]):
+        evaluator.build(req)
+
+
+def value_in_experiment(evaluator: SimulationEvaluator) -> Callable[[Parameter, Spec], float]:
+    """A parameter's current value in a spec's experiment (the initial value when left out)."""
+
+    def get(par: Parameter, spec: Spec) -> float:
+        doc = evaluator.experiment(spec).model_dump(mode="json")
+        if par.damping_ratio is not None:
+            joint = doc["joints"][0]
+            return joint["damping_N_m_s_per_rad"] / (
+                2.0
+                * math.sqrt(
+                    joint["stiffness_N_m_per_rad"] * par.damping_ratio.specimen_inertia_kg_m2
+                )
+            )
+        node: Any = doc
+        first = expand(Variable(par.paths[0], par.low, par.high), doc)[0].path
+        for part in first.split("."):
+            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+                node = node[int(part)]
+            elif isinstance(node, Mapping) and part in node:
+                node = node[part]
+            else:
+                raise ConfigError(f"{par.paths[0]}: no such field in the experiment ({part!r})")
+        if isinstance(node, bool) or not isinstance(node, (int, float)):
+            raise ConfigError(f"{par.paths[0]}: not a number in the experiment (it is {node!r})")
+        return float(node)
+
+    return get

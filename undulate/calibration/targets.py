@@ -1,0 +1,161 @@
+"""The targets file of a calibration: what was observed, what is free, which modelling choices
+compete (``configs/targets/*.yaml``; docs/calibration.md).
+
+Observations name the experiment they refer to by ``substrate``, ``joints`` and ``set`` (any
+other override, e.g. ``actuation.omega_rad_s``); every other field comes from the experiment
+config. Kinds:
+
+- ``speed``: a speed ``value_mm_s`` with its standard deviation ``sigma_mm_s``;
+- ``metric``: any scalar row column (``tail_amplitude_mm``, ``froude``, ...): ``value`` and
+  ``sigma`` in the metric's own unit (the unit is in the metric's name);
+- ``order``: body ``faster`` is faster than each body of ``than`` by at least ``margin_mm_s``
+  (one hinge residual per body of ``than``: zero when satisfied, linear in the violation);
+- ``ratio``: ``metric`` of ``numerator`` over that of ``denominator`` (dimensionless) equals
+  ``value`` with standard deviation ``sigma``.
+
+Free parameters (``parameters:``, or ``--fit`` on the command line) set one or more config
+paths to the same value (several paths tie them), or set every joint's damping through one
+damping ratio; ``per_substrate: true`` fits one value per substrate of the observations.
+``alternatives:`` lists discrete choices (``actuation.mode: [absolute, relative]``), each
+calibrated and compared.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from undulate.config.loader import read_yaml
+from undulate.config.loading import validate
+from undulate.config.schema.base import Model
+from undulate.errors import ConfigError
+
+Body = list[int | str]
+Scale = Literal["linear", "log"]
+
+
+class _Observation(Model):
+    substrate: str = Field(min_length=1, description="substrate name or path")
+    set: dict[str, Any] = Field(
+        default_factory=dict, description="other overrides: config path -> value"
+    )
+    source: str = Field("", description="where the number comes from (figure, table, ...)")
+    label: str = ""
+
+
+class SpeedObservation(_Observation):
+    """An observed speed of one body."""
+
+    kind: Literal["speed"]
+    joints: Body = Field(min_length=1)
+    value_mm_s: float
+    sigma_mm_s: float = Field(gt=0.0)
+
+
+class MetricObservation(_Observation):
+    """An observed value of any scalar metric of a run (``value`` in the metric's unit)."""
+
+    kind: Literal["metric"]
+    joints: Body = Field(min_length=1)
+    metric: str = Field(min_length=1)
+    value: float
+    sigma: float = Field(gt=0.0)
+
+
+class OrderObservation(_Observation):
+    """``faster`` beats every body of ``than`` by at least ``margin_mm_s`` (hinge residuals)."""
+
+    kind: Literal["order"]
+    faster: Body = Field(min_length=1)
+    than: list[Body] = Field(min_length=1)
+    margin_mm_s: float = Field(0.0, ge=0.0)
+    sigma_mm_s: float = Field(gt=0.0, description="speed scale of one unit of residual")
+
+
+class RatioObservation(_Observation):
+    """``metric(numerator) / metric(denominator) = value`` (dimensionless)."""
+
+    kind: Literal["ratio"]
+    numerator: Body = Field(min_length=1)
+    denominator: Body = Field(min_length=1)
+    metric: str = "speed_mm_s"
+    value: float
+    sigma: float = Field(gt=0.0)
+
+
+Observation = Annotated[
+    SpeedObservation | MetricObservation | OrderObservation | RatioObservation,
+    Field(discriminator="kind"),
+]
+
+
+class DampingRatio(Model):
+    """Every joint's damping from one ratio: ``b = 2 zeta sqrt(k I)`` (docs/model.md §4)."""
+
+    specimen_inertia_kg_m2: float = Field(6.0e-7, gt=0.0, le=1.0)
+
+
+class Parameter(Model):
+    """A free parameter: its config paths (tied: all get the same value) or a damping ratio,
+    bounds, scale and initial value (the experiment's value when left out)."""
+
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
+    paths: list[str] = Field(default_factory=list)
+    damping_ratio: DampingRatio | None = None
+    low: float
+    high: float
+    scale: Scale = "linear"
+    initial: float | None = None
+    per_substrate: bool = False
+
+    @model_validator(mode="after")
+    def _check(self) -> Parameter:
+        if bool(self.paths) == (self.damping_ratio is not None):
+            raise ValueError("give either paths or damping_ratio (exactly one)")
+        if not self.low < self.high:
+            raise ValueError(f"low ({self.low:g}) must be below high ({self.high:g})")
+        if self.scale == "log" and self.low <= 0.0:
+            raise ValueError(f"a log scale needs low > 0 (got {self.low:g})")
+        if self.initial is not None and not self.low <= self.initial <= self.high:
+            raise ValueError(
+                f"initial value {self.initial:g} is outside the bounds "
+                f"[{self.low:g}, {self.high:g}]"
+            )
+        return self
+
+
+class Targets(Model):
+    """A targets file (``configs/targets/paper_fig10.yaml``)."""
+
+    description: str = ""
+    source: str = Field("", description="the publication or data set the numbers come from")
+    observations: list[Observation] = Field(min_length=1, max_length=10_000)
+    parameters: list[Parameter] = Field(default_factory=list, max_length=200)
+    alternatives: dict[str, list[Any]] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _check(self) -> Targets:
+        names = [p.name for p in self.parameters]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"parameter names must be unique: {', '.join(twice)}")
+        for path, options in self.alternatives.items():
+            if len(options) < 1:
+                raise ValueError(f"alternatives.{path}: give at least one value")
+        return self
+
+
+def load_targets(path: str | Path) -> tuple[Targets, str]:
+    """The validated targets file and its sha256 (of the file's bytes). An empty file, an
+    unknown key or a bad value is one :class:`ConfigError` naming the field."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"targets file not found: {path}")
+    doc = read_yaml(path)
+    if not doc:
+        raise ConfigError(f"{path}: the targets file is empty (it needs observations:)")
+    targets = validate(Targets, doc, source=f"({path})", base_dir=path.parent)
+    return targets, hashlib.sha256(path.read_bytes()).hexdigest()

@@ -1,0 +1,561 @@
+"""``undulate calibrate`` as a library call: targets in, a run folder out.
+
+The run folder holds ``evaluations.parquet`` (every evaluated parameter vector: values,
+residuals, chi^2), ``fit.json`` (per alternative: estimates, standard errors, correlations,
+profile intervals, labels, cost, degrees of freedom, information criteria; provenance),
+``configs/`` (the calibrated substrate, material and actuation files of the best
+alternative, each with a provenance block naming the targets file, its sha256 and the
+command), figures, and ``points/`` (the point store: a re-run of the same command reuses
+every finished run, so a killed calibration resumes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from undulate import config as cfg
+from undulate import storage
+from undulate.calibration.fit import FitResult, FitSettings, add_profiles, fit
+from undulate.calibration.problem import (
+    FreeParameter,
+    Problem,
+    SimulationEvaluator,
+    Spec,
+    build_problem,
+    check_problem,
+    value_in_experiment,
+)
+from undulate.calibration.targets import Parameter, Targets, load_targets
+from undulate.config.space import parse_variable
+from undulate.errors import ConfigError, StorageError
+
+RESULTS_ROOT = Path("results")
+
+
+def parse_fit_option(text: str) -> Parameter:
+    """``--fit PATH=LO:HI[:log]`` -> a shared :class:`Parameter` (initial value: the
+    experiment's)."""
+    var = parse_variable(text, option="--fit")
+    if var.scale == "int":
+        raise ConfigError(f"--fit {text!r}: an integer scale cannot be fitted (use linear or log)")
+    return Parameter(name=var.path, paths=[var.path], low=var.low, high=var.high, scale=var.scale)
+
+
+def alternatives(targets: Targets) -> list[dict[str, Any]]:
+    """Every combination of the discrete alternatives (one empty choice if there are none)."""
+    paths = list(targets.alternatives)
+    return [
+        dict(zip(paths, combo))
+        for combo in itertools.product(*(targets.alternatives[p] for p in paths))
+    ]
+
+
+def choice_label(choice: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in choice.items()) or "(single model)"
+
+
+@dataclass
+class CalibrationResult:
+    out_dir: Path
+    fits: list[tuple[dict[str, Any], FitResult]]
+    best: int
+    wall_s: float
+    n_runs_requested: int
+    n_points_stored: int
+    summary: str
+
+    def report(self) -> str:
+        return self.summary
+
+
+def problem_identity(
+    targets_sha256: str, parameters: Sequence[Parameter], config_hash: str, settings: FitSettings
+) -> str:
+    doc = {
+        "targets_sha256": targets_sha256,
+        "parameters": [p.model_dump(mode="json") for p in parameters],
+        "config_hash": config_hash,
+        "settings": settings.__dict__,
+    }
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
+def run_calibration(
+    *,
+    targets_path: str | Path,
+    fit_options: Sequence[str] = (),
+    config_path: str | Path,
+    overrides: Sequence[str] = (),
+    settings: FitSettings | None = None,
+    out_dir: str | Path | None = None,
+    store_dir: str | Path | None = None,
+    n_jobs: int = 2,
+    backend: str = "local",
+    scheduler: str | None = None,
+    command: Sequence[str] = (),
+    figures: bool = True,
+    progress: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> CalibrationResult:
+    """Calibrate the free parameters of ``targets_path`` (and ``fit_options``) against its
+    observations, for each discrete alternative; write the run folder."""
+    from undulate.provenance import describe, now_iso
+
+    settings = settings or FitSettings()
+    started = now_iso()
+    t0 = time.perf_counter()
+    targets, sha = load_targets(targets_path)
+    parameters = list(targets.parameters) + [parse_fit_option(t) for t in fit_options]
+    names = [p.name for p in parameters]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"parameter fitted twice: {', '.join(twice)}")
+    if not parameters:
+        raise ConfigError(
+            f"{targets_path}: nothing to fit: give parameters: in the targets file or --fit"
+        )
+    base = cfg.load_config(cfg.Experiment, config_path, list(overrides))
+    digest = cfg.config_hash(base)
+    ident = problem_identity(sha, parameters, digest, settings)
+    run_dir = (
+        Path(out_dir)
+        if out_dir
+        else (RESULTS_ROOT / "calibrate" / f"{Path(targets_path).stem}-{ident[:8]}")
+    )
+    storage.check_output_dir(run_dir)
+    _check_run_dir(run_dir)
+    store = Path(store_dir) if store_dir else run_dir / "points"
+    base_dir = Path(config_path).parent
+    evaluator = SimulationEvaluator(
+        base=base,
+        store_dir=store,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        progress=progress,
+        base_dir=base_dir,
+    )
+    problems = []
+    for choice in alternatives(targets):
+        problem = build_problem(
+            targets,
+            parameters=parameters,
+            choice=choice,
+            initial_from=value_in_experiment(evaluator),
+        )
+        check_problem(problem, evaluator)
+        problems.append((choice, problem))
+    storage.ensure_writable_dir(run_dir)
+    storage.write_json(run_dir / "problem.json", {"identity": ident, "targets_sha256": sha})
+    fits = []
+    for choice, problem in problems:
+        if log:
+            log(
+                f"calibrating {choice_label(choice)}: {len(problem.parameters)} parameters, "
+                f"{len(problem.terms)} residuals, {len(problem.specs)} runs per evaluation"
+            )
+        fits.append((choice, fit(problem, evaluator, replace(settings, profiles=False))))
+    best = _best(fits)
+    if settings.profiles:  # the chosen alternative only: profiles cost the most runs
+        if log:
+            log(f"profiling {choice_label(fits[best][0])}")
+        add_profiles(fits[best][1])
+    wall = time.perf_counter() - t0
+    n_points = len(list(store.glob("*.json")))
+    prov = describe(
+        command=list(command),
+        config_hash=digest,
+        integrator=base.solver.integrator,
+        started=started,
+        targets_file=str(targets_path),
+        targets_sha256=sha,
+        problem_identity=ident,
+        n_jobs=n_jobs,
+        backend=backend,
+    )
+    _write_evaluations(run_dir, fits)
+    storage.write_json(
+        run_dir / "fit.json",
+        _fit_document(fits, best, settings, prov, wall, evaluator.n_runs_requested, n_points),
+    )
+    cmd = " ".join(command) if command else "(library call)"
+    written = write_calibrated_configs(
+        run_dir / "configs",
+        fits[best][1],
+        evaluator,
+        targets_path=str(targets_path),
+        sha256=sha,
+        command=cmd,
+        choice=fits[best][0],
+    )
+    if figures:
+        from undulate.plots.calibration import plot_calibration
+
+        plot_calibration(run_dir, fits[best][1], title=choice_label(fits[best][0]))
+    summary = format_summary(
+        fits, best, wall, evaluator.n_runs_requested, n_points, run_dir, written
+    )
+    storage.write_text(run_dir / "summary.txt", summary + "\n")
+    return CalibrationResult(
+        run_dir, fits, best, wall, evaluator.n_runs_requested, n_points, summary
+    )
+
+
+def _check_run_dir(run_dir: Path) -> None:
+    """A new or empty folder, or a calibration folder (re-run: resume)."""
+    if (
+        run_dir.is_dir()
+        and any(run_dir.iterdir())
+        and not (run_dir / "problem.json").is_file()
+        and not (run_dir / "points").is_dir()
+    ):
+        raise StorageError(
+            f"output folder {run_dir} is not empty and is not a calibration folder; "
+            "choose a new --out"
+        )
+
+
+def _criterion(result: FitResult) -> float:
+    info = result.information()
+    return info["aicc"] if math.isfinite(info["aicc"]) else info["bic"]
+
+
+def _best(fits: list[tuple[dict[str, Any], FitResult]]) -> int:
+    """The alternative with the lowest AICc (BIC where AICc is undefined: n <= k + 1)."""
+    return min(range(len(fits)), key=lambda i: (_criterion(fits[i][1]), i))
+
+
+def _write_evaluations(run_dir: Path, fits: list[tuple[dict[str, Any], FitResult]]) -> None:
+    import pandas as pd
+
+    records = []
+    for choice, result in fits:
+        label = choice_label(choice)
+        for ev in result.evaluations:
+            rec: dict[str, Any] = {
+                "alternative": label,
+                "evaluation": ev.index,
+                "purpose": ev.purpose,
+                "chi2": ev.chi2,
+                "n_failed": ev.n_failed,
+                "n_not_converged": ev.n_not_converged,
+            }
+            for p, v in zip(result.problem.parameters, ev.values):
+                rec[f"param:{p.name}"] = float(v)
+            for n, r in enumerate(ev.residuals):
+                rec[f"residual_{n}"] = float(r)
+            records.append(rec)
+    frame = pd.DataFrame.from_records(records)
+    meta = {
+        "units": {c: "" for c in frame.columns},
+        "note": "param:<name> columns in the parameter's config units; residual_<n> in "
+        "standard deviations of term n (fit.json lists the terms); chi2 = sum of "
+        "squared residuals",
+    }
+    storage.write_parquet(run_dir / "evaluations.parquet", frame, meta)
+
+
+def _fit_document(
+    fits: list[tuple[dict[str, Any], FitResult]],
+    best: int,
+    settings: FitSettings,
+    provenance: dict[str, Any],
+    wall: float,
+    n_runs: int,
+    n_points: int,
+) -> dict[str, Any]:
+    out = []
+    for choice, r in fits:
+        params = []
+        for i, p in enumerate(r.problem.parameters):
+            prof = r.profiles[i] if r.profiles else None
+            params.append(
+                {
+                    "name": p.name,
+                    "paths": list(p.paths),
+                    "damping_ratio": p.specimen_inertia_kg_m2 is not None,
+                    "substrate": p.substrate,
+                    "low": p.low,
+                    "high": p.high,
+                    "scale": p.scale,
+                    "initial": p.initial,
+                    "estimate": float(r.values[i]),
+                    "standard_error": r.uncertainty.standard_errors[i],
+                    "profile_interval_95": [prof.lower, prof.upper] if prof else None,
+                    "profile": {"values": prof.values, "chi2": prof.chi2} if prof else None,
+                    "label": r.labels[i],
+                }
+            )
+        terms = [
+            {
+                "label": t.label,
+                "kind": t.kind,
+                "metric": t.metric,
+                "observed": t.observed,
+                "sigma": t.sigma,
+                "margin": t.margin,
+                "source": t.source,
+                "predicted": float(pr),
+                "residual": float(res),
+                "runs": [r.problem.specs[j].describe() for j in t.specs],
+            }
+            for t, pr, res in zip(r.problem.terms, r.predictions, r.residuals)
+        ]
+        out.append(
+            {
+                "alternative": choice,
+                "label": choice_label(choice),
+                "parameters": params,
+                "correlations": r.uncertainty.correlations,
+                "null_directions": r.uncertainty.null_directions,
+                "singular_values": r.uncertainty.singular_values,
+                "chi2_initial": r.chi2_initial,
+                "cost_initial": 0.5 * r.chi2_initial,
+                **r.information(),
+                "n_residuals": r.n_residuals,
+                "n_parameters": r.n_parameters,
+                "n_runs_per_evaluation": len(r.problem.specs),
+                "n_evaluations": len(r.evaluations),
+                "n_not_converged_at_optimum": sum(
+                    x.get("status") == "not_converged" for x in r.rows
+                ),
+                "n_failed_at_optimum": sum(x.get("status") == "failed" for x in r.rows),
+                "starts": [s.__dict__ for s in r.starts],
+                "terms": terms,
+            }
+        )
+    return {
+        "alternatives": out,
+        "best": best,
+        "best_by": "AICc (BIC where AICc is undefined)",
+        "settings": settings.__dict__,
+        "wall_time_s": wall,
+        "n_runs_requested": n_runs,
+        "n_points_stored": n_points,
+        "cost_definition": "cost = chi2 / 2, chi2 = sum of squared residuals in standard "
+        "deviations; a failed run gives the residuals that need it 1000",
+        "provenance": provenance,
+    }
+
+
+# ------------------------------------------------------------------ calibrated config files
+def _fitted_experiment(
+    result: FitResult, evaluator: SimulationEvaluator, spec: Spec
+) -> cfg.Experiment:
+    from undulate.calibration.problem import Request
+
+    assigned = tuple(
+        (p, float(v))
+        for p, v in zip(result.problem.parameters, result.values)
+        if p.applies_to(spec)
+    )
+    return evaluator.build(Request(spec=spec, assignments=assigned))
+
+
+def _tag(doc: dict[str, Any], rest: str) -> None:
+    """Mark the value at ``rest`` (a path inside one config file) as fitted."""
+    head = rest.split(".")[0]
+    if head in ("normal", "tangential") and isinstance(doc.get(head), dict):
+        doc[head]["source"] = "fitted"
+    elif f"{head}_source" in doc:
+        doc[f"{head}_source"] = "fitted"
+    else:
+        doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
+
+
+def _provenance(
+    doc: dict[str, Any],
+    *,
+    targets_path: str,
+    sha256: str,
+    command: str,
+    note: str,
+    stats: dict[str, float],
+) -> dict[str, Any]:
+    prov = dict(doc.get("provenance") or {})
+    prov.update(
+        source="fitted",
+        data_file=targets_path,
+        data_sha256=sha256,
+        created_by=command,
+        note=note,
+        fit_statistics=stats,
+    )
+    doc["provenance"] = prov
+    return doc
+
+
+def write_calibrated_configs(
+    folder: Path,
+    result: FitResult,
+    evaluator: SimulationEvaluator,
+    *,
+    targets_path: str,
+    sha256: str,
+    command: str,
+    choice: dict[str, Any],
+) -> list[Path]:
+    """Substrate, material, actuation and body files with the fitted values, each with a
+    provenance block (targets file, sha256, command). They plug into ``simulate`` and the
+    sweeps (``--set substrate=<folder>/substrates/cardboard.yaml``)."""
+    problem = result.problem
+    info = result.information()
+    stats = {"chi2": info["chi2"], "dof": info["dof"], "n_residuals": float(result.n_residuals)}
+    fitted = {f"{p.name}": float(v) for p, v in zip(problem.parameters, result.values)}
+    note = (
+        f"fitted by undulate calibrate to {Path(targets_path).name} "
+        f"({choice_label(choice)}): " + ", ".join(f"{k}={v:.6g}" for k, v in fitted.items())
+    )
+    kw = {
+        "targets_path": targets_path,
+        "sha256": sha256,
+        "command": command,
+        "note": note,
+        "stats": stats,
+    }
+    written: list[Path] = []
+    paths_of = [(p, list(p.paths)) for p in problem.parameters]
+
+    def touches(prefix: str) -> bool:
+        damping = prefix == "joints." and any(
+            p.specimen_inertia_kg_m2 is not None for p in problem.parameters
+        )
+        by_path = any(x.startswith(prefix) for _, ps in paths_of for x in ps)
+        return damping or by_path or any(k.startswith(prefix) for k in choice)
+
+    substrates = list(dict.fromkeys(s.substrate for s in problem.specs))
+    if touches("substrate."):
+        for name in substrates:
+            spec = next(s for s in problem.specs if s.substrate == name)
+            doc = _fitted_experiment(result, evaluator, spec).model_dump(mode="json")["substrate"]
+            for p, ps in paths_of:
+                if p.applies_to(spec):
+                    for x in ps:
+                        if x.startswith("substrate."):
+                            _tag(doc, x.removeprefix("substrate."))
+            path = folder / "substrates" / f"{Path(name).stem}.yaml"
+            written.append(
+                storage.write_yaml(
+                    path, _provenance(doc, **kw), header=f"Calibrated substrate {name}: {note}"
+                )
+            )
+    spec0 = problem.specs[0]
+    if touches("joints."):
+        n = len(spec0.joints)
+        for mat in cfg.shipped_names("materials"):
+            spec = Spec(spec0.substrate, (mat,) * n, spec0.overrides)
+            doc = _fitted_experiment(result, evaluator, spec).model_dump(mode="json")["joints"][0]
+            for p, ps in paths_of:
+                if p.specimen_inertia_kg_m2 is not None:
+                    doc["damping_source"] = "fitted"
+                for x in ps:
+                    if x.startswith("joints."):
+                        _tag(doc, x.split(".", 2)[2])
+            path = folder / "materials" / f"{mat}.yaml"
+            written.append(
+                storage.write_yaml(
+                    path, _provenance(doc, **kw), header=f"Calibrated material {mat}: {note}"
+                )
+            )
+    for kind, prefix in (("actuation", "actuation."), ("body", "body.")):
+        if touches(prefix):
+            doc = _fitted_experiment(result, evaluator, spec0).model_dump(mode="json")[kind]
+            for _, ps in paths_of:
+                for x in ps:
+                    if x.startswith(prefix):
+                        doc.setdefault("provenance", {}).setdefault("values", {})[
+                            x.removeprefix(prefix)
+                        ] = "fitted"
+            for k in choice:
+                if k.startswith(prefix):
+                    doc.setdefault("provenance", {}).setdefault("values", {})[
+                        k.removeprefix(prefix)
+                    ] = "fitted"
+            path = folder / kind / "default.yaml"
+            written.append(
+                storage.write_yaml(
+                    path, _provenance(doc, **kw), header=f"Calibrated {kind}: {note}"
+                )
+            )
+    return written
+
+
+# ------------------------------------------------------------------ summary
+def _fmt(x: float | None) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float) and math.isinf(x):
+        return "inf"
+    return f"{x:.4g}"
+
+
+def format_summary(
+    fits: list[tuple[dict[str, Any], FitResult]],
+    best: int,
+    wall: float,
+    n_runs: int,
+    n_points: int,
+    run_dir: Path,
+    written: list[Path],
+) -> str:
+    """The one-screen summary: alternatives side by side, then the best one's estimates."""
+    lines = [f"calibration: {run_dir}"]
+    lines.append(
+        f"{'alternative':<32} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} {'BIC':>10}"
+    )
+    for i, (choice, r) in enumerate(fits):
+        info = r.information()
+        mark = " *" if i == best else ""
+        lines.append(
+            f"{choice_label(choice)[:32]:<32} {r.n_parameters:>3} {r.n_residuals:>4} "
+            f"{0.5 * r.chi2_initial:>10.4g} {info['cost']:>10.4g} "
+            f"{info['aicc']:>10.4g} {info['bic']:>10.4g}{mark}"
+        )
+    r = fits[best][1]
+    lines.append(f"best (*): {choice_label(fits[best][0])}")
+    lines.append(
+        f"{'parameter':<34} {'initial':>9} {'estimate':>10} {'SE':>9} {'95% profile':>21}  label"
+    )
+    for i, p in enumerate(r.problem.parameters):
+        prof = r.profiles[i] if r.profiles else None
+        interval = f"[{_fmt(prof.lower)}, {_fmt(prof.upper)}]" if prof else "-"
+        lines.append(
+            f"{p.name[:34]:<34} {p.initial:>9.4g} {r.values[i]:>10.4g} "
+            f"{_fmt(r.uncertainty.standard_errors[i]):>9} {interval:>21}  "
+            f"{r.labels[i]}"
+        )
+    corr = np.array(r.uncertainty.correlations)
+    if corr.size:
+        k = corr.shape[0]
+        pairs = sorted(
+            ((abs(corr[a, b]), a, b) for a in range(k) for b in range(a + 1, k)), reverse=True
+        )[:3]
+        strong = [
+            f"{r.problem.parameters[a].name}~{r.problem.parameters[b].name} {corr[a, b]:+.2f}"
+            for c, a, b in pairs
+            if c > 0.9
+        ]
+        if strong:
+            lines.append("strong correlations: " + "; ".join(strong))
+    nc = sum(x.get("status") == "not_converged" for x in r.rows)
+    nf = sum(x.get("status") == "failed" for x in r.rows)
+    lines.append(
+        f"runs at the optimum: {len(r.rows)} ({nc} not converged, {nf} failed); "
+        f"model runs requested {n_runs}, distinct points stored {n_points}; "
+        f"wall {wall:.0f} s"
+    )
+    lines.append(f"calibrated configs: {len(written)} files in {run_dir / 'configs'}")
+    return "\n".join(lines)
+
+
+__all__ = ["CalibrationResult", "FreeParameter", "Problem", "run_calibration"]

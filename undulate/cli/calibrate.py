@@ -1,0 +1,104 @@
+"""``undulate calibrate``: estimate free parameters from observations, over
+:func:`undulate.calibration.run_calibration`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from undulate.cli.support import SetOption, config_option, echo, reports_errors, user_path
+
+CalibrateConfigOption = config_option(
+    "simulate.yaml", "Experiment YAML: every field an observation does not set."
+)
+
+
+@reports_errors
+def calibrate(
+    targets: Path = typer.Option(
+        ...,
+        "--targets",
+        "-t",
+        help="Targets YAML (observations, and optionally parameters and alternatives).",
+    ),
+    fit_: list[str] | None = typer.Option(
+        None,
+        "--fit",
+        metavar="PATH=LO:HI[:log]",
+        help="A free shared parameter (repeatable), initial value from the experiment.",
+    ),
+    config: Path = CalibrateConfigOption,
+    set_: list[str] | None = SetOption,
+    n_starts: int = typer.Option(
+        4, "--n-starts", min=1, help="Starts: the initial values and a seeded Latin hypercube."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the Latin hypercube and global stage."),
+    global_stage: bool = typer.Option(
+        False,
+        "--global",
+        help="Add a differential-evolution stage; its best point is one more start.",
+    ),
+    max_nfev: int = typer.Option(40, "--max-nfev", min=1, help="Residual evaluations per start."),
+    profiles: bool = typer.Option(
+        True, "--profiles/--no-profiles", help="Profile likelihood of each parameter."
+    ),
+    profile_points: int = typer.Option(
+        8,
+        "--profile-points",
+        min=2,
+        help="Profile values evenly across each parameter's bounds (2: the bounds); points "
+        "at 2 and 4 standard errors are added.",
+    ),
+    profile_max_nfev: int = typer.Option(
+        15, "--profile-max-nfev", min=1, help="Residual evaluations per profile point."
+    ),
+    n_jobs: int = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes."),
+    backend: str = typer.Option("local", "--backend", metavar="local|dask"),
+    scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS"),
+    out: Path | None = typer.Option(
+        None,
+        "--out",
+        "-o",
+        help="Run folder (default results/calibrate/<targets>-<hash>; re-running resumes).",
+    ),
+    store: Path | None = typer.Option(None, "--store", help="Point store (default OUT/points)."),
+) -> None:
+    """Fit free parameters to observed speeds, orders and ratios; write estimates, standard
+    errors, profiles, identifiability labels and calibrated config files."""
+    from undulate.calibration import FitSettings, run_calibration
+    from undulate.errors import ConfigError
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    if backend not in ("local", "dask"):
+        raise ConfigError(f"--backend {backend!r}: expected local or dask")
+    settings = FitSettings(
+        n_starts=n_starts,
+        seed=seed,
+        global_stage=global_stage,
+        max_nfev=max_nfev,
+        profiles=profiles,
+        profile_points=profile_points,
+        profile_max_nfev=profile_max_nfev,
+    )
+    result = run_calibration(
+        targets_path=user_path(targets),
+        fit_options=fit_ or [],
+        config_path=user_path(config),
+        overrides=set_ or [],
+        settings=settings,
+        out_dir=out,
+        store_dir=store,
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        command=sys.argv,
+        log=lambda line: typer.echo(line, err=True),
+    )
+    echo(result.report())
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(calibrate)
