@@ -64,7 +64,9 @@ freq-bodies: $(STAMP)  # the non-uniform bodies (3,5,4) and (5,1,5) of the READM
 # friction per substrate, one damping ratio, beta, and the actuation mode; then ship its config
 # files (and fit.json, their full provenance) as configs/parameter_sets/paper-calibrated.
 # Re-running resumes from results/make/calibrate/points.
-CALIBRATE_FLAGS ?= --n-starts 2 --max-nfev 10 --profile-points 2 --profile-max-nfev 2 --n-jobs 2
+# Sized for about an hour on 2 shared cores (one start from paper-estimate's values, profiles at
+# the bounds and at 2 standard errors): raise --n-starts and --profile-points for a finer search.
+CALIBRATE_FLAGS ?= --n-starts 1 --max-nfev 8 --profile-points 2 --profile-se 2 --profile-max-nfev 2 --n-jobs 2
 calibrate: $(STAMP)
 	$(BIN)/undulate calibrate --targets configs/targets/paper_fig10.yaml $(CALIBRATE_FLAGS) --out results/make/calibrate
 	rm -rf configs/parameter_sets/paper-calibrated

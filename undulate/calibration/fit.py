@@ -177,7 +177,7 @@ def _least_squares(
         bounds=(0.0, 1.0),
         method="trf",
         x_scale=1.0,
-        tr_solver=TR_SOLVER,
+        tr_solver=TR_SOLVER if len(free) >= 2 else "exact",
         ftol=settings.ftol,
         xtol=settings.xtol,
         gtol=settings.gtol,

@@ -186,7 +186,10 @@ def run_calibration(
     _write_evaluations(run_dir, fits)
     storage.write_json(
         run_dir / "fit.json",
-        _fit_document(fits, best, settings, prov, wall, evaluator.n_runs_requested, n_points),
+        {
+            **_fit_document(fits, best, settings, prov, wall, evaluator.n_runs_requested, n_points),
+            "n_runs_computed": evaluator.n_runs_computed,
+        },
     )
     cmd = " ".join(command) if command else "(library call)"
     written = write_calibrated_configs(
@@ -203,7 +206,14 @@ def run_calibration(
 
         plot_calibration(run_dir, fits[best][1], title=choice_label(fits[best][0]))
     summary = format_summary(
-        fits, best, wall, evaluator.n_runs_requested, n_points, run_dir, written
+        fits,
+        best,
+        wall,
+        evaluator.n_runs_requested,
+        n_points,
+        run_dir,
+        written,
+        n_computed=evaluator.n_runs_computed,
     )
     storage.write_text(run_dir / "summary.txt", summary + "\n")
     return CalibrationResult(
@@ -507,6 +517,7 @@ def format_summary(
     n_points: int,
     run_dir: Path,
     written: list[Path],
+    n_computed: int = 0,
 ) -> str:
     """The one-screen summary: alternatives side by side, then the best one's estimates."""
     lines = [f"calibration: {run_dir}"]
@@ -551,7 +562,8 @@ def format_summary(
     nf = sum(x.get("status") == "failed" for x in r.rows)
     lines.append(
         f"runs at the optimum: {len(r.rows)} ({nc} not converged, {nf} failed); "
-        f"model runs requested {n_runs}, distinct points stored {n_points}; "
+        f"model runs requested {n_runs}, computed {n_computed} (the others reused), "
+        f"distinct points stored {n_points}; "
         f"wall {wall:.0f} s"
     )
     lines.append(f"calibrated configs: {len(written)} files in {run_dir / 'configs'}")

@@ -54,6 +54,12 @@ def calibrate(
     profile_max_nfev: int = typer.Option(
         15, "--profile-max-nfev", min=1, help="Residual evaluations per profile point."
     ),
+    profile_se: str = typer.Option(
+        "2,4",
+        "--profile-se",
+        metavar="K,K,...",
+        help="Profile points at these multiples of the standard error either side.",
+    ),
     n_jobs: int = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes."),
     backend: str = typer.Option("local", "--backend", metavar="local|dask"),
     scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS"),
@@ -82,6 +88,7 @@ def calibrate(
         profiles=profiles,
         profile_points=profile_points,
         profile_max_nfev=profile_max_nfev,
+        profile_se_multiples=_multiples(profile_se),
     )
     result = run_calibration(
         targets_path=user_path(targets),
@@ -98,6 +105,18 @@ def calibrate(
         log=lambda line: typer.echo(line, err=True),
     )
     echo(result.report())
+
+
+def _multiples(text: str) -> tuple[float, ...]:
+    from undulate.errors import ConfigError
+
+    try:
+        values = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise ConfigError(f"--profile-se {text!r}: expected numbers such as 2,4") from None
+    if any(not v > 0 for v in values):
+        raise ConfigError(f"--profile-se {text!r}: multiples must be positive")
+    return values
 
 
 def register(app: typer.Typer) -> None:

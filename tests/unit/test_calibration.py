@@ -1,0 +1,274 @@
+"""Calibration on cheap stand-in models (the same residual and fit code as the simulations):
+residual kinds, synthetic round trips, identifiability, targets-file validation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from undulate.calibration import FAILED_RESIDUAL, FitSettings, Targets, build_problem, fit
+from undulate.calibration.fit import IDENTIFIABLE, PRACTICAL, STRUCTURAL, label_profile
+from undulate.calibration.problem import Term, term_residual
+from undulate.errors import ConfigError
+
+TRUE = {"a": 12.0, "b": 2.5, "c": 0.8}
+XS = [1, 2, 3, 4, 5, 6, 7, 8]
+
+
+def stand_in(requests):
+    """speed = a exp(-x / b) + c x (+ 0 * d), x = the body's first label; 'e' and 'f' enter
+    only as their product e f."""
+    rows = []
+    for req in requests:
+        v = {p.name.split("[")[0]: x for p, x in req.assignments}
+        x = float(req.spec.joints[0])
+        speed = v.get("a", 1.0) * math.exp(-x / v.get("b", 1.0)) + v.get("c", 0.0) * x
+        speed += v.get("e", 0.0) * v.get("f", 0.0) * math.sqrt(x)
+        rows.append({"status": "ok", "speed_mm_s": speed})
+    return rows
+
+
+def truth(x: float) -> float:
+    return TRUE["a"] * math.exp(-x / TRUE["b"]) + TRUE["c"] * x
+
+
+def targets(observed, sigma, parameters):
+    obs = [
+        {
+            "kind": "speed",
+            "substrate": "cardboard",
+            "joints": [x],
+            "value_mm_s": v,
+            "sigma_mm_s": sigma,
+        }
+        for x, v in zip(XS, observed)
+    ]
+    return Targets.model_validate({"observations": obs, "parameters": parameters})
+
+
+def param(name, true, off=1.3, low=0.25, high=4.0, scale="log"):
+    return {
+        "name": name,
+        "paths": [f"x.{name}"],
+        "low": true * low,
+        "high": true * high,
+        "scale": scale,
+        "initial": true * off,
+    }
+
+
+def run(t, **kw):
+    problem = build_problem(t, parameters=t.parameters)
+    settings = FitSettings(n_starts=1, max_nfev=200, ftol=1e-12, xtol=1e-12, gtol=1e-12, **kw)
+    return fit(problem, stand_in, settings)
+
+
+# ---------------------------------------------------------------- residual kinds
+def order_term(margin=0.5, sigma=0.25):
+    return Term("o", "order", (0, 1), "speed_mm_s", margin, sigma, margin=margin)
+
+
+@pytest.mark.parametrize("difference", [0.5, 0.6, 3.0, 100.0])
+def test_order_residual_is_zero_when_satisfied(difference):
+    assert term_residual(order_term(), difference) == 0.0
+
+
+def test_order_residual_grows_linearly_with_the_violation():
+    term = order_term(margin=0.5, sigma=0.25)
+    violations = np.array([0.1, 0.2, 1.0, 5.0])
+    res = np.array([term_residual(term, 0.5 - v) for v in violations])
+    np.testing.assert_allclose(res, violations / 0.25, rtol=1e-12)
+
+
+def test_ratio_residual_is_zero_at_the_value_and_linear_around_it():
+    term = Term("r", "ratio", (0, 1), "speed_mm_s", 1.69, 0.05)
+    assert term_residual(term, 1.69) == 0.0
+    for dv in (-0.3, -0.01, 0.02, 0.5):
+        assert term_residual(term, 1.69 + dv) == pytest.approx(dv / 0.05, rel=1e-9)
+
+
+def test_ratio_and_order_through_the_problem_rows():
+    t = Targets.model_validate(
+        {
+            "observations": [
+                {
+                    "kind": "order",
+                    "substrate": "s",
+                    "faster": [3],
+                    "than": [[1], [2]],
+                    "margin_mm_s": 1.0,
+                    "sigma_mm_s": 0.5,
+                },
+                {
+                    "kind": "ratio",
+                    "substrate": "s",
+                    "numerator": [3],
+                    "denominator": [1],
+                    "value": 2.0,
+                    "sigma": 0.1,
+                },
+            ],
+        }
+    )
+    problem = build_problem(t, parameters=[])
+    assert [s.joints for s in problem.specs] == [(3,), (1,), (2,)]
+    rows = [{"status": "ok", "speed_mm_s": v} for v in (10.0, 5.0, 9.5)]
+    # 10 - 5 >= 1: satisfied; 10 - 9.5 = 0.5 < 1: violated by 0.5 = 1 sigma; ratio 2 = value
+    np.testing.assert_allclose(problem.residuals(rows), [0.0, 1.0, 0.0])
+
+
+def test_a_failed_run_is_a_documented_penalty():
+    t = targets([1.0] * len(XS), 0.1, [])
+    problem = build_problem(t, parameters=[])
+    rows = [{"status": "ok", "speed_mm_s": 1.0}] * len(XS)
+    rows[2] = {"status": "failed", "speed_mm_s": None}
+    res = problem.residuals(rows)
+    assert res[2] == FAILED_RESIDUAL
+    assert np.all(np.delete(res, 2) == 0.0)
+
+
+# ---------------------------------------------------------------- round trips
+def test_round_trip_without_noise_recovers_to_1e_3():
+    t = targets([truth(x) for x in XS], 0.1, [param(k, v) for k, v in TRUE.items()])
+    result = run(t, profiles=False)
+    np.testing.assert_allclose(result.values, list(TRUE.values()), rtol=1e-3)
+    assert result.chi2 < 1e-8
+
+
+def test_round_trip_with_noise_recovers_within_two_standard_errors():
+    sigma = 0.2
+    rng = np.random.default_rng(20230330)
+    observed = [truth(x) + sigma * rng.standard_normal() for x in XS]
+    t = targets(observed, sigma, [param(k, v) for k, v in TRUE.items()])
+    result = run(t, profiles=False)
+    se = np.array(result.uncertainty.standard_errors)
+    assert np.all(np.isfinite(se)) and np.all(se > 0)
+    assert np.all(np.abs(result.values - list(TRUE.values())) <= 2 * se), (result.values, se)
+    # the standard errors are those of the linearised problem: not zero, not the bounds
+    assert np.all(se < 0.5 * np.array(list(TRUE.values())))
+
+
+def test_starts_are_a_seeded_latin_hypercube_and_the_best_wins():
+    t = targets([truth(x) for x in XS], 0.1, [param(k, v) for k, v in TRUE.items()])
+    problem = build_problem(t, parameters=t.parameters)
+    a = fit(problem, stand_in, FitSettings(n_starts=3, seed=7, profiles=False))
+    b = fit(problem, stand_in, FitSettings(n_starts=3, seed=7, profiles=False))
+    assert [s.initial_unit for s in a.starts] == [s.initial_unit for s in b.starts]
+    assert a.chi2 == min(s.chi2 for s in a.starts)
+    np.testing.assert_array_equal(a.values, b.values)
+
+
+# ---------------------------------------------------------------- identifiability
+def test_an_ignored_parameter_is_structurally_non_identifiable():
+    pars = [param(k, v) for k, v in TRUE.items()] + [param("d", 1.0, off=1.0)]
+    t = targets([truth(x) for x in XS], 0.1, pars)
+    result = run(t, profile_points=5)
+    labels = dict(zip(result.problem.names, result.labels))
+    assert labels["d"] == STRUCTURAL
+    assert math.isinf(result.uncertainty.standard_errors[3])
+    assert all(labels[k] == IDENTIFIABLE for k in TRUE)
+    assert result.profiles[3].lower is None and result.profiles[3].upper is None
+
+
+def test_parameters_entering_only_as_a_product_are_perfectly_correlated():
+    # speed = a exp(-x/b) + c x + e f sqrt(x), data made with e f = 1
+    observed = [truth(x) + math.sqrt(x) for x in XS]
+    pars = [param(k, v) for k, v in TRUE.items()]
+    pars += [
+        param("e", 1.0, off=1.2, low=0.5, high=2.0),
+        param("f", 1.0, off=1.0, low=0.25, high=4.0),
+    ]
+    t = targets(observed, 0.1, pars)
+    result = run(t, profile_points=5)
+    corr = np.array(result.uncertainty.correlations)
+    assert abs(corr[3, 4]) > 0.999
+    assert abs(result.values[3] * result.values[4] - 1.0) < 1e-6
+    labels = dict(zip(result.problem.names, result.labels))
+    # each one alone is undetermined: e moves along its whole range with f compensating
+    assert labels["e"] == STRUCTURAL
+
+
+def test_profile_labels():
+    xs = [0.0, 0.25, 0.5, 0.75, 1.0]
+    assert label_profile(xs, [20.0, 5.0, 0.0, 6.0, 30.0], 0.5, 0.0)[2] == IDENTIFIABLE
+    assert label_profile(xs, [0.5, 0.2, 0.0, 6.0, 30.0], 0.5, 0.0)[2] == PRACTICAL
+    assert label_profile(xs, [0.0, 0.0, 0.0, 0.0, 0.0], 0.5, 0.0)[2] == STRUCTURAL
+    lo, hi, _ = label_profile(xs, [20.0, 5.0, 0.0, 6.0, 30.0], 0.5, 0.0)
+    # linear interpolation of the 3.84 crossing between the grid points
+    assert lo == pytest.approx(0.5 - 0.25 * 3.841458820694124 / 5.0)
+    assert hi == pytest.approx(0.5 + 0.25 * 3.841458820694124 / 6.0)
+
+
+def test_information_criteria_penalise_parameters():
+    t = targets([truth(x) for x in XS], 0.1, [param(k, v) for k, v in TRUE.items()])
+    result = run(t, profiles=False)
+    info = result.information()
+    n, k = len(XS), 3
+    assert info["aicc"] == pytest.approx(info["chi2"] + 2 * k + 2 * k * (k + 1) / (n - k - 1))
+    assert info["bic"] == pytest.approx(info["chi2"] + k * math.log(n))
+    assert info["dof"] == n - k
+
+
+# ---------------------------------------------------------------- targets validation
+@pytest.mark.parametrize(
+    ("doc", "message"),
+    [
+        ({"observations": []}, "observations"),
+        (
+            {
+                "observations": [
+                    {
+                        "kind": "speed",
+                        "substrate": "cardboard",
+                        "joints": [1, 2, 3],
+                        "value_mm_s": 1.0,
+                        "sigma_mm_s": 0.0,
+                    }
+                ]
+            },
+            "sigma_mm_s",
+        ),
+        ({"observations": [{"kind": "sped", "substrate": "c", "joints": [1]}]}, "kind"),
+        (
+            {
+                "observations": [
+                    {
+                        "kind": "speed",
+                        "substrate": "c",
+                        "joints": [1],
+                        "value_mm_s": 1.0,
+                        "sigma_mm_s": 1.0,
+                    }
+                ],
+                "parameters": [{"name": "p", "paths": ["x"], "low": 2.0, "high": 1.0}],
+            },
+            "must be below",
+        ),
+        (
+            {
+                "observations": [
+                    {
+                        "kind": "speed",
+                        "substrate": "c",
+                        "joints": [1],
+                        "value_mm_s": 1.0,
+                        "sigma_mm_s": 1.0,
+                    }
+                ],
+                "parameters": [
+                    {"name": "p", "paths": ["x"], "low": 1.0, "high": 2.0, "initial": 3.0}
+                ],
+            },
+            "outside the bounds",
+        ),
+    ],
+)
+def test_bad_targets_are_one_readable_error(doc, message):
+    from undulate.config import validate
+
+    with pytest.raises(ConfigError) as err:
+        validate(Targets, doc, source="(t.yaml)")
+    assert message in str(err.value)
+    assert "\n" not in str(err.value).strip() or str(err.value).count("\n") <= 2
