@@ -8,6 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from undulate import config as cfg
+from undulate.calibration.targets import Targets
 from undulate.cli import app
 from undulate.errors import ConfigError
 
@@ -19,6 +20,7 @@ MODELS = {
     "materials": cfg.Material,
     "actuation": cfg.Actuation,
     "body": cfg.Body,
+    "targets": Targets,
 }
 EXPERIMENTS = {
     "simulate": cfg.Experiment,

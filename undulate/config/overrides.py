@@ -62,7 +62,8 @@ def apply_overrides(doc: dict[str, Any], overrides: list[str], base_dir: Path) -
             child = _get_child(node, part, text)
             kind = REFERENCE_KINDS.get(path[0])
             if kind and isinstance(child, (str, int)) and not isinstance(child, bool):
-                child = _inline_reference(kind, child, base_dir, text)
+                chosen = doc.get("parameter_set")
+                child = _inline_reference(kind, child, base_dir, text, chosen)
             elif child is None:
                 child = {}
             _set_child(node, part, child, text)
@@ -74,12 +75,15 @@ def apply_overrides(doc: dict[str, Any], overrides: list[str], base_dir: Path) -
 class _Context:
     """Stands in for pydantic's ValidationInfo when resolving outside validation."""
 
-    def __init__(self, base_dir: Path) -> None:
+    def __init__(self, base_dir: Path, parameter_set: Any = None) -> None:
         self.context = {"base_dir": str(base_dir)}
+        self.data = {"parameter_set": parameter_set} if parameter_set is not None else {}
 
 
-def _inline_reference(kind: str, ref: str | int, base_dir: Path, text: str) -> Any:
-    info: Any = _Context(base_dir)
+def _inline_reference(
+    kind: str, ref: str | int, base_dir: Path, text: str, parameter_set: Any = None
+) -> Any:
+    info: Any = _Context(base_dir, parameter_set)
     try:
         return (
             resolve_material(ref, info)

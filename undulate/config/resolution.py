@@ -36,6 +36,28 @@ def _shipped_config_root() -> Path:
 
 CONFIG_ROOT = Path(os.environ.get("UNDULATE_CONFIG_DIR") or _shipped_config_root())
 SHIPPED_KINDS = ("substrates", "materials", "actuation", "body", "experiments")
+# Named parameter sets: the shipped configs themselves are paper-estimate; another set is a
+# folder configs/parameter_sets/<name>/ holding <kind>/<name>.yaml files that replace the
+# shipped ones of the same name (the others stay paper-estimate's). An experiment selects one
+# with ``parameter_set: <name>`` (or ``--set parameter_set=<name>``).
+DEFAULT_PARAMETER_SET = "paper-estimate"
+PARAMETER_SETS_DIR = "parameter_sets"
+
+
+def parameter_sets() -> list[str]:
+    """Names of the shipped parameter sets, the default first."""
+    folder = CONFIG_ROOT / PARAMETER_SETS_DIR
+    extra = sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else []
+    return [DEFAULT_PARAMETER_SET, *(n for n in extra if n != DEFAULT_PARAMETER_SET)]
+
+
+def check_parameter_set(name: str) -> str:
+    """``name`` if it is a shipped parameter set, else a ValueError listing them."""
+    if name not in parameter_sets():
+        raise ValueError(
+            f"unknown parameter set {name!r}; allowed: {', '.join(parameter_sets())}"
+        )
+    return name
 
 
 def shipped_names(kind: str) -> list[str]:
@@ -44,7 +66,9 @@ def shipped_names(kind: str) -> list[str]:
     return sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
 
 
-def _reference_path(kind: str, name: str, base_dir: Path) -> Path:
+def _reference_path(
+    kind: str, name: str, base_dir: Path, parameter_set: str = DEFAULT_PARAMETER_SET
+) -> Path:
     if name.endswith((".yaml", ".yml")) or os.sep in name or "/" in name:
         path = Path(name).expanduser()
         candidates = [path] if path.is_absolute() else [Path.cwd() / path, base_dir / path]
@@ -52,6 +76,10 @@ def _reference_path(kind: str, name: str, base_dir: Path) -> Path:
             if c.is_file():
                 return c
         raise ValueError(f"{kind[:-1] if kind.endswith('s') else kind} file not found: {name}")
+    if parameter_set != DEFAULT_PARAMETER_SET:
+        in_set = CONFIG_ROOT / PARAMETER_SETS_DIR / parameter_set / kind / f"{name}.yaml"
+        if in_set.is_file():
+            return in_set
     path = CONFIG_ROOT / kind / f"{name}.yaml"
     if not path.is_file():
         allowed = ", ".join(shipped_names(kind)) or "(none shipped)"
@@ -64,7 +92,11 @@ def _reference_path(kind: str, name: str, base_dir: Path) -> Path:
 
 def _load_reference(kind: str, name: str, info: ValidationInfo | None) -> dict[str, Any]:
     base_dir = Path(((info.context if info else None) or {}).get("base_dir", "."))
-    path = _reference_path(kind, name, base_dir)
+    data = getattr(info, "data", None)
+    chosen = data.get("parameter_set") if isinstance(data, dict) else None
+    if not isinstance(chosen, str):
+        chosen = DEFAULT_PARAMETER_SET
+    path = _reference_path(kind, name, base_dir, chosen)
     try:
         doc = read_yaml(path)
     except ConfigError as exc:

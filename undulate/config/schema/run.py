@@ -13,7 +13,12 @@ from undulate.config.limits import (
     RHS_EVALS_PER_PERIOD_MIN,
     WORK_PER_S_MAX,
 )
-from undulate.config.resolution import resolve_material, resolve_reference
+from undulate.config.resolution import (
+    DEFAULT_PARAMETER_SET,
+    check_parameter_set,
+    resolve_material,
+    resolve_reference,
+)
 from undulate.config.schema.actuation import Actuation
 from undulate.config.schema.base import Model, Provenance
 from undulate.config.schema.body import Body
@@ -112,14 +117,30 @@ MaterialRef = Annotated[Material, BeforeValidator(resolve_material)]
 
 
 class RunSettings(Model):
-    """What every experiment shares: drive, body, gravity, protocol, solver."""
+    """What every experiment shares: drive, body, gravity, protocol, solver.
 
+    ``parameter_set`` (first, so that the references below see it) chooses where shipped names
+    resolve: ``paper-estimate`` (the shipped configs) or a set under
+    ``configs/parameter_sets/``. It is not part of the dump, so it leaves the config hash of
+    paper-estimate experiments unchanged: the resolved values it selects are in the dump.
+    """
+
+    parameter_set: str = Field(
+        DEFAULT_PARAMETER_SET,
+        exclude=True,
+        description="named parameter set: paper-estimate or one under configs/parameter_sets/",
+    )
     actuation: ActuationRef
     body: BodyRef
     gravity_m_s2: float = Field(9.81, ge=0.01, le=100.0, description="[m/s^2]")
     protocol: Protocol = Protocol()
     solver: Solver = Field(Solver(), validate_default=True)
     provenance: Provenance = Provenance()  # tags of gravity, protocol and solver values
+
+    @field_validator("parameter_set")
+    @classmethod
+    def _check_parameter_set(cls, name: str) -> str:
+        return check_parameter_set(name)
 
     @field_validator("solver")
     @classmethod
