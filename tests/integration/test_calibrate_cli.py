@@ -46,7 +46,7 @@ def synthetic_targets(tmp_path, initial: float) -> tuple[object, list[str]]:
         f"     scale: log, initial: {initial!r}}}\n"
     )
     args = ["calibrate", "--targets", str(path), *SHORT, "--n-starts", "2", "--max-nfev", "20"]
-    return path, args + ["--profile-points", "3", "--profile-max-nfev", "3"]
+    return path, [*args, "--profile-points", "3", "--profile-max-nfev", "3"]
 
 
 def test_round_trip_through_simulations_and_the_run_folder(tmp_path):

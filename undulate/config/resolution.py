@@ -54,9 +54,7 @@ def parameter_sets() -> list[str]:
 def check_parameter_set(name: str) -> str:
     """``name`` if it is a shipped parameter set, else a ValueError listing them."""
     if name not in parameter_sets():
-        raise ValueError(
-            f"unknown parameter set {name!r}; allowed: {', '.join(parameter_sets())}"
-        )
+        raise ValueError(f"unknown parameter set {name!r}; allowed: {', '.join(parameter_sets())}")
     return name
 
 
