@@ -35,7 +35,8 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
 
 
 def figure_profiles(result: Any) -> Any:
-    """Profile chi^2 of each parameter (others re-fitted), with the 95 % threshold."""
+    """Profile chi^2 of each parameter (others re-fitted), with the 95 % threshold (dashed);
+    values above five times the threshold are drawn at that height as triangles."""
     from undulate.calibration.fit import PROFILE_THRESHOLD
 
     plt = pyplot()
@@ -45,12 +46,21 @@ def figure_profiles(result: Any) -> Any:
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
     floor = min([result.chi2] + [min(p.chi2) for p in profiles]) if profiles else 0.0
+    from matplotlib.ticker import NullFormatter
+
+    top = 5 * PROFILE_THRESHOLD  # the interval's neighbourhood; higher points are clipped
     for ax, prof, par, val in zip(axes.flat, profiles, result.problem.parameters, result.values):
-        ax.plot(prof.values, np.array(prof.chi2) - floor, "o-", ms=3)
+        delta = np.array(prof.chi2) - floor
+        ax.plot(prof.values, np.minimum(delta, top), "o-", ms=3)
+        clipped = delta > top
+        if clipped.any():
+            ax.plot(np.array(prof.values)[clipped], np.full(clipped.sum(), top), "^", color="C0")
         ax.axhline(PROFILE_THRESHOLD, color="C3", lw=0.8, ls="--")
         ax.axvline(val, color="0.5", lw=0.8)
+        ax.set_ylim(-0.05 * top, 1.08 * top)
         if par.scale == "log":
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title(f"{par.name}\n{prof.label}", fontsize=7)
         ax.set_ylabel("Δχ²")
     for ax in list(axes.flat)[len(profiles) :]:
