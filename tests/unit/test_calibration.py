@@ -272,3 +272,57 @@ def test_bad_targets_are_one_readable_error(doc, message):
         validate(Targets, doc, source="(t.yaml)")
     assert message in str(err.value)
     assert "\n" not in str(err.value).strip() or str(err.value).count("\n") <= 2
+
+
+def test_global_stage_is_seeded_and_adds_one_start():
+    t = targets([truth(x) for x in XS], 0.1, [param(k, v) for k, v in TRUE.items()])
+    problem = build_problem(t, parameters=t.parameters)
+    settings = FitSettings(
+        n_starts=1, global_stage=True, global_maxiter=3, global_popsize=4, profiles=False
+    )
+    a, b = fit(problem, stand_in, settings), fit(problem, stand_in, settings)
+    assert len(a.starts) == 2
+    assert a.starts[1].initial_unit == b.starts[1].initial_unit
+    assert any(e.purpose == "global" for e in a.evaluations)
+    np.testing.assert_allclose(a.values, list(TRUE.values()), rtol=1e-3)
+
+
+def test_tied_paths_and_per_substrate_parameters():
+    t = Targets.model_validate(
+        {
+            "observations": [
+                {
+                    "kind": "speed",
+                    "substrate": s,
+                    "joints": [1],
+                    "value_mm_s": 1.0,
+                    "sigma_mm_s": 1.0,
+                }
+                for s in ("cardboard", "cloth")
+            ],
+            "parameters": [
+                {
+                    "name": "mu",
+                    "paths": ["substrate.normal.mu0", "substrate.normal.mu_inf"],
+                    "low": 0.1,
+                    "high": 2.0,
+                    "initial": 1.0,
+                    "per_substrate": True,
+                },
+                {
+                    "name": "beta",
+                    "paths": ["actuation.waveform.beta"],
+                    "low": 1.0,
+                    "high": 5.0,
+                    "initial": 3.0,
+                },
+            ],
+        }
+    )
+    problem = build_problem(t, parameters=t.parameters)
+    assert problem.names == ["mu[cardboard]", "mu[cloth]", "beta"]
+    (card, cloth) = problem.requests([0.5, 1.5, 2.0])
+    assert [(p.name, v) for p, v in card.assignments] == [("mu[cardboard]", 0.5), ("beta", 2.0)]
+    assert [(p.name, v) for p, v in cloth.assignments] == [("mu[cloth]", 1.5), ("beta", 2.0)]
+    mu = problem.parameters[0]
+    assert mu.overrides(0.5, {}) == {"substrate.normal.mu0": 0.5, "substrate.normal.mu_inf": 0.5}
