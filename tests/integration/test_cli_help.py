@@ -22,6 +22,7 @@ COMMANDS = [
     ["sweep-stiffness"],
     ["sweep-frequency"],
     ["show"],
+    ["calibrate"],
     ["characterize"],
     ["characterize", "stiffness"],
     ["characterize", "damping"],
