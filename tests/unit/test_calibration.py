@@ -326,3 +326,19 @@ def test_tied_paths_and_per_substrate_parameters():
     assert [(p.name, v) for p, v in cloth.assignments] == [("mu[cloth]", 1.5), ("beta", 2.0)]
     mu = problem.parameters[0]
     assert mu.overrides(0.5, {}) == {"substrate.normal.mu0": 0.5, "substrate.normal.mu_inf": 0.5}
+
+
+def test_a_profile_point_below_the_fit_starts_one_more_fit():
+    from undulate.calibration.fit import add_profiles, lower_profile_point, refit_from
+
+    t = targets([truth(x) for x in XS], 0.1, [param(k, v, off=2.0) for k, v in TRUE.items()])
+    problem = build_problem(t, parameters=t.parameters)
+    # stopped after two evaluations: far from the optimum, so the profiles find lower points
+    result = fit(problem, stand_in, FitSettings(n_starts=1, max_nfev=2, profile_points=5))
+    first = result.chi2
+    lower = lower_profile_point(result)
+    assert lower is not None
+    assert refit_from(result, lower) and result.chi2 < first
+    assert "refit" in result.starts[-1].message and result.profiles == []
+    add_profiles(result)
+    assert len(result.profiles) == 3

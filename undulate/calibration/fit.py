@@ -58,6 +58,9 @@ class FitSettings:
     profile_points: int = 8
     profile_max_nfev: int = 15
     profile_se_multiples: tuple[float, ...] = (2.0, 4.0)
+    # a profile point below the fit's chi^2 starts one more fit (then new profiles): at most
+    # this many times
+    refits: int = 1
 
 
 @dataclass
@@ -280,6 +283,7 @@ class Profile:
     lower: float | None  # None: the threshold is not crossed below the optimum
     upper: float | None
     label: str
+    units: list[list[float]] = field(default_factory=list)  # the full unit vector per point
 
 
 def profile_grid(
@@ -305,7 +309,7 @@ def profile(
     settings: FitSettings,
     chi2_min: float,
     se_unit: float = math.inf,
-) -> tuple[list[float], list[float]]:
+) -> tuple[list[float], list[float], list[list[float]]]:
     """The profile of parameter ``i``: chi^2 minimised over the others with parameter ``i``
     held at each value of :func:`profile_grid` (walking outwards from the optimum, each fit
     started from its neighbour's solution)."""
@@ -316,6 +320,7 @@ def profile(
     )
     others = [j for j in range(len(best)) if j != i]
     points: dict[float, float] = {float(best[i]): chi2_min}
+    vectors: dict[float, list[float]] = {float(best[i]): [float(x) for x in best]}
     for side in (grid[grid < best[i]][::-1], grid[grid > best[i]]):
         u = best.copy()
         for x in side:
@@ -326,8 +331,9 @@ def profile(
                     objective, u, settings, free=others, max_nfev=settings.profile_max_nfev
                 )
             points[float(x)] = float(np.sum(objective.residuals(u) ** 2))
+            vectors[float(x)] = [float(y) for y in u]
     xs = sorted(points)
-    return xs, [points[x] for x in xs]
+    return xs, [points[x] for x in xs], [vectors[x] for x in xs]
 
 
 def _crossing(xs: list[float], d: list[float], start: int, step: int) -> float | None:
@@ -335,7 +341,7 @@ def _crossing(xs: list[float], d: list[float], start: int, step: int) -> float |
     while 0 <= j + step < len(xs):
         a, b = d[j], d[j + step]
         if b >= PROFILE_THRESHOLD:
-            t = (PROFILE_THRESHOLD - a) / (b - a) if b != a else 0.0
+            t = min(max((PROFILE_THRESHOLD - a) / (b - a), 0.0), 1.0) if b != a else 0.0
             return xs[j] + t * (xs[j + step] - xs[j])
         j += step
     return None
@@ -352,7 +358,9 @@ def label_profile(
     d = [c - floor for c in chi2]
     if max(d) < FLAT_FRACTION * PROFILE_THRESHOLD:
         return None, None, STRUCTURAL
-    k = min(range(len(xs_unit)), key=lambda j: abs(xs_unit[j] - best_unit))
+    # walk out from the profile's lowest point (the optimum, unless the profile found a lower
+    # chi^2 than the fit: then the fit is refitted from there, see refit_from_profiles)
+    k = min(range(len(xs_unit)), key=lambda j: (d[j], abs(xs_unit[j] - best_unit)))
     lower, upper = _crossing(xs_unit, d, k, -1), _crossing(xs_unit, d, k, +1)
     label = IDENTIFIABLE if lower is not None and upper is not None else PRACTICAL
     return lower, upper, label
@@ -465,7 +473,7 @@ def add_profiles(result: FitResult) -> None:
         objective.purpose = f"profile {par.name}"
         se = result.uncertainty.standard_errors[i]
         se_unit = se / par.d_value_d_unit(float(result.values[i]))
-        xs, chi2s = profile(objective, best, i, result.settings, result.chi2, se_unit)
+        xs, chi2s, units = profile(objective, best, i, result.settings, result.chi2, se_unit)
         lo, hi, label = label_profile(xs, chi2s, float(best[i]), result.chi2)
         result.profiles.append(
             Profile(
@@ -475,6 +483,54 @@ def add_profiles(result: FitResult) -> None:
                 lower=par.from_unit(lo) if lo is not None else None,
                 upper=par.from_unit(hi) if hi is not None else None,
                 label=label,
+                units=units,
             )
         )
         result.labels.append(label)
+
+
+def lower_profile_point(result: FitResult) -> np.ndarray | None:
+    """The unit vector of the lowest profile point, if it beats the fit's chi^2 (by more than
+    1e-6 relative): the fit stopped at a local minimum or before converging."""
+    best_chi2, best_u = result.chi2, None
+    for prof in result.profiles:
+        for c, u in zip(prof.chi2, prof.units):
+            if c < best_chi2 - 1e-6 * max(1.0, abs(result.chi2)):
+                best_chi2, best_u = c, np.array(u)
+    return best_u
+
+
+def refit_from(result: FitResult, u0: np.ndarray) -> bool:
+    """One more start from ``u0`` (a profile point better than the fit); if it ends lower,
+    it becomes the estimate and the uncertainty is recomputed (the profiles are stale: call
+    :func:`add_profiles` again). Returns whether the estimate changed."""
+    objective, problem, settings = result.objective, result.problem, result.settings
+    objective.purpose = f"start {len(result.starts)} (refit from a profile point)"
+    u, res = _least_squares(objective, u0, settings)
+    chi2 = float(np.sum(objective.residuals(u) ** 2))
+    result.starts.append(
+        StartResult(
+            len(result.starts),
+            [float(x) for x in u0],
+            [float(x) for x in u],
+            chi2,
+            int(res.nfev),
+            int(res.status),
+            "refit from a profile point: " + str(res.message),
+        )
+    )
+    if chi2 >= result.chi2:
+        return False
+    result.best_unit, result.chi2 = u, chi2
+    result.values = problem.values(u)
+    objective.purpose = "uncertainty"
+    result.uncertainty = uncertainty(problem, result.values, objective.jacobian(u))
+    result.labels = [
+        STRUCTURAL if math.isinf(se) else "not profiled"
+        for se in result.uncertainty.standard_errors
+    ]
+    result.profiles = []
+    result.rows = objective.rows(u)
+    result.predictions = problem.predictions(result.rows)
+    result.residuals = objective.residuals(u)
+    return True

@@ -25,7 +25,14 @@ import numpy as np
 
 from undulate import config as cfg
 from undulate import storage
-from undulate.calibration.fit import FitResult, FitSettings, add_profiles, fit
+from undulate.calibration.fit import (
+    FitResult,
+    FitSettings,
+    add_profiles,
+    fit,
+    lower_profile_point,
+    refit_from,
+)
 from undulate.calibration.problem import (
     FreeParameter,
     Problem,
@@ -170,6 +177,15 @@ def run_calibration(
         if log:
             log(f"profiling {choice_label(fits[best][0])}")
         add_profiles(fits[best][1])
+        for _ in range(settings.refits):
+            lower = lower_profile_point(fits[best][1])
+            if lower is None:
+                break
+            if log:
+                log("a profile point is below the fit: one more start from it, then new profiles")
+            if not refit_from(fits[best][1], lower):
+                break
+            add_profiles(fits[best][1])
     wall = time.perf_counter() - t0
     n_points = len(list(store.glob("*.json")))
     prov = describe(
