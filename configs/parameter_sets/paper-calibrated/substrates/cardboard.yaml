@@ -1,0 +1,34 @@
+# Calibrated substrate cardboard: fitted by undulate calibrate to paper_fig10.yaml (actuation.mode=absolute): mu_t_inf[cardboard]=0.0616312, mu_t_inf[cloth]=0.0632043, mu_t_inf[panel]=0.0675328, mu_t_inf[pomc]=0.1076, damping_ratio=0.0100018, beta=0.3
+name: cardboard
+description: Corrugated cardboard.
+normal:
+  law: exp_plateau
+  mu0: 0.45
+  mu_inf: 0.85
+  v_c_m_s: 0.02
+  source: estimated
+  uncertainty: null
+tangential:
+  law: exp_plateau
+  mu0: 0.03
+  mu_inf: 0.06163117504655109
+  v_c_m_s: 0.05
+  source: fitted
+  uncertainty: null
+eps_m2_s2: 0.001
+eps_source: published
+provenance:
+  source: fitted
+  note: 'fitted by undulate calibrate to paper_fig10.yaml (actuation.mode=absolute):
+    mu_t_inf[cardboard]=0.0616312, mu_t_inf[cloth]=0.0632043, mu_t_inf[panel]=0.0675328,
+    mu_t_inf[pomc]=0.1076, damping_ratio=0.0100018, beta=0.3'
+  values: {}
+  data_file: configs/targets/paper_fig10.yaml
+  data_sha256: 81286f12c05b8f6a750ef4fb0b8f3f91cd55c95abfa7c94a6a49f4fa4a57e56e
+  created_by: .venv/bin/undulate calibrate --targets configs/targets/paper_fig10.yaml
+    --n-starts 1 --max-nfev 8 --profile-points 2 --profile-se 2 --profile-max-nfev
+    2 --n-jobs 2 --out results/make/calibrate
+  fit_statistics:
+    chi2: 807.6050366090385
+    dof: 25.0
+    n_residuals: 31.0
