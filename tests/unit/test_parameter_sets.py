@@ -64,13 +64,16 @@ def test_shipped_paper_calibrated_set_is_fitted_to_figure_10():
     models = {"substrates": cfg.Substrate, "materials": cfg.Material, "actuation": cfg.Actuation}
     for path in files:
         obj = cfg.load_config(models[path.parent.name], path)
-        assert obj.provenance.source == "fitted", path
+        # the least certain value: estimated while the file still holds paper-estimate's
+        assert "fitted" in cfg.value_sources(obj).values(), path
+        estimated = "estimated" in cfg.value_sources(obj).values()
+        assert obj.provenance.source == ("estimated" if estimated else "fitted"), path
         assert obj.provenance.data_sha256 == sha, path
         assert Path(obj.provenance.data_file).name == "paper_fig10.yaml", path
         assert "undulate calibrate" in obj.provenance.created_by, path
     exp = cfg.load_config(cfg.Experiment, SIMULATE, ["parameter_set=paper-calibrated"])
     assert exp.substrate.tangential.source == "fitted"
     assert all(j.damping_source == "fitted" for j in exp.joints)
-    assert exp.actuation.provenance.source == "fitted"
+    assert cfg.value_sources(exp)["actuation.waveform.beta"] == "fitted"
     sweep = cfg.load_config(cfg.StiffnessSweep, SWEEP, ["parameter_set=paper-calibrated"])
     assert all(s.tangential.source == "fitted" for s in sweep.substrates)

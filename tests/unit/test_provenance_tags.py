@@ -20,8 +20,16 @@ MODELS = {
 }
 # references to other files (their values are tagged there), not values of this file
 REFERENCES = set(cfg.REFERENCE_KINDS)
+# targets files are observations, not parameter values: each observation names its source
+# (test_every_observation_names_its_source); the parameter sets' files are checked like the
+# shipped ones
+TARGETS = sorted((ROOT / "configs" / "targets").glob("*.yaml"))
 FILES = sorted(
-    [*(ROOT / "configs").glob("*/*.yaml"), *(ROOT / "examples").glob("*/*.yaml")],
+    [
+        *(p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "targets"),
+        *(ROOT / "configs" / "parameter_sets").glob("*/*/*.yaml"),
+        *(ROOT / "examples").glob("*/*.yaml"),
+    ],
     key=lambda p: p.as_posix(),
 )
 
@@ -145,3 +153,13 @@ def test_a_misspelt_tag_is_a_config_error(tmp_path):
     )
     with pytest.raises(ConfigError, match="total_mass_g"):
         cfg.load_config(cfg.Body, body)
+
+
+@pytest.mark.parametrize("path", TARGETS, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_every_observation_names_its_source(path):
+    from undulate.calibration import load_targets
+
+    targets, _ = load_targets(path)
+    assert "Yaqoob et al. 2023" in targets.source
+    for obs in targets.observations:
+        assert "figure" in obs.source or "table" in obs.source, obs

@@ -421,6 +421,25 @@ def _provenance(
     return doc
 
 
+_MODELS = {
+    "substrates": "Substrate",
+    "materials": "Material",
+    "actuation": "Actuation",
+    "body": "Body",
+}
+
+
+def _write_config(path: Path, doc: dict[str, Any], header: str) -> Path:
+    """Write a calibrated file whose ``provenance.source`` is the least certain of its values
+    (``estimated`` while it still holds estimates, else ``fitted``), validated first."""
+    model = getattr(cfg, _MODELS[path.parent.name])
+    obj = cfg.validate(model, doc, source=f"({path.name})")
+    if "estimated" in cfg.value_sources(obj).values():
+        doc["provenance"]["source"] = "estimated"
+    cfg.validate(model, doc, source=f"({path.name})")
+    return storage.write_yaml(path, doc, header=header)
+
+
 def write_calibrated_configs(
     folder: Path,
     result: FitResult,
@@ -471,7 +490,7 @@ def write_calibrated_configs(
                             _tag(doc, x.removeprefix("substrate."))
             path = folder / "substrates" / f"{Path(name).stem}.yaml"
             written.append(
-                storage.write_yaml(
+                _write_config(
                     path, _provenance(doc, **kw), header=f"Calibrated substrate {name}: {note}"
                 )
             )
@@ -489,7 +508,7 @@ def write_calibrated_configs(
                         _tag(doc, x.split(".", 2)[2])
             path = folder / "materials" / f"{mat}.yaml"
             written.append(
-                storage.write_yaml(
+                _write_config(
                     path, _provenance(doc, **kw), header=f"Calibrated material {mat}: {note}"
                 )
             )
@@ -509,9 +528,7 @@ def write_calibrated_configs(
                     ] = "fitted"
             path = folder / kind / "default.yaml"
             written.append(
-                storage.write_yaml(
-                    path, _provenance(doc, **kw), header=f"Calibrated {kind}: {note}"
-                )
+                _write_config(path, _provenance(doc, **kw), header=f"Calibrated {kind}: {note}")
             )
     return written
 

@@ -17,6 +17,7 @@ CalibrateConfigOption = config_option(
 
 @reports_errors
 def calibrate(
+    ctx: typer.Context,
     targets: Path = typer.Option(
         ...,
         "--targets",
@@ -101,10 +102,31 @@ def calibrate(
         n_jobs=n_jobs,
         backend=backend,
         scheduler=scheduler,
-        command=sys.argv,
+        command=_command_line(ctx),
         log=lambda line: typer.echo(line, err=True),
     )
     echo(result.report())
+
+
+def _command_line(ctx: typer.Context) -> list[str]:
+    """The command as typed when run as ``undulate calibrate ...``; rebuilt from the parsed
+    options otherwise (an in-process call, a test runner), for the provenance blocks."""
+    if len(sys.argv) > 1 and sys.argv[1] == "calibrate":
+        return list(sys.argv)
+    out = ["undulate", "calibrate"]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name or "")
+        if value is None or value == [] or not getattr(param, "opts", None):
+            continue
+        flag = param.opts[0]
+        if isinstance(value, bool):
+            secondary = getattr(param, "secondary_opts", [])
+            if value or secondary:
+                out.append(flag if value else secondary[0])
+            continue
+        for v in value if isinstance(value, (list, tuple)) else [value]:
+            out += [flag, str(v)]
+    return out
 
 
 def _multiples(text: str) -> tuple[float, ...]:
