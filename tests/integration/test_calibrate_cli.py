@@ -71,7 +71,8 @@ def test_round_trip_through_simulations_and_the_run_folder(tmp_path):
     assert exp.substrate.tangential.mu_inf == pytest.approx(par["estimate"])
     assert exp.substrate.tangential.source == "fitted"
     prov = exp.substrate.provenance
-    assert prov.source == "fitted" and prov.data_sha256 == doc["provenance"]["targets_sha256"]
+    # the file's summary tag is its least certain value: the normal law is still an estimate
+    assert prov.source == "estimated" and prov.data_sha256 == doc["provenance"]["targets_sha256"]
     assert "calibrate" in (prov.created_by or "") and prov.data_file.endswith("targets.yaml")
 
 
