@@ -18,7 +18,7 @@ tangential:
 eps_m2_s2: 0.001
 eps_source: published
 provenance:
-  source: fitted
+  source: estimated
   note: 'fitted by undulate calibrate to paper_fig10.yaml (actuation.mode=absolute):
     mu_t_inf[cardboard]=0.0616312, mu_t_inf[cloth]=0.0632043, mu_t_inf[panel]=0.0675328,
     mu_t_inf[pomc]=0.1076, damping_ratio=0.0100018, beta=0.3'
