@@ -25,6 +25,7 @@ COMMANDS = [
     ["reproduce"],
     ["report"],
     ["animate"],
+    ["calibrate"],
     ["characterize"],
     ["characterize", "stiffness"],
     ["characterize", "damping"],
