@@ -3,7 +3,8 @@
 - ``targets``: the targets file (observations, free parameters, discrete alternatives);
 - ``problem``: the parameter vector, the runs, the residuals and the pluggable model;
 - ``fit``: multi-start least squares, global stage, uncertainty, profiles, labels;
-- ``workflow``: the run folder (tables, fit.json, calibrated configs, figures, summary).
+- ``workflow``: the run folder (tables, fit.json, calibrated configs, figures, summary);
+- ``outputs``: the calibrated config files and the one-screen summary.
 """
 
 from undulate.calibration.fit import FitResult, FitSettings, fit

@@ -21,8 +21,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from undulate import config as cfg
 from undulate import storage
 from undulate.calibration.fit import (
@@ -33,11 +31,11 @@ from undulate.calibration.fit import (
     lower_profile_point,
     refit_from,
 )
+from undulate.calibration.outputs import choice_label, format_summary, write_calibrated_configs
 from undulate.calibration.problem import (
     FreeParameter,
     Problem,
     SimulationEvaluator,
-    Spec,
     build_problem,
     check_problem,
     value_in_experiment,
@@ -65,10 +63,6 @@ def alternatives(targets: Targets) -> list[dict[str, Any]]:
         dict(zip(paths, combo))
         for combo in itertools.product(*(targets.alternatives[p] for p in paths))
     ]
-
-
-def choice_label(choice: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={v}" for k, v in choice.items()) or "(single model)"
 
 
 @dataclass
@@ -372,235 +366,6 @@ def _fit_document(
         "deviations; a failed run gives the residuals that need it 1000",
         "provenance": provenance,
     }
-
-
-# ------------------------------------------------------------------ calibrated config files
-def _fitted_experiment(
-    result: FitResult, evaluator: SimulationEvaluator, spec: Spec
-) -> cfg.Experiment:
-    from undulate.calibration.problem import Request
-
-    assigned = tuple(
-        (p, float(v))
-        for p, v in zip(result.problem.parameters, result.values)
-        if p.applies_to(spec)
-    )
-    return evaluator.build(Request(spec=spec, assignments=assigned))
-
-
-def _tag(doc: dict[str, Any], rest: str) -> None:
-    """Mark the value at ``rest`` (a path inside one config file) as fitted."""
-    head = rest.split(".")[0]
-    if head in ("normal", "tangential") and isinstance(doc.get(head), dict):
-        doc[head]["source"] = "fitted"
-    elif f"{head}_source" in doc:
-        doc[f"{head}_source"] = "fitted"
-    else:
-        doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
-
-
-def _provenance(
-    doc: dict[str, Any],
-    *,
-    targets_path: str,
-    sha256: str,
-    command: str,
-    note: str,
-    stats: dict[str, float],
-) -> dict[str, Any]:
-    prov = dict(doc.get("provenance") or {})
-    prov.update(
-        source="fitted",
-        data_file=targets_path,
-        data_sha256=sha256,
-        created_by=command,
-        note=note,
-        fit_statistics=stats,
-    )
-    doc["provenance"] = prov
-    return doc
-
-
-_MODELS = {
-    "substrates": "Substrate",
-    "materials": "Material",
-    "actuation": "Actuation",
-    "body": "Body",
-}
-
-
-def _write_config(path: Path, doc: dict[str, Any], header: str) -> Path:
-    """Write a calibrated file whose ``provenance.source`` is the least certain of its values
-    (``estimated`` while it still holds estimates, else ``fitted``), validated first."""
-    model = getattr(cfg, _MODELS[path.parent.name])
-    obj = cfg.validate(model, doc, source=f"({path.name})")
-    if "estimated" in cfg.value_sources(obj).values():
-        doc["provenance"]["source"] = "estimated"
-    cfg.validate(model, doc, source=f"({path.name})")
-    return storage.write_yaml(path, doc, header=header)
-
-
-def write_calibrated_configs(
-    folder: Path,
-    result: FitResult,
-    evaluator: SimulationEvaluator,
-    *,
-    targets_path: str,
-    sha256: str,
-    command: str,
-    choice: dict[str, Any],
-) -> list[Path]:
-    """Substrate, material, actuation and body files with the fitted values, each with a
-    provenance block (targets file, sha256, command). They plug into ``simulate`` and the
-    sweeps (``--set substrate=<folder>/substrates/cardboard.yaml``)."""
-    problem = result.problem
-    info = result.information()
-    stats = {"chi2": info["chi2"], "dof": info["dof"], "n_residuals": float(result.n_residuals)}
-    fitted = {f"{p.name}": float(v) for p, v in zip(problem.parameters, result.values)}
-    note = (
-        f"fitted by undulate calibrate to {Path(targets_path).name} "
-        f"({choice_label(choice)}): " + ", ".join(f"{k}={v:.6g}" for k, v in fitted.items())
-    )
-    kw = {
-        "targets_path": targets_path,
-        "sha256": sha256,
-        "command": command,
-        "note": note,
-        "stats": stats,
-    }
-    written: list[Path] = []
-    paths_of = [(p, list(p.paths)) for p in problem.parameters]
-
-    def touches(prefix: str) -> bool:
-        damping = prefix == "joints." and any(
-            p.specimen_inertia_kg_m2 is not None for p in problem.parameters
-        )
-        by_path = any(x.startswith(prefix) for _, ps in paths_of for x in ps)
-        return damping or by_path or any(k.startswith(prefix) for k in choice)
-
-    substrates = list(dict.fromkeys(s.substrate for s in problem.specs))
-    if touches("substrate."):
-        for name in substrates:
-            spec = next(s for s in problem.specs if s.substrate == name)
-            doc = _fitted_experiment(result, evaluator, spec).model_dump(mode="json")["substrate"]
-            for p, ps in paths_of:
-                if p.applies_to(spec):
-                    for x in ps:
-                        if x.startswith("substrate."):
-                            _tag(doc, x.removeprefix("substrate."))
-            path = folder / "substrates" / f"{Path(name).stem}.yaml"
-            written.append(
-                _write_config(
-                    path, _provenance(doc, **kw), header=f"Calibrated substrate {name}: {note}"
-                )
-            )
-    spec0 = problem.specs[0]
-    if touches("joints."):
-        n = len(spec0.joints)
-        for mat in cfg.shipped_names("materials"):
-            spec = Spec(spec0.substrate, (mat,) * n, spec0.overrides)
-            doc = _fitted_experiment(result, evaluator, spec).model_dump(mode="json")["joints"][0]
-            for p, ps in paths_of:
-                if p.specimen_inertia_kg_m2 is not None:
-                    doc["damping_source"] = "fitted"
-                for x in ps:
-                    if x.startswith("joints."):
-                        _tag(doc, x.split(".", 2)[2])
-            path = folder / "materials" / f"{mat}.yaml"
-            written.append(
-                _write_config(
-                    path, _provenance(doc, **kw), header=f"Calibrated material {mat}: {note}"
-                )
-            )
-    for kind, prefix in (("actuation", "actuation."), ("body", "body.")):
-        if touches(prefix):
-            doc = _fitted_experiment(result, evaluator, spec0).model_dump(mode="json")[kind]
-            for _, ps in paths_of:
-                for x in ps:
-                    if x.startswith(prefix):
-                        doc.setdefault("provenance", {}).setdefault("values", {})[
-                            x.removeprefix(prefix)
-                        ] = "fitted"
-            for k in choice:
-                if k.startswith(prefix):
-                    doc.setdefault("provenance", {}).setdefault("values", {})[
-                        k.removeprefix(prefix)
-                    ] = "fitted"
-            path = folder / kind / "default.yaml"
-            written.append(
-                _write_config(path, _provenance(doc, **kw), header=f"Calibrated {kind}: {note}")
-            )
-    return written
-
-
-# ------------------------------------------------------------------ summary
-def _fmt(x: float | None) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, float) and math.isinf(x):
-        return "inf"
-    return f"{x:.4g}"
-
-
-def format_summary(
-    fits: list[tuple[dict[str, Any], FitResult]],
-    best: int,
-    wall: float,
-    n_runs: int,
-    n_points: int,
-    run_dir: Path,
-    written: list[Path],
-    n_computed: int = 0,
-) -> str:
-    """The one-screen summary: alternatives side by side, then the best one's estimates."""
-    lines = [f"calibration: {run_dir}"]
-    lines.append(
-        f"{'alternative':<32} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} {'BIC':>10}"
-    )
-    for i, (choice, r) in enumerate(fits):
-        info = r.information()
-        mark = " *" if i == best else ""
-        lines.append(
-            f"{choice_label(choice)[:32]:<32} {r.n_parameters:>3} {r.n_residuals:>4} "
-            f"{0.5 * r.chi2_initial:>10.4g} {info['cost']:>10.4g} "
-            f"{info['aicc']:>10.4g} {info['bic']:>10.4g}{mark}"
-        )
-    r = fits[best][1]
-    lines.append(f"best (*): {choice_label(fits[best][0])}")
-    lines.append(
-        f"{'parameter':<34} {'initial':>9} {'estimate':>10} {'SE':>9} {'95% profile':>21}  label"
-    )
-    for i, p in enumerate(r.problem.parameters):
-        prof = r.profiles[i] if r.profiles else None
-        interval = f"[{_fmt(prof.lower)}, {_fmt(prof.upper)}]" if prof else "-"
-        lines.append(
-            f"{p.name[:34]:<34} {p.initial:>9.4g} {r.values[i]:>10.4g} "
-            f"{_fmt(r.uncertainty.standard_errors[i]):>9} {interval:>21}  "
-            f"{r.labels[i]}"
-        )
-    corr = np.array(r.uncertainty.correlations)
-    if corr.size:
-        k = corr.shape[0]
-        pairs = sorted(
-            ((abs(corr[a, b]), a, b) for a in range(k) for b in range(a + 1, k)), reverse=True
-        )[:3]
-        strong = [
-            f"{r.problem.parameters[a].name}~{r.problem.parameters[b].name} {corr[a, b]:+.2f}"
-            for c, a, b in pairs
-            if c > 0.9
-        ]
-        if strong:
-            lines.append("strong correlations: " + "; ".join(strong))
-    nc = sum(x.get("status") == "not_converged" for x in r.rows)
-    nf = sum(x.get("status") == "failed" for x in r.rows)
-    lines.append(
-        f"runs at the optimum: {len(r.rows)} ({nc} not converged, {nf} failed); "
-        f"model runs requested {n_runs}, computed {n_computed} (the others reused), "
-        f"distinct points stored {n_points}; "
-        f"wall {wall:.0f} s"
-    )
-    lines.append(f"calibrated configs: {len(written)} files in {run_dir / 'configs'}")
-    return "\n".join(lines)
 
 
 __all__ = ["CalibrationResult", "FreeParameter", "Problem", "run_calibration"]
