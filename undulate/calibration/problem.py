@@ -306,33 +306,14 @@ def build_problem(
     terms: list[Term] = []
     for n, obs in enumerate(targets.observations):
         where = obs.label or f"observation {n + 1}"
-        if isinstance(obs, SpeedObservation):
+        if isinstance(obs, (SpeedObservation, MetricObservation)):
             i = spec_index(obs, obs.joints)
+            if isinstance(obs, SpeedObservation):
+                kind, column, value, sigma = "speed", "speed_mm_s", obs.value_mm_s, obs.sigma_mm_s
+            else:
+                kind, column, value, sigma = "metric", obs.metric, obs.value, obs.sigma
             terms.append(
-                Term(
-                    where,
-                    "speed",
-                    (i,),
-                    "speed_mm_s",
-                    obs.value_mm_s,
-                    obs.sigma_mm_s,
-                    source=obs.source,
-                    observation=n,
-                )
-            )
-        elif isinstance(obs, MetricObservation):
-            i = spec_index(obs, obs.joints)
-            terms.append(
-                Term(
-                    where,
-                    "metric",
-                    (i,),
-                    obs.metric,
-                    obs.value,
-                    obs.sigma,
-                    source=obs.source,
-                    observation=n,
-                )
+                Term(where, kind, (i,), column, value, sigma, source=obs.source, observation=n)
             )
         elif isinstance(obs, OrderObservation):
             i = spec_index(obs, obs.faster)
