@@ -8,7 +8,14 @@ from pathlib import Path
 
 import typer
 
-from undulate.cli.support import SetOption, config_option, echo, reports_errors, user_path
+from undulate.cli.support import (
+    SetOption,
+    check_scheduler,
+    config_option,
+    echo,
+    reports_errors,
+    user_path,
+)
 
 CalibrateConfigOption = config_option(
     "simulate.yaml", "Experiment YAML: every field an observation does not set."
@@ -77,8 +84,7 @@ def calibrate(
     from undulate.calibration import FitSettings, run_calibration
     from undulate.errors import ConfigError
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    check_scheduler(backend, scheduler)
     if backend not in ("local", "dask"):
         raise ConfigError(f"--backend {backend!r}: expected local or dask")
     settings = FitSettings(

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
@@ -11,6 +10,7 @@ import typer
 from undulate.cli.support import (
     SetOption,
     UnconvergedOption,
+    check_scheduler,
     config_option,
     echo,
     reports_errors,
@@ -22,6 +22,7 @@ from undulate.cli.sweeps import (
     JobsOption,
     RetryOption,
     SchedulerOption,
+    run_sweep_command,
 )
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
@@ -60,6 +61,13 @@ def _out_option(command: str) -> typer.models.OptionInfo:
     )
 
 
+def _study_dir(command: str, **parts: object) -> Path:
+    """The default study folder: results/<command>/<the study's hash, 12 digits>."""
+    from undulate.studies.optimize import study_hash
+
+    return Path("results") / command / study_hash(**parts)[:12]
+
+
 SweepOutOption = _out_option("sweep")
 OptimizeOutOption = _out_option("optimize")
 SensitivityOutOption = _out_option("sensitivity")
@@ -80,31 +88,21 @@ def sweep(
 ) -> None:
     """A grid over any config fields of an experiment, per substrate (a line plot for one
     field, heat maps for two)."""
-    from undulate.errors import ConfigError
     from undulate.studies.fields import field_sweep
-    from undulate.sweeps import PointsFailed
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
-    result = field_sweep(
-        config_path=user_path(config),
-        overrides=set_ or [],
+    run_sweep_command(
+        field_sweep,
+        config,
+        set_,
+        substrate,
+        n_jobs,
+        out,
+        backend,
+        scheduler,
+        retry_failed,
+        include_unconverged,
         grid=grid,
-        substrates=substrate,
-        out_dir=out,
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
-        retry_failed=retry_failed,
-        include_unconverged=include_unconverged,
-        command=sys.argv,
     )
-    echo(result.report())
-    if result.n_failed:
-        raise PointsFailed(
-            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
-            "(re-run with --retry-failed to try them again)"
-        )
 
 
 ObjectiveOption = typer.Option(
@@ -164,10 +162,9 @@ def optimize(
         integer_fields,
         parse_design_variable,
     )
-    from undulate.studies.optimize import Constraints, load_base, optimize, study_hash
+    from undulate.studies.optimize import Constraints, load_base, optimize
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    check_scheduler(backend, scheduler)
     for name, bound in (
         ("--max-torque", max_torque),
         ("--max-power", max_power),
@@ -181,17 +178,14 @@ def optimize(
     check_design(base, variables)
     variables = integer_fields(base, variables)
     if out is None:
-        out = (
-            Path("results")
-            / "optimize"
-            / study_hash(
-                experiment=base.model_dump(mode="json"),
-                vary=list(vary),
-                objective=objective,
-                seed=seed,
-                popsize=popsize,
-                budget=budget,
-            )[:12]
+        out = _study_dir(
+            "optimize",
+            experiment=base.model_dump(mode="json"),
+            vary=list(vary),
+            objective=objective,
+            seed=seed,
+            popsize=popsize,
+            budget=budget,
         )
     result = optimize(
         base=base,
@@ -260,15 +254,14 @@ def sensitivity(
     from undulate.config.space import parse_variable
     from undulate.errors import ConfigError
     from undulate.studies.design import check_design, expand_all
-    from undulate.studies.optimize import load_base, study_hash
+    from undulate.studies.optimize import load_base
     from undulate.studies.sensitivity import (
         check_variables,
         experiment_model,
     )
     from undulate.studies.sensitivity import sensitivity as run_sensitivity
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    check_scheduler(backend, scheduler)
     if method not in ("morris", "sobol"):
         raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
     variables = [parse_variable(text, option="--vary") for text in vary]
@@ -277,16 +270,13 @@ def sensitivity(
     check_design(base, variables)
     check_variables(base, variables)
     if out is None:
-        out = (
-            Path("results")
-            / "sensitivity"
-            / study_hash(
-                experiment=base.model_dump(mode="json"),
-                vary=list(vary),
-                method=method,
-                samples=samples,
-                seed=seed,
-            )[:12]
+        out = _study_dir(
+            "sensitivity",
+            experiment=base.model_dump(mode="json"),
+            vary=list(vary),
+            method=method,
+            samples=samples,
+            seed=seed,
         )
     result = run_sensitivity(
         variables=variables,

@@ -63,6 +63,26 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+def check_scheduler(backend: str, scheduler: str | None) -> None:
+    """``--scheduler`` is an address for the dask backend, refused with any other."""
+    from undulate.errors import ConfigError
+
+    if scheduler is not None and backend != "dask":
+        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+
+
+def report_points(result: Any) -> None:
+    """Print a sweep's report; failed points end the command with exit status 3."""
+    from undulate.sweeps import PointsFailed
+
+    echo(result.report())
+    if result.n_failed:
+        raise PointsFailed(
+            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
+            "(re-run with --retry-failed to try them again)"
+        )
+
+
 def config_option(file_name: str, help_text: str) -> Any:
     """``--config/-c`` defaulting to a shipped experiment, its default shown short."""
     return typer.Option(

@@ -5,16 +5,19 @@ brings its command name, default config and help."""
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from undulate.cli.support import (
     SetOption,
     UnconvergedOption,
+    check_scheduler,
     config_option,
-    echo,
+    report_points,
     reports_errors,
     user_path,
 )
@@ -24,8 +27,8 @@ CONFIGS = Path(str(resources.files("undulate.configs")))
 SHIPPED_SUBSTRATES = sorted(p.stem for p in (CONFIGS / "substrates").glob("*.yaml"))
 
 
-def _sweep(
-    kind: str,
+def run_sweep_command(
+    run: Callable[..., Any],
     config: Path,
     set_: list[str] | None,
     substrate: list[str] | None,
@@ -35,14 +38,14 @@ def _sweep(
     scheduler: str | None,
     retry_failed: bool,
     include_unconverged: bool = False,
+    **what: Any,
 ) -> None:
-    from undulate.errors import ConfigError
-    from undulate.sweeps import PointsFailed, sweep_from_config
-
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
-    result = sweep_from_config(
-        kind=kind,
+    """The body of a sweep command: ``run`` (a sweep of the library, named by ``what``: its
+    kind, or its grid) on the options every sweep command takes; its report, and exit status 3
+    when points failed."""
+    check_scheduler(backend, scheduler)
+    result = run(
+        **what,
         config_path=user_path(config),
         overrides=set_ or [],
         substrates=substrate,
@@ -54,12 +57,7 @@ def _sweep(
         include_unconverged=include_unconverged,
         command=sys.argv,
     )
-    echo(result.report())
-    if result.n_failed:
-        raise PointsFailed(
-            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
-            "(re-run with --retry-failed to try them again)"
-        )
+    report_points(result)
 
 
 SubstrateOption = typer.Option(
@@ -105,8 +103,10 @@ def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text:
         retry_failed: bool = RetryOption,
         include_unconverged: bool = UnconvergedOption,
     ) -> None:
-        _sweep(
-            kind,
+        from undulate.sweeps import sweep_from_config
+
+        run_sweep_command(
+            sweep_from_config,
             config,
             set_,
             substrate,
@@ -116,6 +116,7 @@ def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text:
             scheduler,
             retry_failed,
             include_unconverged,
+            kind=kind,
         )
 
     command.__doc__ = help_text
