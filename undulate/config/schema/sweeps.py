@@ -65,20 +65,24 @@ def _dumped(item: Any) -> Any:
     return item
 
 
+def _unique_substrates(substrates: list[Substrate]) -> list[Substrate]:
+    # rows, curves and summaries are per substrate name: one name twice would merge them
+    repeat = _first_repeat([s.name for s in substrates])
+    if repeat:
+        raise ValueError(
+            f"substrate {substrates[repeat[1]].name!r} is given twice "
+            f"(items {repeat[0]} and {repeat[1]}); give each substrate once"
+        )
+    return substrates
+
+
 class _SweepBase(RunSettings):
     substrates: list[SubstrateRef] = Field(min_length=1)
 
     @field_validator("substrates")
     @classmethod
     def _check_substrates(cls, substrates: list[Substrate]) -> list[Substrate]:
-        # rows, curves and summaries are per substrate name: one name twice would merge them
-        repeat = _first_repeat([s.name for s in substrates])
-        if repeat:
-            raise ValueError(
-                f"substrate {substrates[repeat[1]].name!r} is given twice "
-                f"(items {repeat[0]} and {repeat[1]}); give each substrate once"
-            )
-        return substrates
+        return _unique_substrates(substrates)
 
     def substrate(self, name: str) -> Substrate:
         for s in self.substrates:
@@ -185,13 +189,7 @@ class FieldSweep(Model):
     @field_validator("substrates")
     @classmethod
     def _check_substrates(cls, substrates: list[Substrate]) -> list[Substrate]:
-        repeat = _first_repeat([s.name for s in substrates])
-        if repeat:
-            raise ValueError(
-                f"substrate {substrates[repeat[1]].name!r} is given twice "
-                f"(items {repeat[0]} and {repeat[1]}); give each substrate once"
-            )
-        return substrates
+        return _unique_substrates(substrates)
 
     @model_validator(mode="after")
     def _check_axes(self) -> FieldSweep:
