@@ -73,24 +73,16 @@ def field_points(sweep: cfg.FieldSweep) -> list[Point]:
     """Substrates x every combination of the axes' values (the first axis varies slowest)."""
     import itertools
     import math
+    from dataclasses import replace
 
-    from undulate import config as cfg
     from undulate.studies.design import experiment_at
-    from undulate.sweeps.grid import Point, check_grid_memory
+    from undulate.sweeps.batch import point_of
+    from undulate.sweeps.grid import check_grid_memory
 
     def point(index: int, substrate: cfg.Substrate, values: tuple[Any, ...]) -> Point:
         coords = {axis.path: v for axis, v in zip(sweep.grid, values)}
         base = sweep.experiment.model_copy(update={"substrate": substrate})
-        exp = experiment_at(base, coords)
-        return Point(
-            index=index,
-            substrate=exp.substrate.name,
-            materials=tuple(exp.joints),
-            omega_rad_s=exp.actuation.omega_rad_s,
-            experiment=exp.model_dump(mode="json"),
-            key=cfg.config_hash(exp),
-            coords=coords,
-        )
+        return replace(point_of(index, experiment_at(base, coords)), coords=coords)
 
     combos = list(itertools.product(*(axis.values for axis in sweep.grid)))
     first = point(0, sweep.substrates[0], combos[0])
