@@ -18,7 +18,7 @@ YAML file. Changing ``body.n_links`` resizes the joint list first (see :func:`re
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -259,3 +259,30 @@ def experiment_at(
     overrides = [f"{path}={_override_text(v)}" for path, v in rest.items()]
     doc = cfg.apply_overrides(doc, overrides, base_dir or Path.cwd())
     return cfg.validate(cfg.Experiment, doc, source="(varied values)", base_dir=base_dir)
+
+
+def point_store_batch(
+    *,
+    store_dir: Path,
+    n_jobs: int,
+    backend: str,
+    scheduler: str | None,
+    progress: bool,
+) -> Callable[[Sequence[cfg.Experiment], str], list[dict[str, Any]]]:
+    """:func:`undulate.sweeps.batch.evaluate` through the point store at ``store_dir`` with
+    these settings: the call it returns takes the experiments and the progress label."""
+
+    def run(experiments: Sequence[cfg.Experiment], label: str) -> list[dict[str, Any]]:
+        from undulate.sweeps.batch import evaluate
+
+        return evaluate(
+            experiments,
+            store_dir=store_dir,
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            progress=progress,
+            label=label,
+        )
+
+    return run

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -29,7 +29,7 @@ import numpy as np
 from undulate import config as cfg
 from undulate import storage
 from undulate.errors import ConfigError
-from undulate.studies.design import Choice, DesignVariable, experiment_at
+from undulate.studies.design import Choice, DesignVariable, experiment_at, point_store_batch
 from undulate.studies.optima import TIGHT_RTOL, optimum_figures, report_optima
 from undulate.studies.optimizers import (
     CHECKPOINT,
@@ -267,8 +267,9 @@ def _run(
     stop_after_generations: int | None,
 ) -> OptimizationResult:
     """The generations still to run, then the optima (see :func:`optimize`)."""
-    from undulate.sweeps.batch import evaluate
-
+    batch = point_store_batch(
+        store_dir=store_dir, n_jobs=n_jobs, backend=backend, scheduler=scheduler, progress=progress
+    )
     d = len(variables)
     t0 = time.perf_counter()
     done_this_call = 0
@@ -285,7 +286,7 @@ def _run(
             asked = opt.ask()
             unit = np.asarray(asked, dtype=float)
         designs = [decode(variables, u[:d]) for u in unit]
-        rows = _evaluate_designs(base, designs, store_dir, n_jobs, backend, scheduler, progress)
+        rows = _evaluate_designs(base, designs, batch)
         records = []
         for i, (values, row) in enumerate(zip(designs, rows)):
             violation, why = constraints.violation(row, objective)
@@ -331,15 +332,7 @@ def _run(
         snap=snap_materials,
         compare=compare_materials,
         tight_check=tight_check,
-        run=lambda exps: evaluate(
-            exps,
-            store_dir=store_dir,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
-            label="optimum",
-        ),
+        run=lambda exps: batch(exps, "optimum"),
     )
     best.update(
         objective=objective,
@@ -382,15 +375,9 @@ def _run(
 def _evaluate_designs(
     base: cfg.Experiment,
     designs: list[dict[str, Any]],
-    store_dir: Path,
-    n_jobs: int,
-    backend: str,
-    scheduler: str | None,
-    progress: bool,
+    batch: Callable[[Sequence[cfg.Experiment], str], list[dict[str, Any]]],
 ) -> list[dict[str, Any]]:
     """The rows of one generation; a design the config refuses is a failed row."""
-    from undulate.sweeps.batch import evaluate
-
     exps: list[cfg.Experiment | None] = []
     refused: dict[int, str] = {}
     for i, values in enumerate(designs):
@@ -400,19 +387,7 @@ def _evaluate_designs(
             exps.append(None)
             refused[i] = str(exc).replace("\n", " ")
     valid = [e for e in exps if e is not None]
-    rows = iter(
-        evaluate(
-            valid,
-            store_dir=store_dir,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
-            label="generation",
-        )
-        if valid
-        else []
-    )
+    rows = iter(batch(valid, "generation") if valid else [])
     out = []
     for i, exp in enumerate(exps):
         if exp is None:

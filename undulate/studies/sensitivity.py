@@ -247,20 +247,15 @@ def experiment_model(
 ) -> Model:
     """Samples as experiments (``base`` with the values set), run through the point store:
     every metric of a run is an output; ``status`` and ``config_hash`` go along."""
-    from undulate.studies.design import experiment_at
-    from undulate.sweeps.batch import evaluate
+    from undulate.studies.design import experiment_at, point_store_batch
+
+    batch = point_store_batch(
+        store_dir=store_dir, n_jobs=n_jobs, backend=backend, scheduler=scheduler, progress=progress
+    )
 
     def run(values: list[dict[str, Any]]) -> list[dict[str, Any]]:
         exps = [experiment_at(base, v) for v in values]
-        rows = evaluate(
-            exps,
-            store_dir=store_dir,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
-            label="sensitivity",
-        )
+        rows = batch(exps, "sensitivity")
         out = []
         for exp, row in zip(exps, rows):
             rec = {
