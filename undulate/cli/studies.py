@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -61,11 +62,24 @@ def _out_option(command: str) -> typer.models.OptionInfo:
     )
 
 
-def _study_dir(command: str, **parts: object) -> Path:
+def _checked_design(config: Path, set_: list[str] | None, variables: list[Any]) -> tuple[Any, Any]:
+    """The experiment of ``--config``/``--set`` and the ``--vary`` variables expanded over it
+    (``joints.*``), every one checked against it."""
+    from undulate.studies.design import check_design, expand_all
+    from undulate.studies.optimize import load_base
+
+    base = load_base(user_path(config), set_ or [])
+    variables = expand_all(variables, base.model_dump(mode="json"))
+    check_design(base, variables)
+    return base, variables
+
+
+def _study_dir(command: str, base: Any, **parts: object) -> Path:
     """The default study folder: results/<command>/<the study's hash, 12 digits>."""
     from undulate.studies.optimize import study_hash
 
-    return Path("results") / command / study_hash(**parts)[:12]
+    key = study_hash(experiment=base.model_dump(mode="json"), **parts)
+    return Path("results") / command / key[:12]
 
 
 SweepOutOption = _out_option("sweep")
@@ -157,12 +171,10 @@ def optimize(
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
     from undulate.errors import ConfigError
     from undulate.studies.design import (
-        check_design,
-        expand_all,
         integer_fields,
         parse_design_variable,
     )
-    from undulate.studies.optimize import Constraints, load_base, optimize
+    from undulate.studies.optimize import Constraints, optimize
 
     check_scheduler(backend, scheduler)
     for name, bound in (
@@ -173,14 +185,12 @@ def optimize(
         if bound is not None and not bound > 0:
             raise ConfigError(f"{name}: must be positive (got {bound:g})")
     variables = [parse_design_variable(text) for text in vary]
-    base = load_base(user_path(config), set_ or [])
-    variables = expand_all(variables, base.model_dump(mode="json"))
-    check_design(base, variables)
+    base, variables = _checked_design(config, set_, variables)
     variables = integer_fields(base, variables)
     if out is None:
         out = _study_dir(
             "optimize",
-            experiment=base.model_dump(mode="json"),
+            base,
             vary=list(vary),
             objective=objective,
             seed=seed,
@@ -253,8 +263,6 @@ def sensitivity(
     from undulate import config as cfg
     from undulate.config.space import parse_variable
     from undulate.errors import ConfigError
-    from undulate.studies.design import check_design, expand_all
-    from undulate.studies.optimize import load_base
     from undulate.studies.sensitivity import (
         check_variables,
         experiment_model,
@@ -265,14 +273,12 @@ def sensitivity(
     if method not in ("morris", "sobol"):
         raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
     variables = [parse_variable(text, option="--vary") for text in vary]
-    base = load_base(user_path(config), set_ or [])
-    variables = expand_all(variables, base.model_dump(mode="json"))  # type: ignore[assignment]
-    check_design(base, variables)
+    base, variables = _checked_design(config, set_, variables)
     check_variables(base, variables)
     if out is None:
         out = _study_dir(
             "sensitivity",
-            experiment=base.model_dump(mode="json"),
+            base,
             vary=list(vary),
             method=method,
             samples=samples,
