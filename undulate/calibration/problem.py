@@ -33,7 +33,7 @@ from undulate.calibration.targets import (
     Targets,
 )
 from undulate.config.overrides import apply_overrides
-from undulate.config.space import Variable, check_paths, expand
+from undulate.config.space import Variable, check_paths, expand, number_at
 from undulate.errors import ConfigError
 
 FAILED_RESIDUAL = 1000.0
@@ -420,17 +420,7 @@ def value_in_experiment(evaluator: SimulationEvaluator) -> Callable[[Parameter, 
                     joint["stiffness_N_m_per_rad"] * par.damping_ratio.specimen_inertia_kg_m2
                 )
             )
-        node: Any = doc
         first = expand(Variable(par.paths[0], par.low, par.high), doc)[0].path
-        for part in first.split("."):
-            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-                node = node[int(part)]
-            elif isinstance(node, Mapping) and part in node:
-                node = node[part]
-            else:
-                raise ConfigError(f"{par.paths[0]}: no such field in the experiment ({part!r})")
-        if isinstance(node, bool) or not isinstance(node, (int, float)):
-            raise ConfigError(f"{par.paths[0]}: not a number in the experiment (it is {node!r})")
-        return float(node)
+        return float(number_at(doc, first, name=par.paths[0]))
 
     return get

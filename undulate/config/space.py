@@ -125,17 +125,30 @@ def _yaml_number(value: float | int) -> str:
     return str(int(value)) if isinstance(value, int) else repr(float(value))
 
 
+def node_at(doc: Mapping[str, Any], path: str, *, name: str | None = None) -> Any:
+    """The value at a dotted config path of a resolved config dump, or a ConfigError naming
+    (``name``, default the path) the first part that is not there."""
+    node: Any = doc
+    for part in path.split("."):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, Mapping) and part in node:
+            node = node[part]
+        else:
+            raise ConfigError(f"{name or path}: no such field in the experiment ({part!r})")
+    return node
+
+
+def number_at(doc: Mapping[str, Any], path: str, *, name: str | None = None) -> int | float:
+    """:func:`node_at`, refused with a ConfigError unless it is a number."""
+    node = node_at(doc, path, name=name)
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        raise ConfigError(f"{name or path}: not a number in the experiment (it is {node!r})")
+    return node
+
+
 def check_paths(base: Model, variables: Sequence[Variable]) -> None:
     """Refuse, with the path named, a variable whose path is not a numeric field of ``base``."""
     doc = base.model_dump(mode="json")
     for var in variables:
-        node: Any = doc
-        for part in var.path.split("."):
-            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-                node = node[int(part)]
-            elif isinstance(node, Mapping) and part in node:
-                node = node[part]
-            else:
-                raise ConfigError(f"{var.path}: no such field in the experiment ({part!r})")
-        if isinstance(node, bool) or not isinstance(node, (int, float)):
-            raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
+        number_at(doc, var.path)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
-from undulate.config.space import Variable, expand, parse_variable
+from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
 
 MAX_AXIS_VALUES = 10_000
@@ -175,20 +175,6 @@ def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> l
         if paths.count(p) > 1:
             raise ConfigError(f"{p}: varied twice; give each config path once")
     return out
-
-
-def node_at(doc: Mapping[str, Any], path: str) -> Any:
-    """The value at a dotted config path of a resolved config dump, or a ConfigError naming
-    the first part that is not there."""
-    node: Any = doc
-    for part in path.split("."):
-        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        elif isinstance(node, Mapping) and part in node:
-            node = node[part]
-        else:
-            raise ConfigError(f"{path}: no such field in the experiment ({part!r})")
-    return node
 
 
 def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis]) -> None:
