@@ -19,7 +19,7 @@ from undulate import storage
 from undulate.sweeps.execution import Interrupts, execute, warm_up_kernels
 from undulate.sweeps.grid import Point
 from undulate.sweeps.progress import Progress
-from undulate.sweeps.store import PointStore, folder_lock
+from undulate.sweeps.store import PointStore
 
 
 @dataclass
@@ -103,30 +103,27 @@ def evaluate(
     ``points/``), under an exclusive lock; a Ctrl-C or SIGTERM keeps every finished point and
     raises :class:`~undulate.sweeps.runner.SweepInterrupted`.
     """
-    from undulate.sweeps.runner import SweepInterrupted
+    from undulate.sweeps.runner import resumable
 
     points = [point_of(i, exp) for i, exp in enumerate(experiments)]
     store_dir = storage.ensure_writable_dir(Path(store_dir))
     store = PointStore(store_dir)
-    interrupts = Interrupts()
-    with folder_lock(store_dir), interrupts.installed():
-        try:
-            storage.remove_stale_temporaries(store_dir)
-            computed = compute_points(
-                points,
-                store,
-                interrupts,
-                label=label,
-                warn=warn,
-                n_jobs=n_jobs,
-                backend=backend,
-                scheduler=scheduler,
-                retry_failed=retry_failed,
-                progress=progress,
-            )
-        except KeyboardInterrupt:
-            raise SweepInterrupted(
-                f"interrupted: finished points are stored in {store_dir}; "
-                "run the same command again to resume"
-            ) from None
+    interrupted = (
+        f"interrupted: finished points are stored in {store_dir}; "
+        "run the same command again to resume"
+    )
+    with resumable(store_dir, lambda: interrupted) as interrupts:
+        storage.remove_stale_temporaries(store_dir)
+        computed = compute_points(
+            points,
+            store,
+            interrupts,
+            label=label,
+            warn=warn,
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            retry_failed=retry_failed,
+            progress=progress,
+        )
     return [computed.rows[pt.key] for pt in points]

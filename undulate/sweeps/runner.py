@@ -8,10 +8,11 @@ stored rewrites nothing.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,19 @@ class SweepInterrupted(UndulateError):
     """Ctrl-C or SIGTERM: finished points are kept; re-running resumes."""
 
     exit_code = 130
+
+
+@contextlib.contextmanager
+def resumable(folder: Path, interrupted: Callable[[], str]) -> Iterator[Interrupts]:
+    """Hold ``folder``'s exclusive lock with SIGINT and SIGTERM as KeyboardInterrupt (see
+    :class:`Interrupts`); an interrupt at any moment ends the block as
+    :class:`SweepInterrupted` with the message ``interrupted()``: what is stored stays."""
+    interrupts = Interrupts()
+    with folder_lock(folder), interrupts.installed():
+        try:
+            yield interrupts
+        except KeyboardInterrupt:
+            raise SweepInterrupted(interrupted()) from None
 
 
 class PointsFailed(UndulateError):
@@ -132,93 +146,93 @@ def run_sweep(
     sweep_hash = cfg.config_hash(sweep)
     store = PointStore(out_dir / "points")
     wanted_keys = {pt.key for pt in points}
-    interrupts = Interrupts()
-    with folder_lock(out_dir), interrupts.installed():
-        try:
-            storage.remove_stale_temporaries(out_dir, out_dir / "points")
-            storage.write_yaml(
-                out_dir / "sweep.resolved.yaml",
-                sweep.model_dump(mode="json"),
-                header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
-            )
-            computed = compute_points(
-                points,
-                store,
-                interrupts,
-                label=kind,
-                warn=warn,
-                n_jobs=n_jobs,
-                backend=backend,
-                scheduler=scheduler,
-                retry_failed=retry_failed,
-                progress=progress,
-            )
-            rows, n_computed, n_reused = computed.rows, computed.n_computed, computed.n_reused
 
-            extra_name = sweep_kind.summary_file
-            digest = points_digest(points, rows)
-            current = (
-                _current_outputs(
-                    out_dir,
-                    extra_name,
-                    sweep_hash,
-                    points,
-                    digest,
-                    figures,
-                    warn,
-                    include_unconverged,
-                )
-                if not n_computed
-                else None
+    def interrupted() -> str:
+        n_stored = len(store.stored_keys() & wanted_keys)
+        return (
+            f"interrupted: {n_stored} of {len(wanted_keys)} points are stored in "
+            f"{out_dir / 'points'}; run the same command again to resume"
+        )
+
+    with resumable(out_dir, interrupted) as interrupts:  # what is stored stays
+        storage.remove_stale_temporaries(out_dir, out_dir / "points")
+        storage.write_yaml(
+            out_dir / "sweep.resolved.yaml",
+            sweep.model_dump(mode="json"),
+            header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
+        )
+        computed = compute_points(
+            points,
+            store,
+            interrupts,
+            label=kind,
+            warn=warn,
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            retry_failed=retry_failed,
+            progress=progress,
+        )
+        rows, n_computed, n_reused = computed.rows, computed.n_computed, computed.n_reused
+
+        extra_name = sweep_kind.summary_file
+        digest = points_digest(points, rows)
+        current = (
+            _current_outputs(
+                out_dir,
+                extra_name,
+                sweep_hash,
+                points,
+                digest,
+                figures,
+                warn,
+                include_unconverged,
             )
-            if current is not None:  # nothing new: the tables and figures on disk are these points'
-                table, extra, figs = current
-            else:
-                table = build_table(points, rows, sweep_hash, include_unconverged)
-                extra = sweep_kind.summarise(table, include_unconverged)
-                figs = sweep_kind.figures(table, extra, out_dir) if figures else []
-                meta = {
-                    "sweep_hash": sweep_hash,
-                    "points_digest": digest,
-                    "kind": kind,
-                    "include_unconverged": include_unconverged,
-                    "undulate_version": __version__,
-                    "figures": [f.name for f in figs],
-                }
-                storage.write_parquet(
-                    out_dir / extra_name,
-                    extra,
-                    {**meta, "units": storage.column_units(list(extra))},
-                )
-                # the points table last: its metadata vouches for everything written before it
-                storage.write_parquet(
-                    out_dir / "points.parquet",
-                    table,
-                    {**meta, "units": storage.column_units(list(table))},
-                )
-            wall = time.perf_counter() - t0
-            if current is None:
-                storage.write_json(
-                    out_dir / "provenance.json",
-                    describe(
-                        command=list(command or []),
-                        config_hash=sweep_hash,
-                        integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
-                        started=started,
-                        n_points=len(points),
-                        n_computed=n_computed,
-                        n_reused=n_reused,
-                        backend=backend,
-                        n_jobs=n_jobs,
-                        wall_time_s=wall,
-                    ),
-                )
-        except KeyboardInterrupt:  # Ctrl-C or SIGTERM at any moment: what is stored stays
-            n_stored = len(store.stored_keys() & wanted_keys)
-            raise SweepInterrupted(
-                f"interrupted: {n_stored} of {len(wanted_keys)} points are stored in "
-                f"{out_dir / 'points'}; run the same command again to resume"
-            ) from None
+            if not n_computed
+            else None
+        )
+        if current is not None:  # nothing new: the tables and figures on disk are these points'
+            table, extra, figs = current
+        else:
+            table = build_table(points, rows, sweep_hash, include_unconverged)
+            extra = sweep_kind.summarise(table, include_unconverged)
+            figs = sweep_kind.figures(table, extra, out_dir) if figures else []
+            meta = {
+                "sweep_hash": sweep_hash,
+                "points_digest": digest,
+                "kind": kind,
+                "include_unconverged": include_unconverged,
+                "undulate_version": __version__,
+                "figures": [f.name for f in figs],
+            }
+            storage.write_parquet(
+                out_dir / extra_name,
+                extra,
+                {**meta, "units": storage.column_units(list(extra))},
+            )
+            # the points table last: its metadata vouches for everything written before it
+            storage.write_parquet(
+                out_dir / "points.parquet",
+                table,
+                {**meta, "units": storage.column_units(list(table))},
+            )
+        wall = time.perf_counter() - t0
+        if current is None:
+            storage.write_json(
+                out_dir / "provenance.json",
+                describe(
+                    command=list(command or []),
+                    config_hash=sweep_hash,
+                    integrator=sweep.solver.integrator,  # type: ignore[attr-defined]
+                    started=started,
+                    n_points=len(points),
+                    n_computed=n_computed,
+                    n_reused=n_reused,
+                    backend=backend,
+                    n_jobs=n_jobs,
+                    wall_time_s=wall,
+                ),
+            )
     return SweepResult(
         kind=kind,
         out_dir=out_dir,
