@@ -2,7 +2,8 @@
 
 - ``targets``: the targets file (observations, free parameters, discrete alternatives);
 - ``problem``: the parameter vector, the runs, the residuals and the pluggable model;
-- ``fit``: multi-start least squares, global stage, uncertainty, profiles, labels;
+- ``fit``: multi-start least squares, global stage, uncertainty, profiles, labels, over
+  ``identifiability`` (standard errors, profile grids and intervals, the labels);
 - ``workflow``: the run folder (tables, fit.json, calibrated configs, figures, summary);
 - ``outputs``: the calibrated config files and the one-screen summary.
 """

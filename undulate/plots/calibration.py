@@ -37,7 +37,7 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
 def figure_profiles(result: Any) -> Any:
     """Profile chi^2 of each parameter (others re-fitted), with the 95 % threshold (dashed);
     values above five times the threshold are drawn at that height as triangles."""
-    from undulate.calibration.fit import PROFILE_THRESHOLD
+    from undulate.calibration.identifiability import PROFILE_THRESHOLD
 
     plt = pyplot()
     profiles = result.profiles
