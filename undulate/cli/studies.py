@@ -3,14 +3,15 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+from typing import Any
 
 import typer
 
 from undulate.cli.support import (
     SetOption,
     UnconvergedOption,
+    check_scheduler,
     config_option,
     echo,
     reports_errors,
@@ -22,6 +23,7 @@ from undulate.cli.sweeps import (
     JobsOption,
     RetryOption,
     SchedulerOption,
+    run_sweep_command,
 )
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
@@ -60,6 +62,26 @@ def _out_option(command: str) -> typer.models.OptionInfo:
     )
 
 
+def _checked_design(config: Path, set_: list[str] | None, variables: list[Any]) -> tuple[Any, Any]:
+    """The experiment of ``--config``/``--set`` and the ``--vary`` variables expanded over it
+    (``joints.*``), every one checked against it."""
+    from undulate.studies.design import check_design, expand_all
+    from undulate.studies.optimize import load_base
+
+    base = load_base(user_path(config), set_ or [])
+    variables = expand_all(variables, base.model_dump(mode="json"))
+    check_design(base, variables)
+    return base, variables
+
+
+def _study_dir(command: str, base: Any, **parts: object) -> Path:
+    """The default study folder: results/<command>/<the study's hash, 12 digits>."""
+    from undulate.studies.optimize import study_hash
+
+    key = study_hash(experiment=base.model_dump(mode="json"), **parts)
+    return Path("results") / command / key[:12]
+
+
 SweepOutOption = _out_option("sweep")
 OptimizeOutOption = _out_option("optimize")
 SensitivityOutOption = _out_option("sensitivity")
@@ -80,31 +102,21 @@ def sweep(
 ) -> None:
     """A grid over any config fields of an experiment, per substrate (a line plot for one
     field, heat maps for two)."""
-    from undulate.errors import ConfigError
     from undulate.studies.fields import field_sweep
-    from undulate.sweeps import PointsFailed
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
-    result = field_sweep(
-        config_path=user_path(config),
-        overrides=set_ or [],
+    run_sweep_command(
+        field_sweep,
+        config,
+        set_,
+        substrate,
+        n_jobs,
+        out,
+        backend,
+        scheduler,
+        retry_failed,
+        include_unconverged,
         grid=grid,
-        substrates=substrate,
-        out_dir=out,
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
-        retry_failed=retry_failed,
-        include_unconverged=include_unconverged,
-        command=sys.argv,
     )
-    echo(result.report())
-    if result.n_failed:
-        raise PointsFailed(
-            f"{result.n_failed} of {len(result.table)} points failed; their rows hold the reason "
-            "(re-run with --retry-failed to try them again)"
-        )
 
 
 ObjectiveOption = typer.Option(
@@ -159,15 +171,12 @@ def optimize(
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
     from undulate.errors import ConfigError
     from undulate.studies.design import (
-        check_design,
-        expand_all,
         integer_fields,
         parse_design_variable,
     )
-    from undulate.studies.optimize import Constraints, load_base, optimize, study_hash
+    from undulate.studies.optimize import Constraints, optimize
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    check_scheduler(backend, scheduler)
     for name, bound in (
         ("--max-torque", max_torque),
         ("--max-power", max_power),
@@ -176,22 +185,17 @@ def optimize(
         if bound is not None and not bound > 0:
             raise ConfigError(f"{name}: must be positive (got {bound:g})")
     variables = [parse_design_variable(text) for text in vary]
-    base = load_base(user_path(config), set_ or [])
-    variables = expand_all(variables, base.model_dump(mode="json"))
-    check_design(base, variables)
+    base, variables = _checked_design(config, set_, variables)
     variables = integer_fields(base, variables)
     if out is None:
-        out = (
-            Path("results")
-            / "optimize"
-            / study_hash(
-                experiment=base.model_dump(mode="json"),
-                vary=list(vary),
-                objective=objective,
-                seed=seed,
-                popsize=popsize,
-                budget=budget,
-            )[:12]
+        out = _study_dir(
+            "optimize",
+            base,
+            vary=list(vary),
+            objective=objective,
+            seed=seed,
+            popsize=popsize,
+            budget=budget,
         )
     result = optimize(
         base=base,
@@ -259,34 +263,26 @@ def sensitivity(
     from undulate import config as cfg
     from undulate.config.space import parse_variable
     from undulate.errors import ConfigError
-    from undulate.studies.design import check_design, expand_all
-    from undulate.studies.optimize import load_base, study_hash
     from undulate.studies.sensitivity import (
         check_variables,
         experiment_model,
     )
     from undulate.studies.sensitivity import sensitivity as run_sensitivity
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+    check_scheduler(backend, scheduler)
     if method not in ("morris", "sobol"):
         raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
     variables = [parse_variable(text, option="--vary") for text in vary]
-    base = load_base(user_path(config), set_ or [])
-    variables = expand_all(variables, base.model_dump(mode="json"))  # type: ignore[assignment]
-    check_design(base, variables)
+    base, variables = _checked_design(config, set_, variables)
     check_variables(base, variables)
     if out is None:
-        out = (
-            Path("results")
-            / "sensitivity"
-            / study_hash(
-                experiment=base.model_dump(mode="json"),
-                vary=list(vary),
-                method=method,
-                samples=samples,
-                seed=seed,
-            )[:12]
+        out = _study_dir(
+            "sensitivity",
+            base,
+            vary=list(vary),
+            method=method,
+            samples=samples,
+            seed=seed,
         )
     result = run_sensitivity(
         variables=variables,

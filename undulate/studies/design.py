@@ -18,13 +18,13 @@ YAML file. Changing ``body.n_links`` resizes the joint list first (see :func:`re
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
-from undulate.config.space import Variable, expand, parse_variable
+from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
 
 MAX_AXIS_VALUES = 10_000
@@ -177,20 +177,6 @@ def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> l
     return out
 
 
-def node_at(doc: Mapping[str, Any], path: str) -> Any:
-    """The value at a dotted config path of a resolved config dump, or a ConfigError naming
-    the first part that is not there."""
-    node: Any = doc
-    for part in path.split("."):
-        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        elif isinstance(node, Mapping) and part in node:
-            node = node[part]
-        else:
-            raise ConfigError(f"{path}: no such field in the experiment ({part!r})")
-    return node
-
-
 def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis]) -> None:
     """Refuse a path that is not a field of ``base``, and bounds on a field that is not a
     number (a choice or a list may replace a whole material, substrate or other reference)."""
@@ -259,3 +245,30 @@ def experiment_at(
     overrides = [f"{path}={_override_text(v)}" for path, v in rest.items()]
     doc = cfg.apply_overrides(doc, overrides, base_dir or Path.cwd())
     return cfg.validate(cfg.Experiment, doc, source="(varied values)", base_dir=base_dir)
+
+
+def point_store_batch(
+    *,
+    store_dir: Path,
+    n_jobs: int,
+    backend: str,
+    scheduler: str | None,
+    progress: bool,
+) -> Callable[[Sequence[cfg.Experiment], str], list[dict[str, Any]]]:
+    """:func:`undulate.sweeps.batch.evaluate` through the point store at ``store_dir`` with
+    these settings: the call it returns takes the experiments and the progress label."""
+
+    def run(experiments: Sequence[cfg.Experiment], label: str) -> list[dict[str, Any]]:
+        from undulate.sweeps.batch import evaluate
+
+        return evaluate(
+            experiments,
+            store_dir=store_dir,
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            progress=progress,
+            label=label,
+        )
+
+    return run
