@@ -235,12 +235,8 @@ def dynamics_into(
     MM = W_MATRIX * n
 
     o_act = int(p[I_ACT])
-    servo = p[o_act + ACT_SERVO]
-    motor = servo == SERVO_MOTOR
-    if servo == SERVO_IDEAL:  # the common case first, without the dispatch of servo_angle
-        phi, dphi, ddphi = drive(t, p, o_act)
-    else:
-        phi, dphi, ddphi = servo_angle(t, y, p)
+    motor = p[o_act + ACT_SERVO] == SERVO_MOTOR
+    phi, dphi, ddphi = servo_angle(t, y, p)
     tau_m = motor_torque(t, phi, dphi, p, o_act)[0] if motor else 0.0
     for k in range(nt):
         work[TH + k] = y[2 + k]
@@ -409,11 +405,9 @@ def rhs_into(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray, work: np.n
     for i in range(nf):
         out[i] = y[nf + i]
         out[nf + i] = ddq[i]
-    servo = p[int(p[I_ACT]) + ACT_SERVO]
-    if servo != SERVO_IDEAL:  # the ideal servo has no state of its own
-        sv = work_servo_offset(n)
-        for k in range(SERVO_STATE_COUNTS[int(servo)]):
-            out[2 * nf + k] = work[sv + k]
+    sv = work_servo_offset(n)
+    for k in range(SERVO_STATE_COUNTS[int(p[int(p[I_ACT]) + ACT_SERVO])]):
+        out[2 * nf + k] = work[sv + k]
 
 
 @njit(cache=True)
