@@ -28,6 +28,7 @@ from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import StorageError
 from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, Manifest, Study, resolve
+from undulate.sweeps.progress import stderr_warning
 
 RECORD = "reproduce.json"
 ANIMATION = "animation.gif"
@@ -78,12 +79,6 @@ class Reproduced:
         )
         lines.append(f"files: {display_path(self.out_dir)}")
         return "\n".join(lines)
-
-
-def _stderr(message: str) -> None:
-    import sys
-
-    sys.stderr.write(f"warning: {message}\n")
 
 
 def _link_points(keys: list[str], store_dir: Path, pool: dict[str, Path]) -> int:
@@ -252,7 +247,7 @@ def run_studies(
     scheduler: str | None = None,
     progress: bool = True,
     command: list[str] | None = None,
-    warn: Callable[[str], None] = _stderr,
+    warn: Callable[[str], None] = stderr_warning,
 ) -> Reproduced:
     """Run the manifest's studies in order into ``out_dir`` (``only``: these ids, and the
     studies their optima runs need); ``overrides`` apply to every study's config."""

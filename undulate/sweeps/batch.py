@@ -18,7 +18,7 @@ from undulate import config as cfg
 from undulate import storage
 from undulate.sweeps.execution import Interrupts, execute, warm_up_kernels
 from undulate.sweeps.grid import Point
-from undulate.sweeps.progress import Progress
+from undulate.sweeps.progress import Progress, stderr_warning
 from undulate.sweeps.store import PointStore
 
 
@@ -78,13 +78,6 @@ def point_of(index: int, experiment: cfg.Experiment) -> Point:
     )
 
 
-def _stderr_warning(message: str) -> None:
-    import sys
-
-    sys.stderr.write(f"warning: {message}\n")
-    sys.stderr.flush()
-
-
 def evaluate(
     experiments: Sequence[cfg.Experiment],
     *,
@@ -95,7 +88,7 @@ def evaluate(
     retry_failed: bool = False,
     progress: bool = False,
     label: str = "batch",
-    warn: Callable[[str], None] = _stderr_warning,
+    warn: Callable[[str], None] = stderr_warning,
 ) -> list[dict[str, Any]]:
     """The rows (metrics, ``status``, ``message``) of ``experiments``, in their order.
 

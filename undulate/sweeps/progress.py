@@ -1,7 +1,9 @@
-"""Progress of a sweep on stderr: points done, failures and an ETA."""
+"""Progress of a sweep on stderr: points done, failures and an ETA; and the one-line warnings
+that studies print there."""
 
 from __future__ import annotations
 
+import sys
 import time
 
 
@@ -58,3 +60,9 @@ class Progress:
     def close(self) -> None:
         if self.live:
             self.bar.stop()
+
+
+def stderr_warning(message: str) -> None:
+    """``warning: message`` on stderr (the default ``warn`` of every study)."""
+    sys.stderr.write(f"warning: {message}\n")
+    sys.stderr.flush()

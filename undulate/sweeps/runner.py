@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import sys
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from undulate.sweeps.batch import compute_points
 from undulate.sweeps.execution import Interrupts, one_line
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
+from undulate.sweeps.progress import stderr_warning
 from undulate.sweeps.store import STATUSES, PointStore, folder_lock
 from undulate.sweeps.tables import NOT_CONVERGED_WHY, build_table, shared_names_note
 
@@ -53,11 +53,6 @@ class PointsFailed(UndulateError):
     """The sweep completed but some points failed (they are rows of the table)."""
 
     exit_code = 3
-
-
-def _stderr_warning(message: str) -> None:
-    sys.stderr.write(f"warning: {message}\n")
-    sys.stderr.flush()
 
 
 @dataclass
@@ -125,7 +120,7 @@ def run_sweep(
     figures: bool = True,
     command: list[str] | None = None,
     include_unconverged: bool = False,
-    warn: Callable[[str], None] = _stderr_warning,
+    warn: Callable[[str], None] = stderr_warning,
 ) -> SweepResult:
     """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
 
