@@ -342,3 +342,126 @@ def test_a_profile_point_below_the_fit_starts_one_more_fit():
     assert "refit" in result.starts[-1].message and result.profiles == []
     add_profiles(result)
     assert len(result.profiles) == 3
+
+
+# ---------------------------------------------------------------- orderings against the grid
+def grid_stand_in(counter):
+    """speed = s (30 - (l0 - a)^2 - (l1 - 5)^2 - (l2 - 4)^2) of a body (l0, l1, l2): with
+    a = 3, (3,5,4) is the optimum of the 125-body grid."""
+
+    def model(requests):
+        counter.append(len(requests))
+        rows = []
+        for req in requests:
+            v = {p.name: x for p, x in req.assignments}
+            l0, l1, l2 = (float(x) for x in req.spec.joints)
+            core = 30.0 - (l0 - v["a"]) ** 2 - (l1 - 5.0) ** 2 - (l2 - 4.0) ** 2
+            rows.append({"status": "ok", "speed_mm_s": v["s"] * core})
+        return rows
+
+    return model
+
+
+def grid_targets(than):
+    return Targets.model_validate(
+        {
+            "observations": [
+                {"kind": "speed", "substrate": "cardboard", "joints": [3, 5, 4],
+                 "value_mm_s": 30.0, "sigma_mm_s": 1.0},
+                {"kind": "order", "substrate": "cardboard", "faster": [3, 5, 4],
+                 "than": than, "margin_mm_s": 0.5, "sigma_mm_s": 0.25},
+            ],
+            "parameters": [
+                {"name": "a", "paths": ["x.a"], "low": 1.0, "high": 5.0, "initial": 1.5},
+                {"name": "s", "paths": ["x.s"], "low": 0.5, "high": 2.0, "initial": 1.0},
+            ],
+        }
+    )  # fmt: skip
+
+
+def test_than_grid_is_every_other_body_and_starts_inactive():
+    t = grid_targets("grid")
+    problem = build_problem(t, parameters=t.parameters)
+    others = {s.joints for s in problem.specs} - {(3, 5, 4)}
+    assert len(others) == 124 and len(problem.specs) == 125
+    assert problem.inactive == set(range(1, 125))  # (3,5,4) is needed by the speed too
+    assert len([x for x in problem.terms if x.kind == "order"]) == 124
+
+
+def test_a_grid_ordering_is_fitted_on_an_active_set_and_reported_on_the_whole_grid():
+    import itertools
+
+    bodies = [list(c) for c in itertools.product(range(1, 6), repeat=3) if c != (3, 5, 4)]
+    settings = FitSettings(n_starts=1, max_nfev=60, profiles=False)
+    lazy_calls, eager_calls = [], []
+    t = grid_targets("grid")
+    lazy = fit(build_problem(t, parameters=t.parameters), grid_stand_in(lazy_calls), settings)
+    t = grid_targets(bodies)
+    eager = fit(build_problem(t, parameters=t.parameters), grid_stand_in(eager_calls), settings)
+    # the start (a = 1.5) makes (2,5,4) and (1,5,4) faster: activated, then satisfied
+    assert 2 <= 125 - len(lazy.problem.inactive) < 125
+    assert lazy.chi2 < 1e-6 and eager.chi2 < 1e-6
+    assert lazy.values[0] >= 2.75 - 1e-6  # the margin 0.5 over (2,5,4) needs a >= 2.75
+    # every ordering was evaluated at the optimum and holds; the reported chi^2 is that of
+    # every term there, recomputed from the whole grid's rows
+    assert all(r is not None for r in lazy.rows) and len(lazy.rows) == 125
+    assert np.all(lazy.predictions[1:] >= 0.5 - 1e-6)
+    full = lazy.problem.residuals(lazy.rows)
+    assert float(np.sum(full**2)) == pytest.approx(lazy.chi2, abs=1e-9)
+    assert sum(lazy_calls) < sum(eager_calls) / 3  # the active set is what saves the runs
+    from undulate.calibration.outputs import order_lines, shown_terms
+
+    (line,) = order_lines(lazy)
+    assert "124 of 124 hold" in line and "closest" in line
+    shown = shown_terms(lazy)  # the speed, then the ordering by its closest challenger
+    assert len(shown) == 2 and "closest of 124" in shown[1][1]
+
+
+def test_a_violation_found_at_the_last_check_counts_in_the_reported_chi2():
+    t = grid_targets("grid")
+    problem = build_problem(t, parameters=t.parameters)
+    result = fit(problem, grid_stand_in([]), FitSettings(n_starts=1, max_nfev=1, grid_rounds=0))
+    # no refit allowed: the violated orderings are activated and counted, not fitted away
+    assert result.chi2 > 1.0
+    assert float(np.sum(problem.residuals(result.rows) ** 2)) == pytest.approx(result.chi2)
+    assert len(problem.inactive) < 124
+
+
+@pytest.mark.parametrize(
+    "order, message",
+    [({"than": []}, "at least one body"), ({"faster": ["pdms", 5, 4], "than": "grid"}, "labels")],
+)
+def test_bad_orderings_are_one_readable_error(order, message):
+    obs = {"kind": "order", "substrate": "cardboard", "faster": [3, 5, 4], "sigma_mm_s": 1.0}
+    with pytest.raises(Exception, match=message):
+        Targets.model_validate({"observations": [{**obs, **order}]})
+
+
+def test_a_per_substrate_parameter_may_be_limited_to_some_substrates():
+    obs = [
+        {"kind": "speed", "substrate": s, "joints": [1], "value_mm_s": 1.0, "sigma_mm_s": 1.0}
+        for s in ("cardboard", "cloth", "panel")
+    ]
+    par = {"paths": ["substrate.normal.mu_inf"], "per_substrate": True, "initial": 1.0}
+    t = Targets.model_validate(
+        {
+            "observations": obs,
+            "parameters": [
+                {**par, "name": "lo", "low": 0.3, "high": 1.0, "substrates": ["cardboard"]},
+                {**par, "name": "hi", "low": 1.0, "high": 1.6, "substrates": ["cloth", "panel"]},
+            ],
+        }
+    )
+    problem = build_problem(t, parameters=t.parameters)
+    assert problem.names == ["lo[cardboard]", "hi[cloth]", "hi[panel]"]
+    with pytest.raises(Exception, match="per_substrate"):
+        Targets.model_validate(
+            {"observations": obs, "parameters": [{**par, "per_substrate": False, "name": "x",
+             "low": 0.3, "high": 1.0, "substrates": ["cardboard"]}]}
+        )  # fmt: skip
+    t = Targets.model_validate(
+        {"observations": obs, "parameters": [{**par, "name": "x", "low": 0.3, "high": 1.0,
+         "substrates": ["pomc"]}]}
+    )  # fmt: skip
+    with pytest.raises(ConfigError, match="pomc"):
+        build_problem(t, parameters=t.parameters)

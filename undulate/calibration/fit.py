@@ -63,6 +63,11 @@ class FitSettings:
     # a profile point below the fit's chi^2 starts one more fit (then new profiles): at most
     # this many times
     refits: int = 1
+    # ``than: grid`` orderings: after the starts, the whole grid is run at the optimum, the
+    # violated orderings join the active set and the fit continues from there; at most this
+    # many times (a last check activates without refitting, so the reported chi^2 is the
+    # whole grid's)
+    grid_rounds: int = 3
 
 
 @dataclass
@@ -93,40 +98,58 @@ class Objective:
     _rows: dict[tuple[float, ...], list[dict[str, Any]]] = field(default_factory=dict)
     purpose: str = "fit"
 
-    def batch(self, units: Sequence[np.ndarray]) -> list[np.ndarray]:
-        """Residual vectors of several unit vectors: every run they need is one model call."""
-        keys = [tuple(float(x) for x in np.clip(u, 0.0, 1.0)) for u in units]
+    def _key(self, u: np.ndarray, inactive: frozenset[int]) -> tuple[Any, ...]:
+        return (inactive, *(float(x) for x in np.clip(u, 0.0, 1.0)))
+
+    def batch(self, units: Sequence[np.ndarray], *, every_spec: bool = False) -> list[np.ndarray]:
+        """Residual vectors of several unit vectors: every run they need is one model call.
+        Only the problem's active specs run (``every_spec``: all of them, the whole grid)."""
+        inactive = frozenset() if every_spec else frozenset(self.problem.inactive)
+        active = self.problem.active_specs(inactive)
+        keys = [self._key(u, inactive) for u in units]
         todo = list(dict.fromkeys(k for k in keys if k not in self._memo))
         if todo:
             requests = []
-            values = [self.problem.values(k) for k in todo]
+            values = [self.problem.values(k[1:]) for k in todo]
             for v in values:
-                requests += self.problem.requests(v)
+                requests += self.problem.requests(v, active)
             rows = self.evaluator(requests)
-            n = len(self.problem.specs)
+            n = len(active)
             for j, (key, v) in enumerate(zip(todo, values)):
-                mine = rows[j * n : (j + 1) * n]
+                mine: list[dict[str, Any] | None] = [None] * len(self.problem.specs)
+                for i, row in zip(active, rows[j * n : (j + 1) * n]):
+                    mine[i] = row
                 res = self.problem.residuals(mine)
                 self._memo[key] = res
                 self._rows[key] = mine
+                ran = [r for r in mine if r is not None]
                 self.evaluations.append(
                     Evaluation(
                         index=len(self.evaluations),
                         purpose=self.purpose,
                         values=v,
                         residuals=res,
-                        n_failed=sum(r.get("status") == "failed" for r in mine),
-                        n_not_converged=sum(r.get("status") == "not_converged" for r in mine),
+                        n_failed=sum(r.get("status") == "failed" for r in ran),
+                        n_not_converged=sum(r.get("status") == "not_converged" for r in ran),
                     )
                 )
         return [self._memo[k] for k in keys]
 
-    def residuals(self, u: np.ndarray) -> np.ndarray:
-        return self.batch([u])[0]
+    def residuals(self, u: np.ndarray, *, every_spec: bool = False) -> np.ndarray:
+        return self.batch([u], every_spec=every_spec)[0]
 
-    def rows(self, u: np.ndarray) -> list[dict[str, Any]]:
-        self.residuals(u)
-        return self._rows[tuple(float(x) for x in np.clip(u, 0.0, 1.0))]
+    def rows(self, u: np.ndarray, *, every_spec: bool = False) -> list[dict[str, Any] | None]:
+        """The runs of one unit vector, one per spec (None for a spec not run)."""
+        self.residuals(u, every_spec=every_spec)
+        inactive = frozenset() if every_spec else frozenset(self.problem.inactive)
+        return self._rows[self._key(u, inactive)]
+
+    def activate_violated(self, u: np.ndarray) -> int:
+        """Run every spec at ``u`` (the whole grid of ``than: grid`` orderings) and add the
+        inactive specs of violated orderings to the active set; returns how many."""
+        new = self.problem.violated_inactive(self.rows(u, every_spec=True))
+        self.problem.inactive -= new
+        return len(new)
 
     def jacobian(self, u: np.ndarray, free: Sequence[int] | None = None) -> np.ndarray:
         """Forward differences in unit coordinates (backward at the upper bound), for the
@@ -313,7 +336,8 @@ def fit(problem: Problem, evaluator: Evaluator, settings: FitSettings) -> FitRes
     objective = Objective(problem, evaluator, fd_step=settings.fd_step)
     u_init = problem.initial_unit()
     objective.purpose = "initial"
-    chi2_initial = float(np.sum(objective.residuals(u_init) ** 2))
+    chi2_initial = float(np.sum(objective.residuals(u_init, every_spec=True) ** 2))
+    objective.activate_violated(u_init)
     starts = starting_points(problem, settings)
     if settings.global_stage and problem.parameters:
         starts.append(global_stage(objective, settings))
@@ -334,11 +358,12 @@ def fit(problem: Problem, evaluator: Evaluator, settings: FitSettings) -> FitRes
         )
         if chi2 < best_chi2 or (n == 0 and chi2 <= best_chi2):
             best, best_chi2 = u, chi2
+    best, best_chi2 = grid_rounds(objective, best, settings, results)
     objective.purpose = "uncertainty"
     values = problem.values(best)
     unc = uncertainty(problem, values, objective.jacobian(best))
     labels = [STRUCTURAL if math.isinf(se) else "not profiled" for se in unc.standard_errors]
-    rows = objective.rows(best)
+    rows = objective.rows(best, every_spec=True)  # every spec: the whole grid
     result = FitResult(
         problem=problem,
         settings=settings,
@@ -360,6 +385,41 @@ def fit(problem: Problem, evaluator: Evaluator, settings: FitSettings) -> FitRes
     if settings.profiles:
         add_profiles(result)
     return result
+
+
+def grid_rounds(
+    objective: Objective, best: np.ndarray, settings: FitSettings, starts: list[StartResult]
+) -> tuple[np.ndarray, float]:
+    """The active set of ``than: grid`` orderings: run the whole grid at ``best``; if some
+    ordering outside the active set is violated, activate it and fit again from ``best``
+    (recorded as one more start); at most ``settings.grid_rounds`` refits. The last check
+    activates without refitting, so the returned chi^2 is that of every term at ``best``."""
+    problem = objective.problem
+    for r in range(settings.grid_rounds + 1):
+        if not problem.inactive or not problem.parameters:
+            break
+        objective.purpose = f"grid check {r + 1}"
+        added = objective.activate_violated(best)
+        if not added or r == settings.grid_rounds:
+            break
+        objective.purpose = f"grid round {r + 1}"
+        chi2_before = float(np.sum(objective.residuals(best) ** 2))
+        u, res = _least_squares(objective, best, settings)
+        chi2 = float(np.sum(objective.residuals(u) ** 2))
+        starts.append(
+            StartResult(
+                len(starts),
+                [float(x) for x in best],
+                [float(x) for x in u],
+                chi2,
+                int(res.nfev),
+                int(res.status),
+                f"grid round {r + 1} ({added} orderings activated): {res.message}",
+            )
+        )
+        if chi2 <= chi2_before:
+            best = u
+    return best, float(np.sum(objective.residuals(best) ** 2))
 
 
 def add_profiles(result: FitResult) -> None:
@@ -416,6 +476,10 @@ def refit_from(result: FitResult, u0: np.ndarray) -> bool:
             "refit from a profile point: " + str(res.message),
         )
     )
+    if problem.inactive:
+        # the whole grid at the new point; activating raises chi^2 at the old optimum too
+        u, chi2 = grid_rounds(objective, u, settings, result.starts)
+        result.chi2 = float(np.sum(objective.residuals(result.best_unit) ** 2))
     if chi2 >= result.chi2:
         return False
     result.best_unit, result.chi2 = u, chi2
@@ -427,7 +491,7 @@ def refit_from(result: FitResult, u0: np.ndarray) -> bool:
         for se in result.uncertainty.standard_errors
     ]
     result.profiles = []
-    result.rows = objective.rows(u)
+    result.rows = objective.rows(u, every_spec=True)
     result.predictions = problem.predictions(result.rows)
     result.residuals = objective.residuals(u)
     return True
@@ -452,6 +516,7 @@ __all__ = [
     "add_profiles",
     "fit",
     "global_stage",
+    "grid_rounds",
     "label_profile",
     "lower_profile_point",
     "profile",

@@ -46,6 +46,17 @@ def _tag(doc: dict[str, Any], rest: str) -> None:
         doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
 
 
+def _add_uncertainty(doc: dict[str, Any], rest: str, se: float) -> None:
+    """Record the standard error of the fitted value at ``rest`` (a path inside one config
+    file) in the ``uncertainty`` map beside it (infinite: left out)."""
+    if not math.isfinite(se):
+        return
+    head, _, field = rest.partition(".")
+    target = doc[head] if head in ("normal", "tangential") and field else doc
+    key = field if target is not doc else rest
+    target["uncertainty"] = {**(target.get("uncertainty") or {}), key: float(f"{se:.3g}")}
+
+
 def _provenance(
     doc: dict[str, Any],
     *,
@@ -117,6 +128,9 @@ def write_calibrated_configs(
     }
     written: list[Path] = []
     paths_of = [(p, list(p.paths)) for p in problem.parameters]
+    se_of = {
+        p.name: float(se) for p, se in zip(problem.parameters, result.uncertainty.standard_errors)
+    }
 
     def touches(prefix: str) -> bool:
         damping = prefix == "joints." and any(
@@ -135,6 +149,7 @@ def write_calibrated_configs(
                     for x in ps:
                         if x.startswith("substrate."):
                             _tag(doc, x.removeprefix("substrate."))
+                            _add_uncertainty(doc, x.removeprefix("substrate."), se_of[p.name])
             path = folder / "substrates" / f"{Path(name).stem}.yaml"
             written.append(
                 _write_config(
@@ -150,6 +165,11 @@ def write_calibrated_configs(
             for p, ps in paths_of:
                 if p.specimen_inertia_kg_m2 is not None:
                     doc["damping_source"] = "fitted"
+                    # b = 2 zeta sqrt(k I): the standard error scales with it
+                    b_per_zeta = 2.0 * math.sqrt(
+                        doc["stiffness_N_m_per_rad"] * p.specimen_inertia_kg_m2
+                    )
+                    _add_uncertainty(doc, "damping_N_m_s_per_rad", se_of[p.name] * b_per_zeta)
                 for x in ps:
                     if x.startswith("joints."):
                         _tag(doc, x.split(".", 2)[2])
@@ -238,6 +258,8 @@ def format_summary(
         ]
         if strong:
             lines.append("strong correlations: " + "; ".join(strong))
+    for line in order_lines(r):
+        lines.append(line)
     nc = sum(x.get("status") == "not_converged" for x in r.rows)
     nf = sum(x.get("status") == "failed" for x in r.rows)
     lines.append(
@@ -248,3 +270,57 @@ def format_summary(
     )
     lines.append(f"calibrated configs: {len(written)} files in {run_dir / 'configs'}")
     return "\n".join(lines)
+
+
+# an ordering with more bodies than this is shown by its closest challenger only
+MANY_ORDERS = 6
+
+
+def _order_groups(result: Any) -> dict[int, list[int]]:
+    """Term indices of each order observation (observation index -> terms)."""
+    groups: dict[int, list[int]] = {}
+    for i, t in enumerate(result.problem.terms):
+        if t.kind == "order":
+            groups.setdefault(t.observation, []).append(i)
+    return groups
+
+
+def shown_terms(result: Any) -> list[tuple[int, str]]:
+    """The terms a figure shows, with their labels: every term, except that an ordering
+    against many bodies is its closest challenger (the smallest predicted margin)."""
+    groups = {obs: ix for obs, ix in _order_groups(result).items() if len(ix) > MANY_ORDERS}
+    out, done = [], set()
+    for i, t in enumerate(result.problem.terms):
+        if t.kind == "order" and t.observation in groups:
+            if t.observation in done:
+                continue
+            done.add(t.observation)
+            ix = groups[t.observation]
+            worst = min(ix, key=lambda j: (_finite(result.predictions[j]), j))
+            out.append((worst, f"{result.problem.terms[worst].label} (closest of {len(ix)})"))
+        else:
+            out.append((i, t.label))
+    return out
+
+
+def _finite(x: float) -> float:
+    return float(x) if math.isfinite(float(x)) else -math.inf
+
+
+def order_lines(result: Any) -> list[str]:
+    """One line per order observation: how many of its orderings hold at the optimum and
+    the closest (or most violated) challenger."""
+    lines = []
+    for ix in _order_groups(result).values():
+        preds = [float(result.predictions[j]) for j in ix]
+        held = sum(
+            1 for j, p in zip(ix, preds) if math.isfinite(p) and p >= result.problem.terms[j].margin
+        )
+        worst = min(range(len(ix)), key=lambda k: (_finite(preds[k]), k))
+        term = result.problem.terms[ix[worst]]
+        where = term.label.split(": ", 1)[0]
+        other = result.problem.specs[term.specs[1]].describe().split(" ", 1)[1]
+        lines.append(
+            f"order {where}: {held} of {len(ix)} hold; closest {other}: {preds[worst]:+.2f} mm/s"
+        )
+    return lines

@@ -249,10 +249,20 @@ class Problem:
     specs: list[Spec]
     terms: list[Term]
     choice: dict[str, Any] = field(default_factory=dict)
+    # specs not run in a fit's evaluations (bodies of ``than: grid`` orderings outside the
+    # active set): a term that needs one counts as satisfied (residual 0) until the fit's
+    # whole-grid check finds it violated and activates it (:func:`activate_violated`)
+    inactive: set[int] = field(default_factory=set)
 
     @property
     def names(self) -> list[str]:
         return [p.name for p in self.parameters]
+
+    def active_specs(self, inactive: set[int] | frozenset[int] | None = None) -> list[int]:
+        """Indices of the specs an evaluation runs (all but ``inactive``, default the
+        problem's)."""
+        skip = self.inactive if inactive is None else inactive
+        return [i for i in range(len(self.specs)) if i not in skip]
 
     def initial_unit(self) -> np.ndarray:
         return np.array([p.to_unit(p.initial) for p in self.parameters])
@@ -260,21 +270,50 @@ class Problem:
     def values(self, u: Sequence[float]) -> np.ndarray:
         return np.array([p.from_unit(float(x)) for p, x in zip(self.parameters, u)])
 
-    def requests(self, values: Sequence[float]) -> list[Request]:
+    def requests(
+        self, values: Sequence[float], specs: Sequence[int] | None = None
+    ) -> list[Request]:
+        """The runs of one parameter vector: of ``specs`` (indices; default every spec)."""
         out = []
-        for spec in self.specs:
+        for spec in (self.specs[i] for i in (range(len(self.specs)) if specs is None else specs)):
             assigned = tuple(
                 (p, float(v)) for p, v in zip(self.parameters, values) if p.applies_to(spec)
             )
             out.append(Request(spec=spec, assignments=assigned))
         return out
 
-    def predictions(self, rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
-        return np.array([term_prediction(t, [rows[i] for i in t.specs]) for t in self.terms])
+    def predictions(self, rows: Sequence[Mapping[str, Any] | None]) -> np.ndarray:
+        """Each term's model value; NaN for a term that needs a spec not run (row None)."""
+        return np.array(
+            [
+                math.nan
+                if any(rows[i] is None for i in t.specs)
+                else term_prediction(t, [rows[i] for i in t.specs])  # type: ignore[misc]
+                for t in self.terms
+            ]
+        )
 
-    def residuals(self, rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
+    def residuals(self, rows: Sequence[Mapping[str, Any] | None]) -> np.ndarray:
+        """Each term's residual; 0 for a term that needs a spec not run (an inactive
+        ordering: assumed satisfied)."""
         preds = self.predictions(rows)
-        return np.array([term_residual(t, p) for t, p in zip(self.terms, preds)])
+        return np.array(
+            [
+                0.0 if any(rows[i] is None for i in t.specs) else term_residual(t, p)
+                for t, p in zip(self.terms, preds)
+            ]
+        )
+
+    def violated_inactive(self, rows: Sequence[Mapping[str, Any] | None]) -> set[int]:
+        """The inactive specs of terms that ``rows`` (every spec run) show violated."""
+        preds = self.predictions(rows)
+        return {
+            i
+            for t, p in zip(self.terms, preds)
+            if term_residual(t, p) > 0.0
+            for i in t.specs
+            if i in self.inactive
+        }
 
 
 def _spec(obs: Any, joints: Sequence[Any]) -> Spec:
@@ -294,13 +333,16 @@ def build_problem(
     choice = dict(choice or {})
     specs: list[Spec] = []
     index: dict[Spec, int] = {}
+    lazy: set[int] = set()  # specs only ``than: grid`` orderings need
+    eager: set[int] = set()
 
-    def spec_index(obs: Any, joints: Sequence[Any]) -> int:
+    def spec_index(obs: Any, joints: Sequence[Any], *, lazily: bool = False) -> int:
         s = _spec(obs, joints)
         s = Spec(s.substrate, s.joints, tuple(sorted({**dict(s.overrides), **choice}.items())))
         if s not in index:
             index[s] = len(specs)
             specs.append(s)
+        (lazy if lazily else eager).add(index[s])
         return index[s]
 
     terms: list[Term] = []
@@ -317,8 +359,8 @@ def build_problem(
             )
         elif isinstance(obs, OrderObservation):
             i = spec_index(obs, obs.faster)
-            for other in obs.than:
-                j = spec_index(obs, other)
+            for other in obs.others():
+                j = spec_index(obs, other, lazily=obs.than == "grid")
                 label = f"{where}: {_body(obs.faster)} > {_body(other)}"
                 terms.append(
                     Term(
@@ -351,6 +393,14 @@ def build_problem(
     free: list[FreeParameter] = []
     for par in parameters:
         scopes: list[str | None] = list(substrates) if par.per_substrate else [None]
+        if par.substrates is not None:
+            unknown = sorted(set(par.substrates) - set(substrates))
+            if unknown:
+                raise ConfigError(
+                    f"parameter {par.name}: substrates {', '.join(unknown)} are not among the "
+                    f"observations' ({', '.join(substrates)})"
+                )
+            scopes = [s for s in substrates if s in par.substrates]
         for scope in scopes:
             name = f"{par.name}[{scope}]" if scope is not None else par.name
             initial = par.initial
@@ -377,7 +427,7 @@ def build_problem(
                     ),
                 )
             )
-    return Problem(parameters=free, specs=specs, terms=terms, choice=choice)
+    return Problem(parameters=free, specs=specs, terms=terms, choice=choice, inactive=lazy - eager)
 
 
 def _body(joints: Sequence[Any]) -> str:

@@ -10,12 +10,16 @@ config. Kinds:
   ``sigma`` in the metric's own unit (the unit is in the metric's name);
 - ``order``: body ``faster`` is faster than each body of ``than`` by at least ``margin_mm_s``
   (one hinge residual per body of ``than``: zero when satisfied, linear in the violation);
+  ``than: grid`` stands for every other body of the stiffness grid (every combination of the
+  stiffness labels over the joints), whose runs the fit computes lazily (an active set, see
+  :mod:`undulate.calibration.fit`);
 - ``ratio``: ``metric`` of ``numerator`` over that of ``denominator`` (dimensionless) equals
   ``value`` with standard deviation ``sigma``.
 
 Free parameters (``parameters:``, or ``--fit`` on the command line) set one or more config
 paths to the same value (several paths tie them), or set every joint's damping through one
-damping ratio; ``per_substrate: true`` fits one value per substrate of the observations.
+damping ratio; ``per_substrate: true`` fits one value per substrate of the observations (or
+of ``substrates:``, so that one quantity may have different bounds on different substrates).
 ``alternatives:`` lists discrete choices (``actuation.mode: [absolute, relative]``), each
 calibrated and compared.
 """
@@ -66,13 +70,35 @@ class MetricObservation(_Observation):
 
 
 class OrderObservation(_Observation):
-    """``faster`` beats every body of ``than`` by at least ``margin_mm_s`` (hinge residuals)."""
+    """``faster`` beats every body of ``than`` by at least ``margin_mm_s`` (hinge residuals);
+    ``than: grid``: every other body of the stiffness grid."""
 
     kind: Literal["order"]
     faster: Body = Field(min_length=1)
-    than: list[Body] = Field(min_length=1)
+    than: list[Body] | Literal["grid"] = Field(
+        description="bodies, or grid: every other combination of the stiffness labels"
+    )
     margin_mm_s: float = Field(0.0, ge=0.0)
     sigma_mm_s: float = Field(gt=0.0, description="speed scale of one unit of residual")
+
+    @model_validator(mode="after")
+    def _check(self) -> OrderObservation:
+        if self.than == []:
+            raise ValueError("than: give at least one body, or grid")
+        if self.than == "grid" and not all(isinstance(j, int) for j in self.faster):
+            raise ValueError("than: grid needs faster as stiffness labels (integers)")
+        return self
+
+    def others(self) -> list[Body]:
+        """The bodies of ``than`` (``grid``: every other combination of the labels)."""
+        if self.than != "grid":
+            return list(self.than)
+        import itertools
+
+        from undulate.config.resolution import stiffness_labels
+
+        combos = itertools.product(stiffness_labels(), repeat=len(self.faster))
+        return [list(c) for c in combos if list(c) != list(self.faster)]
 
 
 class RatioObservation(_Observation):
@@ -110,11 +136,19 @@ class Parameter(Model):
     scale: Scale = "linear"
     initial: float | None = None
     per_substrate: bool = False
+    substrates: list[str] | None = Field(
+        None,
+        min_length=1,
+        description="per_substrate only: fit it for these substrates of the observations "
+        "(the others keep their value); default every substrate",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> Parameter:
         if bool(self.paths) == (self.damping_ratio is not None):
             raise ValueError("give either paths or damping_ratio (exactly one)")
+        if self.substrates is not None and not self.per_substrate:
+            raise ValueError("substrates needs per_substrate: true")
         if not self.low < self.high:
             raise ValueError(f"low ({self.low:g}) must be below high ({self.high:g})")
         if self.scale == "log" and self.low <= 0.0:

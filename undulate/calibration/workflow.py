@@ -164,6 +164,12 @@ def run_calibration(
             log(
                 f"calibrating {choice_label(choice)}: {len(problem.parameters)} parameters, "
                 f"{len(problem.terms)} residuals, {len(problem.specs)} runs per evaluation"
+                + (
+                    f" ({len(problem.specs) - len(problem.inactive)} at first: the other "
+                    "bodies of grid orderings run at the whole-grid checks)"
+                    if problem.inactive
+                    else ""
+                )
             )
         fits.append((choice, fit(problem, evaluator, replace(settings, profiles=False))))
     best = _best(fits)
@@ -345,6 +351,7 @@ def _fit_document(
                 "n_residuals": r.n_residuals,
                 "n_parameters": r.n_parameters,
                 "n_runs_per_evaluation": len(r.problem.specs),
+                "n_runs_active_at_optimum": len(r.problem.specs) - len(r.problem.inactive),
                 "n_evaluations": len(r.evaluations),
                 "n_not_converged_at_optimum": sum(
                     x.get("status") == "not_converged" for x in r.rows

@@ -123,6 +123,11 @@ def _materials_by_label(root: Path = CONFIG_ROOT) -> dict[int, str]:
     return labels
 
 
+def stiffness_labels() -> list[int]:
+    """The stiffness labels of the shipped materials, in order (``1`` .. ``5``)."""
+    return sorted(_materials_by_label())
+
+
 def resolve_material(value: Any, info: ValidationInfo | None) -> Any:
     """A stiffness label (int), a material name or path, or an inline mapping."""
     if isinstance(value, bool):

@@ -14,19 +14,23 @@ from undulate.plots.style import pyplot, save
 
 def figure_observed_predicted(result: Any, title: str = "") -> Any:
     """Each residual term: the observation (with its sigma) and the model's value. Orders
-    are drawn as the speed difference against the margin (the bar: one sigma above it)."""
+    are drawn as the speed difference against the margin (the bar: one sigma above it); an
+    ordering against many bodies (``than: grid``) as its closest challenger only."""
+    from undulate.calibration.outputs import shown_terms
+
     plt = pyplot()
-    terms = result.problem.terms
+    shown = shown_terms(result)
+    terms = [result.problem.terms[i] for i, _ in shown]
     fig, ax = plt.subplots(figsize=(7.5, 0.28 * len(terms) + 1.6))
     y = np.arange(len(terms))
     obs = np.array([t.observed for t in terms])
     sig = np.array([t.sigma for t in terms])
-    pred = np.asarray(result.predictions, dtype=float)
+    pred = np.array([float(result.predictions[i]) for i, _ in shown])
     # put each term on its own scale: (value - observed) / sigma would hide the sizes, so
     # draw values and annotate the kind
     ax.errorbar(obs, y, xerr=sig, fmt="o", color="0.3", label="observed ± sigma (order: margin)")
     ax.plot(pred, y, "x", color="C3", label="predicted")
-    ax.set_yticks(y, [f"{t.kind}: {t.label}"[:60] for t in terms], fontsize=6)
+    ax.set_yticks(y, [f"{t.kind}: {label}"[:70] for t, (_, label) in zip(terms, shown)], fontsize=6)
     ax.invert_yaxis()
     ax.set_xlabel("speed [mm/s], speed difference [mm/s], ratio or metric value")
     ax.set_title(title or "observed vs predicted")
@@ -90,3 +94,58 @@ def plot_calibration(run_dir: Path, result: Any, title: str = "") -> list[Path]:
     if len(result.problem.parameters) > 0:
         out.append(save(figure_correlations(result), run_dir / "correlations.png"))
     return out
+
+
+def plot_reach(result: Any, path: Path) -> Path:
+    """One panel per ordering: over the scan's first two parameters (the best over any
+    further ones), the rank of the ordering's faster body among its bodies (colour; 1 =
+    the ordering holds, outlined) and the fastest body there (text)."""
+    from matplotlib.colors import LogNorm
+
+    plt = pyplot()
+    frame, params = result.table, result.parameters
+    labels = list(dict.fromkeys(frame["observation"]))
+    cols = min(len(labels), 4)
+    rows = math.ceil(len(labels) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.2 * rows), squeeze=False)
+    px = params[0]
+    py = params[1] if len(params) > 1 else None
+    top = float(frame["n_bodies"].max())
+    image = None
+    for ax, label in zip(axes.flat, labels):
+        g = frame[frame["observation"] == label]
+        xs = sorted(g[px].unique())
+        ys = sorted(g[py].unique()) if py else [0.0]
+        rank = np.full((len(ys), len(xs)), np.nan)
+        text = [["" for _ in xs] for _ in ys]
+        for (ix, x), (iy, y) in ((a, b) for a in enumerate(xs) for b in enumerate(ys)):
+            cell = g[(g[px] == x) & ((g[py] == y) if py else True)]
+            if not len(cell):
+                continue
+            best = cell.sort_values(["rank", "gap_mm_s"]).iloc[0]
+            rank[iy, ix] = best["rank"]
+            text[iy][ix] = f"{best['fastest']}\n#{best['rank']:.0f}"
+        image = ax.imshow(
+            rank, origin="lower", cmap="viridis_r", norm=LogNorm(1, max(top, 2)), aspect="auto"
+        )
+        for iy in range(len(ys)):
+            for ix in range(len(xs)):
+                if rank[iy, ix] == 1:
+                    ax.add_patch(
+                        plt.Rectangle((ix - 0.5, iy - 0.5), 1, 1, fill=False, ec="C3", lw=2)
+                    )
+                ax.text(ix, iy, text[iy][ix], ha="center", va="center", fontsize=5.5, color="w")
+        ax.set_xticks(range(len(xs)), [f"{x:.3g}" for x in xs], fontsize=6)
+        ax.set_yticks(range(len(ys)), [f"{y:.3g}" for y in ys] if py else [""], fontsize=6)
+        ax.set_xlabel(px, fontsize=7)
+        if py:
+            ax.set_ylabel(py, fontsize=7)
+        ax.grid(False)
+        n = int(g["n_bodies"].iloc[0])
+        ax.set_title(f"{label}: {g['faster'].iloc[0]} among {n}", fontsize=7)
+    for ax in list(axes.flat)[len(labels) :]:
+        ax.axis("off")
+    if image is not None:
+        fig.colorbar(image, ax=axes, shrink=0.8, label="rank of the target body (1 = holds)")
+    fig.suptitle("where the orderings hold (text: the fastest body there, and the rank)")
+    return save(fig, path, tight=False)
