@@ -26,6 +26,7 @@ COMMANDS = [
     ["report"],
     ["animate"],
     ["calibrate"],
+    ["reach"],
     ["characterize"],
     ["characterize", "stiffness"],
     ["characterize", "damping"],

@@ -78,6 +78,13 @@ def calibrate(
         help="Run folder (default results/calibrate/<targets>-<hash>; re-running resumes).",
     ),
     store: Path | None = typer.Option(None, "--store", help="Point store (default OUT/points)."),
+    grid_rounds: int = typer.Option(
+        3,
+        "--grid-rounds",
+        min=0,
+        help="Orderings against the whole grid (than: grid): refits after adding the "
+        "violated ones to the active set.",
+    ),
 ) -> None:
     """Fit free parameters to observed speeds, orders and ratios; write estimates, standard
     errors, profiles, identifiability labels and calibrated config files."""
@@ -96,6 +103,7 @@ def calibrate(
         profile_points=profile_points,
         profile_max_nfev=profile_max_nfev,
         profile_se_multiples=_multiples(profile_se),
+        grid_rounds=grid_rounds,
     )
     result = run_calibration(
         targets_path=user_path(targets),
@@ -147,5 +155,27 @@ def _multiples(text: str) -> tuple[float, ...]:
     return values
 
 
+@reports_errors
+def reach(
+    sweep_dir: Path = typer.Argument(
+        ..., help="A field sweep folder (undulate sweep) over joints.0.. and parameters."
+    ),
+    targets: Path = typer.Option(
+        ..., "--targets", "-t", help="Targets YAML: its order observations are checked."
+    ),
+    include_unconverged: bool = typer.Option(
+        False, "--include-unconverged", help="Also rank runs that had not converged."
+    ),
+) -> None:
+    """Where in a scanned parameter box the targets' orderings hold: at each parameter point,
+    the rank of each ordering's faster body among its bodies, and the fastest body."""
+    from undulate.calibration.reach import run_reach
+
+    result, written = run_reach(user_path(sweep_dir), user_path(targets), include_unconverged)
+    echo("\n".join(result.lines))
+    echo("files: " + ", ".join(str(p) for p in written))
+
+
 def register(app: typer.Typer) -> None:
     app.command()(calibrate)
+    app.command()(reach)

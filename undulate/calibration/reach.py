@@ -1,0 +1,145 @@
+"""Can any parameter values make the targets' orderings hold? ``undulate reach`` reads a field
+sweep (``undulate sweep``) whose axes are every joint of the stiffness grid (``joints.0`` ..,
+stiffness labels) and some model parameters, and, at each parameter point, ranks the bodies of
+each ``order`` observation of a targets file: the rank of its ``faster`` body among itself and
+its ``than`` bodies (``grid``: the whole grid), the fastest of them and the gap.
+
+An ordering that holds nowhere in the scanned box cannot be reached by a fit inside it (up to the
+scan's resolution): the calibration's profiles say the same along each parameter, the scan says
+it over the box at once. The sweep must be of the targets' experiment (the same ``--config`` and
+``--set``); an observation's own ``set:`` overrides are not matched.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from undulate.calibration.targets import OrderObservation, Targets
+from undulate.errors import ConfigError
+
+JOINT_AXIS = "joints."
+
+
+@dataclass(frozen=True)
+class ReachResult:
+    table: pd.DataFrame  # one row per order observation and parameter point
+    parameters: list[str]  # the scan's parameter axes
+    lines: list[str]  # the one-screen summary
+
+
+def body_key(joints: Sequence[Any]) -> str:
+    return "(" + ",".join(str(int(j)) for j in joints) + ")"
+
+
+def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = False) -> ReachResult:
+    """The rank table of every ``order`` observation of ``targets`` over the points table of
+    a field sweep (columns ``joints.<i>`` and the parameter axes, named by config path)."""
+    from undulate.sweeps.tables import used_statuses
+
+    axes = [c for c in table.columns if "." in c]
+    joints = sorted((c for c in axes if c.startswith(JOINT_AXIS)), key=lambda c: int(c[7:]))
+    params = [c for c in axes if not c.startswith(JOINT_AXIS)]
+    if not joints:
+        raise ConfigError(
+            "the sweep has no joints.<i> axes: scan the bodies too (--grid joints.0=1,2,3,4,5 ...)"
+        )
+    orders = [(n, o) for n, o in enumerate(targets.observations) if isinstance(o, OrderObservation)]
+    if not orders:
+        raise ConfigError("the targets file has no order observations to check")
+    used = table[table["status"].isin(used_statuses(include_unconverged))].copy()
+    used["body"] = [body_key(b) for b in used[joints].itertuples(index=False)]
+    records = []
+    for n, obs in orders:
+        if len(obs.faster) != len(joints):
+            raise ConfigError(
+                f"observation {n + 1}: a body of {len(obs.faster)} joints; the sweep has "
+                f"{len(joints)}"
+            )
+        label = obs.label or f"observation {n + 1}"
+        sub = used[used["substrate"] == obs.substrate]
+        if not len(sub):
+            continue
+        faster = body_key(obs.faster)
+        wanted = {faster, *(body_key(b) for b in obs.others())}
+        sub = sub[sub["body"].isin(wanted)]
+        groups = sub.groupby(params, sort=True) if params else [((), sub)]
+        for raw_key, group in groups:
+            key = raw_key if isinstance(raw_key, tuple) else (raw_key,)
+            g = group.sort_values(["speed_mm_s", "point"], ascending=[False, True])
+            bodies = list(g["body"])
+            speeds = list(g["speed_mm_s"])
+            rank = bodies.index(faster) + 1 if faster in bodies else math.nan
+            own = speeds[bodies.index(faster)] if faster in bodies else math.nan
+            records.append(
+                {
+                    "observation": label,
+                    "substrate": obs.substrate,
+                    **dict(zip(params, key)),
+                    "faster": faster,
+                    "rank": rank,
+                    "n_bodies": len(wanted),
+                    "n_used": len(bodies),
+                    "holds": rank == 1 and len(bodies) == len(wanted),
+                    "fastest": bodies[0],
+                    "fastest_speed_mm_s": speeds[0],
+                    "faster_speed_mm_s": own,
+                    "gap_mm_s": speeds[0] - own,
+                }
+            )
+    frame = pd.DataFrame.from_records(records)
+    return ReachResult(frame, params, _lines(frame, params))
+
+
+def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
+    lines = []
+    if not len(frame):
+        return ["no order observation's substrate is in the sweep"]
+    lines.append(
+        f"{'ordering':<28} {'holds at':>10} {'best rank':>10} {'gap':>8}  fastest there / at"
+    )
+    for label, g in frame.groupby("observation", sort=False):
+        best = g.sort_values(["rank", "gap_mm_s"]).iloc[0]
+        at = ", ".join(
+            f"{p.rsplit('.', 2)[-2]}.{p.rsplit('.', 1)[-1]}={best[p]:.3g}" for p in params
+        )
+        lines.append(
+            f"{label[:28]:<28} {int(g['holds'].sum()):>4} of {len(g):<3} "
+            f"{best['rank']:>4.0f} of {best['n_bodies']:<3} {best['gap_mm_s']:>8.2f}  "
+            f"{best['fastest']} / {at}"
+        )
+    return lines
+
+
+def run_reach(
+    sweep_dir: str | Path, targets_path: str | Path, include_unconverged: bool = False
+) -> tuple[ReachResult, list[Path]]:
+    """Read ``sweep_dir/points.parquet``, write ``reach.parquet``, ``reach.png`` and
+    ``reach.txt`` beside it; return the result and the files."""
+    from undulate import storage
+    from undulate.calibration.targets import load_targets
+
+    folder = Path(sweep_dir)
+    table_path = folder / "points.parquet"
+    if not table_path.is_file():
+        raise ConfigError(f"{folder}: no points.parquet (run undulate sweep into it first)")
+    targets, sha = load_targets(targets_path)
+    result = reach(pd.read_parquet(table_path), targets, include_unconverged)
+    meta = {
+        "units": {"gap_mm_s": "mm/s", "fastest_speed_mm_s": "mm/s", "faster_speed_mm_s": "mm/s"},
+        "targets_file": str(targets_path),
+        "targets_sha256": sha,
+        "note": "rank 1: the observation's faster body is the fastest of its bodies there",
+    }
+    written = [storage.write_parquet(folder / "reach.parquet", result.table, meta)]
+    written.append(storage.write_text(folder / "reach.txt", "\n".join(result.lines) + "\n"))
+    if len(result.table) and len(result.parameters) >= 1:
+        from undulate.plots.calibration import plot_reach
+
+        written.append(plot_reach(result, folder / "reach.png"))
+    return result, written
