@@ -338,6 +338,14 @@ def test_a_profile_point_below_the_fit_starts_one_more_fit():
     first = result.chi2
     lower = lower_profile_point(result)
     assert lower is not None
+    from pathlib import Path
+
+    from undulate.calibration.outputs import format_summary, profiles_below_fit
+
+    below = profiles_below_fit(result)
+    assert below and all(c < result.chi2 for _, _, c in below)
+    text = format_summary([({}, result)], 0, 1.0, 1, 1, Path("x"), [])
+    assert "NOT CONVERGED" in text and below[0][0] in text
     assert refit_from(result, lower) and result.chi2 < first
     assert "refit" in result.starts[-1].message and result.profiles == []
     add_profiles(result)

@@ -258,6 +258,14 @@ def format_summary(
         ]
         if strong:
             lines.append("strong correlations: " + "; ".join(strong))
+    below = profiles_below_fit(r)
+    if below:
+        lines.append(
+            "NOT CONVERGED: the profiles found a lower chi^2 than the fit ("
+            + ", ".join(f"{name}: {c:.5g} at {v:.4g}" for name, v, c in below)
+            + f"; the fit's is {r.chi2:.5g}): the intervals are around each profile's lowest "
+            "point; raise --max-nfev (or --n-starts) for an estimate at the minimum"
+        )
     for line in order_lines(r):
         lines.append(line)
     nc = sum(x.get("status") == "not_converged" for x in r.rows)
@@ -324,3 +332,14 @@ def order_lines(result: Any) -> list[str]:
             f"order {where}: {held} of {len(ix)} hold; closest {other}: {preds[worst]:+.2f} mm/s"
         )
     return lines
+
+
+def profiles_below_fit(result: Any) -> list[tuple[str, float, float]]:
+    """(parameter, value, chi^2) of each profile's lowest point that beats the fit's chi^2
+    (by more than 1e-6 relative) after the refits allowed: the fit had not converged."""
+    out = []
+    for par, prof in zip(result.problem.parameters, result.profiles):
+        k = min(range(len(prof.chi2)), key=lambda j: prof.chi2[j])
+        if prof.chi2[k] < result.chi2 - 1e-6 * max(1.0, abs(result.chi2)):
+            out.append((par.name, float(prof.values[k]), float(prof.chi2[k])))
+    return out

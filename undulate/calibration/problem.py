@@ -181,6 +181,7 @@ class SimulationEvaluator:
     n_runs_computed: int = 0
     _run_seconds: list[float] = field(default_factory=list)
     _specs: dict[Spec, cfg.Experiment] = field(default_factory=dict)
+    _stored: set[str] | None = None  # config hashes in the store (listed once, then kept)
 
     def experiment(self, spec: Spec) -> cfg.Experiment:
         """The resolved experiment of a spec (before free-parameter values)."""
@@ -211,8 +212,10 @@ class SimulationEvaluator:
         experiments = [self.build(r) for r in requests]
         self.n_runs_requested += len(experiments)
         # a fresh worker pool costs seconds: a batch with few new points runs in this process
-        stored = {p.stem for p in Path(self.store_dir).glob("*.json")}
-        missing = {cfg.config_hash(e) for e in experiments} - stored
+        if self._stored is None:
+            self._stored = {p.stem for p in Path(self.store_dir).glob("*.json")}
+        keys = [cfg.config_hash(e) for e in experiments]
+        missing = set(keys) - self._stored
         per_run = float(np.median(self._run_seconds)) if self._run_seconds else math.inf
         n_jobs = self.n_jobs if len(missing) * per_run >= PARALLEL_MIN_SECONDS else 1
         self.n_runs_computed += len(missing)
@@ -225,7 +228,7 @@ class SimulationEvaluator:
             progress=self.progress,
             label="calibrate",
         )
-        keys = [cfg.config_hash(e) for e in experiments]
+        self._stored |= missing  # evaluate stored every row it computed
         seen = set()
         for key, row in zip(keys, rows):
             if key in missing and key not in seen and isinstance(row.get("wall_time_s"), float):

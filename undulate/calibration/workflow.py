@@ -31,7 +31,12 @@ from undulate.calibration.fit import (
     lower_profile_point,
     refit_from,
 )
-from undulate.calibration.outputs import choice_label, format_summary, write_calibrated_configs
+from undulate.calibration.outputs import (
+    choice_label,
+    format_summary,
+    profiles_below_fit,
+    write_calibrated_configs,
+)
 from undulate.calibration.problem import (
     FreeParameter,
     Problem,
@@ -352,6 +357,9 @@ def _fit_document(
                 "n_parameters": r.n_parameters,
                 "n_runs_per_evaluation": len(r.problem.specs),
                 "n_runs_active_at_optimum": len(r.problem.specs) - len(r.problem.inactive),
+                "profiles_below_fit": [
+                    {"parameter": n, "value": v, "chi2": c} for n, v, c in profiles_below_fit(r)
+                ],
                 "n_evaluations": len(r.evaluations),
                 "n_not_converged_at_optimum": sum(
                     x.get("status") == "not_converged" for x in r.rows

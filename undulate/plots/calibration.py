@@ -96,6 +96,11 @@ def plot_calibration(run_dir: Path, result: Any, title: str = "") -> list[Path]:
     return out
 
 
+def _short(path: str) -> str:
+    """``substrate.tangential.mu_inf`` -> ``tangential.mu_inf``: the last two parts."""
+    return ".".join(path.split(".")[-2:])
+
+
 def plot_reach(result: Any, path: Path) -> Path:
     """One panel per ordering: over the scan's first two parameters (the best over any
     further ones), the rank of the ordering's faster body among its bodies (colour; 1 =
@@ -107,10 +112,14 @@ def plot_reach(result: Any, path: Path) -> Path:
     labels = list(dict.fromkeys(frame["observation"]))
     cols = min(len(labels), 4)
     rows = math.ceil(len(labels) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.2 * rows), squeeze=False)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.7 * cols + 1.2, 3.3 * rows + 0.6), squeeze=False,
+        constrained_layout=True,
+    )  # fmt: skip
     px = params[0]
     py = params[1] if len(params) > 1 else None
-    top = float(frame["n_bodies"].max())
+    norm = LogNorm(1, max(float(frame["n_bodies"].max()), 2.0))
+    cmap = plt.get_cmap("viridis_r")
     image = None
     for ax, label in zip(axes.flat, labels):
         g = frame[frame["observation"] == label]
@@ -125,27 +134,33 @@ def plot_reach(result: Any, path: Path) -> Path:
             best = cell.sort_values(["rank", "gap_mm_s"]).iloc[0]
             rank[iy, ix] = best["rank"]
             text[iy][ix] = f"{best['fastest']}\n#{best['rank']:.0f}"
-        image = ax.imshow(
-            rank, origin="lower", cmap="viridis_r", norm=LogNorm(1, max(top, 2)), aspect="auto"
-        )
+        image = ax.imshow(rank, origin="lower", cmap=cmap, norm=norm, aspect="auto")
         for iy in range(len(ys)):
             for ix in range(len(xs)):
                 if rank[iy, ix] == 1:
                     ax.add_patch(
-                        plt.Rectangle((ix - 0.5, iy - 0.5), 1, 1, fill=False, ec="C3", lw=2)
+                        plt.Rectangle((ix - 0.5, iy - 0.5), 1, 1, fill=False, ec="C3", lw=2.2)
                     )
-                ax.text(ix, iy, text[iy][ix], ha="center", va="center", fontsize=5.5, color="w")
+                light = math.isfinite(rank[iy, ix]) and norm(rank[iy, ix]) < 0.45
+                ax.text(
+                    ix, iy, text[iy][ix], ha="center", va="center", fontsize=6,
+                    color="black" if light else "white",
+                )  # fmt: skip
         ax.set_xticks(range(len(xs)), [f"{x:.3g}" for x in xs], fontsize=6)
         ax.set_yticks(range(len(ys)), [f"{y:.3g}" for y in ys] if py else [""], fontsize=6)
-        ax.set_xlabel(px, fontsize=7)
+        ax.set_xlabel(_short(px), fontsize=7)
         if py:
-            ax.set_ylabel(py, fontsize=7)
+            ax.set_ylabel(_short(py), fontsize=7)
         ax.grid(False)
         n = int(g["n_bodies"].iloc[0])
-        ax.set_title(f"{label}: {g['faster'].iloc[0]} among {n}", fontsize=7)
+        ax.set_title(f"{label}\n{g['faster'].iloc[0]} among {n} bodies", fontsize=7.5)
     for ax in list(axes.flat)[len(labels) :]:
         ax.axis("off")
     if image is not None:
-        fig.colorbar(image, ax=axes, shrink=0.8, label="rank of the target body (1 = holds)")
-    fig.suptitle("where the orderings hold (text: the fastest body there, and the rank)")
+        fig.colorbar(image, ax=axes, shrink=0.7, label="rank of the target body (1: it holds)")
+    fig.suptitle(
+        "Where each ordering holds (outlined); text: the fastest of its bodies there, and the "
+        "target's rank",
+        fontsize=9,
+    )
     return save(fig, path, tight=False)
