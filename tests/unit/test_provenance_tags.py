@@ -51,7 +51,9 @@ def _numbers(doc: object, prefix: str = "") -> list[str]:
     if isinstance(doc, dict):
         out = []
         for key, value in doc.items():
-            if key == "provenance" or (
+            # an uncertainty map holds the standard errors of its siblings, not values
+            # (test_every_uncertainty_belongs_to_a_tagged_value)
+            if key in ("provenance", "uncertainty") or (
                 not prefix and key in REFERENCES and not isinstance(value, dict)
             ):
                 continue
@@ -81,6 +83,31 @@ def test_every_number_has_a_tag(path):
     assert numbers
     untagged = [n for n in numbers if n not in tags]
     assert not untagged, f"{path.name}: no provenance tag for {untagged}"
+
+
+def _uncertainties(doc: object, prefix: str = "") -> list[str]:
+    """Field paths of the values that ``uncertainty`` maps give standard errors for."""
+    out: list[str] = []
+    if isinstance(doc, dict):
+        for key, value in doc.items():
+            if key == "uncertainty" and isinstance(value, dict):
+                out += [f"{prefix}{k}" for k in value]
+            elif isinstance(value, dict | list) and key != "provenance":
+                out += _uncertainties(value, f"{prefix}{key}.")
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            out += _uncertainties(v, f"{prefix}{i}.")
+    return out
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_every_uncertainty_belongs_to_a_tagged_value(path):
+    model = cfg.load_config(_model_of(path), path)
+    tags = cfg.value_sources(model)
+    doc = cfg.read_yaml(path)
+    numbers = set(_numbers(doc))
+    for field in _uncertainties(doc):
+        assert field in numbers and field in tags, f"{path.name}: uncertainty of {field}"
 
 
 def _tags(kind: str, name: str) -> dict[str, str]:
