@@ -101,10 +101,14 @@ class Objective:
     def _key(self, u: np.ndarray, inactive: frozenset[int]) -> tuple[Any, ...]:
         return (inactive, *(float(x) for x in np.clip(u, 0.0, 1.0)))
 
+    def _inactive(self, every_spec: bool) -> frozenset[int]:
+        """The specs an evaluation skips: the problem's inactive ones, or none."""
+        return frozenset() if every_spec else frozenset(self.problem.inactive)
+
     def batch(self, units: Sequence[np.ndarray], *, every_spec: bool = False) -> list[np.ndarray]:
         """Residual vectors of several unit vectors: every run they need is one model call.
         Only the problem's active specs run (``every_spec``: all of them, the whole grid)."""
-        inactive = frozenset() if every_spec else frozenset(self.problem.inactive)
+        inactive = self._inactive(every_spec)
         active = self.problem.active_specs(inactive)
         keys = [self._key(u, inactive) for u in units]
         todo = list(dict.fromkeys(k for k in keys if k not in self._memo))
@@ -141,7 +145,7 @@ class Objective:
     def rows(self, u: np.ndarray, *, every_spec: bool = False) -> list[dict[str, Any] | None]:
         """The runs of one unit vector, one per spec (None for a spec not run)."""
         self.residuals(u, every_spec=every_spec)
-        inactive = frozenset() if every_spec else frozenset(self.problem.inactive)
+        inactive = self._inactive(every_spec)
         return self._rows[self._key(u, inactive)]
 
     def activate_violated(self, u: np.ndarray) -> int:
