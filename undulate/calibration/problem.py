@@ -101,9 +101,8 @@ class Spec:
     overrides: tuple[tuple[str, Any], ...] = ()
 
     def describe(self) -> str:
-        body = "(" + ",".join(str(j) for j in self.joints) + ")"
         extra = "".join(f" {k}={v}" for k, v in self.overrides)
-        return f"{self.substrate} {body}{extra}"
+        return f"{self.substrate} {body_label(self.joints)}{extra}"
 
 
 @dataclass(frozen=True)
@@ -364,7 +363,7 @@ def build_problem(
             i = spec_index(obs, obs.faster)
             for other in obs.others():
                 j = spec_index(obs, other, lazily=obs.than == "grid")
-                label = f"{where}: {_body(obs.faster)} > {_body(other)}"
+                label = f"{where}: {body_label(obs.faster)} > {body_label(other)}"
                 terms.append(
                     Term(
                         label,
@@ -433,7 +432,8 @@ def build_problem(
     return Problem(parameters=free, specs=specs, terms=terms, choice=choice, inactive=lazy - eager)
 
 
-def _body(joints: Sequence[Any]) -> str:
+def body_label(joints: Sequence[Any]) -> str:
+    """A body as its labels (or material names), tail to head: ``(3,5,4)``."""
     return "(" + ",".join(str(j) for j in joints) + ")"
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import pandas as pd
 
+from undulate.calibration.problem import body_label
 from undulate.calibration.targets import OrderObservation, Targets
 from undulate.errors import ConfigError
 
@@ -34,7 +35,14 @@ class ReachResult:
 
 
 def body_key(joints: Sequence[Any]) -> str:
-    return "(" + ",".join(str(int(j)) for j in joints) + ")"
+    """A body of stiffness labels as :func:`body_label` writes it (table values may be numpy
+    integers)."""
+    return body_label([int(j) for j in joints])
+
+
+def short_path(path: str) -> str:
+    """``substrate.tangential.mu_inf`` -> ``tangential.mu_inf``: the last two parts."""
+    return ".".join(path.split(".")[-2:])
 
 
 def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = False) -> ReachResult:
@@ -105,9 +113,7 @@ def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
     )
     for label, g in frame.groupby("observation", sort=False):
         best = g.sort_values(["rank", "gap_mm_s"]).iloc[0]
-        at = ", ".join(
-            f"{p.rsplit('.', 2)[-2]}.{p.rsplit('.', 1)[-1]}={best[p]:.3g}" for p in params
-        )
+        at = ", ".join(f"{short_path(p)}={best[p]:.3g}" for p in params)
         lines.append(
             f"{label[:28]:<28} {int(g['holds'].sum()):>4} of {len(g):<3} "
             f"{best['rank']:>4.0f} of {best['n_bodies']:<3} {best['gap_mm_s']:>8.2f}  "

@@ -96,16 +96,13 @@ def plot_calibration(run_dir: Path, result: Any, title: str = "") -> list[Path]:
     return out
 
 
-def _short(path: str) -> str:
-    """``substrate.tangential.mu_inf`` -> ``tangential.mu_inf``: the last two parts."""
-    return ".".join(path.split(".")[-2:])
-
-
 def plot_reach(result: Any, path: Path) -> Path:
     """One panel per ordering: over the scan's first two parameters (the best over any
     further ones), the rank of the ordering's faster body among its bodies (colour; 1 =
     the ordering holds, outlined) and the fastest body there (text)."""
     from matplotlib.colors import LogNorm
+
+    from undulate.calibration.reach import short_path
 
     plt = pyplot()
     frame, params = result.table, result.parameters
@@ -148,9 +145,9 @@ def plot_reach(result: Any, path: Path) -> Path:
                 )  # fmt: skip
         ax.set_xticks(range(len(xs)), [f"{x:.3g}" for x in xs], fontsize=6)
         ax.set_yticks(range(len(ys)), [f"{y:.3g}" for y in ys] if py else [""], fontsize=6)
-        ax.set_xlabel(_short(px), fontsize=7)
+        ax.set_xlabel(short_path(px), fontsize=7)
         if py:
-            ax.set_ylabel(_short(py), fontsize=7)
+            ax.set_ylabel(short_path(py), fontsize=7)
         ax.grid(False)
         n = int(g["n_bodies"].iloc[0])
         ax.set_title(f"{label}\n{g['faster'].iloc[0]} among {n} bodies", fontsize=7.5)
