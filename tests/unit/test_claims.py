@@ -32,7 +32,7 @@ def table(entries: list[tuple], omega: float = 15.7) -> pd.DataFrame:
             {
                 "point": i,
                 "substrate": substrate,
-                "combination": claims.combo(body),
+                "combination": cfg.body_label(body),
                 "omega_rad_s": w,
                 "status": status,
                 "speed_mm_s": speed,
@@ -111,7 +111,7 @@ def test_gain_over_the_fastest_converged_uniform_body():
 
 def test_law_top_needs_every_top_body_of_every_substrate_to_obey():
     obey = [(1, 2, 1), (2, 3, 1), (3, 5, 4), (1, 5, 4), (2, 2, 1)]
-    assert all(claims.combo(b) for b in obey)
+    assert all(cfg.body_label(b) for b in obey)
     rows = [("cardboard", b, 30.0 - i) for i, b in enumerate(obey)]
     rows += [("cardboard", (5, 1, 5), 1.0)]  # breaks the law but is slow
     rows += [("panel", b, 30.0 - i) for i, b in enumerate(obey)]

@@ -14,7 +14,7 @@ import numpy as np
 from undulate import config as cfg
 from undulate import storage
 from undulate.calibration.fit import FitResult
-from undulate.calibration.problem import SimulationEvaluator, Spec, body_label
+from undulate.calibration.problem import SimulationEvaluator, Spec
 
 
 def choice_label(choice: dict[str, Any]) -> str:
@@ -327,7 +327,7 @@ def order_lines(result: Any) -> list[str]:
         worst = min(range(len(ix)), key=lambda k: (_finite(preds[k]), k))
         term = result.problem.terms[ix[worst]]
         where = term.label.split(": ", 1)[0]  # the observation's label (build_problem)
-        other = body_label(result.problem.specs[term.specs[1]].joints)
+        other = cfg.body_label(result.problem.specs[term.specs[1]].joints)
         lines.append(
             f"order {where}: {held} of {len(ix)} hold; closest {other}: {preds[worst]:+.2f} mm/s"
         )

@@ -102,7 +102,7 @@ class Spec:
 
     def describe(self) -> str:
         extra = "".join(f" {k}={v}" for k, v in self.overrides)
-        return f"{self.substrate} {body_label(self.joints)}{extra}"
+        return f"{self.substrate} {cfg.body_label(self.joints)}{extra}"
 
 
 @dataclass(frozen=True)
@@ -363,7 +363,7 @@ def build_problem(
             i = spec_index(obs, obs.faster)
             for other in obs.others():
                 j = spec_index(obs, other, lazily=obs.than == "grid")
-                label = f"{where}: {body_label(obs.faster)} > {body_label(other)}"
+                label = f"{where}: {cfg.body_label(obs.faster)} > {cfg.body_label(other)}"
                 terms.append(
                     Term(
                         label,
@@ -430,11 +430,6 @@ def build_problem(
                 )
             )
     return Problem(parameters=free, specs=specs, terms=terms, choice=choice, inactive=lazy - eager)
-
-
-def body_label(joints: Sequence[Any]) -> str:
-    """A body as its labels (or material names), tail to head: ``(3,5,4)``."""
-    return "(" + ",".join(str(j) for j in joints) + ")"
 
 
 def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:

@@ -20,7 +20,7 @@ from typing import Any
 
 import pandas as pd
 
-from undulate.calibration.problem import body_label
+from undulate import config as cfg
 from undulate.calibration.targets import OrderObservation, Targets
 from undulate.errors import ConfigError
 
@@ -35,9 +35,9 @@ class ReachResult:
 
 
 def body_key(joints: Sequence[Any]) -> str:
-    """A body of stiffness labels as :func:`body_label` writes it (table values may be numpy
-    integers)."""
-    return body_label([int(j) for j in joints])
+    """A body of stiffness labels as :func:`undulate.config.body_label` writes it (a label column
+    read from a table may hold floats)."""
+    return cfg.body_label([int(j) for j in joints])
 
 
 def short_path(path: str) -> str:

@@ -11,7 +11,7 @@ names every public object:
 
 - ``schema``: the models, one module per concept (friction, material, actuation, body, run,
   sweeps; ``base`` holds the strict base model and the provenance tags);
-- ``resolution``: shipped names (``CONFIG_ROOT``), paths and stiffness labels;
+- ``resolution``: shipped names (``CONFIG_ROOT``), paths, stiffness labels and a body's label;
 - ``loader``: the YAML loader and text reader with their safety limits;
 - ``overrides``: the ``--set key.path=value`` engine;
 - ``errors``: pydantic errors flattened to ``field.path: message`` lines;
@@ -42,6 +42,7 @@ from undulate.config.overrides import REFERENCE_KINDS, apply_overrides, parse_ov
 from undulate.config.resolution import (
     CONFIG_ROOT,
     SHIPPED_KINDS,
+    body_label,
     resolve_material,
     resolve_reference,
     shipped_names,
@@ -156,6 +157,7 @@ __all__ = [
     "YamlRefused",
     "_field_bounds",
     "apply_overrides",
+    "body_label",
     "check_run_cost",
     "config_hash",
     "estimate_run_cost",

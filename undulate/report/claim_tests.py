@@ -35,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from undulate.config import body_label
 from undulate.report.spec import Claim
 
 if TYPE_CHECKING:
@@ -52,10 +53,6 @@ class Outcome:
     holds: bool | None = None  # None: no data
     rows: list[tuple[str, int, str]] = field(default_factory=list)  # (study, point, hash)
     detail: str = ""
-
-
-def combo(labels: list[int] | tuple[int, ...]) -> str:
-    return "(" + ",".join(str(int(x)) for x in labels) + ")"
 
 
 def _used(table: pd.DataFrame) -> pd.DataFrame:
@@ -84,7 +81,7 @@ def _on(table: pd.DataFrame, substrate: str | None) -> pd.DataFrame:
 
 
 def _body(frame: pd.DataFrame, body: list[int] | None) -> pd.DataFrame:
-    return frame if body is None else frame[frame["combination"] == combo(body)]
+    return frame if body is None else frame[frame["combination"] == body_label(body)]
 
 
 def no_data(what: str) -> Outcome:
@@ -99,10 +96,10 @@ def _speed_of(claim: Claim, study: str, table: pd.DataFrame) -> tuple[pd.Series 
         return (used.iloc[0] if len(used) else None), "no converged point"
     rows = _body(on, claim.body)
     if not len(rows):
-        return None, f"{combo(claim.body)} is not in study {study}"
+        return None, f"{body_label(claim.body)} is not in study {study}"
     row = rows.iloc[0]
     if row["status"] != "ok":
-        return None, f"{combo(claim.body)} did not converge ({row['status']})"
+        return None, f"{body_label(claim.body)} did not converge ({row['status']})"
     return row, ""
 
 
@@ -119,16 +116,16 @@ def _optimum(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     ours = str(best["combination"])
     paper = _body(used, claim.body)
     if len(paper):
-        rank = int(list(used["combination"]).index(combo(claim.body or [])) + 1)
-        detail = f"the paper's {combo(claim.body or [])} ranks {rank} of {len(used)} in ours"
+        rank = int(list(used["combination"]).index(body_label(claim.body or [])) + 1)
+        detail = f"the paper's {body_label(claim.body or [])} ranks {rank} of {len(used)} in ours"
         refs = _row_refs(study, best, paper.iloc[0])
     else:
-        rank, detail, refs = math.nan, f"{combo(claim.body or [])} not among ours", []
+        rank, detail, refs = math.nan, f"{body_label(claim.body or [])} not among ours", []
         refs = _row_refs(study, best)
     return Outcome(
         ours=f"{ours} ({best['speed_mm_s']:.2f} mm/s)",
         our_value=float(rank),
-        holds=ours == combo(claim.body or []),
+        holds=ours == body_label(claim.body or []),
         rows=refs,
         detail=detail,
     )
@@ -242,7 +239,7 @@ def _false_law(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     false = on[(k[0] > k[1]) & (k[1] <= k[2])]
     ref = _body(on, claim.against)
     if not len(ref) or ref.iloc[0]["status"] != "ok":
-        return no_data(f"{combo(claim.against or [])} is missing or did not converge")
+        return no_data(f"{body_label(claim.against or [])} is missing or did not converge")
     ref_row = ref.iloc[0]
     v_ref = float(ref_row["speed_mm_s"])
     used = _used(false)
@@ -256,7 +253,7 @@ def _false_law(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
             f"{sep}the fastest is {fastest['combination']} at {fastest['speed_mm_s']:.2f} mm/s"
         )
     return Outcome(
-        ours=f"{slower} of {len(false)} slower than {combo(claim.against or [])} "
+        ours=f"{slower} of {len(false)} slower than {body_label(claim.against or [])} "
         f"({v_ref:.2f} mm/s)",
         our_value=float(slower),
         holds=slower == len(false) == n_expected,
@@ -385,8 +382,8 @@ def _band_wider(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     w_band, w_rows = _band(wide, threshold, step)
     n_band, n_rows = _band(narrow, threshold, step)
     return Outcome(
-        ours=f"{combo(claim.body or [])} {w_band:.2f} rad/s, "
-        f"{combo(claim.against or [])} {n_band:.2f} rad/s",
+        ours=f"{body_label(claim.body or [])} {w_band:.2f} rad/s, "
+        f"{body_label(claim.against or [])} {n_band:.2f} rad/s",
         our_value=w_band - n_band,
         holds=w_band > n_band,
         rows=_refs(study, w_rows) + _refs(study, n_rows),

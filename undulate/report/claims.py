@@ -16,7 +16,6 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from undulate.report.claim_tests import EPS, TESTS, no_data
-from undulate.report.claim_tests import combo as combo  # importable from here, as before
 from undulate.report.spec import Claim
 
 if TYPE_CHECKING:

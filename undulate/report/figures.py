@@ -181,7 +181,7 @@ def _run_speed(run: Path) -> str:
         summary = json.loads((run / "summary.json").read_text())
         config = cfg.read_yaml(run / "config.resolved.yaml")
         labels = [j.get("label") for j in config["joints"]]
-        body = "(" + ",".join(str(x) for x in labels) + ")"
+        body = cfg.body_label(labels)
         return f"{body} {summary['metrics']['speed_mm_s']:.2f} mm/s"
     except Exception:
         return "?"

@@ -185,7 +185,7 @@ def report_optima(
     if compare:
         mats = shipped_materials()
         labels = [
-            "(" + ",".join(str(m.label if m.label is not None else m.name) for m in combo) + ")"
+            cfg.body_label(m.label if m.label is not None else m.name for m in combo)
             for combo in itertools.product(mats, repeat=len(base.joints))
         ]
         ok = [(r["speed_mm_s"], lab, r) for r, lab in zip(grid_rows, labels) if r["status"] == "ok"]

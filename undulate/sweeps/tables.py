@@ -108,7 +108,7 @@ def combination_name(pt: Point, names: MaterialNames | None = None) -> str:
     """``(3,5,4)`` from labels; a material's display name where it has no label or where its
     label stands for more than one material in the sweep, so different bodies never share one."""
     names = names or MaterialNames.of([pt])
-    return "(" + ",".join(names.part(m) for m in pt.materials) + ")"
+    return cfg.body_label(names.part(m) for m in pt.materials)
 
 
 JOINT_COLUMN = re.compile(
