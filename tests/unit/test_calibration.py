@@ -10,7 +10,7 @@ import pytest
 
 from undulate.calibration import FAILED_RESIDUAL, FitSettings, Targets, build_problem, fit
 from undulate.calibration.fit import IDENTIFIABLE, PRACTICAL, STRUCTURAL, label_profile
-from undulate.calibration.problem import Term, term_residual
+from undulate.calibration.problem import Term, term_prediction, term_residual
 from undulate.errors import ConfigError
 
 TRUE = {"a": 12.0, "b": 2.5, "c": 0.8}
@@ -80,6 +80,51 @@ def test_order_residual_grows_linearly_with_the_violation():
     violations = np.array([0.1, 0.2, 1.0, 5.0])
     res = np.array([term_residual(term, 0.5 - v) for v in violations])
     np.testing.assert_allclose(res, violations / 0.25, rtol=1e-12)
+
+
+def relative_term(margin=0.1, sigma=0.05):
+    return Term("o", "order", (0, 1), "speed_mm_s", margin, sigma, margin=margin, relative=True)
+
+
+def test_a_relative_order_is_the_difference_over_the_mean_speed_and_ignores_a_common_scale():
+    rel, ab = relative_term(margin=0.0, sigma=0.05), order_term(margin=0.0, sigma=0.25)
+    rows = [{"status": "ok", "speed_mm_s": 9.5}, {"status": "ok", "speed_mm_s": 10.0}]  # violated
+    assert term_prediction(rel, rows) == pytest.approx(-0.5 / 9.75)
+    assert term_residual(rel, term_prediction(rel, rows)) == pytest.approx(0.5 / 9.75 / 0.05)
+    # slowing every body by 10x leaves the relative residual alone; the absolute hinge shrinks
+    # with the speeds, which is how a fit can "repair" orderings by slowing a whole substrate
+    slow = [{**r, "speed_mm_s": r["speed_mm_s"] / 10} for r in rows]
+    assert term_residual(rel, term_prediction(rel, slow)) == pytest.approx(
+        term_residual(rel, term_prediction(rel, rows))
+    )
+    before, after = (term_residual(ab, term_prediction(ab, r)) for r in (rows, slow))
+    assert after == pytest.approx(before / 10)
+    assert term_prediction(rel, [{"status": "ok", "speed_mm_s": 0.0}] * 2) == 0.0
+
+
+@pytest.mark.parametrize("difference", [0.1, 0.2, 1.5])
+def test_a_relative_order_residual_is_zero_when_satisfied_and_linear_in_the_violation(difference):
+    term = relative_term(margin=0.1, sigma=0.05)
+    assert term_residual(term, difference) == 0.0
+    for v in (0.01, 0.1, 0.5):
+        assert term_residual(term, 0.1 - v) == pytest.approx(v / 0.05, rel=1e-12)
+
+
+def test_a_relative_ordering_in_a_targets_file_builds_relative_terms():
+    t = Targets.model_validate(
+        {"observations": [{"kind": "order", "substrate": "s", "faster": [3], "than": [[1], [2]],
+                           "margin_fraction": 0.02, "sigma_fraction": 0.01}]}
+    )  # fmt: skip
+    problem = build_problem(t, parameters=[])
+    assert [(x.relative, x.margin, x.sigma, x.unit) for x in problem.terms] == [
+        (True, 0.02, 0.01, "fraction")
+    ] * 2
+    from types import SimpleNamespace
+
+    from undulate.calibration.outputs import order_lines
+
+    result = SimpleNamespace(problem=problem, predictions=np.array([0.05, -0.125]))
+    assert order_lines(result) == ["order observation 1: 1 of 2 hold; closest (2): -12.5 %"]
 
 
 def test_ratio_residual_is_zero_at_the_value_and_linear_around_it():
@@ -437,7 +482,14 @@ def test_a_violation_found_at_the_last_check_counts_in_the_reported_chi2():
 
 @pytest.mark.parametrize(
     "order, message",
-    [({"than": []}, "at least one body"), ({"faster": ["pdms", 5, 4], "than": "grid"}, "labels")],
+    [
+        ({"than": []}, "at least one body"),
+        ({"faster": ["pdms", 5, 4], "than": "grid"}, "labels"),
+        ({"than": [[1, 1, 1]], "sigma_fraction": 0.1}, "not both"),
+        ({"than": "grid", "sigma_mm_s": None, "margin_fraction": 0.1}, "sigma_fraction: required"),
+        ({"than": "grid", "sigma_mm_s": None}, "sigma_mm_s: required"),
+        ({"than": "grid", "sigma_mm_s": None, "sigma_fraction": 3.0}, "less than or equal to 2"),
+    ],
 )
 def test_bad_orderings_are_one_readable_error(order, message):
     obs = {"kind": "order", "substrate": "cardboard", "faster": [3, 5, 4], "sigma_mm_s": 1.0}

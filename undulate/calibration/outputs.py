@@ -328,9 +328,8 @@ def order_lines(result: Any) -> list[str]:
         term = result.problem.terms[ix[worst]]
         where = term.label.split(": ", 1)[0]  # the observation's label (build_problem)
         other = cfg.body_label(result.problem.specs[term.specs[1]].joints)
-        lines.append(
-            f"order {where}: {held} of {len(ix)} hold; closest {other}: {preds[worst]:+.2f} mm/s"
-        )
+        gap = f"{100 * preds[worst]:+.1f} %" if term.relative else f"{preds[worst]:+.2f} mm/s"
+        lines.append(f"order {where}: {held} of {len(ix)} hold; closest {other}: {gap}")
     return lines
 
 

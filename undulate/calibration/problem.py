@@ -118,11 +118,19 @@ class Term:
     margin: float = 0.0
     source: str = ""
     observation: int = 0
+    relative: bool = False  # an order whose difference is relative to the two speeds
+
+    @property
+    def unit(self) -> str:
+        """The unit of the term's prediction, for summaries and tables."""
+        if self.kind == "order":
+            return "fraction" if self.relative else "mm/s"
+        return "mm/s" if self.metric == "speed_mm_s" and self.kind != "ratio" else ""
 
 
 def term_prediction(term: Term, rows: Sequence[Mapping[str, Any]]) -> float:
-    """The model's value of a term: the metric, the difference (order) or the ratio; NaN when
-    a run it needs failed."""
+    """The model's value of a term: the metric, the difference (order; relative: over the mean
+    magnitude of the two values) or the ratio; NaN when a run it needs failed."""
     values = []
     for row in rows:
         if row.get("status") == "failed":
@@ -134,7 +142,10 @@ def term_prediction(term: Term, rows: Sequence[Mapping[str, Any]]) -> float:
     if term.kind in ("speed", "metric"):
         return values[0]
     if term.kind == "order":
-        return values[0] - values[1]
+        if not term.relative:
+            return values[0] - values[1]
+        scale = 0.5 * (abs(values[0]) + abs(values[1]))
+        return (values[0] - values[1]) / scale if scale > 0.0 else 0.0
     if values[1] == 0.0:
         return math.nan
     return values[0] / values[1]
@@ -142,8 +153,9 @@ def term_prediction(term: Term, rows: Sequence[Mapping[str, Any]]) -> float:
 
 def term_residual(term: Term, prediction: float) -> float:
     """The residual in standard deviations: (predicted - observed) / sigma for speed, metric
-    and ratio; for an order, ``max(0, margin - (v_faster - v_slower)) / sigma`` (zero when
-    satisfied, linear in the violation). ``FAILED_RESIDUAL`` when the prediction is NaN."""
+    and ratio; for an order, ``max(0, margin - d) / sigma`` with ``d = v_faster - v_slower``, or
+    that difference over the mean of ``|v_faster|`` and ``|v_slower|`` (zero when satisfied,
+    linear in the violation). ``FAILED_RESIDUAL`` when the prediction is NaN."""
     if not math.isfinite(prediction):
         return FAILED_RESIDUAL
     if term.kind == "order":
@@ -370,11 +382,12 @@ def build_problem(
                         "order",
                         (i, j),
                         "speed_mm_s",
-                        obs.margin_mm_s,
-                        obs.sigma_mm_s,
-                        margin=obs.margin_mm_s,
+                        obs.margin,
+                        obs.sigma,
+                        margin=obs.margin,
                         source=obs.source,
                         observation=n,
+                        relative=obs.relative,
                     )
                 )
         elif isinstance(obs, RatioObservation):

@@ -9,10 +9,12 @@ config. Kinds:
 - ``metric``: any scalar row column (``tail_amplitude_mm``, ``froude``, ...): ``value`` and
   ``sigma`` in the metric's own unit (the unit is in the metric's name);
 - ``order``: body ``faster`` is faster than each body of ``than`` by at least ``margin_mm_s``
-  (one hinge residual per body of ``than``: zero when satisfied, linear in the violation);
-  ``than: grid`` stands for every other body of the stiffness grid (every combination of the
-  stiffness labels over the joints), whose runs the fit computes lazily (an active set, see
-  :mod:`undulate.calibration.fit`);
+  (one hinge residual per body of ``than``, in units of ``sigma_mm_s``: zero when satisfied,
+  linear in the violation); or, with ``sigma_fraction`` (and ``margin_fraction``), by a margin
+  relative to the two speeds (their difference over their mean magnitude), so that the
+  residual does not shrink when every speed does; ``than: grid`` stands for every other body
+  of the stiffness grid (every combination of the stiffness labels over the joints), whose runs
+  the fit computes lazily (an active set, see :mod:`undulate.calibration.fit`);
 - ``ratio``: ``metric`` of ``numerator`` over that of ``denominator`` (dimensionless) equals
   ``value`` with standard deviation ``sigma``.
 
@@ -70,16 +72,27 @@ class MetricObservation(_Observation):
 
 
 class OrderObservation(_Observation):
-    """``faster`` beats every body of ``than`` by at least ``margin_mm_s`` (hinge residuals);
-    ``than: grid``: every other body of the stiffness grid."""
+    """``faster`` beats every body of ``than`` by at least a margin (hinge residuals);
+    ``than: grid``: every other body of the stiffness grid.
+
+    The margin is absolute (``margin_mm_s``, ``sigma_mm_s``) or relative (``margin_fraction``,
+    ``sigma_fraction``: of the speed difference over the mean magnitude of the two speeds)."""
 
     kind: Literal["order"]
     faster: Body = Field(min_length=1)
     than: list[Body] | Literal["grid"] = Field(
         description="bodies, or grid: every other combination of the stiffness labels"
     )
-    margin_mm_s: float = Field(0.0, ge=0.0)
-    sigma_mm_s: float = Field(gt=0.0, description="speed scale of one unit of residual")
+    margin_mm_s: float | None = Field(None, ge=0.0, description="[mm/s] absolute margin, default 0")
+    sigma_mm_s: float | None = Field(
+        None, gt=0.0, description="[mm/s] speed difference of one unit of residual"
+    )
+    margin_fraction: float | None = Field(
+        None, ge=0.0, lt=2.0, description="[-] relative margin, default 0"
+    )
+    sigma_fraction: float | None = Field(
+        None, gt=0.0, le=2.0, description="[-] relative difference of one unit of residual"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> OrderObservation:
@@ -87,7 +100,36 @@ class OrderObservation(_Observation):
             raise ValueError("than: give at least one body, or grid")
         if self.than == "grid" and not all(isinstance(j, int) for j in self.faster):
             raise ValueError("than: grid needs faster as stiffness labels (integers)")
+        absolute = self.sigma_mm_s is not None or self.margin_mm_s is not None
+        relative = self.sigma_fraction is not None or self.margin_fraction is not None
+        if absolute and relative:
+            raise ValueError(
+                "give an absolute margin (margin_mm_s, sigma_mm_s) or a relative one "
+                "(margin_fraction, sigma_fraction), not both"
+            )
+        if relative and self.sigma_fraction is None:
+            raise ValueError("sigma_fraction: required with margin_fraction")
+        if not relative and self.sigma_mm_s is None:
+            raise ValueError(
+                "sigma_mm_s: required (or sigma_fraction, for a margin relative to the speeds)"
+            )
         return self
+
+    @property
+    def relative(self) -> bool:
+        """Whether the margin is relative to the speeds (``sigma_fraction``)."""
+        return self.sigma_fraction is not None
+
+    @property
+    def margin(self) -> float:
+        """The margin: mm/s, or a fraction when :attr:`relative`."""
+        value = self.margin_fraction if self.relative else self.margin_mm_s
+        return float(value or 0.0)
+
+    @property
+    def sigma(self) -> float:
+        """The residual scale: mm/s, or a fraction when :attr:`relative`."""
+        return float(self.sigma_fraction if self.relative else self.sigma_mm_s)  # type: ignore[arg-type]
 
     def others(self) -> list[Body]:
         """The bodies of ``than`` (``grid``: every other combination of the labels)."""

@@ -335,6 +335,7 @@ def _fit_document(
                 "observed": t.observed,
                 "sigma": t.sigma,
                 "margin": t.margin,
+                "unit": t.unit,
                 "source": t.source,
                 "predicted": float(pr),
                 "residual": float(res),

@@ -14,7 +14,7 @@ from undulate.plots.style import pyplot, save
 
 def figure_observed_predicted(result: Any, title: str = "") -> Any:
     """Each residual term: the observation (with its sigma) and the model's value. Orders
-    are drawn as the speed difference against the margin (the bar: one sigma above it); an
+    are drawn as the speed difference (absolute or relative) against the margin; an
     ordering against many bodies (``than: grid``) as its closest challenger only."""
     from undulate.calibration.outputs import shown_terms
 
@@ -30,9 +30,10 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
     # draw values and annotate the kind
     ax.errorbar(obs, y, xerr=sig, fmt="o", color="0.3", label="observed ± sigma (order: margin)")
     ax.plot(pred, y, "x", color="C3", label="predicted")
-    ax.set_yticks(y, [f"{t.kind}: {label}"[:70] for t, (_, label) in zip(terms, shown)], fontsize=6)
+    kinds = [f"{t.kind} (relative)" if t.relative else t.kind for t in terms]
+    ax.set_yticks(y, [f"{k}: {label}"[:70] for k, (_, label) in zip(kinds, shown)], fontsize=6)
     ax.invert_yaxis()
-    ax.set_xlabel("speed [mm/s], speed difference [mm/s], ratio or metric value")
+    ax.set_xlabel("speed [mm/s], speed difference [mm/s or relative], ratio or metric value")
     ax.set_title(title or "observed vs predicted")
     ax.legend(loc="best", fontsize=7)
     return fig
