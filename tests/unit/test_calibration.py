@@ -127,6 +127,31 @@ def test_a_relative_ordering_in_a_targets_file_builds_relative_terms():
     assert order_lines(result) == ["order observation 1: 1 of 2 hold; closest (2): -12.5 %"]
 
 
+def test_the_observed_predicted_figure_puts_each_unit_on_its_own_axis():
+    from types import SimpleNamespace
+
+    from undulate.plots.calibration import figure_observed_predicted
+
+    t = Targets.model_validate(
+        {"observations": [
+            {"kind": "speed", "substrate": "s", "joints": [3], "value_mm_s": 20.0,
+             "sigma_mm_s": 1.0},
+            {"kind": "order", "substrate": "s", "faster": [3], "than": [[1]],
+             "margin_fraction": 0.0, "sigma_fraction": 0.02},
+            {"kind": "order", "substrate": "s", "faster": [3], "than": [[2]], "sigma_mm_s": 0.5},
+        ]}
+    )  # fmt: skip
+    problem = build_problem(t, parameters=[])
+    result = SimpleNamespace(problem=problem, predictions=np.array([19.0, -0.1, 0.3]))
+    fig = figure_observed_predicted(result)
+    labels = [ax.get_xlabel() for ax in fig.axes]
+    assert labels[0] == "speed [mm/s]" and len(labels) == 3
+    assert "[mm/s]" in labels[1] and "%" in labels[2]
+    # the relative difference is drawn in per cent: -0.1 -> -10
+    (line,) = [ln for ln in fig.axes[2].get_lines() if ln.get_marker() == "x"]
+    assert line.get_xdata()[0] == pytest.approx(-10.0)
+
+
 def test_ratio_residual_is_zero_at_the_value_and_linear_around_it():
     term = Term("r", "ratio", (0, 1), "speed_mm_s", 1.69, 0.05)
     assert term_residual(term, 1.69) == 0.0

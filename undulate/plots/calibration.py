@@ -11,31 +11,64 @@ import numpy as np
 
 from undulate.plots.style import pyplot, save
 
+# The panels of the observed-predicted figure: terms of one unit share an axis.
+_PANELS = (
+    ("speed", "speed [mm/s]", 1.0),
+    ("order mm/s", "speed difference, faster - other [mm/s] (observed: the margin)", 1.0),
+    ("order fraction", "relative speed difference, faster - other [% of their mean]", 100.0),
+    ("ratio", "ratio [-]", 1.0),
+    ("metric", "metric value (unit in the metric's name)", 1.0),
+)
+
+
+def _panel_of(term: Any) -> str:
+    return f"order {term.unit}" if term.kind == "order" else term.kind
+
 
 def figure_observed_predicted(result: Any, title: str = "") -> Any:
-    """Each residual term: the observation (with its sigma) and the model's value. Orders
-    are drawn as the speed difference (absolute or relative) against the margin; an
-    ordering against many bodies (``than: grid``) as its closest challenger only."""
+    """Each residual term: the observation (with its sigma) and the model's value, one panel
+    per kind of quantity (speeds, absolute or relative speed differences, ratios, metrics), so
+    that each is drawn on its own scale. An order's observation is its margin (the bar: one
+    sigma); an ordering against many bodies (``than: grid``) is shown by its closest
+    challenger only."""
     from undulate.calibration.outputs import shown_terms
 
     plt = pyplot()
     shown = shown_terms(result)
-    terms = [result.problem.terms[i] for i, _ in shown]
-    fig, ax = plt.subplots(figsize=(7.5, 0.28 * len(terms) + 1.6))
-    y = np.arange(len(terms))
-    obs = np.array([t.observed for t in terms])
-    sig = np.array([t.sigma for t in terms])
-    pred = np.array([float(result.predictions[i]) for i, _ in shown])
-    # put each term on its own scale: (value - observed) / sigma would hide the sizes, so
-    # draw values and annotate the kind
-    ax.errorbar(obs, y, xerr=sig, fmt="o", color="0.3", label="observed ± sigma (order: margin)")
-    ax.plot(pred, y, "x", color="C3", label="predicted")
-    kinds = [f"{t.kind} (relative)" if t.relative else t.kind for t in terms]
-    ax.set_yticks(y, [f"{k}: {label}"[:70] for k, (_, label) in zip(kinds, shown)], fontsize=6)
-    ax.invert_yaxis()
-    ax.set_xlabel("speed [mm/s], speed difference [mm/s or relative], ratio or metric value")
-    ax.set_title(title or "observed vs predicted")
-    ax.legend(loc="best", fontsize=7)
+    groups = [
+        (
+            key,
+            xlabel,
+            factor,
+            [(i, lab) for i, lab in shown if _panel_of(result.problem.terms[i]) == key],
+        )
+        for key, xlabel, factor in _PANELS
+    ]
+    groups = [g for g in groups if g[3]]
+    heights = [len(g[3]) + 1.6 for g in groups]
+    fig, axes = plt.subplots(
+        len(groups),
+        1,
+        figsize=(8.5, 0.26 * sum(heights) + 0.6),
+        squeeze=False,
+        gridspec_kw={"height_ratios": heights},
+    )
+    for ax, (_, xlabel, factor, items) in zip(axes[:, 0], groups):
+        terms = [result.problem.terms[i] for i, _ in items]
+        y = np.arange(len(terms))
+        obs = factor * np.array([t.observed for t in terms])
+        sig = factor * np.array([t.sigma for t in terms])
+        pred = factor * np.array([float(result.predictions[i]) for i, _ in items])
+        ax.errorbar(obs, y, xerr=sig, fmt="o", color="0.3", label="observed ± sigma")
+        ax.plot(pred, y, "x", color="C3", mew=1.5, label="predicted")
+        ax.set_yticks(y, [label[:80] for _, label in items], fontsize=6)
+        ax.set_ylim(len(terms) - 0.5, -0.5)
+        ax.set_xlabel(xlabel, fontsize=8)
+        if factor != 1.0 or xlabel.startswith("speed difference"):
+            ax.axvline(0.0, color="0.6", lw=0.8)
+    axes[0, 0].legend(loc="best", fontsize=7)
+    axes[0, 0].set_title(title or "observed vs predicted")
+    fig.tight_layout()
     return fig
 
 
@@ -51,8 +84,6 @@ def figure_profiles(result: Any) -> Any:
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
     floor = min([result.chi2] + [min(p.chi2) for p in profiles]) if profiles else 0.0
-    from matplotlib.ticker import NullFormatter
-
     top = 5 * PROFILE_THRESHOLD  # the interval's neighbourhood; higher points are clipped
     for ax, prof, par, val in zip(axes.flat, profiles, result.problem.parameters, result.values):
         delta = np.array(prof.chi2) - floor
@@ -63,14 +94,36 @@ def figure_profiles(result: Any) -> Any:
         ax.axhline(PROFILE_THRESHOLD, color="C3", lw=0.8, ls="--")
         ax.axvline(val, color="0.5", lw=0.8)
         ax.set_ylim(-0.05 * top, 1.08 * top)
-        if par.scale == "log":
-            ax.set_xscale("log")
-            ax.xaxis.set_minor_formatter(NullFormatter())
+        _bounds_axis(ax, par.low, par.high, par.scale == "log")
         ax.set_title(f"{par.name}\n{prof.label}", fontsize=7)
         ax.set_ylabel("Δχ²")
     for ax in list(axes.flat)[len(profiles) :]:
         ax.axis("off")
+    fig.tight_layout()
     return fig
+
+
+def _bounds_axis(ax: Any, low: float, high: float, log: bool) -> None:
+    """The x axis over the parameter's bounds (a little beyond, so that points on a bound
+    show whole), with plain-number ticks: decades on a wide log axis, 1-2-5 on a narrower one,
+    or the bounds and their geometric middle when the range is too narrow for those."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
+
+    if not log:
+        pad = 0.04 * (high - low)
+        ax.set_xlim(low - pad, high + pad)
+        return
+    ax.set_xscale("log")
+    pad = (high / low) ** 0.04
+    ax.set_xlim(low / pad, high * pad)
+    ax.xaxis.set_minor_locator(NullLocator())
+    subs = (1.0, 2.0, 5.0) if math.log10(high / low) <= 1.5 else (1.0,)
+    ticks = [t for t in LogLocator(subs=subs).tick_values(low, high) if low <= t <= high]
+    if len(ticks) < 2:
+        ax.set_xticks(np.geomspace(low, high, 3))
+    else:
+        ax.xaxis.set_major_locator(LogLocator(subs=subs))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
 
 
 def figure_correlations(result: Any) -> Any:
