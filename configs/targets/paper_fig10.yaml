@@ -6,8 +6,11 @@
 # Numbers are as printed.
 #
 # sigma_mm_s of the speeds: the paper gives no uncertainty for its simulated speeds; 1 mm/s
-# (about 4 %) is our tolerance for reproducing them. The orderings are hinge residuals: zero
-# when the optimum is at least margin_mm_s faster, one unit per sigma_mm_s of violation.
+# (about 4 %) is our tolerance for reproducing them. The orderings are hinge residuals on the
+# relative speed difference (the difference over the mean of the two speeds): zero when the
+# optimum is at least as fast, one unit per 2 % of violation (0.5 mm/s at 25 mm/s). Relative,
+# so that a fit cannot repair orderings by slowing every body of a substrate, which absolute
+# margins in mm/s allow.
 description: "Simulated grid optima, their speeds and the best uniform bodies (figure 10)"
 source: "Yaqoob et al. 2023, J. R. Soc. Interface 20: 20230330, figure 10 and its caption"
 observations:
@@ -15,37 +18,37 @@ observations:
   - {kind: speed, substrate: cardboard, joints: [3, 5, 4], value_mm_s: 23.78, sigma_mm_s: 1.0,
      label: "cardboard optimum speed", source: "figure 10 (simulated maximum speed)"}
   - {kind: order, substrate: cardboard, faster: [3, 5, 4], than: grid,
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "cardboard grid optimum",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "cardboard grid optimum",
      source: "figure 10: [3, 5, 4] is the optimum of the 125-body grid"}
   - {kind: order, substrate: cardboard, faster: [4, 4, 4], than: [[1, 1, 1], [2, 2, 2], [3, 3, 3], [5, 5, 5]],
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "cardboard best uniform",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "cardboard best uniform",
      source: "figure 10 caption and figure 8: best uniform body [4, 4, 4]"}
   # cloth: optimum (5, 5, 3), 23.6 mm/s; best uniform (3, 3, 3)
   - {kind: speed, substrate: cloth, joints: [5, 5, 3], value_mm_s: 23.6, sigma_mm_s: 1.0,
      label: "cloth optimum speed", source: "figure 10 (simulated maximum speed)"}
   - {kind: order, substrate: cloth, faster: [5, 5, 3], than: grid,
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "cloth grid optimum",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "cloth grid optimum",
      source: "figure 10: [5, 5, 3] is the optimum of the 125-body grid"}
   - {kind: order, substrate: cloth, faster: [3, 3, 3], than: [[1, 1, 1], [2, 2, 2], [4, 4, 4], [5, 5, 5]],
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "cloth best uniform",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "cloth best uniform",
      source: "figure 10 caption and figure 8: best uniform body [3, 3, 3]"}
   # panel: optimum (3, 5, 4), 28.2 mm/s; best uniform (3, 3, 3)
   - {kind: speed, substrate: panel, joints: [3, 5, 4], value_mm_s: 28.2, sigma_mm_s: 1.0,
      label: "panel optimum speed", source: "figure 10 (simulated maximum speed)"}
   - {kind: order, substrate: panel, faster: [3, 5, 4], than: grid,
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "panel grid optimum",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "panel grid optimum",
      source: "figure 10: [3, 5, 4] is the optimum of the 125-body grid"}
   - {kind: order, substrate: panel, faster: [3, 3, 3], than: [[1, 1, 1], [2, 2, 2], [4, 4, 4], [5, 5, 5]],
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "panel best uniform",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "panel best uniform",
      source: "figure 10 caption and figure 8: best uniform body [3, 3, 3]"}
   # pomc: optimum (4, 5, 3), 33.74 mm/s; best uniform (3, 3, 3)
   - {kind: speed, substrate: pomc, joints: [4, 5, 3], value_mm_s: 33.74, sigma_mm_s: 1.0,
      label: "pomc optimum speed", source: "figure 10 (simulated maximum speed)"}
   - {kind: order, substrate: pomc, faster: [4, 5, 3], than: grid,
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "pomc grid optimum",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "pomc grid optimum",
      source: "figure 10: [4, 5, 3] is the optimum of the 125-body grid"}
   - {kind: order, substrate: pomc, faster: [3, 3, 3], than: [[1, 1, 1], [2, 2, 2], [4, 4, 4], [5, 5, 5]],
-     margin_mm_s: 0.0, sigma_mm_s: 0.5, label: "pomc best uniform",
+     margin_fraction: 0.0, sigma_fraction: 0.02, label: "pomc best uniform",
      source: "figure 10 caption and figure 8: best uniform body [3, 3, 3]"}
 # What `make calibrate` fits (bounds: physically plausible ranges, not tuned to the answer):
 # both friction plateaus of each substrate, the tangential mu_t_inf and the normal mu_n_inf (the
