@@ -11,13 +11,15 @@ import numpy as np
 
 from undulate.plots.style import pyplot, save
 
-# The panels of the observed-predicted figure: terms of one unit share an axis.
+# The panels of the observed-predicted figure: terms of one unit share an axis. Each panel:
+# its key (see _panel_of), axis label, factor from the term's unit to the axis's, and whether
+# zero is a reference (an ordering holds to the right of it).
 _PANELS = (
-    ("speed", "speed [mm/s]", 1.0),
-    ("order mm/s", "speed difference, faster - other [mm/s] (observed: the margin)", 1.0),
-    ("order fraction", "relative speed difference, faster - other [% of their mean]", 100.0),
-    ("ratio", "ratio [-]", 1.0),
-    ("metric", "metric value (unit in the metric's name)", 1.0),
+    ("speed", "speed [mm/s]", 1.0, False),
+    ("order mm/s", "speed difference, faster - other [mm/s] (observed: the margin)", 1.0, True),
+    ("order fraction", "relative speed difference, faster - other [% of their mean]", 100.0, True),
+    ("ratio", "ratio [-]", 1.0, False),
+    ("metric", "metric value (unit in the metric's name)", 1.0, False),
 )
 
 
@@ -35,17 +37,12 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
 
     plt = pyplot()
     shown = shown_terms(result)
-    groups = [
-        (
-            key,
-            xlabel,
-            factor,
-            [(i, lab) for i, lab in shown if _panel_of(result.problem.terms[i]) == key],
-        )
-        for key, xlabel, factor in _PANELS
-    ]
-    groups = [g for g in groups if g[3]]
-    heights = [len(g[3]) + 1.6 for g in groups]
+    groups = []
+    for key, xlabel, factor, zero in _PANELS:
+        items = [(i, lab) for i, lab in shown if _panel_of(result.problem.terms[i]) == key]
+        if items:
+            groups.append((xlabel, factor, zero, items))
+    heights = [len(items) + 1.6 for *_, items in groups]
     fig, axes = plt.subplots(
         len(groups),
         1,
@@ -53,7 +50,7 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
         squeeze=False,
         gridspec_kw={"height_ratios": heights},
     )
-    for ax, (_, xlabel, factor, items) in zip(axes[:, 0], groups):
+    for ax, (xlabel, factor, zero, items) in zip(axes[:, 0], groups):
         terms = [result.problem.terms[i] for i, _ in items]
         y = np.arange(len(terms))
         obs = factor * np.array([t.observed for t in terms])
@@ -64,7 +61,7 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
         ax.set_yticks(y, [label[:80] for _, label in items], fontsize=6)
         ax.set_ylim(len(terms) - 0.5, -0.5)
         ax.set_xlabel(xlabel, fontsize=8)
-        if factor != 1.0 or xlabel.startswith("speed difference"):
+        if zero:
             ax.axvline(0.0, color="0.6", lw=0.8)
     axes[0, 0].legend(loc="best", fontsize=7)
     axes[0, 0].set_title(title or "observed vs predicted")
