@@ -170,7 +170,7 @@ def run_calibration(
                 f"calibrating {choice_label(choice)}: {len(problem.parameters)} parameters, "
                 f"{len(problem.terms)} residuals, {len(problem.specs)} runs per evaluation"
                 + (
-                    f" ({len(problem.specs) - len(problem.inactive)} at first: the other "
+                    f" ({len(problem.active_specs())} at first: the other "
                     "bodies of grid orderings run at the whole-grid checks)"
                     if problem.inactive
                     else ""
@@ -357,7 +357,7 @@ def _fit_document(
                 "n_residuals": r.n_residuals,
                 "n_parameters": r.n_parameters,
                 "n_runs_per_evaluation": len(r.problem.specs),
-                "n_runs_active_at_optimum": len(r.problem.specs) - len(r.problem.inactive),
+                "n_runs_active_at_optimum": len(r.problem.active_specs()),
                 "profiles_below_fit": [
                     {"parameter": n, "value": v, "chi2": c} for n, v, c in profiles_below_fit(r)
                 ],
