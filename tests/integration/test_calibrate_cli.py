@@ -12,7 +12,7 @@ import time
 import pytest
 
 from undulate import config as cfg
-from undulate.config.space import with_values
+from undulate.config.loading import experiment_at
 from undulate.sweeps.batch import evaluate
 
 from .helpers import ROOT, SHORT, run_cli, start_cli
@@ -26,9 +26,7 @@ OVERRIDES = [s for s in SHORT if s != "--set"]
 def synthetic_targets(tmp_path, initial: float) -> tuple[object, list[str]]:
     """Speeds made by the model itself at mu_t = MU_TRUE (no noise)."""
     base = cfg.load_config(cfg.Experiment, SIMULATE, OVERRIDES)
-    exps = [
-        with_values(cfg.Experiment, base, {"substrate.tangential.mu_inf": MU_TRUE}) for _ in BODIES
-    ]
+    exps = [experiment_at(base, {"substrate.tangential.mu_inf": MU_TRUE}) for _ in BODIES]
     exps = [
         cfg.validate(cfg.Experiment, {**e.model_dump(mode="json"), "joints": list(b)})
         for e, b in zip(exps, BODIES)

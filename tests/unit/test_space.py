@@ -7,7 +7,8 @@ import math
 import pytest
 
 from undulate import config as cfg
-from undulate.config.space import Variable, check_paths, expand, parse_variable, with_values
+from undulate.config.loading import experiment_at
+from undulate.config.space import Variable, check_paths, expand, parse_variable
 from undulate.errors import ConfigError
 
 SIMULATE = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
@@ -53,10 +54,10 @@ def test_expand_star_and_apply_values():
         f"joints.{i}.stiffness_N_m_per_rad" for i in range(len(exp.joints))
     ]
     check_paths(exp, joints)
-    new = with_values(cfg.Experiment, exp, {"joints.1.stiffness_N_m_per_rad": 0.0123})
+    new = experiment_at(exp, {"joints.1.stiffness_N_m_per_rad": 0.0123})
     assert new.joints[1].stiffness_N_m_per_rad == 0.0123
     assert new.joints[0] == exp.joints[0] and new.actuation == exp.actuation
-    same = with_values(cfg.Experiment, exp, {})
+    same = experiment_at(exp, {})
     assert cfg.config_hash(same) == cfg.config_hash(exp)
 
 
@@ -67,4 +68,4 @@ def test_unknown_paths_and_refused_values_name_the_field():
     with pytest.raises(ConfigError, match="not a number"):
         check_paths(exp, [Variable("actuation.mode", 1.0, 2.0)])
     with pytest.raises(ConfigError, match="omega_rad_s"):
-        with_values(cfg.Experiment, exp, {"actuation.omega_rad_s": -3.0})
+        experiment_at(exp, {"actuation.omega_rad_s": -3.0})

@@ -32,7 +32,8 @@ from undulate.calibration.targets import (
     SpeedObservation,
     Targets,
 )
-from undulate.config.overrides import apply_overrides
+from undulate.config.assign import Assignment, apply, parse_value, value_text
+from undulate.config.loading import experiment_at
 from undulate.config.space import Variable, check_paths, expand, number_at
 from undulate.errors import ConfigError
 
@@ -76,13 +77,10 @@ class FreeParameter:
         return self.substrate is None or self.substrate == spec.substrate
 
     def overrides(self, value: float, doc: Mapping[str, Any]) -> dict[str, float]:
-        """Config path -> value for an experiment (``doc``: its resolved dump)."""
+        """Config path -> value for an experiment (``doc``: its resolved dump); a ``*`` path
+        sets every index (:func:`undulate.config.assign.apply`)."""
         if self.specimen_inertia_kg_m2 is None:
-            out: dict[str, float] = {}
-            for path in self.paths:
-                for var in expand(Variable(path, self.low, self.high), doc):
-                    out[var.path] = value
-            return out
+            return dict.fromkeys(self.paths, value)
         inertia = self.specimen_inertia_kg_m2
         return {
             f"joints.{i}.damping_N_m_s_per_rad": 2.0
@@ -94,11 +92,22 @@ class FreeParameter:
 
 @dataclass(frozen=True)
 class Spec:
-    """One experiment an observation needs: substrate, body and other overrides."""
+    """One experiment an observation needs: substrate, body and other overrides (path and
+    value as YAML text, :func:`~undulate.config.assign.value_text`: hashable, and read back as
+    the same value)."""
 
     substrate: str
     joints: tuple[Any, ...]
-    overrides: tuple[tuple[str, Any], ...] = ()
+    overrides: tuple[tuple[str, str], ...] = ()
+
+    @staticmethod
+    def frozen(values: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+        """``overrides`` from config path -> value, in path order."""
+        return tuple(sorted((path, value_text(v)) for path, v in values.items()))
+
+    def assignments(self) -> list[Assignment]:
+        where = f"({self.describe()})"
+        return [Assignment(k, parse_value(v, where), f"{where} {k}={v}") for k, v in self.overrides]
 
     def describe(self) -> str:
         extra = "".join(f" {k}={v}" for k, v in self.overrides)
@@ -200,22 +209,19 @@ class SimulationEvaluator:
             doc = self.base.model_dump(mode="json")
             doc["substrate"] = spec.substrate
             doc["joints"] = list(spec.joints)
-            texts = [f"{k}={_yaml(v)}" for k, v in spec.overrides]
-            doc = apply_overrides(doc, texts, self.base_dir or Path.cwd())
+            doc = apply(doc, spec.assignments(), self.base_dir)
             self._specs[spec] = cfg.validate(
                 cfg.Experiment, doc, source=f"({spec.describe()})", base_dir=self.base_dir
             )
         return self._specs[spec]
 
     def build(self, request: Request) -> cfg.Experiment:
-        from undulate.config.space import with_values
-
         exp = self.experiment(request.spec)
         doc = exp.model_dump(mode="json")
         values: dict[str, float] = {}
         for param, value in request.assignments:
             values.update(param.overrides(value, doc))
-        return with_values(cfg.Experiment, exp, values, self.base_dir) if values else exp
+        return experiment_at(exp, values, self.base_dir)
 
     def __call__(self, requests: Sequence[Request]) -> list[dict[str, Any]]:
         from undulate.sweeps.batch import evaluate
@@ -247,12 +253,6 @@ class SimulationEvaluator:
             seen.add(key)
         self._run_seconds = self._run_seconds[-200:]
         return rows
-
-
-def _yaml(value: Any) -> str:
-    import json
-
-    return json.dumps(value) if not isinstance(value, str) else value
 
 
 @dataclass
@@ -330,8 +330,8 @@ class Problem:
         }
 
 
-def _spec(obs: Any, joints: Sequence[Any]) -> Spec:
-    return Spec(obs.substrate, tuple(joints), tuple(sorted(obs.set.items())))
+def _spec(obs: Any, joints: Sequence[Any], choice: Mapping[str, Any]) -> Spec:
+    return Spec(obs.substrate, tuple(joints), Spec.frozen({**obs.set, **choice}))
 
 
 def build_problem(
@@ -351,8 +351,7 @@ def build_problem(
     eager: set[int] = set()
 
     def spec_index(obs: Any, joints: Sequence[Any], *, lazily: bool = False) -> int:
-        s = _spec(obs, joints)
-        s = Spec(s.substrate, s.joints, tuple(sorted({**dict(s.overrides), **choice}.items())))
+        s = _spec(obs, joints, choice)
         if s not in index:
             index[s] = len(specs)
             specs.append(s)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
 
+from undulate.config.assign import Assignment, apply, assignments
 from undulate.config.errors import format_validation_error
 from undulate.config.loader import read_yaml
 from undulate.config.overrides import apply_overrides
@@ -32,3 +34,16 @@ def load_config(model: type[Model], path: str | Path, overrides: list[str] | Non
     doc = read_yaml(path)
     doc = apply_overrides(doc, overrides or [], path.parent)
     return validate(model, doc, source=f"({path})", base_dir=path.parent)
+
+
+def experiment_at(
+    base: Model, values: Mapping[str, Any] | Iterable[Assignment], base_dir: Path | None = None
+) -> Any:
+    """``base`` (a validated config) with the values assigned (:func:`undulate.config.assign
+    .apply`), validated again by its model: a value it refuses is one :class:`ConfigError`
+    naming the field and its allowed range."""
+    items = assignments(values)
+    if not items:
+        return base
+    doc = apply(base.model_dump(mode="json"), items, base_dir)
+    return validate(type(base), doc, source="(varied values)", base_dir=base_dir)

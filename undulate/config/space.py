@@ -4,7 +4,8 @@ sensitivity study samples.
 A variable is a dotted config path (as for ``--set``) with bounds and a scale. It is given on
 the command line as ``PATH=LOW:HIGH[:log|:int]``; a ``*`` in the path stands for every index of
 a list (``joints.*.stiffness_N_m_per_rad`` is one variable per passive joint). Values reach an
-experiment as ``--set`` overrides, so every value is validated by the same models as a YAML file.
+experiment through :mod:`undulate.config.assign`, as ``--set`` values do, so every value is
+validated by the same models as a YAML file.
 """
 
 from __future__ import annotations
@@ -12,13 +13,21 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Literal
 
-from undulate.config.loading import validate
-from undulate.config.overrides import apply_overrides
+from undulate.config.assign import expand_path, node_at, number_at, split_path
 from undulate.config.schema.base import Model
 from undulate.errors import ConfigError
+
+__all__ = [
+    "SCALES",
+    "Variable",
+    "check_paths",
+    "expand",
+    "node_at",
+    "number_at",
+    "parse_variable",
+]
 
 Scale = Literal["linear", "log", "int"]
 SCALES: tuple[Scale, ...] = ("linear", "log", "int")
@@ -65,11 +74,7 @@ class Variable:
 
 def parse_variable(text: str, option: str = "--vary") -> Variable:
     """``"joints.0.stiffness_N_m_per_rad=1e-3:1:log"`` -> a :class:`Variable`."""
-    if "=" not in text:
-        raise ConfigError(f"{option} {text!r}: expected PATH=LOW:HIGH[:log|:int]")
-    path, spec = (part.strip() for part in text.split("=", 1))
-    if not path or not all(path.split(".")):
-        raise ConfigError(f"{option} {text!r}: empty part in config path {path!r}")
+    path, spec = split_path(text, f"{option} {text!r}", "PATH=LOW:HIGH[:log|:int]")
     parts = spec.split(":")
     scale = "linear"
     if len(parts) == 3:
@@ -91,60 +96,10 @@ def parse_variable(text: str, option: str = "--vary") -> Variable:
 def expand(variable: Variable, doc: Mapping[str, Any]) -> list[Variable]:
     """One variable per list index for each ``*`` in the path (``joints.*.x`` over the joints
     of ``doc``, a resolved config dump); the variable itself if its path has no ``*``."""
-    parts = variable.path.split(".")
-    if "*" not in parts:
-        return [variable]
-    star = parts.index("*")
-    node: Any = doc
-    for part in parts[:star]:
-        node = node.get(part) if isinstance(node, Mapping) else None
-    if not isinstance(node, list) or not node:
-        raise ConfigError(f"{variable.path}: {'.'.join(parts[:star])!r} is not a list to expand")
-    out = []
-    for i in range(len(node)):
-        path = ".".join([*parts[:star], str(i), *parts[star + 1 :]])
-        out += expand(Variable(path, variable.low, variable.high, variable.scale), doc)
-    return out
-
-
-def with_values(
-    model: type[Model],
-    base: Model,
-    values: Mapping[str, float | int],
-    base_dir: Path | None = None,
-) -> Any:
-    """``base`` with each config path set to its value, validated again (a value the model
-    refuses is a :class:`ConfigError` naming the field)."""
-    overrides = [f"{path}={_yaml_number(v)}" for path, v in values.items()]
-    doc = apply_overrides(base.model_dump(mode="json"), overrides, base_dir or Path.cwd())
-    return validate(model, doc, source="(varied values)", base_dir=base_dir)
-
-
-def _yaml_number(value: float | int) -> str:
-    """An int stays an int (``body.n_links=7``); a float is written exactly (``repr``)."""
-    return str(int(value)) if isinstance(value, int) else repr(float(value))
-
-
-def node_at(doc: Mapping[str, Any], path: str, *, name: str | None = None) -> Any:
-    """The value at a dotted config path of a resolved config dump, or a ConfigError naming
-    (``name``, default the path) the first part that is not there."""
-    node: Any = doc
-    for part in path.split("."):
-        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        elif isinstance(node, Mapping) and part in node:
-            node = node[part]
-        else:
-            raise ConfigError(f"{name or path}: no such field in the experiment ({part!r})")
-    return node
-
-
-def number_at(doc: Mapping[str, Any], path: str, *, name: str | None = None) -> int | float:
-    """:func:`node_at`, refused with a ConfigError unless it is a number."""
-    node = node_at(doc, path, name=name)
-    if isinstance(node, bool) or not isinstance(node, (int, float)):
-        raise ConfigError(f"{name or path}: not a number in the experiment (it is {node!r})")
-    return node
+    return [
+        Variable(path, variable.low, variable.high, variable.scale)
+        for path in expand_path(variable.path, doc)
+    ]
 
 
 def check_paths(base: Model, variables: Sequence[Variable]) -> None:

@@ -11,8 +11,9 @@ Command-line forms (docs/studies.md):
   ``optimize``, a categorical choice ``PATH=A,B,...`` (at least two options). A ``*`` in the path
   stands for every index of a list (``joints.*.stiffness_N_m_per_rad``).
 
-Values reach an experiment as ``--set`` overrides and are validated by the same models as a
-YAML file. Changing ``body.n_links`` resizes the joint list first (see :func:`resize_joints`).
+Values reach an experiment as :class:`~undulate.config.assign.Assignment` s, as ``--set`` values
+do (:func:`experiment_at`), and are validated by the same models as a YAML file; a new
+``body.n_links`` resizes the joint list first (:func:`~undulate.config.assign.resize_joints`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
+from undulate.config.assign import parse_value, split_path
+from undulate.config.assign import resize_joints as resize_joints
+from undulate.config.loading import experiment_at as experiment_at
 from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
 
@@ -58,12 +62,7 @@ DesignVariable = Variable | Choice
 
 
 def _path_of(text: str, option: str, forms: str) -> tuple[str, str]:
-    if "=" not in text:
-        raise ConfigError(f"{option} {text!r}: expected {forms}")
-    path, spec = (part.strip() for part in text.split("=", 1))
-    if not path or not all(path.split(".")):
-        raise ConfigError(f"{option} {text!r}: empty part in config path {path!r}")
-    return path, spec
+    return split_path(text, f"{option} {text!r}", forms)
 
 
 def _number(text: str, option: str, whole: str) -> float:
@@ -81,15 +80,12 @@ def _is_int(text: str) -> bool:
 
 
 def scalar(text: str) -> Value:
-    """A list item: an int, a float, or text (a name or a path)."""
-    text = text.strip()
-    if _is_int(text):
-        return int(text)
-    try:
-        value = float(text)
-    except ValueError:
-        return text
-    return value if math.isfinite(value) else text
+    """A list item, read as a ``--set`` value is: an int, a finite float, or text (a name, a
+    path, or anything else, for the config to accept or refuse)."""
+    value = parse_value(text, text)
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        return text.strip()
+    return value if not isinstance(value, float) or math.isfinite(value) else text.strip()
 
 
 def _list_items(path: str, spec: str, option: str, whole: str) -> tuple[Value, ...]:
@@ -208,43 +204,6 @@ def integer_fields(
                 continue
         out.append(var)
     return out
-
-
-def resize_joints(joints: list[Any], n_joints: int) -> list[Any]:
-    """The joint list of a body with ``n_joints`` passive joints: each new joint takes the
-    material of the old joint at the same relative position from tail to head."""
-    n_old = len(joints)
-    return [joints[min(int((j + 0.5) * n_old / n_joints), n_old - 1)] for j in range(n_joints)]
-
-
-def _override_text(value: Value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def experiment_at(
-    base: cfg.Experiment, values: Mapping[str, Value], base_dir: Path | None = None
-) -> cfg.Experiment:
-    """``base`` with each config path set to its value, validated again.
-
-    A new ``body.n_links`` is applied first, with the joint list resized to the new body
-    (:func:`resize_joints`), so the other values can name its joints.
-    """
-    doc = base.model_dump(mode="json")
-    rest = dict(values)
-    if "body.n_links" in rest:
-        n_links = rest.pop("body.n_links")
-        if isinstance(n_links, int) and not isinstance(n_links, bool) and n_links >= 3:
-            doc["joints"] = resize_joints(doc["joints"], n_links - 2)
-        doc["body"]["n_links"] = n_links
-    overrides = [f"{path}={_override_text(v)}" for path, v in rest.items()]
-    doc = cfg.apply_overrides(doc, overrides, base_dir or Path.cwd())
-    return cfg.validate(cfg.Experiment, doc, source="(varied values)", base_dir=base_dir)
 
 
 def point_store_batch(
