@@ -32,9 +32,9 @@ from undulate.calibration.targets import (
     SpeedObservation,
     Targets,
 )
-from undulate.config.assign import Assignment, apply, parse_value, value_text
+from undulate.config.assign import Assignment, apply, expand_path, parse_value, value_text
 from undulate.config.loading import experiment_at
-from undulate.config.space import Variable, check_paths, expand, number_at
+from undulate.config.space import Variable, number_at
 from undulate.errors import ConfigError
 
 FAILED_RESIDUAL = 1000.0
@@ -75,6 +75,13 @@ class FreeParameter:
 
     def applies_to(self, spec: Spec) -> bool:
         return self.substrate is None or self.substrate == spec.substrate
+
+    def assigned_paths(self, doc: Mapping[str, Any]) -> list[str]:
+        """The config paths it sets in an experiment (``doc``: its resolved dump), one per
+        list index of a ``*`` path, in order (a path given twice is listed twice)."""
+        if self.specimen_inertia_kg_m2 is None:
+            return [x for path in self.paths for x in expand_path(path, doc)]
+        return [f"joints.{i}.damping_N_m_s_per_rad" for i in range(len(doc["joints"]))]
 
     def overrides(self, value: float, doc: Mapping[str, Any]) -> dict[str, float]:
         """Config path -> value for an experiment (``doc``: its resolved dump); a ``*`` path
@@ -445,26 +452,51 @@ def build_problem(
 
 
 def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
-    """Refuse, before any run, a spec that does not make an experiment (unknown substrate,
-    unknown stiffness label, wrong joint count) or a parameter path that is not a number of
-    it; each one readable :class:`ConfigError` naming the observation."""
+    """Refuse, before any run, each with one readable :class:`ConfigError`: a spec that does
+    not make an experiment (unknown substrate, unknown stiffness label, wrong joint count), a
+    parameter path that is not a number of it, a config path assigned twice (by two
+    parameters, or by a parameter and an observation's ``set:`` or an alternative), and a
+    parameter whose initial value or either bound the config refuses."""
     for spec in problem.specs:
         try:
             exp = evaluator.experiment(spec)
         except ConfigError as exc:
             raise ConfigError(f"experiment {spec.describe()}: {exc}") from None
         doc = exp.model_dump(mode="json")
-        paths = [
-            var
-            for p in problem.parameters
-            if p.applies_to(spec)
-            for path in p.paths
-            for var in expand(Variable(path, p.low, p.high), doc)
-        ]
-        check_paths(exp, paths)
-    # the initial values must make valid experiments too
-    for req in problem.requests([p.initial for p in problem.parameters]):
+        owner = {
+            path: f"set:/alternatives: ({key}={text})"
+            for key, text in spec.overrides
+            for path in expand_path(key, doc)
+        }
+        for p in problem.parameters:
+            if not p.applies_to(spec):
+                continue
+            for path in p.assigned_paths(doc):
+                number_at(doc, path)
+                if path in owner:
+                    raise ConfigError(
+                        f"{path} is assigned twice, by {owner[path]} and by parameter {p.name} "
+                        f"(experiment {spec.describe()}); give each config path once"
+                    )
+                owner[path] = f"parameter {p.name}"
+    initial = [p.initial for p in problem.parameters]
+    for req in problem.requests(initial):
         evaluator.build(req)
+    # each bound, on the first experiment of each substrate the parameter applies to: a bound
+    # the config refuses would otherwise be found mid-fit
+    first = {s.substrate: i for i, s in reversed(list(enumerate(problem.specs)))}
+    for k, p in enumerate(problem.parameters):
+        for i in (i for i in first.values() if p.applies_to(problem.specs[i])):
+            for bound in (p.low, p.high):
+                values = [bound if j == k else v for j, v in enumerate(initial)]
+                try:
+                    evaluator.build(problem.requests(values, [i])[0])
+                except ConfigError as exc:
+                    problems = "; ".join(line.strip() for line in str(exc).splitlines()[1:])
+                    raise ConfigError(
+                        f"parameter {p.name}: its bounds [{p.low:g}, {p.high:g}] leave the "
+                        f"config's range: at {bound:g}, {problems or exc}"
+                    ) from None
 
 
 def value_in_experiment(evaluator: SimulationEvaluator) -> Callable[[Parameter, Spec], float]:
@@ -480,7 +512,6 @@ def value_in_experiment(evaluator: SimulationEvaluator) -> Callable[[Parameter, 
                     joint["stiffness_N_m_per_rad"] * par.damping_ratio.specimen_inertia_kg_m2
                 )
             )
-        first = expand(Variable(par.paths[0], par.low, par.high), doc)[0].path
-        return float(number_at(doc, first, name=par.paths[0]))
+        return float(number_at(doc, expand_path(par.paths[0], doc)[0], name=par.paths[0]))
 
     return get

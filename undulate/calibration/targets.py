@@ -32,8 +32,9 @@ import hashlib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
+from undulate.config.assign import parse_path
 from undulate.config.loader import read_yaml
 from undulate.config.loading import validate
 from undulate.config.schema.base import Model
@@ -41,6 +42,24 @@ from undulate.errors import ConfigError
 
 Body = list[int | str]
 Scale = Literal["linear", "log"]
+# fields an observation names itself: an override of them in set: or alternatives: would run
+# another experiment than the one it names
+OWN_FIELDS = ("substrate", "joints")
+
+
+def check_assigned_paths(paths: list[str], where: str) -> None:
+    """Every path one of :mod:`undulate.config.assign`'s grammar, and none an observation's
+    own field (a ValueError naming it, for the model's validation error)."""
+    for path in paths:
+        try:
+            parse_path(path, f"{where}.{path}")
+        except ConfigError as exc:
+            raise ValueError(str(exc)) from None
+        if path in OWN_FIELDS:
+            raise ValueError(
+                f"{where}.{path}: give an observation's {path} as its own {path}: field; "
+                f"{where}: takes the other config paths"
+            )
 
 
 class _Observation(Model):
@@ -50,6 +69,12 @@ class _Observation(Model):
     )
     source: str = Field("", description="where the number comes from (figure, table, ...)")
     label: str = ""
+
+    @field_validator("set")
+    @classmethod
+    def _check_set(cls, values: dict[str, Any]) -> dict[str, Any]:
+        check_assigned_paths(list(values), "set")
+        return values
 
 
 class SpeedObservation(_Observation):
@@ -170,7 +195,7 @@ class Parameter(Model):
     """A free parameter: its config paths (tied: all get the same value) or a damping ratio,
     bounds, scale and initial value (the experiment's value when left out)."""
 
-    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.\-]+$")
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_.*\-]+$")
     paths: list[str] = Field(default_factory=list)
     damping_ratio: DampingRatio | None = None
     low: float
@@ -184,6 +209,16 @@ class Parameter(Model):
         description="per_substrate only: fit it for these substrates of the observations "
         "(the others keep their value); default every substrate",
     )
+
+    @field_validator("paths")
+    @classmethod
+    def _check_paths(cls, paths: list[str]) -> list[str]:
+        for path in paths:
+            try:
+                parse_path(path, f"paths: {path!r}")
+            except ConfigError as exc:
+                raise ValueError(str(exc)) from None
+        return paths
 
     @model_validator(mode="after")
     def _check(self) -> Parameter:
@@ -218,6 +253,7 @@ class Targets(Model):
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise ValueError(f"parameter names must be unique: {', '.join(twice)}")
+        check_assigned_paths(list(self.alternatives), "alternatives")
         for path, options in self.alternatives.items():
             if len(options) < 1:
                 raise ValueError(f"alternatives.{path}: give at least one value")

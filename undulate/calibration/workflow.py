@@ -46,6 +46,7 @@ from undulate.calibration.problem import (
     value_in_experiment,
 )
 from undulate.calibration.targets import Parameter, Targets, load_targets
+from undulate.config.loading import validate
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError, StorageError
 
@@ -58,7 +59,8 @@ def parse_fit_option(text: str) -> Parameter:
     var = parse_variable(text, option="--fit")
     if var.scale == "int":
         raise ConfigError(f"--fit {text!r}: an integer scale cannot be fitted (use linear or log)")
-    return Parameter(name=var.path, paths=[var.path], low=var.low, high=var.high, scale=var.scale)
+    doc = {"name": var.path, "paths": [var.path], "low": var.low, "high": var.high}
+    return validate(Parameter, {**doc, "scale": var.scale}, source=f"(--fit {text!r})")
 
 
 def alternatives(targets: Targets) -> list[dict[str, Any]]:

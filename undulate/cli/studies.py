@@ -64,14 +64,15 @@ def _out_option(command: str) -> typer.models.OptionInfo:
 
 def _checked_design(config: Path, set_: list[str] | None, variables: list[Any]) -> tuple[Any, Any]:
     """The experiment of ``--config``/``--set`` and the ``--vary`` variables expanded over it
-    (``joints.*``), every one checked against it."""
-    from undulate.studies.design import check_design, expand_all
+    (``joints.*``), every one checked against it; a linear variable over an integer field with
+    whole-number bounds becomes an integer one (optimize and sensitivity alike)."""
+    from undulate.studies.design import check_design, expand_all, integer_fields
     from undulate.studies.optimize import load_base
 
     base = load_base(user_path(config), set_ or [])
     variables = expand_all(variables, base.model_dump(mode="json"))
     check_design(base, variables)
-    return base, variables
+    return base, integer_fields(base, variables)
 
 
 def _study_dir(command: str, base: Any, **parts: object) -> Path:
@@ -170,10 +171,7 @@ def optimize(
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
     from undulate.errors import ConfigError
-    from undulate.studies.design import (
-        integer_fields,
-        parse_design_variable,
-    )
+    from undulate.studies.design import parse_design_variable
     from undulate.studies.optimize import Constraints, optimize
 
     check_scheduler(backend, scheduler)
@@ -186,7 +184,6 @@ def optimize(
             raise ConfigError(f"{name}: must be positive (got {bound:g})")
     variables = [parse_design_variable(text) for text in vary]
     base, variables = _checked_design(config, set_, variables)
-    variables = integer_fields(base, variables)
     if out is None:
         out = _study_dir(
             "optimize",

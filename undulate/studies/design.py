@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
-from undulate.config.assign import parse_value, split_path
+from undulate.config.assign import N_LINKS, WILDCARD, expand_path, parse_value, split_path
 from undulate.config.assign import resize_joints as resize_joints
 from undulate.config.loading import experiment_at as experiment_at
 from undulate.config.space import Variable, expand, node_at, parse_variable
@@ -158,12 +158,22 @@ def parse_design_variable(text: str, option: str = "--vary") -> DesignVariable:
 
 
 def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> list[DesignVariable]:
-    """Every ``*`` expanded over the list it stands in (a choice too); no path twice."""
+    """Every ``*`` expanded over the list it stands in (a choice too): one variable per index of
+    the base's list. With ``body.n_links`` varied too the lists change length with the design,
+    so the two are refused together. No path twice."""
     out: list[DesignVariable] = []
+    n_links_varied = any(var.path == N_LINKS for var in variables)
     for var in variables:
+        if n_links_varied and WILDCARD in var.path.split("."):
+            raise ConfigError(
+                f"--vary {var.path}: {WILDCARD} is one variable per index of the base "
+                f"experiment's list, but {N_LINKS} is varied too and the lists of other bodies "
+                f"have other lengths; keep {N_LINKS} fixed (--set {N_LINKS}=N) or vary the "
+                "joints by index"
+            )
+        paths = expand_path(var.path, doc)
         if isinstance(var, Choice):
-            probe = expand(Variable(var.path, 0.0, 1.0), doc)
-            out += [Choice(v.path, var.options) for v in probe]
+            out += [Choice(path, var.options) for path in paths]
         else:
             out += expand(var, doc)
     paths = [v.path for v in out]
