@@ -479,24 +479,24 @@ def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
                         f"(experiment {spec.describe()}); give each config path once"
                     )
                 owner[path] = f"parameter {p.name}"
+    # the initial value and each bound, on the first experiment of each substrate the
+    # parameter applies to: a bound the config refuses would otherwise be found mid-fit
     initial = [p.initial for p in problem.parameters]
-    for req in problem.requests(initial):
-        evaluator.build(req)
-    # each bound, on the first experiment of each substrate the parameter applies to: a bound
-    # the config refuses would otherwise be found mid-fit
     first = {s.substrate: i for i, s in reversed(list(enumerate(problem.specs)))}
     for k, p in enumerate(problem.parameters):
         for i in (i for i in first.values() if p.applies_to(problem.specs[i])):
-            for bound in (p.low, p.high):
-                values = [bound if j == k else v for j, v in enumerate(initial)]
+            for what, value in (("initial value", p.initial), ("bound", p.low), ("bound", p.high)):
+                values = [value if j == k else v for j, v in enumerate(initial)]
                 try:
                     evaluator.build(problem.requests(values, [i])[0])
                 except ConfigError as exc:
                     problems = "; ".join(line.strip() for line in str(exc).splitlines()[1:])
                     raise ConfigError(
-                        f"parameter {p.name}: its bounds [{p.low:g}, {p.high:g}] leave the "
-                        f"config's range: at {bound:g}, {problems or exc}"
+                        f"parameter {p.name} (bounds [{p.low:g}, {p.high:g}]): at its {what} "
+                        f"{value:g} the config refuses it: {problems or exc}"
                     ) from None
+    for req in problem.requests(initial):  # every experiment at the initial values
+        evaluator.build(req)
 
 
 def value_in_experiment(evaluator: SimulationEvaluator) -> Callable[[Parameter, Spec], float]:

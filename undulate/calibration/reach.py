@@ -13,6 +13,7 @@ it over the box at once. The sweep must be of the targets' experiment (the same 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from undulate import config as cfg
 from undulate.calibration.targets import OrderObservation, Targets
 from undulate.errors import ConfigError
 
-JOINT_AXIS = "joints."
+JOINT_AXIS = "joints."  # a body axis: joints.<i> (the other axes are parameters)
 
 
 @dataclass(frozen=True)
@@ -35,9 +36,26 @@ class ReachResult:
 
 
 def body_key(joints: Sequence[Any]) -> str:
-    """A body of stiffness labels as :func:`undulate.config.body_label` writes it (a label column
-    read from a table may hold floats)."""
-    return cfg.body_label([int(j) for j in joints])
+    """A body as :func:`undulate.config.body_label` writes it: stiffness labels (a label column
+    read from a table may hold floats) or material names and paths."""
+    whole = [
+        int(j) if isinstance(j, numbers.Real) and math.isfinite(j) and float(j).is_integer() else j
+        for j in joints
+    ]
+    return cfg.body_label(whole)
+
+
+def body_axes(columns: Sequence[str]) -> tuple[list[str], list[str]]:
+    """The axes of a field sweep's table (its columns named by a config path, as
+    :mod:`undulate.config.assign` reads them): the body axes ``joints.<i>`` in joint order, and
+    the parameter axes (any other path, ``joints.*.x`` and ``joints.0.x`` too)."""
+    axes = [c for c in columns if "." in c]
+    body = [c for c in axes if c.startswith(JOINT_AXIS) and c[len(JOINT_AXIS) :].isdigit()]
+    return sorted(body, key=lambda c: int(c[len(JOINT_AXIS) :])), [c for c in axes if c not in body]
+
+
+def _shown(value: Any) -> str:
+    return f"{value:.3g}" if isinstance(value, numbers.Real) else str(value)
 
 
 def short_path(path: str) -> str:
@@ -50,9 +68,7 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
     a field sweep (columns ``joints.<i>`` and the parameter axes, named by config path)."""
     from undulate.sweeps.tables import used_statuses
 
-    axes = [c for c in table.columns if "." in c]
-    joints = sorted((c for c in axes if c.startswith(JOINT_AXIS)), key=lambda c: int(c[7:]))
-    params = [c for c in axes if not c.startswith(JOINT_AXIS)]
+    joints, params = body_axes(list(table.columns))
     if not joints:
         raise ConfigError(
             "the sweep has no joints.<i> axes: scan the bodies too (--grid joints.0=1,2,3,4,5 ...)"
@@ -113,7 +129,7 @@ def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
     )
     for label, g in frame.groupby("observation", sort=False):
         best = g.sort_values(["rank", "gap_mm_s"]).iloc[0]
-        at = ", ".join(f"{short_path(p)}={best[p]:.3g}" for p in params)
+        at = ", ".join(f"{short_path(p)}={_shown(best[p])}" for p in params)
         lines.append(
             f"{label[:28]:<28} {int(g['holds'].sum()):>4} of {len(g):<3} "
             f"{best['rank']:>4.0f} of {best['n_bodies']:<3} {best['gap_mm_s']:>8.2f}  "

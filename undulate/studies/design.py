@@ -25,7 +25,14 @@ from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
-from undulate.config.assign import N_LINKS, WILDCARD, expand_path, parse_value, split_path
+from undulate.config.assign import (
+    N_LINKS,
+    WILDCARD,
+    apply,
+    expand_path,
+    parse_value,
+    split_path,
+)
 from undulate.config.assign import resize_joints as resize_joints
 from undulate.config.loading import experiment_at as experiment_at
 from undulate.config.space import Variable, expand, node_at, parse_variable
@@ -185,17 +192,35 @@ def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> l
 
 def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis]) -> None:
     """Refuse a path that is not a field of ``base``, and bounds on a field that is not a
-    number (a choice or a list may replace a whole material, substrate or other reference)."""
+    number (a choice or a list may replace a whole material, substrate or other reference).
+    With ``body.n_links`` varied, the paths are those of the base at its largest link count
+    (so ``joints.4`` of a 7-link body may be varied; a smaller design lacks it and is refused
+    when it is built, as ``--set`` would refuse it)."""
     doc = base.model_dump(mode="json")
+    counts = [_values_of(var) for var in variables if var.path == N_LINKS]
+    whole = [
+        int(n) for n in (counts[0] if counts else ()) if isinstance(n, (int, float)) and n % 1 == 0
+    ]
+    if whole:
+        doc = apply(doc, {N_LINKS: max(whole)})
     for var in variables:
-        node = node_at(doc, var.path)
         numeric = isinstance(var, Variable) or (
             isinstance(var, Axis) and all(isinstance(v, (int, float)) for v in var.values)
         )
-        is_number = isinstance(node, (int, float)) and not isinstance(node, bool)
         reference = var.path.split(".")[0] in cfg.REFERENCE_KINDS and len(var.path.split(".")) <= 2
-        if numeric and not is_number and not (isinstance(var, Axis) and reference):
-            raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
+        for path in expand_path(var.path, doc):  # a grid axis over joints.* sets every joint
+            node = node_at(doc, path)
+            is_number = isinstance(node, (int, float)) and not isinstance(node, bool)
+            if numeric and not is_number and not (isinstance(var, Axis) and reference):
+                raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
+
+
+def _values_of(var: DesignVariable | Axis) -> tuple[Any, ...]:
+    if isinstance(var, Axis):
+        return var.values
+    if isinstance(var, Choice):
+        return var.options
+    return (var.from_unit(0.0), var.from_unit(1.0))
 
 
 def integer_fields(
