@@ -472,7 +472,11 @@ def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
             if not p.applies_to(spec):
                 continue
             for path in p.assigned_paths(doc):
-                number_at(doc, path)
+                if isinstance(number_at(doc, path), int):
+                    raise ConfigError(
+                        f"parameter {p.name}: {path} holds a whole number "
+                        f"({number_at(doc, path)}); a fit varies real numbers"
+                    )
                 if path in owner:
                     raise ConfigError(
                         f"{path} is assigned twice, by {owner[path]} and by parameter {p.name} "

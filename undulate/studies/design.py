@@ -196,13 +196,7 @@ def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis
     With ``body.n_links`` varied, the paths are those of the base at its largest link count
     (so ``joints.4`` of a 7-link body may be varied; a smaller design lacks it and is refused
     when it is built, as ``--set`` would refuse it)."""
-    doc = base.model_dump(mode="json")
-    counts = [_values_of(var) for var in variables if var.path == N_LINKS]
-    whole = [
-        int(n) for n in (counts[0] if counts else ()) if isinstance(n, (int, float)) and n % 1 == 0
-    ]
-    if whole:
-        doc = apply(doc, {N_LINKS: max(whole)})
+    doc = apply(base.model_dump(mode="json"), largest_body(variables))
     for var in variables:
         numeric = isinstance(var, Variable) or (
             isinstance(var, Axis) and all(isinstance(v, (int, float)) for v in var.values)
@@ -215,12 +209,21 @@ def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis
                 raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
 
 
-def _values_of(var: DesignVariable | Axis) -> tuple[Any, ...]:
+def bound_values(var: DesignVariable | Axis) -> tuple[Any, ...]:
+    """The values that bound a variable: an axis's or a choice's values, or its two bounds."""
     if isinstance(var, Axis):
         return var.values
     if isinstance(var, Choice):
         return var.options
     return (var.from_unit(0.0), var.from_unit(1.0))
+
+
+def largest_body(variables: Sequence[DesignVariable | Axis]) -> dict[str, int]:
+    """``{"body.n_links": N}`` at the largest whole link count the variables reach (the body
+    whose paths every other variable is checked on), or ``{}`` if the count is not varied."""
+    counts = [n for var in variables if var.path == N_LINKS for n in bound_values(var)]
+    whole = [int(n) for n in counts if isinstance(n, (int, float)) and n % 1 == 0]
+    return {N_LINKS: max(whole)} if whole else {}
 
 
 def integer_fields(

@@ -29,7 +29,14 @@ import numpy as np
 from undulate import config as cfg
 from undulate import storage
 from undulate.errors import ConfigError
-from undulate.studies.design import Choice, DesignVariable, experiment_at, point_store_batch
+from undulate.studies.design import (
+    Choice,
+    DesignVariable,
+    bound_values,
+    experiment_at,
+    largest_body,
+    point_store_batch,
+)
 from undulate.studies.optima import TIGHT_RTOL, optimum_figures, report_optima
 from undulate.studies.optimizers import (
     CHECKPOINT,
@@ -126,15 +133,14 @@ def _variable_doc(var: DesignVariable) -> dict[str, Any]:
 
 
 def check_bounds(base: cfg.Experiment, variables: Sequence[DesignVariable]) -> None:
-    """Every variable at its bounds (every option of a choice) makes a valid experiment; a
-    value the config refuses is one :class:`ConfigError` before anything runs."""
+    """Every variable at its bounds (every option of a choice) makes a valid experiment, on
+    the largest body a varied ``body.n_links`` reaches; a value the config refuses is one
+    :class:`ConfigError` before anything runs."""
+    body = largest_body(variables)
     for var in variables:
-        values = (
-            var.options if isinstance(var, Choice) else (var.from_unit(0.0), var.from_unit(1.0))
-        )
-        for v in values:
+        for v in bound_values(var):
             try:
-                experiment_at(base, {var.path: v})
+                experiment_at(base, {**body, var.path: v})
             except ConfigError as exc:
                 raise ConfigError(f"--vary {var.path}: the value {v!r} is refused: {exc}") from None
 
