@@ -34,7 +34,7 @@ from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
 from undulate.studies.design import parse_design_variable
 from undulate.studies.fields import field_sweep_config
-from undulate.studies.optimize import check_bounds, decode
+from undulate.studies.optimize import decode
 from undulate.sweeps.kinds.fields import field_points
 
 SIMULATE = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
@@ -81,8 +81,7 @@ def _design(values: dict, parse) -> cfg.Experiment:
     """A design of ``values`` as optimize and sensitivity build it: the --vary texts through
     the command's checks, decoded at the unit positions of the values."""
     texts = [_range(p, v) for p, v in values.items()]
-    base, variables = _checked_design(SIMULATE, [], [parse(t) for t in texts])
-    check_bounds(base, variables)
+    base, variables = _checked_design(SIMULATE, [], texts, parse)
     wanted = {
         var.path: next(v for p, v in values.items() if _matches(p, var.path)) for var in variables
     }

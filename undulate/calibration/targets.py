@@ -34,7 +34,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from undulate.config.assign import parse_path
+from undulate.config.assign import parse_path, repeated
 from undulate.config.loader import read_yaml
 from undulate.config.loading import validate
 from undulate.config.schema.base import Model
@@ -249,8 +249,7 @@ class Targets(Model):
 
     @model_validator(mode="after")
     def _check(self) -> Targets:
-        names = [p.name for p in self.parameters]
-        twice = sorted({n for n in names if names.count(n) > 1})
+        twice = repeated(p.name for p in self.parameters)
         if twice:
             raise ValueError(f"parameter names must be unique: {', '.join(twice)}")
         check_assigned_paths(list(self.alternatives), "alternatives")

@@ -46,6 +46,7 @@ from undulate.calibration.problem import (
     value_in_experiment,
 )
 from undulate.calibration.targets import Parameter, Targets, load_targets
+from undulate.config.assign import repeated
 from undulate.config.loading import validate
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError, StorageError
@@ -124,8 +125,7 @@ def run_calibration(
     t0 = time.perf_counter()
     targets, sha = load_targets(targets_path)
     parameters = list(targets.parameters) + [parse_fit_option(t) for t in fit_options]
-    names = [p.name for p in parameters]
-    twice = sorted({n for n in names if names.count(n) > 1})
+    twice = repeated(p.name for p in parameters)
     if twice:
         raise ConfigError(f"parameter fitted twice: {', '.join(twice)}")
     if not parameters:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -62,17 +63,35 @@ def _out_option(command: str) -> typer.models.OptionInfo:
     )
 
 
-def _checked_design(config: Path, set_: list[str] | None, variables: list[Any]) -> tuple[Any, Any]:
-    """The experiment of ``--config``/``--set`` and the ``--vary`` variables expanded over it
-    (``joints.*``), every one checked against it; a linear variable over an integer field with
-    whole-number bounds becomes an integer one (optimize and sensitivity alike)."""
+def _checked_design(
+    config: Path, set_: list[str] | None, vary: list[str], parse: Callable[[str], Any]
+) -> tuple[Any, Any]:
+    """The experiment of ``--config``/``--set`` and the ``--vary`` texts (read by ``parse``)
+    expanded over it (``joints.*``), every one checked against it, at its bounds too; a linear
+    variable over an integer field with whole-number bounds becomes an integer one (optimize
+    and sensitivity alike)."""
     from undulate.studies.design import check_design, expand_all, integer_fields
-    from undulate.studies.optimize import load_base
+    from undulate.studies.optimize import check_bounds, load_base
 
     base = load_base(user_path(config), set_ or [])
-    variables = expand_all(variables, base.model_dump(mode="json"))
+    variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))
     check_design(base, variables)
-    return base, integer_fields(base, variables)
+    variables = integer_fields(base, variables)
+    check_bounds(base, variables)
+    return base, variables
+
+
+def _design_study(
+    command: str, config: Path, set_: list[str] | None, vary: list[str], out: Path | None, **parts
+) -> tuple[Any, Any, Path]:
+    """:func:`_checked_design` with the command's parser, and the study folder (``--out``, or
+    by default one named by the study's hash)."""
+    from undulate.config.space import parse_variable
+    from undulate.studies.design import parse_design_variable
+
+    parse = parse_design_variable if command == "optimize" else parse_variable
+    base, variables = _checked_design(config, set_, vary, parse)
+    return base, variables, out or _study_dir(command, base, vary=list(vary), **parts)
 
 
 def _study_dir(command: str, base: Any, **parts: object) -> Path:
@@ -171,7 +190,6 @@ def optimize(
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
     from undulate.errors import ConfigError
-    from undulate.studies.design import parse_design_variable
     from undulate.studies.optimize import Constraints, optimize
 
     check_scheduler(backend, scheduler)
@@ -182,18 +200,8 @@ def optimize(
     ):
         if bound is not None and not bound > 0:
             raise ConfigError(f"{name}: must be positive (got {bound:g})")
-    variables = [parse_design_variable(text) for text in vary]
-    base, variables = _checked_design(config, set_, variables)
-    if out is None:
-        out = _study_dir(
-            "optimize",
-            base,
-            vary=list(vary),
-            objective=objective,
-            seed=seed,
-            popsize=popsize,
-            budget=budget,
-        )
+    parts = {"objective": objective, "seed": seed, "popsize": popsize, "budget": budget}
+    base, variables, out = _design_study("optimize", config, set_, vary, out, **parts)
     result = optimize(
         base=base,
         variables=variables,
@@ -258,29 +266,15 @@ def sensitivity(
     """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
     indices with bootstrap confidence intervals (SALib); samples run through the point store."""
     from undulate import config as cfg
-    from undulate.config.space import parse_variable
     from undulate.errors import ConfigError
-    from undulate.studies.sensitivity import (
-        check_variables,
-        experiment_model,
-    )
+    from undulate.studies.sensitivity import experiment_model
     from undulate.studies.sensitivity import sensitivity as run_sensitivity
 
     check_scheduler(backend, scheduler)
     if method not in ("morris", "sobol"):
         raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
-    variables = [parse_variable(text, option="--vary") for text in vary]
-    base, variables = _checked_design(config, set_, variables)
-    check_variables(base, variables)
-    if out is None:
-        out = _study_dir(
-            "sensitivity",
-            base,
-            vary=list(vary),
-            method=method,
-            samples=samples,
-            seed=seed,
-        )
+    parts = {"method": method, "samples": samples, "seed": seed}
+    base, variables, out = _design_study("sensitivity", config, set_, vary, out, **parts)
     result = run_sensitivity(
         variables=variables,
         outputs=output or ["speed_mm_s", "cost_of_transport"],

@@ -130,6 +130,15 @@ def assignments(values: Mapping[str, Any] | Iterable[Assignment], where: str = "
     return list(values)
 
 
+def repeated(items: Iterable[str]) -> list[str]:
+    """The items given more than once, sorted (a path set twice, a name used twice)."""
+    seen: set[str] = set()
+    twice: set[str] = set()
+    for item in items:
+        (twice if item in seen else seen).add(item)
+    return sorted(twice)
+
+
 def resize_joints(joints: list[Any], n_joints: int) -> list[Any]:
     """The joint list of a body with ``n_joints`` passive joints: each new joint takes the
     material of the old joint at the same relative position from tail to head."""

@@ -31,6 +31,7 @@ from undulate.config.assign import (
     apply,
     expand_path,
     parse_value,
+    repeated,
     split_path,
 )
 from undulate.config.assign import resize_joints as resize_joints
@@ -183,10 +184,9 @@ def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> l
             out += [Choice(path, var.options) for path in paths]
         else:
             out += expand(var, doc)
-    paths = [v.path for v in out]
-    for p in paths:
-        if paths.count(p) > 1:
-            raise ConfigError(f"{p}: varied twice; give each config path once")
+    twice = repeated(v.path for v in out)
+    if twice:
+        raise ConfigError(f"{twice[0]}: varied twice; give each config path once")
     return out
 
 

@@ -268,10 +268,3 @@ def experiment_model(
         return out
 
     return run
-
-
-def check_variables(base: cfg.Experiment, variables: Sequence[Variable]) -> None:
-    """Every input at both bounds makes a valid experiment (one ConfigError otherwise)."""
-    from undulate.studies.optimize import check_bounds
-
-    check_bounds(base, variables)
