@@ -19,6 +19,7 @@ from undulate.calibration.workflow import alternatives, parse_fit_option
 from undulate.cli import app
 
 SIMULATE = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
+K = "stiffness_N_m_per_rad"
 SPEED = {"kind": "speed", "substrate": "cardboard", "joints": [3, 5, 4], "value_mm_s": 20.0}
 
 
@@ -209,6 +210,30 @@ def test_one_path_assigned_twice_is_refused_up_front(doc, fit, says, tmp_path, n
 
 
 @pytest.mark.parametrize(
+    ("obs_set", "alternatives"),
+    [
+        ({"actuation.omega_rad_s": 12.0}, {"actuation.omega_rad_s": [10.0, 14.0]}),
+        ({f"joints.*.{K}": 0.1}, {f"joints.0.{K}": [0.2, 0.3]}),
+    ],
+)
+def test_set_and_alternatives_on_one_path_are_refused(obs_set, alternatives, tmp_path, no_runs):
+    # on main the alternative silently replaced the observation's set: value
+    obs = {**SPEED, "sigma_mm_s": 1.0, "set": obs_set}
+    path = tmp_path / "t.yaml"
+    path.write_text(yaml.safe_dump({"observations": [obs], "alternatives": alternatives}))
+    code, lines = _cli(
+        "calibrate",
+        "--targets",
+        str(path),
+        "--fit",
+        "actuation.waveform.beta=0.5:20:log",
+        "--out",
+        str(tmp_path / "o"),
+    )
+    _refused(code, lines, "twice", "alternatives")
+
+
+@pytest.mark.parametrize(
     ("fit", "field", "allowed"),
     [
         ("substrate.tangential.mu_inf=-1:1", "substrate.tangential.mu_inf", "0 <= value <= 10"),
@@ -241,3 +266,37 @@ def load_targets_doc(doc: dict, folder: Path):
     path = folder / "targets.yaml"
     path.write_text(yaml.safe_dump(doc))
     return load_targets(path)[0]
+
+
+# ----------------------------------------------------------------------------------- reach
+@pytest.mark.parametrize(
+    ("bodies", "axis"),
+    [
+        # material names as body axes (a sweep --grid joints.0=pdms,flexible_80a ...)
+        ([["pdms", 5, 4], ["flexible_80a", 5, 4]], "actuation.omega_rad_s"),
+        # a tied joints.* parameter axis (sweep --grid 'joints.*.stiffness_N_m_per_rad=...')
+        ([[3, 5, 4], [1, 5, 4]], f"joints.*.{K}"),
+        # a per-joint field axis is a parameter, not a body axis
+        ([[3, 5, 4], [1, 5, 4]], f"joints.0.{K}"),
+    ],
+)
+def test_reach_reads_every_axis_of_the_path_grammar(bodies, axis, tmp_path):
+    # on main: ValueError from int() on a material name or on "*.stiffness..." (a traceback)
+    import pandas as pd
+
+    rows = [
+        {"point": n, "substrate": "cardboard", "status": "ok", "speed_mm_s": 10.0 + n + i,
+         axis: value, **{f"joints.{j}": m for j, m in enumerate(body)}}
+        for n, (value, body) in enumerate((v, b) for v in (0.5, 1.0) for b in bodies)
+        for i in [bodies.index(body)]
+    ]  # fmt: skip
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    pd.DataFrame(rows).to_parquet(sweep / "points.parquet")
+    order = {"kind": "order", "substrate": "cardboard", "faster": bodies[1], "than": [bodies[0]]}
+    targets = tmp_path / "t.yaml"
+    targets.write_text(yaml.safe_dump({"observations": [{**order, "sigma_mm_s": 1.0}]}))
+    code, lines = _cli("reach", str(sweep), "--targets", str(targets))
+    assert code == 0, lines
+    table = pd.read_parquet(sweep / "reach.parquet")
+    assert list(table["holds"]) == [True, True] and list(table[axis]) == [0.5, 1.0]

@@ -338,6 +338,12 @@ class Problem:
 
 
 def _spec(obs: Any, joints: Sequence[Any], choice: Mapping[str, Any]) -> Spec:
+    both = sorted(set(obs.set) & set(choice))
+    if both:
+        raise ConfigError(
+            f"{obs.label or 'an observation'}: {both[0]} is assigned twice, by its set: and by "
+            "alternatives:; give each config path once"
+        )
     return Spec(obs.substrate, tuple(joints), Spec.frozen({**obs.set, **choice}))
 
 
@@ -463,11 +469,11 @@ def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
         except ConfigError as exc:
             raise ConfigError(f"experiment {spec.describe()}: {exc}") from None
         doc = exp.model_dump(mode="json")
-        owner = {
-            path: f"set:/alternatives: ({key}={text})"
+        claims = [
+            (path, f"set:/alternatives: ({key}={text})")
             for key, text in spec.overrides
             for path in expand_path(key, doc)
-        }
+        ]
         for p in problem.parameters:
             if not p.applies_to(spec):
                 continue
@@ -477,12 +483,15 @@ def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
                         f"parameter {p.name}: {path} holds a whole number "
                         f"({number_at(doc, path)}); a fit varies real numbers"
                     )
-                if path in owner:
-                    raise ConfigError(
-                        f"{path} is assigned twice, by {owner[path]} and by parameter {p.name} "
-                        f"(experiment {spec.describe()}); give each config path once"
-                    )
-                owner[path] = f"parameter {p.name}"
+                claims.append((path, f"parameter {p.name}"))
+        owner: dict[str, str] = {}
+        for path, by in claims:
+            if path in owner:
+                raise ConfigError(
+                    f"{path} is assigned twice, by {owner[path]} and by {by} "
+                    f"(experiment {spec.describe()}); give each config path once"
+                )
+            owner[path] = by
     # the initial value and each bound, on the first experiment of each substrate the
     # parameter applies to: a bound the config refuses would otherwise be found mid-fit
     initial = [p.initial for p in problem.parameters]
