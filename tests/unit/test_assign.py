@@ -215,6 +215,7 @@ def test_reach_reads_the_axes_of_a_sweep_over_the_case(case):
         ("gravity_m_s2.x=1", "cannot set 'x' on a float"),
         ("gravity_m_s2.x.y=1", "cannot descend"),
         ("substrate.x.y=[1", "not valid YAML"),
+        ("a." + "b." * 200 + "c=1", "at most 100"),  # deeper than any config: refused, no recursion
     ],
 )
 def test_bad_assignments_are_one_line(text, says):

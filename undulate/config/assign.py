@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from undulate.config.limits import MAX_NESTING
 from undulate.config.loader import YamlRefused, parse_yaml, plain_data, short_repr
 from undulate.config.resolution import resolve_material, resolve_reference
 from undulate.errors import ConfigError
@@ -70,7 +71,9 @@ def parse_path(path: str, where: str) -> str:
     path = path.strip()
     parts = path.split(".")
     if not path or not all(parts):
-        raise ConfigError(f"{where}: empty part in config path {path!r}")
+        raise ConfigError(f"{where}: empty part in config path {short_repr(path)}")
+    if len(parts) > MAX_NESTING:  # no config is nested deeper than a YAML document may be
+        raise ConfigError(f"{where}: a config path of {len(parts)} parts; at most {MAX_NESTING}")
     for part in parts:
         if part != part.strip() or any(c.isspace() for c in part):
             raise ConfigError(f"{where}: white space in config path {path!r}")
