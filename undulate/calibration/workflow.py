@@ -46,6 +46,8 @@ from undulate.calibration.problem import (
     value_in_experiment,
 )
 from undulate.calibration.targets import Parameter, Targets, load_targets
+from undulate.config.assign import repeated
+from undulate.config.loading import validate
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError, StorageError
 
@@ -58,7 +60,8 @@ def parse_fit_option(text: str) -> Parameter:
     var = parse_variable(text, option="--fit")
     if var.scale == "int":
         raise ConfigError(f"--fit {text!r}: an integer scale cannot be fitted (use linear or log)")
-    return Parameter(name=var.path, paths=[var.path], low=var.low, high=var.high, scale=var.scale)
+    doc = {"name": var.path, "paths": [var.path], "low": var.low, "high": var.high}
+    return validate(Parameter, {**doc, "scale": var.scale}, source=f"(--fit {text!r})")
 
 
 def alternatives(targets: Targets) -> list[dict[str, Any]]:
@@ -122,8 +125,7 @@ def run_calibration(
     t0 = time.perf_counter()
     targets, sha = load_targets(targets_path)
     parameters = list(targets.parameters) + [parse_fit_option(t) for t in fit_options]
-    names = [p.name for p in parameters]
-    twice = sorted({n for n in names if names.count(n) > 1})
+    twice = repeated(p.name for p in parameters)
     if twice:
         raise ConfigError(f"parameter fitted twice: {', '.join(twice)}")
     if not parameters:
