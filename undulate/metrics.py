@@ -180,6 +180,68 @@ def body_wave(
     )
 
 
+@dataclass(frozen=True)
+class PathMeasures:
+    """What the paths of a body's points say over a window (see :func:`path_measures`)."""
+
+    heading_rad: float
+    speed_m_s: float
+    net_speed_m_s: float
+    drift_rad: float
+    centre_amplitudes_m: np.ndarray
+    point_amplitudes_m: np.ndarray
+    stride_length_m: float
+
+
+def path_measures(
+    com_m: np.ndarray,
+    points_m: np.ndarray,
+    centres_m: np.ndarray,
+    samples_per_period: int,
+    window_s: float,
+) -> PathMeasures:
+    """Heading, speed, drift, lateral amplitudes and stride length over a window (§7 of
+    docs/model.md).
+
+    ``com_m`` (M, 2) the centre of mass, ``points_m`` (M, P, 2) points tail to head (the chord
+    from the first to the last gives the heading; their amplitudes are the envelope),
+    ``centres_m`` (M, C, 2) the points whose amplitudes and per-period shift are measured, all
+    sampled uniformly with ``samples_per_period`` samples per drive period over a window of
+    ``window_s`` (both ends included, ``M - 1`` samples long).
+    """
+    chord = points_m[:, -1] - points_m[:, 0]
+    chord_angle = np.arctan2(chord[:, 1], chord[:, 0])
+    heading = math.atan2(np.mean(np.sin(chord_angle)), np.mean(np.cos(chord_angle)))
+    h = np.array([math.cos(heading), math.sin(heading)])
+
+    disp = com_m[-1] - com_m[0]
+    speed = float(disp @ h) / window_s
+    net_speed = float(np.hypot(*disp)) / window_s
+    drift = math.atan2(h[0] * disp[1] - h[1] * disp[0], float(h @ disp))
+
+    # amplitudes perpendicular to the window's displacement (heading if it did not move)
+    d_norm = float(np.hypot(*disp))
+    along = disp / d_norm if d_norm > 0 else h
+    perp = np.array([-along[1], along[0]])
+    lateral = centres_m @ perp
+    amplitudes = 0.5 * (lateral.max(axis=0) - lateral.min(axis=0))
+    lateral_p = points_m @ perp  # (s, P): the envelope at the points, tail to head
+    point_amplitudes = 0.5 * (lateral_p.max(axis=0) - lateral_p.min(axis=0))
+
+    # stride length: shift of each centre path per period along the heading
+    spp = samples_per_period
+    shift = (centres_m[spp:] - centres_m[:-spp]) @ h  # (s - spp, C)
+    return PathMeasures(
+        heading_rad=heading,
+        speed_m_s=speed,
+        net_speed_m_s=net_speed,
+        drift_rad=drift,
+        centre_amplitudes_m=amplitudes,
+        point_amplitudes_m=point_amplitudes,
+        stride_length_m=float(shift.mean()),
+    )
+
+
 def servo_measures(
     traj: Trajectory, window: slice, achieved_rad: np.ndarray, rate_rad_s: np.ndarray
 ) -> dict[str, float]:
@@ -216,30 +278,18 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
     lengths, masses = traj.lengths_m, traj.masses_kg
 
     com = centre_of_mass(traj.q, lengths, masses)
-    points = joint_points(traj.q[win], lengths)
-    chord = points[:, -1] - points[:, 0]
-    chord_angle = np.arctan2(chord[:, 1], chord[:, 0])
-    heading = math.atan2(np.mean(np.sin(chord_angle)), np.mean(np.cos(chord_angle)))
+    path = path_measures(
+        com[win], joint_points(traj.q[win], lengths), centres(traj.q[win], lengths), spp, window_len
+    )
+    heading, speed, net_speed, drift = (
+        path.heading_rad,
+        path.speed_m_s,
+        path.net_speed_m_s,
+        path.drift_rad,
+    )
     h = np.array([math.cos(heading), math.sin(heading)])
-
-    disp = com[win.stop - 1] - com[win.start]
-    speed = float(disp @ h) / window_len
-    net_speed = float(np.hypot(*disp)) / window_len
-    drift = math.atan2(h[0] * disp[1] - h[1] * disp[0], float(h @ disp))
-
-    # amplitudes perpendicular to the window's displacement (heading if it did not move)
-    d_norm = float(np.hypot(*disp))
-    along = disp / d_norm if d_norm > 0 else h
-    perp = np.array([-along[1], along[0]])
-    c_win = centres(traj.q[win], lengths)  # (s, N, 2)
-    lateral = c_win @ perp
-    amplitudes = 0.5 * (lateral.max(axis=0) - lateral.min(axis=0))
-    lateral_p = points @ perp  # (s, N + 1): the envelope at the joint points, tail to head
-    point_amplitudes = 0.5 * (lateral_p.max(axis=0) - lateral_p.min(axis=0))
-
-    # stride length: shift of each centre path per period along the heading
-    shift = (c_win[spp:] - c_win[:-spp]) @ h  # (s - spp, N)
-    wavelength = float(shift.mean())
+    amplitudes, point_amplitudes = path.centre_amplitudes_m, path.point_amplitudes_m
+    wavelength = path.stride_length_m
 
     # body wave: first harmonic of each joint's bending over whole periods (last sample is
     # the first of the next period, so it is left out)
