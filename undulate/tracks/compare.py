@@ -1,0 +1,318 @@
+"""A trial against a simulated run, and trial sets: the library behind ``undulate compare`` and
+``undulate track metrics``.
+
+Both sides go through :func:`undulate.tracks.metrics.measure`: the run is measured at the
+trial's marker places (its own trajectory columns at the same places), over its averaging
+window (the last ``n_avg`` periods) at its drive period; the trial over its whole periods. Each
+difference ``trial - run`` carries the standard error ``sqrt(se_trial^2 + se_run^2)``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from undulate import storage
+from undulate.errors import DataError
+from undulate.paths import display_path
+from undulate.provenance import describe, now_iso
+from undulate.tracks.metrics import (
+    MarkerSet,
+    TrackMetrics,
+    combine,
+    marker_set_from_frame,
+    measure,
+    substrate_mu_n_max,
+)
+
+RESULTS_ROOT = Path("results")
+
+
+@dataclass(frozen=True)
+class Trial:
+    folder: Path
+    markers: MarkerSet
+    spec: Any  # TrackSpec
+    summary: dict[str, Any]
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise DataError(f"cannot read {display_path(path)}: {exc}") from None
+
+
+def _read_frame(path: Path) -> pd.DataFrame:
+    try:
+        return pd.read_parquet(path)
+    except Exception as exc:  # pyarrow raises several kinds for a damaged file
+        raise DataError(f"cannot read {display_path(path)}: {exc}") from None
+
+
+def load_trial(folder: Path) -> Trial:
+    """A finished trial folder (``provenance.json`` of kind ``trial``)."""
+    from undulate.config.loading import load_config
+    from undulate.tracks.schema import TrackSpec
+
+    folder = Path(folder)
+    prov = folder / "provenance.json"
+    if not prov.is_file() or _read_json(prov).get("kind") != "trial":
+        raise DataError(
+            f"{display_path(folder)} is not a trial folder (no provenance.json of kind trial; "
+            "make one with undulate track import)"
+        )
+    summary = _read_json(folder / "summary.json")
+    spec = load_config(TrackSpec, folder / "trial.yaml")
+    places = summary.get("markers", [])
+    keys = tuple(m["place"] for m in places)
+    arcs = tuple(float(m["arc_length_m"]) for m in places)
+    markers = marker_set_from_frame(
+        _read_frame(folder / "trajectory.parquet"),
+        keys,
+        arcs,
+        spec.body.masses_kg(),
+        float(sum(spec.body.lengths_m())),
+    )
+    return Trial(folder=folder, markers=markers, spec=spec, summary=summary)
+
+
+def measure_loaded_trial(trial: Trial, mu_n_max: float | None = None) -> TrackMetrics:
+    spec = trial.spec
+    if spec.substrate is not None:
+        mu_n_max = substrate_mu_n_max(spec.substrate, trial.markers)
+    return measure(
+        trial.markers,
+        period_s=spec.drive_period_s,
+        skip_periods=spec.skip_periods,
+        mu_n_max=mu_n_max,
+        gravity_m_s2=spec.gravity_m_s2,
+    )
+
+
+def trial_set_report(folders: list[Path]) -> str:
+    """Every trial's metrics, then their mean and standard error across trials."""
+    measured = [(f, measure_loaded_trial(load_trial(f))) for f in folders]
+    lines: list[str] = []
+    for folder, m in measured:
+        lines += [f"trial            {display_path(folder)}", *m.report_lines(), ""]
+    if len(measured) > 1:
+        keys = {m.keys for _, m in measured}
+        if len(keys) > 1:
+            raise DataError("the trials have markers at different places; they are not one set")
+        mean = combine([m.flat() for _, m in measured])
+        lines.append(f"mean of {len(measured)} trials (standard error across trials)")
+        for name in ("speed_mm_s", "stride_length_mm", "froude", "phase_lag_rad"):
+            if name in mean:
+                e = mean[name]
+                lines.append(f"  {name:<22} {e.value:10.4g} +- {e.se:.2g}")
+        amps = [mean[k] for k in mean if k.startswith("amplitude_")]
+        lines.append(
+            "  amplitudes_mm          " + ", ".join(f"{a.value:.2f} +- {a.se:.2f}" for a in amps)
+        )
+    return "\n".join(lines).rstrip()
+
+
+@dataclass(frozen=True)
+class RunMarkers:
+    folder: Path
+    markers: MarkerSet
+    experiment: Any
+    period_s: float
+
+
+def load_run(folder: Path, keys: tuple[str, ...], arcs_from_body: bool = True) -> RunMarkers:
+    """A simulate run folder's paths at the places ``keys``."""
+    from undulate import config as cfg
+    from undulate.tracks.schema import key_arc_length_m
+
+    folder = Path(folder)
+    if not (folder / "provenance.json").is_file() or not (folder / "trajectory.parquet").is_file():
+        raise DataError(
+            f"{display_path(folder)} is not a finished simulate run folder (no provenance.json "
+            "or trajectory.parquet)"
+        )
+    experiment = cfg.load_config(cfg.Experiment, folder / "config.resolved.yaml")
+    lengths = experiment.body.lengths_m()
+    bad = [k for k in keys if int(k[1:]) > len(lengths) + (k[0] == "p")]
+    if bad:
+        raise DataError(
+            f"the run's body has {len(lengths)} links; the trial has a marker at {bad[0]}"
+        )
+    markers = marker_set_from_frame(
+        _read_frame(folder / "trajectory.parquet"),
+        keys,
+        tuple(key_arc_length_m(k, lengths) for k in keys),
+        experiment.body.masses_kg(),
+        float(sum(lengths)),
+    )
+    return RunMarkers(folder, markers, experiment, 2.0 * math.pi / experiment.actuation.omega_rad_s)
+
+
+def measure_run(run: RunMarkers) -> TrackMetrics:
+    proto = run.experiment.protocol
+    return measure(
+        run.markers,
+        period_s=run.period_s,
+        last_periods=proto.n_avg,
+        samples_per_period=proto.samples_per_period,
+        mu_n_max=substrate_mu_n_max(run.experiment.substrate, run.markers),
+        gravity_m_s2=run.experiment.gravity_m_s2,
+    )
+
+
+@dataclass(frozen=True)
+class Comparison:
+    out_dir: Path
+    rows: pd.DataFrame
+    trial: TrackMetrics
+    run: TrackMetrics
+    figure: Path
+    notes: list[str]
+
+    def report(self) -> str:
+        lines = [f"{'metric':<24} {'trial':>18} {'run':>18} {'trial - run':>20} {'z':>6}"]
+        for r in self.rows.itertuples():
+            lines.append(
+                f"{r.metric:<24} {r.trial:>9.4g} +- {r.trial_se:<6.2g}{r.run:>9.4g} +- "
+                f"{r.run_se:<6.2g}{r.difference:>10.3g} +- {r.difference_se:<7.2g}{r.z:>6.1f}"
+            )
+        lines += [f"note             {n}" for n in self.notes]
+        lines += [
+            f"figure           {display_path(self.figure)}",
+            f"files            {display_path(self.out_dir)}",
+        ]
+        return "\n".join(lines)
+
+
+COMPARED = (
+    "speed_mm_s",
+    "net_speed_mm_s",
+    "stride_length_mm",
+    "froude",
+    "phase_lag_rad",
+    "body_wavelength_mm",
+    "waves_on_body",
+)
+
+
+def difference_rows(trial: TrackMetrics, run: TrackMetrics) -> pd.DataFrame:
+    """One row per compared metric: values, standard errors, difference and z = diff / se."""
+    ft, fr = trial.flat(), run.flat()
+    names = [*COMPARED, *(f"amplitude_{k}_mm" for k in trial.keys)]
+    rows = []
+    for name in names:
+        base = name.replace("_mm_s", "").replace("_mm", "").replace("_rad", "")
+        unit = name[len(base) :]
+        t, r = ft[name], fr[name]
+        t_se = ft.get(f"{base}_se{unit}", math.nan)
+        r_se = fr.get(f"{base}_se{unit}", math.nan)
+        se = math.hypot(t_se if math.isfinite(t_se) else 0.0, r_se if math.isfinite(r_se) else 0.0)
+        diff = t - r
+        rows.append(
+            {
+                "metric": name,
+                "trial": t,
+                "trial_se": t_se,
+                "run": r,
+                "run_se": r_se,
+                "difference": diff,
+                "difference_se": se,
+                "relative_difference_pct": 100.0 * diff / r if r else math.nan,
+                "z": diff / se if se > 0 else math.nan,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def compare_trial_run(
+    *, trial_dir: Path, run_dir: Path, out_dir: Path | None = None, command: list[str] | None = None
+) -> Comparison:
+    """Measure a trial and a run alike, write ``compare.json``, ``compare.csv`` and
+    ``compare.png`` (built in a hidden sibling folder and renamed into place)."""
+    from undulate.plots.tracks import plot_compare
+
+    started = now_iso()
+    trial = load_trial(trial_dir)
+    run = load_run(run_dir, trial.markers.keys)
+    notes: list[str] = []
+    mu_run = substrate_mu_n_max(run.experiment.substrate, run.markers)
+    if trial.spec.substrate is None:
+        notes.append("the trial names no substrate: its Froude number uses the run's mu_n,max")
+    if trial.spec.body.lengths_m() != run.experiment.body.lengths_m():
+        notes.append("the trial's body lengths differ from the run's")
+    m_trial = measure_loaded_trial(trial, mu_n_max=mu_run)
+    m_run = measure_run(run)
+    rows = difference_rows(m_trial, m_run)
+
+    out = (
+        Path(out_dir)
+        if out_dir
+        else storage.new_run_dir(
+            RESULTS_ROOT, "compare", storage.content_sha256([str(trial_dir), str(run_dir)])
+        )
+    )
+    storage.check_output_dir(out, "compare folder")
+    if out.exists() and any(out.iterdir()):
+        raise DataError(f"compare folder {display_path(out)} is not empty; choose another --out")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    import tempfile
+
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    try:
+        plot_compare(
+            stage / "compare.png",
+            trial=trial.markers,
+            run=run.markers,
+            trial_metrics=m_trial,
+            run_metrics=m_run,
+            rows=rows,
+            trial_spec=trial.spec,
+            run_experiment=run.experiment,
+        )
+        storage.write_text(stage / "compare.csv", rows.to_csv(index=False))
+        storage.write_json(
+            stage / "compare.json",
+            {
+                "trial_dir": str(trial_dir),
+                "run_dir": str(run_dir),
+                "rows": rows.to_dict(orient="records"),
+                "trial_metrics": m_trial.as_dict(),
+                "run_metrics": m_run.as_dict(),
+                "notes": notes,
+            },
+        )
+        storage.write_json(
+            stage / "provenance.json",
+            describe(
+                command=list(command or []),
+                config_hash="",
+                integrator="",
+                started=started,
+                kind="compare",
+            ),
+        )
+        if out.exists():
+            out.rmdir()
+        os.replace(stage, out)
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage, ignore_errors=True)
+    return Comparison(out, rows, m_trial, m_run, out / "compare.png", notes)
+
+
+def head_phase(t: np.ndarray, xy: np.ndarray, com: np.ndarray, period_s: float) -> float:
+    """Phase ``psi`` of the head's lateral motion about the centre of mass, ~ cos(w t + psi)."""
+    disp = com[-1] - com[0]
+    along = disp / np.hypot(*disp)
+    lateral = (xy[:, -1] - com) @ np.array([-along[1], along[0]])
+    c = np.sum((lateral - lateral.mean()) * np.exp(-1j * 2.0 * math.pi / period_s * t))
+    return float(np.angle(c))
