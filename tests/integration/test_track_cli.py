@@ -184,3 +184,63 @@ def test_compare_and_trial_set(run, exports, tmp_path):
     assert r.exit_code == 0 and "mean of 2 trials" in r.output
     r = invoke("compare", tmp_path / "cmp", result.run_dir)
     assert r.exit_code == 2 and "not a trial folder" in r.output
+
+
+def test_deeplabcut_needs_a_frame_rate_given_in_the_yaml_or_by_fps(exports, tmp_path):
+    csv, yaml = exports["deeplabcut"]
+    no_rate = tmp_path / "spec.yaml"
+    no_rate.write_text(
+        "".join(ln for ln in yaml.read_text().splitlines(True) if "frame_rate_hz" not in ln)
+    )
+    r = invoke("track", "import", csv, "--spec", no_rate, "--out", tmp_path / "a")
+    assert r.exit_code == 2 and "give frame_rate_hz" in r.output
+    r = invoke("track", "import", csv, "--spec", no_rate, "--fps", "100", "--out", tmp_path / "b")
+    assert r.exit_code == 0, r.output
+    assert (
+        json.loads((tmp_path / "b" / "summary.json").read_text())["cleaning"]["frame_rate_source"]
+        == "given"
+    )
+
+
+def test_track_targets_writes_observations_calibrate_accepts(exports, tmp_path):
+    from undulate.calibration.targets import load_targets
+
+    trials = []
+    for fmt in ("kinovea", "plain", "deeplabcut"):
+        csv, yaml = exports[fmt]
+        trials.append(tmp_path / fmt)
+        assert invoke("track", "import", csv, "--spec", yaml, "--out", trials[-1]).exit_code == 0
+    out = tmp_path / "targets.yaml"
+    r = invoke(
+        "track",
+        "targets",
+        *trials,
+        "--substrate",
+        "cardboard",
+        "--joints",
+        "[3, 5, 4]",
+        "--out",
+        out,
+    )
+    assert r.exit_code == 0, r.output
+    targets, _ = load_targets(out)
+    kinds = [(o.kind, getattr(o, "metric", "speed")) for o in targets.observations]
+    assert kinds[0] == ("speed", "speed") and ("metric", "amplitude_link1_mm") in kinds
+    speed = targets.observations[0]
+    assert 0 < speed.sigma_mm_s < 0.5 and speed.joints == [3, 5, 4]
+    r = invoke(
+        "track", "targets", trials[0], "--substrate", "cardboard", "--joints", "3", "--out", out
+    )
+    assert r.exit_code == 2 and "give a YAML list" in r.output
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["track"], ["track", "import"], ["track", "metrics"], ["track", "targets"], ["compare"]],
+    ids=" ".join,
+)
+def test_help_of_the_track_commands(command):
+    r = invoke(*command, "--help")
+    assert r.exit_code == 0 and "<bool>" not in r.output
+    if command == ["track", "import"]:
+        assert "[Hz]" in r.output

@@ -60,6 +60,37 @@ def metrics(
     echo(trial_set_report([user_path(t) for t in trials]))
 
 
+@app.command("targets")
+@reports_errors
+def targets(
+    trials: list[Path] = typer.Argument(..., help="Trial folders of one body."),
+    substrate: str = typer.Option(
+        ..., "--substrate", help="Substrate name or path (as in targets)."
+    ),
+    joints: str = typer.Option(
+        ..., "--joints", help="The body's joints, tail to head, as YAML: [3, 5, 4]."
+    ),
+    out: Path = typer.Option(..., "--out", "-o", help="Targets YAML to write."),
+) -> None:
+    """Observations for undulate calibrate from trials: mean +- standard error as sigma."""
+    from undulate.config.loader import parse_yaml
+    from undulate.errors import ConfigError
+    from undulate.tracks.compare import write_targets
+
+    try:
+        body = parse_yaml(joints)
+    except Exception:
+        body = None
+    if not isinstance(body, list) or not body:
+        raise ConfigError(f"--joints {joints}: give a YAML list, e.g. [3, 5, 4]")
+    written = write_targets(out, [user_path(t) for t in trials], substrate=substrate, joints=body)
+    for o in written:
+        value = o.get("value_mm_s", o.get("value"))
+        sigma = o.get("sigma_mm_s", o.get("sigma"))
+        echo(f"{o.get('metric', 'speed_mm_s'):<22} {value:10.4g} +- {sigma:.2g}")
+    echo(f"targets          {user_path(out)}")
+
+
 @reports_errors
 def compare(
     trial_dir: Path = typer.Argument(..., help="A trial folder (undulate track import)."),

@@ -316,3 +316,70 @@ def head_phase(t: np.ndarray, xy: np.ndarray, com: np.ndarray, period_s: float) 
     lateral = (xy[:, -1] - com) @ np.array([-along[1], along[0]])
     c = np.sum((lateral - lateral.mean()) * np.exp(-1j * 2.0 * math.pi / period_s * t))
     return float(np.angle(c))
+
+
+# Metrics of a trial set that mean the same as a run's summary column (docs/model.md §7): the
+# observations a targets file may use. Body-wave lags are left out: a trial measures them on
+# marker chords, a run's summary on its joint angles.
+OBSERVABLE = {"stride_length_mm": "stride_length_mm", "froude": "froude"}
+
+
+def trial_observations(
+    folders: list[Path], *, substrate: str, joints: list[int | str]
+) -> list[dict[str, Any]]:
+    """Observations for ``undulate calibrate`` from trials of one body: the mean over the
+    trials of the speed, stride length, Froude number and the amplitude of every link-centre
+    marker, each with its standard error as sigma (across trials; one trial: its own)."""
+    measured = [measure_loaded_trial(load_trial(f)) for f in folders]
+    if len({m.keys for m in measured}) > 1:
+        raise DataError("the trials have markers at different places; they are not one set")
+    mean = combine([m.flat() for m in measured])
+    source = f"{len(folders)} trial(s): " + ", ".join(Path(f).name for f in folders)
+    base = {"substrate": substrate, "joints": list(joints), "source": source}
+
+    def sigma(name: str) -> float:
+        s = mean[name].se
+        if not (math.isfinite(s) and s > 0):
+            raise DataError(f"{name}: no standard error (give two trials or more)")
+        return float(s)
+
+    out: list[dict[str, Any]] = [
+        {
+            "kind": "speed",
+            **base,
+            "value_mm_s": mean["speed_mm_s"].value,
+            "sigma_mm_s": sigma("speed_mm_s"),
+        }
+    ]
+    metrics = dict(OBSERVABLE)
+    metrics.update(
+        {f"amplitude_{k}_mm": f"amplitude_link{k[1:]}_mm" for k in measured[0].keys if k[0] == "c"}
+    )
+    for name, column in metrics.items():
+        if math.isfinite(mean[name].value):
+            out.append(
+                {
+                    "kind": "metric",
+                    **base,
+                    "metric": column,
+                    "value": mean[name].value,
+                    "sigma": sigma(name),
+                }
+            )
+    return out
+
+
+def write_targets(
+    path: Path, folders: list[Path], *, substrate: str, joints: list[int | str]
+) -> list[dict[str, Any]]:
+    """A targets file of :func:`trial_observations` (``parameters`` left to ``--fit``)."""
+    observations = trial_observations(folders, substrate=substrate, joints=joints)
+    storage.check_output_dir(Path(path).parent, "targets folder")
+    storage.write_yaml(
+        path,
+        {"source": observations[0]["source"], "observations": observations},
+        header="Observations from trial folders (undulate track targets): mean over the trials, "
+        "sigma its standard error.\nAdd parameters: here or give them to undulate calibrate "
+        "with --fit PATH=LO:HI[:log].",
+    )
+    return observations

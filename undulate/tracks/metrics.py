@@ -5,11 +5,11 @@ uniform grid of whole drive periods (the last whole periods of the record, after
 ``skip_periods``), then measured by :func:`undulate.metrics.path_measures` (speed, drift,
 amplitude of every marker perpendicular to the displacement, stride length) and
 :func:`undulate.metrics.body_wave` (first-harmonic phase lags and wavelength of the bending
-wave), once over the whole window (the value) and once per period (the spread). Amplitudes
-are the window's range of the paths smoothed by :func:`smooth_paths` (a gait at the drive
-frequency plus a slow trend, fitted by least squares), since marker noise would widen the raw
-range by about two noise standard deviations; their standard errors are those of the raw
-per-period ranges. The
+wave), once over the whole window for the value and once per period for the spread. For the
+value, the marker paths are smoothed by :func:`smooth_paths` (a gait at the drive frequency
+plus a slow trend, fitted by least squares), since marker noise would widen a range by about
+two noise standard deviations; the speed, net speed and drift are those of the raw centre
+of mass, the run's own definition (its end points over the window). The
 uncertainty of a value is the standard error of its per-period values,
 ``std(ddof=1) / sqrt(n_periods)``. Several trials of one body combine into the mean of their
 values and the standard error of that mean across trials.
@@ -38,6 +38,8 @@ from undulate.metrics import body_wave, path_measures
 
 SAMPLES_PER_PERIOD = 100
 MIN_PERIODS = 2
+HARMONICS = 12  # of the drive frequency kept by smooth_paths (a trapezoid drive needs several)
+TREND_DEGREE = 3  # of the slow drift over the window
 
 
 @dataclass(frozen=True)
@@ -159,18 +161,30 @@ def estimate_period(markers: MarkerSet) -> float:
     if not np.any(lateral):
         raise DataError("the head marker does not move sideways: give drive_period_s")
 
-    def power(omega: float) -> float:
-        return -float(abs(np.sum(lateral * np.exp(-1j * omega * t))) ** 2)
-
     # coarse: the periodogram on a grid 8x finer than the record's resolution, at least two
-    # periods in the record; fine: the maximum next to its peak
+    # periods in the record; fine: the frequency whose harmonics (plus a trend) fit the motion
+    # best, which a short record's leakage does not bias as it does the periodogram's peak
     w_min, w_max = 2.0 * 2.0 * math.pi / duration, math.pi / dt
     grid = np.linspace(w_min, w_max, max(64, int(8 * (w_max - w_min) * duration / (2 * math.pi))))
     spectrum = np.abs(np.exp(-1j * np.outer(grid, t)) @ lateral)
     best = float(grid[int(np.argmax(spectrum))])
     step = float(grid[1] - grid[0])
+    n_harm = max(1, min(HARMONICS, int(math.pi / dt / best) - 1))
+
+    def misfit(omega: float) -> float:
+        h = np.arange(1, n_harm + 1)
+        basis = np.hstack(
+            [
+                np.vander(t / duration, TREND_DEGREE + 1),
+                np.cos(omega * np.outer(t, h)),
+                np.sin(omega * np.outer(t, h)),
+            ]
+        )
+        coef, *_ = np.linalg.lstsq(basis, lateral, rcond=None)
+        return float(np.sum((lateral - basis @ coef) ** 2))
+
     res = minimize_scalar(
-        power, bounds=(best - step, best + step), method="bounded", options={"xatol": 1e-10}
+        misfit, bounds=(best - step, best + step), method="bounded", options={"xatol": 1e-9}
     )
     return 2.0 * math.pi / float(res.x)
 
@@ -183,14 +197,10 @@ def _resample(markers: MarkerSet, t_new: np.ndarray) -> tuple[np.ndarray, np.nda
     return xy, com
 
 
-HARMONICS = 12  # of the drive frequency kept by smooth_paths (a trapezoid drive needs several)
-TREND_DEGREE = 3  # of the slow drift over the window
-
-
 def smooth_paths(t: np.ndarray, xy: np.ndarray, period_s: float) -> np.ndarray:
     """Least-squares fit of every coordinate over the window by a periodic gait (harmonics
     ``1 .. HARMONICS`` of the drive frequency) plus a polynomial trend of ``TREND_DEGREE``:
-    the paths without marker noise. ``xy`` (M, K, 2)."""
+    the paths without marker noise. ``xy`` (M, ...) any coordinates sampled at ``t``."""
     tau = (t - t[0]) / (t[-1] - t[0]) * 2.0 - 1.0  # the trend on [-1, 1], well conditioned
     w = 2.0 * math.pi / period_s
     h = np.arange(1, HARMONICS + 1)
@@ -308,7 +318,14 @@ def measure(
     spp = samples_per_period
     n = (t.size - 1) // spp
     arc = np.asarray(markers.arc_length_m)
-    whole = _window_measures(t, xy, com, spp, period, arc, markers.body_length_m)
+    # the values: the whole window of the smoothed paths (noise would widen a range and tilt
+    # the lateral axis), but the speed, net speed and drift of the raw centre of mass, the run's
+    # own definition (its end points over the window); the spread: the raw paths per period
+    smooth_xy, smooth_com = smooth_paths(t, xy, period), smooth_paths(t, com, period)
+    whole = _window_measures(t, smooth_xy, smooth_com, spp, period, arc, markers.body_length_m)
+    raw = path_measures(com, xy, xy, spp, n * period)
+    whole["speed_mm_s"], whole["net_speed_mm_s"] = 1e3 * raw.speed_m_s, 1e3 * raw.net_speed_m_s
+    whole["drift_rad"] = raw.drift_rad
     per = [
         _window_measures(
             t[j * spp : (j + 1) * spp + 1],
@@ -343,12 +360,9 @@ def measure(
     else:
         scalars["froude"] = Estimate(math.nan, math.nan)
         notes.append("Froude number: no substrate given (mu_n,max unknown)")
-    # amplitudes: the window's range of the smoothed paths (marker noise would widen it)
-    smooth = smooth_paths(t, xy, period)
-    smooth_amp = 1e3 * path_measures(com, smooth, smooth, spp, n * period).centre_amplitudes_m
     amplitudes = tuple(
         Estimate(float(a), _se(np.array([p["amplitudes_mm"][k] for p in per])))
-        for k, a in enumerate(smooth_amp)
+        for k, a in enumerate(whole["amplitudes_mm"])
     )
     lags = tuple(
         Estimate(float(v), _se(np.array([p["phase_lags_rad"][k] for p in per])))
