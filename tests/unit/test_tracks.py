@@ -211,3 +211,47 @@ def test_clean_refuses_long_gaps_missing_markers_and_no_scale(tmp_path):
         clean(raw, spec(), tmp_path / "x.csv")
     with pytest.raises(DataError, match="time column steps by"):
         clean(_raw(t, px), spec(frame_rate_hz=50.0), tmp_path / "x.csv")
+
+
+def test_kinovea_time_needs_its_unit(tmp_path):
+    path = _write(tmp_path, "k.csv", "Time,a X,a Y\n0,1,1\n10,1,1\n")
+    with pytest.raises(DataError, match="'Time \\(ms\\)' or 'Time \\(s\\)'"):
+        readers.read_tracks(path, "kinovea")
+
+
+def test_a_failure_while_writing_leaves_no_trial_folder(tmp_path, monkeypatch):
+    from undulate import storage
+    from undulate.errors import StorageError
+    from undulate.tracks import trial as trial_module
+
+    t = np.arange(0, 2.0, 0.01)
+    xy, _ = travelling(t)
+    lines = ["time_s,marker,x_px,y_px"] + [
+        f"{t[f]:.3f},m{k + 1},{xy[f, k, 0] / 1e-3:.3f},{xy[f, k, 1] / 1e-3:.3f}"
+        for f in range(t.size)
+        for k in range(N)
+    ]
+    csv = _write(tmp_path, "p.csv", "\n".join(lines) + "\n")
+    spec_path = _write(
+        tmp_path,
+        "s.yaml",
+        "body: default\nmarkers:\n"
+        + "".join(f"  - {{name: m{i}, link: {i}}}\n" for i in range(1, N + 1))
+        + "scale: {metres_per_pixel: 0.001}\n",
+    )
+    real = storage.write_json
+
+    def fail_on_provenance(path, data):
+        if path.name == "provenance.json":
+            raise StorageError("disk full")
+        return real(path, data)
+
+    monkeypatch.setattr(storage, "write_json", fail_on_provenance)
+    out = tmp_path / "trial"
+    with pytest.raises(StorageError, match="disk full"):
+        trial_module.import_trial(tracks_path=csv, spec_path=spec_path, out_dir=out)
+    assert not out.exists() and not list(tmp_path.glob(".trial.*"))
+    monkeypatch.setattr(storage, "write_json", real)
+    result = trial_module.import_trial(tracks_path=csv, spec_path=spec_path, out_dir=out)
+    assert (out / "provenance.json").is_file()
+    assert result.metrics.scalars["speed_mm_s"].value == pytest.approx(20.0, rel=1e-3)

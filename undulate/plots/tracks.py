@@ -38,29 +38,28 @@ def _phase_mean(rel: np.ndarray, t: np.ndarray, spp: int, period: float, psi: fl
 
 def figure_compare(
     *,
-    trial: Any,
-    run: Any,
+    windows: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, float]],
+    keys: tuple[str, ...],
     trial_metrics: Any,
     run_metrics: Any,
     rows: pd.DataFrame,
     title: str = "",
 ) -> tuple[Any, FigureInfo]:
-    """The four panels of the module docstring; trial and run drawn alike, run in blue."""
-    from undulate.tracks.compare import head_phase
-    from undulate.tracks.metrics import window
+    """The four panels of the module docstring; trial and run drawn alike, run in blue.
 
+    ``windows`` maps ``run`` and ``trial`` to the measured window of each: times (M,), markers
+    (M, K, 2) and centre of mass (M, 2) [m], and the phase ``psi`` of the head's lateral motion
+    (``cos(w t + psi)``); ``keys`` names the K marker places; the metrics are
+    ``undulate.tracks.metrics.TrackMetrics``."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 8.6))
     (ax_path, ax_snap), (ax_amp, ax_diff) = axes
     info = FigureInfo()
     means = {}
-    colors = plt.cm.viridis(np.linspace(0.0, 0.9, len(run.keys)))
-    for name, markers, m in (("run", run, run_metrics), ("trial", trial, trial_metrics)):
-        t, xy, com = window(
-            markers, m.period_s, last_periods=m.n_periods, samples_per_period=m.samples_per_period
-        )
+    colors = plt.cm.viridis(np.linspace(0.0, 0.9, len(keys)))
+    for name, m in (("run", run_metrics), ("trial", trial_metrics)):
+        t, xy, com, psi = windows[name]
         rel = _body_frame(xy, com)
-        psi = head_phase(t, xy, com, m.period_s)
         mean = _phase_mean(rel, t, m.samples_per_period, m.period_s, psi)
         means[name] = mean
         phase = np.arange(mean.shape[0]) / mean.shape[0]
@@ -84,7 +83,7 @@ def figure_compare(
                 "--" if name == "trial" else "-",
                 lw=1.6,
                 color=colors[k],
-                label=markers.keys[k] if name == "run" else None,
+                label=keys[k] if name == "run" else None,
             )
     ax_path.set_xlabel("drive phase [fraction of the period; 0: head's lateral peak]")
     ax_path.set_ylabel("lateral offset from the centre of mass [mm]")
@@ -170,14 +169,7 @@ def figure_compare(
     return fig, info
 
 
-def plot_compare(path: Path, *, trial_spec: Any, run_experiment: Any, **kwargs: Any) -> Path:
-    """Save :func:`figure_compare` with a title naming both sides."""
-    trial_m, run_m = kwargs["trial_metrics"], kwargs["run_metrics"]
-    title = (
-        f"experiment {trial_m.scalars['speed_mm_s'].value:.2f} mm/s "
-        f"(period {trial_m.period_s:.3f} s, {trial_m.n_periods} periods) vs model "
-        f"{run_m.scalars['speed_mm_s'].value:.2f} mm/s on {run_experiment.substrate.name}"
-    )
-    del trial_spec
-    fig, _ = figure_compare(title=title, **kwargs)
+def plot_compare(path: Path, **kwargs: Any) -> Path:
+    """Save :func:`figure_compare`."""
+    fig, _ = figure_compare(**kwargs)
     return save(fig, path)

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from undulate import storage
-from undulate.errors import DataError
+from undulate.errors import DataError, StorageError
 from undulate.paths import display_path
 from undulate.provenance import describe, now_iso
 from undulate.tracks.metrics import (
@@ -31,6 +31,7 @@ from undulate.tracks.metrics import (
     marker_set_from_frame,
     measure,
     substrate_mu_n_max,
+    window,
 )
 
 RESULTS_ROOT = Path("results")
@@ -262,21 +263,33 @@ def compare_trial_run(
     )
     storage.check_output_dir(out, "compare folder")
     if out.exists() and any(out.iterdir()):
-        raise DataError(f"compare folder {display_path(out)} is not empty; choose another --out")
+        raise StorageError(f"compare folder {display_path(out)} is not empty; choose another --out")
     out.parent.mkdir(parents=True, exist_ok=True)
     import tempfile
 
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
+        windows = {}
+        for name, markers, m in (("run", run.markers, m_run), ("trial", trial.markers, m_trial)):
+            t, xy, com = window(
+                markers,
+                m.period_s,
+                last_periods=m.n_periods,
+                samples_per_period=m.samples_per_period,
+            )
+            windows[name] = (t, xy, com, head_phase(t, xy, com, m.period_s))
         plot_compare(
             stage / "compare.png",
-            trial=trial.markers,
-            run=run.markers,
+            windows=windows,
+            keys=trial.markers.keys,
             trial_metrics=m_trial,
             run_metrics=m_run,
             rows=rows,
-            trial_spec=trial.spec,
-            run_experiment=run.experiment,
+            title=(
+                f"experiment {m_trial.scalars['speed_mm_s'].value:.2f} mm/s (period "
+                f"{m_trial.period_s:.3f} s, {m_trial.n_periods} periods) vs model "
+                f"{m_run.scalars['speed_mm_s'].value:.2f} mm/s on {run.experiment.substrate.name}"
+            ),
         )
         storage.write_text(stage / "compare.csv", rows.to_csv(index=False))
         storage.write_json(

@@ -207,10 +207,13 @@ def _read_kinovea(text: str, path: Path) -> RawTracks:
             f"{path}: the first column must be the time ('Time (ms)' or 'Time (s)'), got "
             f"{header[0]!r}; is this a Kinovea trajectory export?"
         )
-    t_unit = (time_match.group("unit") or "ms").strip().lower()
+    t_unit = (time_match.group("unit") or "").strip().lower()
     t_factor = {"ms": 1e-3, "s": 1.0}.get(t_unit)
     if t_factor is None:
-        raise DataError(f"{path}: time unit {t_unit!r}; export the time in milliseconds or seconds")
+        raise DataError(
+            f"{path}: time unit {t_unit or 'missing'!r} in {header[0]!r}; export the time in "
+            "milliseconds or seconds, the header saying which: 'Time (ms)' or 'Time (s)'"
+        )
     columns: dict[str, dict[str, int]] = {}
     unit: str | None = None
     for j, cell in enumerate(header[1:], start=1):
