@@ -120,7 +120,7 @@ def test_readers_of_the_three_formats(tmp_path):
     assert raw.format == "plain" and raw.m_per_unit is None
     assert np.isnan(raw.positions["b"][1]).all() and raw.positions["a"][1].tolist() == [5, 6]
 
-    kin = _write(tmp_path, "k.csv", "Time (ms);a X (mm);a Y (mm)\n0;1,5;2\n10;;\n20;3;4\n")
+    kin = _write(tmp_path, "k.csv", "Time (ms);a X (mm);a Y (mm);\n0;1,5;2;\n10;;\n20;3;4\n")
     raw = readers.read_tracks(kin, "auto")
     assert raw.format == "kinovea" and raw.m_per_unit == 1e-3
     assert raw.time_s.tolist() == [0.0, 0.01, 0.02] and raw.positions["a"][0].tolist() == [1.5, 2]

@@ -117,7 +117,7 @@ def trial_set_report(folders: list[Path]) -> str:
                 lines.append(f"  {name:<22} {e.value:10.4g} +- {e.se:.2g}")
         amps = [mean[k] for k in mean if k.startswith("amplitude_")]
         lines.append(
-            "  amplitudes_mm          " + ", ".join(f"{a.value:.2f} +- {a.se:.2f}" for a in amps)
+            "  amplitudes_mm          " + ", ".join(f"{a.value:.2f} +- {a.se:.2g}" for a in amps)
         )
     return "\n".join(lines).rstrip()
 

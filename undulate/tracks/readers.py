@@ -201,6 +201,8 @@ def _read_kinovea(text: str, path: Path) -> RawTracks:
     decimal_comma = delim != ","
     rows = list(csv.reader(io.StringIO("\n".join(lines[start:])), delimiter=delim))
     header = [c.strip() for c in rows[0]]
+    while header and not header[-1]:  # a trailing delimiter
+        header.pop()
     time_match = _TIME.match(header[0]) if header else None
     if not time_match:
         raise DataError(
@@ -240,11 +242,14 @@ def _read_kinovea(text: str, path: Path) -> RawTracks:
     for n, given in enumerate(rows[1:], start=start + 2):
         if not given or not "".join(given).strip():
             continue
-        if len(given) > len(header):
+        cells = list(given)
+        while len(cells) > len(header) and not cells[-1].strip():
+            cells.pop()  # a trailing delimiter
+        if len(cells) > len(header):
             raise DataError(
-                f"{path}: line {n} has {len(given)} cells; the header has {len(header)}"
+                f"{path}: line {n} has {len(cells)} cells; the header has {len(header)}"
             )
-        row = given + [""] * (len(header) - len(given))  # Kinovea leaves untracked cells off
+        row = cells + [""] * (len(header) - len(cells))  # untracked cells may be left off
         t = _number(row[0], path, n, header[0], decimal_comma)
         if math.isnan(t):
             raise DataError(f"{path}: line {n}: the time is empty")
