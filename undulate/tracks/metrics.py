@@ -21,7 +21,8 @@ same chords are taken between the same places, so trial and run are measured ali
 ``summary.json`` uses the joint angles, which differ slightly).
 
 The drive period is given (``drive_period_s``) or estimated from the head marker's lateral
-motion relative to the centre of mass: the peak of its periodogram, refined to a maximum.
+motion relative to the centre of mass: the peak of its periodogram, refined to the frequency
+whose harmonics (plus a trend) fit that motion best.
 """
 
 from __future__ import annotations
