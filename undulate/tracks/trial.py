@@ -35,13 +35,15 @@ from undulate.config.loading import load_config
 from undulate.errors import DataError, StorageError
 from undulate.paths import display_path
 from undulate.provenance import describe, now_iso
-from undulate.tracks.readers import RawTracks, read_tracks
+from undulate.tracks.readers import MAX_ROWS, RawTracks, read_tracks
 from undulate.tracks.schema import TrackSpec, key_arc_length_m, marker_key
 
 RESULTS_ROOT = Path("results")
 TRIAL_FILE = "trial.yaml"
 PROVENANCE = "provenance.json"
 MIN_FRAMES = 8
+MAX_FRAMES = MAX_ROWS  # frames on the grid, dropped ones included
+MAX_COORDINATE = 1e9  # [px or m]: beyond this a number is not a position
 # a time stamp this far (in frames) from the frame grid is an irregular clock, not jitter
 MAX_CLOCK_JITTER_FRAMES = 0.25
 
@@ -66,6 +68,14 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
+def _check_frame_count(n_frames: float, path: Path) -> None:
+    if not n_frames <= MAX_FRAMES:
+        raise DataError(
+            f"{path}: the record spans {n_frames:.3g} frames, more than {MAX_FRAMES}; "
+            "check the time column and the frame rate"
+        )
+
+
 def _frame_grid(raw: RawTracks, spec: TrackSpec, path: Path) -> tuple[np.ndarray, float, str]:
     """Frame number of every row (from 0) and the frame rate, given or inferred."""
     if raw.frame is not None:
@@ -74,10 +84,15 @@ def _frame_grid(raw: RawTracks, spec: TrackSpec, path: Path) -> tuple[np.ndarray
                 f"{path}: a DeepLabCut file has frame numbers, no times; give frame_rate_hz "
                 "in the track YAML (or --fps)"
             )
-        return raw.frame - raw.frame[0], spec.frame_rate_hz, "given"
+        frames = raw.frame - raw.frame[0]
+        _check_frame_count(float(frames[-1]) + 1, path)
+        return frames, spec.frame_rate_hz, "given"
     assert raw.time_s is not None
     t = raw.time_s - raw.time_s[0]
     dt_inferred = float(np.median(np.diff(t)))
+    span = float(t[-1])
+    if dt_inferred <= 0 or span / max(dt_inferred, 1e-300) > MAX_FRAMES:
+        _check_frame_count(math.inf, path)
     if spec.frame_rate_hz is not None:
         dt, source = 1.0 / spec.frame_rate_hz, "given"
         if abs(dt_inferred - dt) > 0.01 * dt:
@@ -87,6 +102,7 @@ def _frame_grid(raw: RawTracks, spec: TrackSpec, path: Path) -> tuple[np.ndarray
             )
     else:
         dt, source = dt_inferred, "inferred from the time column (median step)"
+    _check_frame_count(span / dt + 1, path)
     index = t / dt
     frames = np.round(index).astype(np.int64)
     off = np.abs(index - frames)
@@ -129,6 +145,11 @@ def clean(raw: RawTracks, spec: TrackSpec, path: Path) -> CleanTrial:
     dropped_likelihood = 0
     for k, m in enumerate(markers):
         pos = raw.positions[m.name].copy()
+        if np.nanmax(np.abs(pos), initial=0.0) > MAX_COORDINATE:
+            raise DataError(
+                f"{path}: marker {m.name!r} has a coordinate beyond {MAX_COORDINATE:g}; "
+                "not a position"
+            )
         if m.name in raw.likelihood:
             low = ~(raw.likelihood[m.name] >= spec.likelihood_min) & ~np.isnan(pos).any(axis=1)
             dropped_likelihood += int(low.sum())
