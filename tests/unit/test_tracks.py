@@ -7,11 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from undulate.config.loading import validate
 from undulate.errors import ConfigError, DataError
 from undulate.tracks import readers
-from undulate.tracks.metrics import MarkerSet, combine, estimate_period, measure
+from undulate.tracks.metrics import MarkerSet, combine, estimate_period, measure, measure_trial
 from undulate.tracks.schema import TrackSpec, key_arc_length_m, marker_key
 from undulate.tracks.trial import clean
 
@@ -255,3 +257,29 @@ def test_a_failure_while_writing_leaves_no_trial_folder(tmp_path, monkeypatch):
     result = trial_module.import_trial(tracks_path=csv, spec_path=spec_path, out_dir=out)
     assert (out / "provenance.json").is_file()
     assert result.metrics.scalars["speed_mm_s"].value == pytest.approx(20.0, rel=1e-3)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    heading=st.floats(-math.pi, math.pi),
+    m_per_px=st.floats(1e-5, 1e-2),
+    t0=st.floats(0.0, 1e3),
+    y_down=st.booleans(),
+)
+def test_import_and_metrics_do_not_depend_on_camera_tilt_scale_clock_or_y_axis(
+    tmp_path_factory, heading, m_per_px, t0, y_down
+):
+    t = np.arange(0, 2.41, 0.01)
+    xy, _ = travelling(t, heading=heading)
+    px = xy / m_per_px
+    if y_down:
+        px[..., 1] *= -1.0
+    raw = _raw(t0 + t, px)
+    s = spec(
+        scale={"metres_per_pixel": m_per_px}, y_axis="down" if y_down else "up", drive_period_s=0.4
+    )
+    m = measure_trial(clean(raw, s, tmp_path_factory.mktemp("x") / "x.csv"), s)
+    assert m.scalars["speed_mm_s"].value == pytest.approx(20.0, rel=1e-4)
+    assert m.scalars["drift_rad"].value == pytest.approx(0.0, abs=1e-4)
+    for a in m.amplitudes_mm:
+        assert a.value == pytest.approx(4.0, rel=2e-3)

@@ -1,7 +1,9 @@
-"""No marker export, however broken, ends in anything but a DataError: the readers and the
-cleaning on random CSV-like text (hypothesis, the project's profiles)."""
+"""No marker export, however broken, ends in anything but a DataError: the readers, the
+cleaning and the metrics on random CSV-like text (hypothesis, the project's profiles)."""
 
 from __future__ import annotations
+
+import contextlib
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -9,6 +11,7 @@ from hypothesis import strategies as st
 from undulate.config.loading import validate
 from undulate.errors import DataError
 from undulate.tracks import readers
+from undulate.tracks.metrics import measure_trial
 from undulate.tracks.schema import TrackSpec
 from undulate.tracks.trial import clean
 
@@ -73,8 +76,6 @@ def test_random_plain_tracks_are_cleaned_or_refused_with_a_data_error(tmp_path_f
     path = tmp_path_factory.mktemp("fuzz") / "x.csv"
     lines = ["time_s,marker,x_px,y_px"] + [f"{t!r},{m},{x!r},{y!r}" for t, m, x, y in rows]
     path.write_text("\n".join(lines) + "\n")
-    try:
-        raw = readers.read_tracks(path, "auto")
-        clean(raw, SPEC.model_copy(update={"frame_rate_hz": None}), path)
-    except DataError:
-        pass
+    spec = SPEC.model_copy(update={"frame_rate_hz": None})
+    with contextlib.suppress(DataError):
+        measure_trial(clean(readers.read_tracks(path, "auto"), spec, path), spec)

@@ -325,7 +325,7 @@ def compare_trial_run(
 def head_phase(t: np.ndarray, xy: np.ndarray, com: np.ndarray, period_s: float) -> float:
     """Phase ``psi`` of the head's lateral motion about the centre of mass, ~ cos(w t + psi)."""
     disp = com[-1] - com[0]
-    along = disp / np.hypot(*disp)
+    along = disp / max(float(np.hypot(*disp)), 1e-12)  # a body at rest: any axis
     lateral = (xy[:, -1] - com) @ np.array([-along[1], along[0]])
     c = np.sum((lateral - lateral.mean()) * np.exp(-1j * 2.0 * math.pi / period_s * t))
     return float(np.angle(c))
