@@ -244,3 +244,13 @@ def test_help_of_the_track_commands(command):
     assert r.exit_code == 0 and "<bool>" not in r.output
     if command == ["track", "import"]:
         assert "[Hz]" in r.output
+
+
+def test_a_non_empty_trial_folder_is_refused_before_any_work(exports, tmp_path):
+    _, yaml = exports["plain"]
+    out = tmp_path / "trial"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    r = invoke("track", "import", tmp_path / "missing.csv", "--spec", yaml, "--out", out)
+    assert r.exit_code == 2 and "is not empty" in r.output  # not the missing file
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]

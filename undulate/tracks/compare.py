@@ -143,7 +143,7 @@ def load_run(folder: Path, keys: tuple[str, ...], arcs_from_body: bool = True) -
         )
     experiment = cfg.load_config(cfg.Experiment, folder / "config.resolved.yaml")
     lengths = experiment.body.lengths_m()
-    bad = [k for k in keys if int(k[1:]) > len(lengths) + (k[0] == "p")]
+    bad = [k for k in keys if int(k[1:]) > len(lengths)]  # c1..cN, p0..pN
     if bad:
         raise DataError(
             f"the run's body has {len(lengths)} links; the trial has a marker at {bad[0]}"

@@ -281,6 +281,12 @@ class ImportResult:
         )
 
 
+def _check_empty(out: Path) -> None:
+    storage.check_output_dir(out, "trial folder")
+    if out.exists() and any(out.iterdir()):
+        raise StorageError(f"trial folder {display_path(out)} is not empty; choose another --out")
+
+
 def _staging_dir(out: Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     return Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
@@ -304,6 +310,8 @@ def import_trial(
 
     started = now_iso()
     tracks_path, spec_path = Path(tracks_path), Path(spec_path)
+    if out_dir is not None:  # before any work
+        _check_empty(Path(out_dir))
     spec = load_config(TrackSpec, spec_path, overrides or [])
     raw = read_tracks(tracks_path, spec.format)
     trial = clean(raw, spec, tracks_path)
@@ -311,9 +319,7 @@ def import_trial(
     sha = file_sha256(tracks_path)
 
     out = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "trials", sha)
-    storage.check_output_dir(out, "trial folder")
-    if out.exists() and any(out.iterdir()):
-        raise StorageError(f"trial folder {display_path(out)} is not empty; choose another --out")
+    _check_empty(out)
     stage = _staging_dir(out)
     try:
         meta = {
