@@ -5,12 +5,22 @@ For every link ``i`` (zero-based, tail first), with ``f_j`` the force link ``j``
 ``j + 1`` through joint ``j`` (``f_{-1} = f_{N-1} = 0``, the ends are free):
 
     m_i a_i = F_i + f_{i-1} - f_i
-    J_i ddtheta_i = (p_{i-1} - c_i) x f_{i-1} - (p_i - c_i) x f_i + torques_i
+    J_i ddtheta_i = (p_{i-1} - c_i) x f_{i-1} - (p_i - c_i) x f_i + C_i + torques_i
 
-and the joints hold together: the acceleration of joint point ``p_j`` computed from link ``j``
-equals the one computed from link ``j + 1``. The servo adds one unknown couple ``tau`` and one
+(``F_i`` and ``C_i`` the friction force and couple, ``torques_i`` the joints') and the joints
+hold together: the acceleration of joint point ``p_j`` computed from link ``j`` equals the one
+computed from link ``j + 1``. The servo adds one unknown couple ``tau`` and one
 equation (the prescribed head angle, or the prescribed joint angle). All unknowns (centre
 accelerations, angular accelerations, joint forces, tau) come from one dense linear solve.
+
+Friction (docs/model.md §5, §5.1) acts at contact points, by default one at each link's centre.
+A contact of link ``i`` sits at ``r = a t_i + b n_i`` from the centre (``a`` along, ``b``
+across, in the world frame here). In the link's own rigid-body coordinates ``x_i = (c_i,
+theta_i)`` its position is ``c_i + r(theta_i)``, so its velocity is ``J_i dx_i/dt`` with the
+Jacobian ``J_i = [I_2, dr/dtheta_i]`` and the generalised force of a force ``F`` there is
+``J_i^T F``: its first two entries are the force on the centre, the last the couple. The friction
+law is applied to the contact velocity's components along the link's ``t_i`` and ``n_i`` with the
+contact's share of the weight.
 
 Servo models (docs/model.md §3.1), with their own states after the ``2 (N + 1)`` free ones:
 
@@ -73,6 +83,13 @@ class Model:
     stall: float = 0.0
     no_load: float = 0.0
     rotor: float = 0.0
+    # per link (tail first), the contacts (along [m], across [m], share); None: one at each centre
+    contacts: list[list[tuple[float, float, float]]] | None = None
+
+    def link_contacts(self) -> list[list[tuple[float, float, float]]]:
+        if self.contacts is None:
+            return [[(0.0, 0.0, 1.0)] for _ in self.lengths]
+        return self.contacts
 
     def n_servo_states(self) -> int:
         return {"ideal": 0, "rate_limited": 1, "motor": 2}[self.servo]
@@ -146,6 +163,44 @@ def _regularised_sign(f: float, eps: float) -> float:
     return f / np.sqrt(f * f + eps)
 
 
+def contact_jacobian(theta: float, a: float, b: float) -> np.ndarray:
+    """``J = d(c + r)/d(c_x, c_y, theta)`` (2 x 3) of a contact at ``r = a t + b n``."""
+    t = np.array([np.cos(theta), np.sin(theta)])
+    n = np.array([-np.sin(theta), np.cos(theta)])
+    dr = a * n - b * t  # d r / d theta
+    return np.column_stack([np.eye(2), dr])
+
+
+def contact_loads(
+    model: Model, th: np.ndarray, dth: np.ndarray, centre_vel: list[np.ndarray]
+) -> tuple[list[np.ndarray], float]:
+    """Per link, the friction load ``(F_x, F_y, couple about the centre)`` as the sum of
+    ``J^T F`` over its contacts, and the power the friction dissipates, ``-sum F . v``."""
+    loads = []
+    dissipated = 0.0
+    for i, layout in enumerate(model.link_contacts()):
+        tang = np.array([np.cos(th[i]), np.sin(th[i])])
+        norm = np.array([-np.sin(th[i]), np.cos(th[i])])
+        load = np.zeros(3)
+        for a, b, share in layout:
+            J = contact_jacobian(th[i], a, b)
+            v = J @ np.array([*centre_vel[i], dth[i]])
+            vt, vn = v @ tang, v @ norm
+            F = (
+                -model.g
+                * share
+                * model.masses[i]
+                * (
+                    model.tangential.mu(abs(vt)) * _regularised_sign(vt, model.eps) * tang
+                    + model.normal.mu(abs(vn)) * _regularised_sign(vn, model.eps) * norm
+                )
+            )
+            load += J.T @ F
+            dissipated -= F @ v
+        loads.append(load)
+    return loads, dissipated
+
+
 def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, float]:
     """Full accelerations ``(ddu1, ddu2, ddtheta_1..N)`` and the servo couple ``tau``."""
     N = len(model.lengths)
@@ -175,23 +230,12 @@ def newton_euler(model: Model, t: float, y: np.ndarray) -> tuple[np.ndarray, flo
         joint.append(joint[-1] + model.lengths[i] * tang[i])
         joint_vel.append(joint_vel[-1] + model.lengths[i] * dth[i] * norm[i])
 
-    # friction at the centres
-    friction = []
-    for i in range(N):
-        vt = centre_vel[i] @ tang[i]
-        vn = centre_vel[i] @ norm[i]
-        F = (
-            -model.g
-            * model.masses[i]
-            * (
-                model.tangential.mu(abs(vt)) * _regularised_sign(vt, model.eps) * tang[i]
-                + model.normal.mu(abs(vn)) * _regularised_sign(vn, model.eps) * norm[i]
-            )
-        )
-        friction.append(F)
+    # friction at the contacts: a force on each centre and a couple
+    loads, _ = contact_loads(model, th, dth, centre_vel)
+    friction = [load[:2] for load in loads]
 
-    # joint torques on each link (spring-dampers on passive joints 0..N-3)
-    torques = np.zeros(N)
+    # joint torques on each link (spring-dampers on passive joints 0..N-3), friction couples
+    torques = np.array([load[2] for load in loads])
     for j in range(N - 2):
         tq = -model.stiffness[j] * (th[j + 1] - th[j]) - model.damping[j] * (dth[j + 1] - dth[j])
         torques[j + 1] += tq
@@ -338,16 +382,12 @@ def power_terms(model: Model, t: float, y: np.ndarray) -> tuple[float, float, fl
     th[N - 1] = th[N - 2] + phi if model.relative else phi
     dth[N - 1] = dth[N - 2] + dphi if model.relative else dphi
     vel = np.array(y[nf : nf + 2], dtype=float)
-    friction = 0.0
+    centre_vel = []
     for i in range(N):
-        t_i = np.array([np.cos(th[i]), np.sin(th[i])])
         n_i = np.array([-np.sin(th[i]), np.cos(th[i])])
-        v = vel + 0.5 * model.lengths[i] * dth[i] * n_i
-        vt, vn = v @ t_i, v @ n_i
-        w = model.g * model.masses[i]
-        friction += w * model.tangential.mu(abs(vt)) * _regularised_sign(vt, model.eps) * vt
-        friction += w * model.normal.mu(abs(vn)) * _regularised_sign(vn, model.eps) * vn
+        centre_vel.append(vel + 0.5 * model.lengths[i] * dth[i] * n_i)
         vel = vel + model.lengths[i] * dth[i] * n_i
+    _, friction = contact_loads(model, th, dth, centre_vel)
     damping = sum(model.damping[j] * (dth[j + 1] - dth[j]) ** 2 for j in range(N - 2))
     return tau * dphi, friction, float(damping)
 
@@ -367,6 +407,8 @@ def model_from_experiment(exp) -> Model:
 
     wave = exp.actuation.waveform
     servo = exp.actuation.servo
+    body = exp.body
+    layouts = body.link_contacts or ([body.contacts] * body.n_links if body.contacts else None)
     return Model(
         lengths=np.array(exp.body.lengths_m()),
         masses=np.array(exp.body.masses_kg()),
@@ -393,4 +435,7 @@ def model_from_experiment(exp) -> Model:
         stall=getattr(servo, "stall_torque_N_m", 0.0),
         no_load=getattr(servo, "no_load_rate_rad_s", 0.0),
         rotor=getattr(servo, "rotor_inertia_kg_m2", 0.0),
+        contacts=None
+        if layouts is None
+        else [[(c.along_m, c.across_m, c.share) for c in layout] for layout in layouts],
     )

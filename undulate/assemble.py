@@ -77,6 +77,23 @@ def actuation_block(actuation: Actuation) -> np.ndarray:
     return L.pack_block(L.ACTUATION, actuation_fields(actuation))
 
 
+def contact_fields(body: Body) -> dict[str, Any]:
+    """Fields of the kernel block of the contacts (:data:`undulate.physics.layout.CONTACTS`):
+    empty for the default (one contact at each centre, the kernel's centre path), else each
+    link's contacts in the link frame, tail first (docs/model.md §5.1)."""
+    layouts = body.contact_layouts()
+    if layouts is None:
+        return {}
+    points = [c for layout in layouts for c in layout]
+    return {
+        "n_layout": len(layouts),
+        "count": [len(layout) for layout in layouts],
+        "along": [c.along_m for c in points],
+        "across": [c.across_m for c in points],
+        "share": [c.share for c in points],
+    }
+
+
 def pack_parameters(
     *,
     body: Body,
@@ -102,4 +119,5 @@ def pack_parameters(
         actuation=actuation_fields(actuation),
         friction_normal=friction_fields(substrate.normal),
         friction_tangential=friction_fields(substrate.tangential),
+        contacts=contact_fields(body),
     )

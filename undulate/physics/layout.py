@@ -10,8 +10,8 @@ offset costs nothing in the kernel.
 (0 = absolute, ``theta_N = phi``; 1 = relative, ``theta_N - theta_{N-1} = phi``), ``g`` [m/s^2],
 ``eps`` (sign regularisation [(m/s)^2]) and the offsets of the variable-length blocks
 (:data:`BODY_BLOCKS`): link lengths l [m], masses m [kg], inertias J [kg m^2] (N each), joint
-stiffness k [N m/rad] and damping b [N m s/rad] (N - 2 each), the actuation block and the
-normal and tangential friction-law blocks.
+stiffness k [N m/rad] and damping b [N m s/rad] (N - 2 each), the actuation block, the
+normal and tangential friction-law blocks and the contact block.
 
 A block (:class:`Block`) is its scalar fields, then its arrays, each ``factor * count + extra``
 long for one of its scalar count fields (none when the count is 0):
@@ -32,6 +32,11 @@ servo's own states (:data:`SERVO_STATES`, :func:`n_servo_states`): ``phi`` (rate
   Law codes: 0 constant (a = mu0), 1 linear (a = mu0, b = slope [s/m]), 2 exp_plateau
   (a = mu0, b = mu_inf, c = v_c [m/s]), 3 table (PCHIP knots x [m/s], values y, derivatives d,
   held constant outside).
+* contacts (:data:`CONTACTS`): ``n_layout, n_points``, then ``count`` (n_layout), ``along [m],
+  across [m], share`` (n_points each, link by link, tail first). ``n_layout = 0`` (no arrays) is
+  the default, one contact at each link's centre with the whole weight, and the kernel keeps its
+  centre-friction path for it; otherwise ``n_layout = N`` and link ``i`` has ``count[i]``
+  contacts in the link frame (docs/model.md §5.1).
 """
 
 from __future__ import annotations
@@ -86,6 +91,7 @@ BODY_BLOCKS = (
     "actuation",
     "friction_normal",
     "friction_tangential",
+    "contacts",
 )
 HEADER_FIELDS = ("n_links", "mode", "g", "eps", *(f"offset_{b}" for b in BODY_BLOCKS))
 
@@ -100,6 +106,16 @@ ACTUATION = Block(
 FRICTION = Block(
     scalars=("code", "a", "b", "c", "n_tab"),
     arrays=(Array("x", "n_tab"), Array("y", "n_tab"), Array("d", "n_tab")),
+)
+
+CONTACTS = Block(
+    scalars=("n_layout", "n_points"),
+    arrays=(
+        Array("count", "n_layout"),
+        Array("along", "n_points"),
+        Array("across", "n_points"),
+        Array("share", "n_points"),
+    ),
 )
 
 MODE_ABSOLUTE, MODE_RELATIVE = 0.0, 1.0
@@ -132,6 +148,7 @@ I_DAMP = HEADER_FIELDS.index("offset_damping")
 I_ACT = HEADER_FIELDS.index("offset_actuation")
 I_FRIC_N = HEADER_FIELDS.index("offset_friction_normal")
 I_FRIC_T = HEADER_FIELDS.index("offset_friction_tangential")
+I_CONTACTS = HEADER_FIELDS.index("offset_contacts")
 
 ACT_AMPLITUDE = ACTUATION.at("amplitude")
 ACT_OMEGA = ACTUATION.at("omega")
@@ -159,6 +176,10 @@ FRIC_B = FRICTION.at("b")
 FRIC_C = FRICTION.at("c")
 FRIC_N_TAB = FRICTION.at("n_tab")
 FRIC_X = len(FRICTION.scalars)  # x, then y and d right after it
+
+CON_N_LAYOUT = CONTACTS.at("n_layout")
+CON_N_POINTS = CONTACTS.at("n_points")
+CON_COUNT = len(CONTACTS.scalars)  # count (N), then along, across and share (n_points each)
 
 
 def n_servo_states(servo: float) -> int:
@@ -210,7 +231,12 @@ def _body_sizes(n: int) -> dict[str, int]:
     return {"lengths": n, "masses": n, "inertias": n, "stiffness": n - 2, "damping": n - 2}
 
 
-_STRUCTURED = {"actuation": ACTUATION, "friction_normal": FRICTION, "friction_tangential": FRICTION}
+_STRUCTURED = {
+    "actuation": ACTUATION,
+    "friction_normal": FRICTION,
+    "friction_tangential": FRICTION,
+    "contacts": CONTACTS,
+}
 
 
 def pack(
@@ -227,11 +253,14 @@ def pack(
     actuation: Mapping[str, Any],
     friction_normal: Mapping[str, Any],
     friction_tangential: Mapping[str, Any],
+    contacts: Mapping[str, Any] | None = None,
 ) -> np.ndarray:
     """The packed vector: header, then the blocks of :data:`BODY_BLOCKS` in order.
 
     Takes exactly what :func:`unpack` returns (``pack(**unpack(p))`` gives ``p`` back); the
-    header offsets are computed here.
+    header offsets are computed here. ``contacts`` omitted (or empty) is the default layout, one
+    contact at each centre; given, it holds ``count`` (one per link), ``along``, ``across`` and
+    ``share`` (:data:`CONTACTS`), and its counts must add up to its points.
     """
     n = int(n_links)
     given = {
@@ -243,7 +272,9 @@ def pack(
         "actuation": actuation,
         "friction_normal": friction_normal,
         "friction_tangential": friction_tangential,
+        "contacts": contacts or {},
     }
+    _check_contacts(given["contacts"], n)
     sizes = _body_sizes(n)
     header = {"n_links": float(n_links), "mode": float(mode), "g": float(g), "eps": float(eps)}
     blocks: list[np.ndarray] = []
@@ -260,6 +291,18 @@ def pack(
         blocks.append(block)
     head = np.array([header[field] for field in HEADER_FIELDS], dtype=np.float64)
     return np.concatenate([head, *blocks])
+
+
+def _check_contacts(contacts: Mapping[str, Any], n: int) -> None:
+    """A contact layout names every link and no point twice (the kernel walks it link by link)."""
+    count = np.asarray(contacts.get("count", ()), dtype=np.float64).ravel()
+    if count.size == 0:
+        return
+    points = np.asarray(contacts.get("share", ()), dtype=np.float64).size
+    if count.size != n or np.any(count < 1) or np.any(count != np.round(count)):
+        raise ValueError(f"contacts: count needs {n} positive integers (got {count.tolist()})")
+    if int(count.sum()) != points:
+        raise ValueError(f"contacts: the counts add up to {int(count.sum())}, not {points} points")
 
 
 def unpack(p: np.ndarray) -> dict[str, Any]:

@@ -20,7 +20,9 @@ and the forces ``f`` (everything but ``M ddq``):
     f_j = -sum_k G_jk sin(theta_j - theta_k) dtheta_k^2 + n_j . (l_j F_j / 2 + l_j sum_{i>j} F_i)
           + joint torques,
 
-with ``F_i`` the friction force on link ``i`` (§5). The prescribed coordinate is eliminated by
+with ``F_i`` the friction force on link ``i`` (§5); contact points (§5.1) add their friction
+couple ``C_i`` about the centre to ``f_i`` (the angles are absolute, so a couple on link ``i``
+is a generalised force on ``theta_i`` alone). The prescribed coordinate is eliminated by
 ``ddq = P x + e_L ddphi`` (``P`` the injection of the free coordinates; in relative mode
 ``theta_{N-1} = theta_{N-2} + phi`` adds column ``L`` to column ``N``), giving the
 symmetric positive-definite system ``P^T M P x = P^T (f - M e_L ddphi)``. The servo couple is the
@@ -53,7 +55,11 @@ from undulate.physics.layout import (
     ACT_MAX_RATE,
     ACT_ROTOR,
     ACT_SERVO,
+    CON_COUNT,
+    CON_N_LAYOUT,
+    CON_N_POINTS,
     I_ACT,
+    I_CONTACTS,
     I_DAMP,
     I_EPS,
     I_FRIC_N,
@@ -128,6 +134,7 @@ WORK_VECTORS = (
     "Gkk",  # G_kk = l_k^2 (m_k / 4 + sum_{i>k} m_i)
     "fx",  # friction force on link k, x and y
     "fy",
+    "couple",  # friction couple about link k's centre (contact points only)
     "ftheta",  # angle forces, then reduced by the translation
     "ddtheta",  # angular accelerations
 )
@@ -139,6 +146,7 @@ W_S = WORK_VECTORS.index("S")
 W_GKK = WORK_VECTORS.index("Gkk")
 W_FX = WORK_VECTORS.index("fx")
 W_FY = WORK_VECTORS.index("fy")
+W_CPL = WORK_VECTORS.index("couple")
 W_FTH = WORK_VECTORS.index("ftheta")
 W_DDTH = WORK_VECTORS.index("ddtheta")
 W_MATRIX = len(WORK_VECTORS)  # the matrix starts at W_MATRIX * N
@@ -230,6 +238,7 @@ def dynamics_into(
     GKK = W_GKK * n
     FX = W_FX * n
     FY = W_FY * n
+    CPL = W_CPL * n
     FTH = W_FTH * n
     DDTH = W_DDTH * n
     MM = W_MATRIX * n
@@ -260,9 +269,18 @@ def dynamics_into(
         acc += m_k
     inv_mt = 1.0 / acc
 
-    # friction at the link centres (docs/model.md §5), centre velocities walked along the chain
+    # friction (docs/model.md §5), centre velocities walked along the chain: at the link centres
+    # (the default), or at each link's contact points (§5.1), where the link-frame velocity is
+    # the centre's plus omega x r, (vt - b omega, vn + a omega) for r = (a, b), and the forces
+    # add a couple a fn - b ft about the centre (kept in CPL until the angle forces exist)
     vx = y[nf]
     vy = y[nf + 1]
+    o_c = int(p[I_CONTACTS])
+    centre_only = p[o_c + CON_N_LAYOUT] == 0.0
+    o_along = o_c + CON_COUNT + n
+    o_across = o_along + int(p[o_c + CON_N_POINTS])
+    o_share = o_across + int(p[o_c + CON_N_POINTS])
+    j = 0  # the current link's first contact
     for i in range(n):
         hl = 0.5 * p[o_len + i] * work[DTH + i]
         cx = vx - hl * work[ST + i]
@@ -270,8 +288,33 @@ def dynamics_into(
         vt = cx * work[CT + i] + cy * work[ST + i]
         vn = -cx * work[ST + i] + cy * work[CT + i]
         w = g * p[o_mass + i]
-        ft = -w * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
-        fn = -w * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
+        if centre_only:
+            ft = -w * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
+            fn = -w * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
+        else:
+            # sums start at -0.0, the identity of addition, so that one centre contact with
+            # share 1 gives the centre path's forces bit for bit
+            ft = -0.0
+            fn = -0.0
+            couple = -0.0
+            om = work[DTH + i]
+            for k in range(j, j + int(p[o_c + CON_COUNT + i])):
+                a = p[o_along + k]
+                b = p[o_across + k]
+                wk = p[o_share + k] * w
+                vtk = vt - b * om
+                vnk = vn + a * om
+                ftk = (
+                    -wk * friction_coefficient(abs(vtk), p, o_ft) * vtk / math.sqrt(vtk * vtk + eps)
+                )
+                fnk = (
+                    -wk * friction_coefficient(abs(vnk), p, o_fn) * vnk / math.sqrt(vnk * vnk + eps)
+                )
+                ft += ftk
+                fn += fnk
+                couple += a * fnk - b * ftk
+            j += int(p[o_c + CON_COUNT + i])
+            work[CPL + i] = couple
         work[FX + i] = ft * work[CT + i] - fn * work[ST + i]
         work[FY + i] = ft * work[ST + i] + fn * work[CT + i]
         vx = cx - hl * work[ST + i]
@@ -291,6 +334,8 @@ def dynamics_into(
         lx = 0.5 * work[FX + i] + sx
         ly = 0.5 * work[FY + i] + sy
         work[FTH + i] = l_i * (work[CT + i] * ly - work[ST + i] * lx)
+        if not centre_only:
+            work[FTH + i] += work[CPL + i]  # the contacts' friction couple (absolute angles)
         sx += work[FX + i]
         sy += work[FY + i]
     fu0 += sx
