@@ -185,6 +185,46 @@ def state_size(p: np.ndarray) -> int:
 
 
 @njit(cache=True)
+def contact_friction(
+    vt: float, vn: float, omega: float, weight: float, first: int, link: int, p: np.ndarray
+) -> tuple[float, float, float]:
+    """Friction on a link from its contact points (docs/model.md §5.1), in the link frame: the
+    tangential and normal force [N] and the couple about the centre [N m].
+
+    ``vt, vn`` are the centre's velocity components along ``t`` and ``n`` [m/s], ``omega`` the
+    link's angular rate [rad/s], ``weight`` its weight [N], ``first`` the index of its first
+    contact in the contact block. A contact at ``r = (a, b)`` (along, across) moves at the
+    centre's velocity plus ``omega x r``, ``(vt - b omega, vn + a omega)``, carries
+    ``share * weight``, and its force ``(ft, fn)`` has the moment ``a fn - b ft``.
+    """
+    o_c = int(p[I_CONTACTS])
+    n_points = int(p[o_c + CON_N_POINTS])
+    o_along = o_c + CON_COUNT + int(p[I_N])
+    o_across = o_along + n_points
+    o_share = o_across + n_points
+    eps = p[I_EPS]
+    o_fn = int(p[I_FRIC_N])
+    o_ft = int(p[I_FRIC_T])
+    # the sums start at -0.0, the identity of addition, so that one centre contact with share 1
+    # gives the centre path's forces bit for bit
+    ft = -0.0
+    fn = -0.0
+    couple = -0.0
+    for k in range(first, first + int(p[o_c + CON_COUNT + link])):
+        a = p[o_along + k]
+        b = p[o_across + k]
+        w = p[o_share + k] * weight
+        vtk = vt - b * omega
+        vnk = vn + a * omega
+        ftk = -w * friction_coefficient(abs(vtk), p, o_ft) * vtk / math.sqrt(vtk * vtk + eps)
+        fnk = -w * friction_coefficient(abs(vnk), p, o_fn) * vnk / math.sqrt(vnk * vnk + eps)
+        ft += ftk
+        fn += fnk
+        couple += a * fnk - b * ftk
+    return ft, fn, couple
+
+
+@njit(cache=True)
 def dynamics_into(
     t: float, y: np.ndarray, p: np.ndarray, ddq: np.ndarray, work: np.ndarray
 ) -> float:
@@ -270,16 +310,12 @@ def dynamics_into(
     inv_mt = 1.0 / acc
 
     # friction (docs/model.md §5), centre velocities walked along the chain: at the link centres
-    # (the default), or at each link's contact points (§5.1), where the link-frame velocity is
-    # the centre's plus omega x r, (vt - b omega, vn + a omega) for r = (a, b), and the forces
-    # add a couple a fn - b ft about the centre (kept in CPL until the angle forces exist)
+    # (the default), or at each link's contact points (§5.1, :func:`contact_friction`), whose
+    # couples wait in CPL until the angle forces exist
     vx = y[nf]
     vy = y[nf + 1]
     o_c = int(p[I_CONTACTS])
     centre_only = p[o_c + CON_N_LAYOUT] == 0.0
-    o_along = o_c + CON_COUNT + n
-    o_across = o_along + int(p[o_c + CON_N_POINTS])
-    o_share = o_across + int(p[o_c + CON_N_POINTS])
     j = 0  # the current link's first contact
     for i in range(n):
         hl = 0.5 * p[o_len + i] * work[DTH + i]
@@ -292,29 +328,9 @@ def dynamics_into(
             ft = -w * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
             fn = -w * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
         else:
-            # sums start at -0.0, the identity of addition, so that one centre contact with
-            # share 1 gives the centre path's forces bit for bit
-            ft = -0.0
-            fn = -0.0
-            couple = -0.0
-            om = work[DTH + i]
-            for k in range(j, j + int(p[o_c + CON_COUNT + i])):
-                a = p[o_along + k]
-                b = p[o_across + k]
-                wk = p[o_share + k] * w
-                vtk = vt - b * om
-                vnk = vn + a * om
-                ftk = (
-                    -wk * friction_coefficient(abs(vtk), p, o_ft) * vtk / math.sqrt(vtk * vtk + eps)
-                )
-                fnk = (
-                    -wk * friction_coefficient(abs(vnk), p, o_fn) * vnk / math.sqrt(vnk * vnk + eps)
-                )
-                ft += ftk
-                fn += fnk
-                couple += a * fnk - b * ftk
-            j += int(p[o_c + CON_COUNT + i])
+            ft, fn, couple = contact_friction(vt, vn, work[DTH + i], w, j, i, p)
             work[CPL + i] = couple
+            j += int(p[o_c + CON_COUNT + i])
         work[FX + i] = ft * work[CT + i] - fn * work[ST + i]
         work[FY + i] = ft * work[ST + i] + fn * work[CT + i]
         vx = cx - hl * work[ST + i]
@@ -334,10 +350,11 @@ def dynamics_into(
         lx = 0.5 * work[FX + i] + sx
         ly = 0.5 * work[FY + i] + sy
         work[FTH + i] = l_i * (work[CT + i] * ly - work[ST + i] * lx)
-        if not centre_only:
-            work[FTH + i] += work[CPL + i]  # the contacts' friction couple (absolute angles)
         sx += work[FX + i]
         sy += work[FY + i]
+    if not centre_only:  # the contacts' friction couples (the angles are absolute)
+        for i in range(n):
+            work[FTH + i] += work[CPL + i]
     fu0 += sx
     fu1 += sy
     # passive joints j = 0 .. N-3 between links j and j+1 (docs/model.md §4)
