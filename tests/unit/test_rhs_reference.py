@@ -25,6 +25,18 @@ TABLE_WAVE = (
     + "]}"
 )
 
+# a different layout on every link: off-axis, unequal shares, one to three contacts
+LOPSIDED = (
+    "body.link_contacts=["
+    "[{along_m: 0.01, across_m: 0.02, share: 0.6},"
+    " {along_m: -0.015, across_m: -0.005, share: 0.4}],"
+    "[{along_m: 0.0, across_m: 0.012, share: 1.0}],"
+    "[{along_m: 0.02, across_m: -0.01, share: 0.3}, {along_m: -0.01, share: 0.3},"
+    " {across_m: 0.025, share: 0.4}],"
+    "[{along_m: -0.02, across_m: 0.018, share: 0.5}, {along_m: 0.02, across_m: 0.018, share: 0.5}],"
+    "[{along_m: 0.005, across_m: -0.02, share: 1.0}]]"
+)
+
 CASES = {
     "absolute-default": (),
     "relative": ("actuation=relative",),
@@ -36,6 +48,16 @@ CASES = {
         TABLE_WAVE,
         "body.n_links=7",
         "joints=[1, 2, 3, 4, 5]",
+    ),
+    # contact points on every link (docs/model.md §5.1)
+    "absolute-wheels": ("body=wheels",),
+    "relative-wheels-table-friction": ("actuation=relative", "body=wheels", TABLE_FRICTION),
+    "absolute-lopsided-contacts-per-link-linear-friction": (LOPSIDED, LINEAR_FRICTION),
+    "relative-axial-contacts-7-links": (
+        "actuation=relative",
+        "body.n_links=7",
+        "joints=[1, 2, 3, 4, 5]",
+        "body.contacts=[{along_m: 0.02, share: 0.5}, {along_m: -0.02, share: 0.5}]",
     ),
 }
 
@@ -65,7 +87,10 @@ def test_kernel_matches_newton_euler(case):
 
 
 def test_damping_and_friction_are_on_in_the_comparison():
-    """Guard: the cases above exercise nonzero damping and friction."""
+    """Guard: the cases above exercise nonzero damping and friction, and contact layouts."""
     exp = load_experiment()
     assert all(m.damping_N_m_s_per_rad > 0 for m in exp.joints)
     assert exp.substrate.normal.mu0 > 0 and exp.substrate.tangential.mu0 > 0
+    for case in [c for c in CASES if "contacts" in c or "wheels" in c]:
+        layouts = load_experiment(*CASES[case]).body.contact_layouts()
+        assert layouts and all(any(c.along_m or c.across_m for c in lay) for lay in layouts)

@@ -192,6 +192,15 @@ POWER_CASES = {
     "rate-relative": ("actuation=relative", RATE),
     "motor-absolute": (MOTOR,),
     "motor-relative": ("actuation=relative", MOTOR, SQUARE),
+    # friction at contact points (docs/model.md §5.1): lateral wheels, and axial contacts whose
+    # couple brakes every turn of a link
+    "ideal-absolute-wheels": ("body=wheels",),
+    "motor-relative-axial-contacts": (
+        "actuation=relative",
+        MOTOR,
+        "body.contacts=[{along_m: 0.02, across_m: 0.005, share: 0.5},"
+        " {along_m: -0.02, across_m: -0.01, share: 0.5}]",
+    ),
 }
 
 
