@@ -49,6 +49,7 @@ EXPERIMENTS = {
         cfg.Experiment, SIMULATE, [f"actuation={MEASURED_SERVO}"]
     ),
     "relative": lambda: cfg.load_config(cfg.Experiment, SIMULATE, ["actuation=relative"]),
+    "body_wheels": _with("body=wheels"),
     **{name: _with(f"actuation={name}") for name in ("servo_rate_limited", "servo_motor")},
     **{f"substrate_{s}": _with(f"substrate={s}") for s in ("cardboard", "cloth", "panel", "pomc")},
     **{
@@ -88,10 +89,16 @@ def test_unpack_pack_round_trip(name):
     act = fields["actuation"]
     assert act["amplitude"] == exp.actuation.amplitude_rad
     assert act["omega"] == exp.actuation.omega_rad_s
-    # the vector ends with the last block: nothing is unaccounted for
-    last = fields["friction_tangential"]
+    # the blocks follow each other and the vector ends with the last: nothing is unaccounted for
+    tangential = fields["friction_tangential"]
     o = int(p[L.I_FRIC_T])
-    assert o + len(L.FRICTION.scalars) + 3 * int(last["n_tab"]) == p.size
+    assert o + len(L.FRICTION.scalars) + 3 * int(tangential["n_tab"]) == int(p[L.I_CONTACTS])
+    contacts = fields["contacts"]
+    o = int(p[L.I_CONTACTS])
+    size = len(L.CONTACTS.scalars) + int(contacts["n_layout"]) + 3 * int(contacts["n_points"])
+    assert o + size == p.size
+    layouts = exp.body.contact_layouts()
+    assert contacts["n_layout"] == (0 if layouts is None else n)
 
 
 def test_a_table_friction_law_unpacks_to_its_knots():
