@@ -118,6 +118,9 @@ SIGNED_OR_ZERO = {
     "kd_N_m_s_per_rad",  # a servo's derivative gain: 0 is a P loop
     "rotor_inertia_kg_m2",  # added to the links' inertia: 0 is no rotor
     "values",  # a field grid's axis values (undulate sweep): each is validated by its field
+    "along_m",  # a contact's position from the link centre (either side)
+    "across_m",
+    "share",  # a contact's share of the link's weight: 0 < share, never a divisor
 }
 FLOAT_FIELDS = sorted(
     {p for m in MODELS for p in _float_fields(m) if p[1] not in METADATA_FIELDS},

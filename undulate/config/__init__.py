@@ -63,7 +63,7 @@ from undulate.config.schema.actuation import (
     Waveform,
 )
 from undulate.config.schema.base import Model, Provenance, Tag, value_sources
-from undulate.config.schema.body import Body, Inertia, Length, Mass
+from undulate.config.schema.body import Body, Contact, Inertia, Length, Mass
 from undulate.config.schema.friction import (
     LAW_MODELS,
     ConstantLaw,
@@ -120,6 +120,7 @@ __all__ = [
     "BodyRef",
     "ConfigError",
     "ConstantLaw",
+    "Contact",
     "ExpPlateauLaw",
     "Experiment",
     "FieldAxis",
