@@ -26,13 +26,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from tests.conftest import load_experiment, packed
 from undulate import config as cfg
 from undulate.errors import ConfigError
 from undulate.physics import layout as L
-from undulate.physics.rhs import dynamics, rhs
+from undulate.physics.rhs import dynamics
 
 BASELINE = json.loads((Path(__file__).parent / "data" / "contacts_main_baseline.json").read_text())
 SHORT = ("protocol.n_periods=4", "protocol.n_avg=2")
@@ -213,24 +212,18 @@ def _spinning_link(layout: str, mu_n: float, mu_t: float, omega0: float):
 
 
 def _spin_rates(exp, y0, t_end):
-    """Times, the tail link's angular rate and its centre's velocity (2 x samples)."""
-    p = packed(exp)
+    """Times, the tail link's angular rate and its centre's velocity (2 x samples), from the
+    compiled integrator at tight tolerances."""
+    from undulate.simulation import integrate
+
     t = np.linspace(0.0, t_end, 40)
-    sol = solve_ivp(
-        lambda tt, y: rhs(tt, y, p),
-        (0.0, t_end),
-        y0,
-        method="DOP853",
-        rtol=1e-10,
-        atol=1e-12,
-        t_eval=t,
-    )
-    assert sol.success
+    solver = exp.solver.model_copy(update={"rtol": 1e-10, "atol": 1e-12})
+    ys, _, _ = integrate(packed(exp), y0, t, solver)
     nf = len(y0) // 2
-    theta, omega = sol.y[2], sol.y[nf + 2]
+    theta, omega = ys[:, 2], ys[:, nf + 2]
     half = 0.5 * exp.body.lengths_m()[0]
-    centre = sol.y[nf : nf + 2] + half * omega * np.array([-np.sin(theta), np.cos(theta)])
-    return sol.t, omega, centre
+    centre = ys[:, nf : nf + 2].T + half * omega * np.array([-np.sin(theta), np.cos(theta)])
+    return t, omega, centre
 
 
 @pytest.mark.parametrize("kind", ["axial", "lateral"])
