@@ -20,7 +20,9 @@ and the forces ``f`` (everything but ``M ddq``):
     f_j = -sum_k G_jk sin(theta_j - theta_k) dtheta_k^2 + n_j . (l_j F_j / 2 + l_j sum_{i>j} F_i)
           + joint torques,
 
-with ``F_i`` the friction force on link ``i`` (§5). The prescribed coordinate is eliminated by
+with ``F_i`` the friction force on link ``i`` (§5); contact points (§5.1) add their friction
+couple ``C_i`` about the centre to ``f_i`` (the angles are absolute, so a couple on link ``i``
+is a generalised force on ``theta_i`` alone). The prescribed coordinate is eliminated by
 ``ddq = P x + e_L ddphi`` (``P`` the injection of the free coordinates; in relative mode
 ``theta_{N-1} = theta_{N-2} + phi`` adds column ``L`` to column ``N``), giving the
 symmetric positive-definite system ``P^T M P x = P^T (f - M e_L ddphi)``. The servo couple is the
@@ -53,7 +55,11 @@ from undulate.physics.layout import (
     ACT_MAX_RATE,
     ACT_ROTOR,
     ACT_SERVO,
+    CON_COUNT,
+    CON_N_LAYOUT,
+    CON_N_POINTS,
     I_ACT,
+    I_CONTACTS,
     I_DAMP,
     I_EPS,
     I_FRIC_N,
@@ -128,6 +134,7 @@ WORK_VECTORS = (
     "Gkk",  # G_kk = l_k^2 (m_k / 4 + sum_{i>k} m_i)
     "fx",  # friction force on link k, x and y
     "fy",
+    "couple",  # friction couple about link k's centre (contact points only)
     "ftheta",  # angle forces, then reduced by the translation
     "ddtheta",  # angular accelerations
 )
@@ -139,6 +146,7 @@ W_S = WORK_VECTORS.index("S")
 W_GKK = WORK_VECTORS.index("Gkk")
 W_FX = WORK_VECTORS.index("fx")
 W_FY = WORK_VECTORS.index("fy")
+W_CPL = WORK_VECTORS.index("couple")
 W_FTH = WORK_VECTORS.index("ftheta")
 W_DDTH = WORK_VECTORS.index("ddtheta")
 W_MATRIX = len(WORK_VECTORS)  # the matrix starts at W_MATRIX * N
@@ -174,6 +182,46 @@ def state_size(p: np.ndarray) -> int:
     (:func:`undulate.physics.layout.state_size`, the same count)."""
     n = int(p[I_N])
     return 2 * (n + 1) + SERVO_STATE_COUNTS[int(p[int(p[I_ACT]) + ACT_SERVO])]
+
+
+@njit(cache=True)
+def contact_friction(
+    vt: float, vn: float, omega: float, weight: float, first: int, link: int, p: np.ndarray
+) -> tuple[float, float, float]:
+    """Friction on a link from its contact points (docs/model.md §5.1), in the link frame: the
+    tangential and normal force [N] and the couple about the centre [N m].
+
+    ``vt, vn`` are the centre's velocity components along ``t`` and ``n`` [m/s], ``omega`` the
+    link's angular rate [rad/s], ``weight`` its weight [N], ``first`` the index of its first
+    contact in the contact block. A contact at ``r = (a, b)`` (along, across) moves at the
+    centre's velocity plus ``omega x r``, ``(vt - b omega, vn + a omega)``, carries
+    ``share * weight``, and its force ``(ft, fn)`` has the moment ``a fn - b ft``.
+    """
+    o_c = int(p[I_CONTACTS])
+    n_points = int(p[o_c + CON_N_POINTS])
+    o_along = o_c + CON_COUNT + int(p[I_N])
+    o_across = o_along + n_points
+    o_share = o_across + n_points
+    eps = p[I_EPS]
+    o_fn = int(p[I_FRIC_N])
+    o_ft = int(p[I_FRIC_T])
+    # the sums start at -0.0, the identity of addition, so that one centre contact with share 1
+    # gives the centre path's forces bit for bit
+    ft = -0.0
+    fn = -0.0
+    couple = -0.0
+    for k in range(first, first + int(p[o_c + CON_COUNT + link])):
+        a = p[o_along + k]
+        b = p[o_across + k]
+        w = p[o_share + k] * weight
+        vtk = vt - b * omega
+        vnk = vn + a * omega
+        ftk = -w * friction_coefficient(abs(vtk), p, o_ft) * vtk / math.sqrt(vtk * vtk + eps)
+        fnk = -w * friction_coefficient(abs(vnk), p, o_fn) * vnk / math.sqrt(vnk * vnk + eps)
+        ft += ftk
+        fn += fnk
+        couple += a * fnk - b * ftk
+    return ft, fn, couple
 
 
 @njit(cache=True)
@@ -230,6 +278,7 @@ def dynamics_into(
     GKK = W_GKK * n
     FX = W_FX * n
     FY = W_FY * n
+    CPL = W_CPL * n
     FTH = W_FTH * n
     DDTH = W_DDTH * n
     MM = W_MATRIX * n
@@ -260,9 +309,14 @@ def dynamics_into(
         acc += m_k
     inv_mt = 1.0 / acc
 
-    # friction at the link centres (docs/model.md §5), centre velocities walked along the chain
+    # friction (docs/model.md §5), centre velocities walked along the chain: at the link centres
+    # (the default), or at each link's contact points (§5.1, :func:`contact_friction`), whose
+    # couples wait in CPL until the angle forces exist
     vx = y[nf]
     vy = y[nf + 1]
+    o_c = int(p[I_CONTACTS])
+    centre_only = p[o_c + CON_N_LAYOUT] == 0.0
+    j = 0  # the current link's first contact
     for i in range(n):
         hl = 0.5 * p[o_len + i] * work[DTH + i]
         cx = vx - hl * work[ST + i]
@@ -270,8 +324,13 @@ def dynamics_into(
         vt = cx * work[CT + i] + cy * work[ST + i]
         vn = -cx * work[ST + i] + cy * work[CT + i]
         w = g * p[o_mass + i]
-        ft = -w * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
-        fn = -w * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
+        if centre_only:
+            ft = -w * friction_coefficient(abs(vt), p, o_ft) * vt / math.sqrt(vt * vt + eps)
+            fn = -w * friction_coefficient(abs(vn), p, o_fn) * vn / math.sqrt(vn * vn + eps)
+        else:
+            ft, fn, couple = contact_friction(vt, vn, work[DTH + i], w, j, i, p)
+            work[CPL + i] = couple
+            j += int(p[o_c + CON_COUNT + i])
         work[FX + i] = ft * work[CT + i] - fn * work[ST + i]
         work[FY + i] = ft * work[ST + i] + fn * work[CT + i]
         vx = cx - hl * work[ST + i]
@@ -293,6 +352,9 @@ def dynamics_into(
         work[FTH + i] = l_i * (work[CT + i] * ly - work[ST + i] * lx)
         sx += work[FX + i]
         sy += work[FY + i]
+    if not centre_only:  # the contacts' friction couples (the angles are absolute)
+        for i in range(n):
+            work[FTH + i] += work[CPL + i]
     fu0 += sx
     fu1 += sy
     # passive joints j = 0 .. N-3 between links j and j+1 (docs/model.md §4)
