@@ -44,6 +44,13 @@ def animate_run(
         )
     if n_periods is not None and n_periods <= 0:
         raise StorageError(f"animation: the number of periods must be positive (got {n_periods})")
+    from undulate import storage
+
+    target = Path(out) if out else run / ANIMATION
+    if target.suffix.lower() != ".gif":  # animate owns GIFs only, never a run's other files
+        raise StorageError(f"--out {display_path(target)}: the animation is a .gif file")
+    if target.parent.is_dir() and storage.folder_kind(target.parent) is not None:
+        storage.check_addition(target.parent, "animate", "--out: folder")
     try:
         metrics = json.loads(summary.read_text())["metrics"]
         frame = pd.read_parquet(trajectory)
@@ -52,9 +59,9 @@ def animate_run(
     except Exception as exc:
         raise StorageError(f"{shown}: cannot read the run ({exc})") from None
     title = f"{run.name}: {speed:.2f} mm/s"
-    return animate_trajectory(
+    path = animate_trajectory(
         frame,
-        Path(out) if out else run / ANIMATION,
+        target,
         period_s=period_s,
         n_frames=n_frames,
         n_periods=n_periods,
@@ -63,3 +70,11 @@ def animate_run(
         height_px=height_px,
         title=title,
     )
+    if storage.folder_kind(target.parent) == "simulate":  # listed in the run's manifest
+        storage.add_to_manifest(
+            target.parent,
+            addition="animate",
+            files=[target.name],
+            inputs=[storage.file_input("trajectory", trajectory)],
+        )
+    return path

@@ -45,13 +45,14 @@ def prepare_run_dir(run_dir: Path, *, overwrite: bool) -> Path:
             "replace it, or choose another --out"
         )
     if entries:
+        storage.check_folder(run_dir, kind="simulate", what="run folder")  # never another kind
         names = {p.name for p in entries}
         strangers = [
             p.name
             for p in entries
             if p.is_symlink() or not p.is_file() or p.suffix not in RUN_FILE_SUFFIXES
         ]
-        if strangers or not names & set(RUN_MARKERS):
+        if strangers or not names & {*RUN_MARKERS, storage.MANIFEST}:
             what = (
                 f"it holds {', '.join(strangers[:3])}"
                 if strangers
@@ -61,7 +62,7 @@ def prepare_run_dir(run_dir: Path, *, overwrite: bool) -> Path:
                 f"--overwrite: {shown} does not look like a simulate run folder ({what}); "
                 "not emptying it"
             )
-        for p in sorted(entries, key=lambda p: p.name != PROVENANCE):
+        for p in sorted(entries, key=lambda p: p.name not in (storage.MANIFEST, PROVENANCE)):
             p.unlink()
     return storage.ensure_writable_dir(run_dir)
 
@@ -163,6 +164,14 @@ def run_simulation(
     digest = cfg.config_hash(experiment)
     run_dir = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "simulate", digest)
     prepare_run_dir(run_dir, overwrite=overwrite)
+    claim = storage.claim_folder(
+        run_dir,
+        kind="simulate",
+        what="run folder",
+        identity=digest,
+        command=command,
+        inputs=[storage.file_input("config", config_path), storage.hash_input("config", digest)],
+    )
 
     t0 = time.perf_counter()
     traj = simulate(experiment)
@@ -208,7 +217,7 @@ def run_simulation(
             n_avg=experiment.protocol.n_avg,
             mode=experiment.actuation.mode,
         )
-    storage.write_json(  # last: a folder with provenance holds one complete run
+    storage.write_json(  # a folder with provenance holds one complete run
         run_dir / PROVENANCE,
         describe(
             command=list(command or []),
@@ -217,6 +226,7 @@ def run_simulation(
             started=started,
         ),
     )
+    claim.finish([p for p in run_dir.iterdir() if p.name[0] != "." and p.name != storage.MANIFEST])
     return SimulationResult(
         run_dir=run_dir,
         experiment=experiment,

@@ -1,9 +1,13 @@
-"""``undulate show RUN_DIR``: what a run folder is, from its own files.
+"""``undulate show RUN_DIR``: what a folder is, from its ``manifest.json``.
 
-Three kinds of folder are described: a simulate run (complete once its ``provenance.json``, the
-last file written, exists), a sweep (finished or resumable) and a ``characterize`` fit (its
-``fit.json``). Anything else (a missing path, a file, an empty or unrelated folder, a file that
-does not parse) is a :class:`~undulate.errors.StorageError`: one line, exit status 2.
+Every kind of folder undulate writes is described (simulate, each sweep kind, characterize,
+calibrate, optimize, sensitivity, reproduce, report, and what reach and animate added): the
+manifest says the kind, the command, the versions, the physics digest, the status and the
+inputs; the kind's own files give its result. A folder written before manifests is recognised
+by its files (:func:`undulate.storage.legacy_kind`). A finished folder is described as
+finished; an interrupted one says how to resume. A missing path, a file, an empty or unrelated
+folder, a damaged manifest or a result file that does not parse is a
+:class:`~undulate.errors.StorageError`: one line, exit status 2.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from undulate import storage
 from undulate.characterize.workflow import show_number as _num
 from undulate.errors import StorageError
 from undulate.paths import display_path
@@ -21,8 +26,8 @@ SWEEP_FILES = ("points.parquet", "points", "sweep.resolved.yaml")
 
 
 def describe_run(run_dir: str | Path, include_unconverged: bool = False) -> str:
-    """A one-screen description of a simulate, sweep or characterize folder (a sweep's best
-    points are converged ones unless ``include_unconverged``)."""
+    """A one-screen description of a folder undulate wrote (a sweep's best points are
+    converged ones unless ``include_unconverged``)."""
     run = Path(run_dir)
     shown = display_path(run)
     if not run.exists():
@@ -36,18 +41,283 @@ def describe_run(run_dir: str | Path, include_unconverged: bool = False) -> str:
     names = {p.name for p in entries}
     if not [n for n in names if not n.startswith(".")]:
         raise StorageError(f"{shown} is empty: not an undulate run folder")
-    if "fit.json" in names:
-        lines = _describe_fit(run)
-    elif names & {*SIMULATE_FILES, *SWEEP_FILES, "provenance.json"}:
-        lines = _describe_run_folder(run, names, include_unconverged)
+    manifest = storage.read_manifest(run)
+    if manifest is not None:
+        lines = _manifest_lines(run, manifest)
+        finished = manifest.status == "finished"
+        if finished:
+            _check_listed_files(run, manifest)
+        lines += _BODIES[_family(manifest.kind)](run, finished, include_unconverged)
+        lines += _addition_lines(run, manifest)
     else:
-        raise StorageError(
-            f"{shown} is not an undulate run folder (it has no provenance.json, summary.json, "
-            "points.parquet, points/ or fit.json)"
-        )
+        lines = _describe_legacy(run, names, include_unconverged)
     files = [p.name + ("/" if p.is_dir() else "") for p in entries if not p.name.startswith(".")]
     lines.append("files        " + ", ".join(files))
     return "\n".join(lines)
+
+
+def _check_listed_files(run: Path, m: Any) -> None:
+    """A finished folder holds every file its manifest lists (else it is damaged)."""
+    missing = [f for f in m.files if not (run / f).exists()]
+    if missing:
+        more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+        raise StorageError(
+            f"{display_path(run)} is damaged: its manifest says finished but {missing[0]}{more} "
+            "is missing; run its command again"
+        )
+
+
+def _family(kind: str) -> str:
+    return "sweep" if kind.startswith("sweep") else kind
+
+
+_STATUS = {
+    "finished": "finished",
+    "running": "running, or killed while running (no later word): re-run its command to resume",
+    "interrupted": "interrupted: re-run its command to resume",
+    "failed": "failed",
+}
+
+
+def _manifest_lines(run: Path, m: Any) -> list[str]:
+    """What the manifest says: kind and status, command, versions and physics, inputs."""
+    status = _STATUS[m.status] + (f": {m.message}" if m.message else "")
+    lines = [
+        f"folder       {display_path(run)}",
+        f"kind         {m.kind} ({status})",
+        f"command      {' '.join(m.command) if m.command else '(library call)'}",
+        f"made         {m.started} -> {m.updated}  undulate {m.undulate_version}",
+    ]
+    current = storage.physics_digest()
+    physics = f"physics      {m.physics_digest}"
+    if m.physics_digest != current:
+        physics += f" (this undulate's physics is {current}: the results predate a change)"
+    lines.append(physics)
+    for item in m.inputs:
+        where = f" {display_path(Path(item.path))}" if item.path else ""
+        lines.append(f"input        {item.role}{where} (sha256 {item.sha256[:12]})")
+    return lines
+
+
+def _addition_lines(run: Path, m: Any) -> list[str]:
+    """What ``reach`` and ``animate`` added to the folder."""
+    lines = []
+    for name, add in sorted(m.additions.items()):
+        present = [f for f in add.files if (run / f).is_file()]
+        lines.append(f"added        by {name} ({add.updated}): {', '.join(present) or 'removed'}")
+        if name == "reach" and (run / "reach.txt").is_file():
+            first = _read_text(run / "reach.txt").strip().splitlines()[:1]
+            lines += [f"reach        {line}" for line in first]
+    return lines
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")[:100_000]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StorageError(f"{display_path(path)} cannot be read ({exc})") from None
+
+
+def _describe_legacy(run: Path, names: set[str], include_unconverged: bool) -> list[str]:
+    """A folder written before manifests, described as before from its files."""
+    kind = storage.legacy_kind(run)
+    if kind is None:
+        raise StorageError(
+            f"{display_path(run)} is not an undulate run folder (it has no manifest.json and "
+            "none of the files undulate writes)"
+        )
+    if kind == "characterize":
+        return _describe_fit(run)
+    if _family(kind.rstrip("?")) in ("simulate", "sweep", "points"):
+        return _describe_run_folder(run, names, include_unconverged)
+    lines = [
+        f"folder       {display_path(run)}",
+        f"kind         {kind} (written before manifests: its status is not recorded)",
+    ]
+    return lines + _BODIES[kind](run, None, include_unconverged)
+
+
+def _result(run: Path, name: str, finished: bool | None) -> dict[str, Any] | None:
+    """The JSON result file of a folder: required once it is finished (missing: damaged),
+    None while it is not written yet."""
+    path = run / name
+    if path.is_file():
+        return _read_json(path)
+    if finished:
+        raise StorageError(
+            f"{display_path(run)} is damaged: its manifest says finished but {name} is missing"
+        )
+    return None
+
+
+def _not_yet(what: str) -> list[str]:
+    return [f"result       none yet ({what} is not written)"]
+
+
+def _body_simulate(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    if _result(run, "summary.json", finished) is None:
+        return _not_yet("summary.json")
+    prov = _read_json(run / "provenance.json") if (run / "provenance.json").is_file() else {}
+    return _describe_simulation(run, prov)
+
+
+def _body_sweep(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    if finished and not (run / "points.parquet").is_file():
+        raise StorageError(
+            f"{display_path(run)} is damaged: its manifest says finished but points.parquet "
+            "is missing"
+        )
+    try:
+        return _describe_sweep(run, include_unconverged)
+    except (OSError, ValueError, KeyError) as exc:  # pyarrow's errors are ValueErrors
+        raise StorageError(
+            f"{display_path(run / 'points.parquet')} cannot be read: "
+            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+        ) from None
+
+
+def _body_characterize(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    if _result(run, "fit.json", finished) is None:
+        return _not_yet("fit.json")
+    return _describe_fit(run)[1:]  # its folder line is the manifest's
+
+
+def _body_calibrate(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    fit = _result(run, "fit.json", finished)
+    if fit is None:
+        return _not_yet("fit.json")
+    shown = display_path(run / "fit.json")
+    try:
+        alternatives = fit["alternatives"]
+        best = alternatives[fit["best"]]
+        lines = [
+            f"calibrated   {best['label']} (best of {len(alternatives)} by {fit['best_by']}): "
+            f"chi2 {_num(best['chi2'], '.4g')} over {best['n_residuals']} residuals, "
+            f"{best['n_parameters']} parameters"
+        ]
+        for p in best["parameters"]:
+            se = _num(p.get("standard_error"), ".2g")
+            lines.append(
+                f"parameter    {p['name']} = {_num(p['estimate'])}"
+                + (f" ± {se}" if se != "n/a" else "")
+                + f" ({p.get('label') or 'no label'})"
+            )
+        lines.append(
+            f"runs         {fit['n_runs_requested']} requested, {fit['n_points_stored']} stored"
+        )
+    except (KeyError, IndexError, TypeError) as exc:
+        raise StorageError(f"{shown} is not a calibrate fit (bad or missing {exc})") from None
+    written = sorted(p.relative_to(run).as_posix() for p in run.glob("configs/*/*.yaml"))
+    lines.append(f"wrote        {', '.join(written) if written else '(no calibrated file)'}")
+    return lines
+
+
+def _body_optimize(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    best = _result(run, "best.json", finished)
+    if best is None:
+        trials = "trials.parquet" if (run / "trials.parquet").is_file() else "no trials yet"
+        return [f"result       none yet (best.json is not written; {trials})"]
+    try:
+        lines = [
+            f"optimize     {best['objective']}: {best['n_evaluations']} evaluations in "
+            f"{best['n_generations']} generations (seed {best['seed']}, population "
+            f"{best['popsize']})"
+        ]
+        items = [*best["optima"], *([best["snapped"]] if best.get("snapped") else [])]
+        for item in items[:6]:
+            values = ", ".join(f"{k}={v}" for k, v in item["values"].items())
+            lines.append(
+                f"optimum      {item.get('name', 'snapped to materials')}: {values}; "
+                f"{_num(item.get('speed_mm_s'), '.3f')} mm/s, cost of transport "
+                f"{_num(item.get('cost_of_transport'), '.3g')}"
+            )
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'best.json')} is not an optimize result (bad or missing {exc})"
+        ) from None
+    return lines
+
+
+def _body_sensitivity(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    doc = _result(run, "sensitivity.json", finished)
+    if doc is None:
+        return _not_yet("sensitivity.json")
+    try:
+        lines = [
+            f"sensitivity  {doc['method']}: {doc['n_runs']} runs ({doc['samples']} samples, "
+            f"seed {doc['seed']}) of {len(doc['variables'])} inputs"
+        ]
+        for output in doc["outputs"]:
+            rows = sorted(
+                (r for r in doc["indices"] if r["output"] == output), key=lambda r: r["rank"]
+            )
+            ranked = ", ".join(r["parameter"] for r in rows[:3])
+            lines.append(
+                f"ranking      {output}: {ranked or 'not computed (see notes)'}"
+                + (" ..." if len(rows) > 3 else "")
+            )
+        lines += [f"note         {n}" for n in doc["notes"]]
+    except (KeyError, TypeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'sensitivity.json')} is not a sensitivity result "
+            f"(bad or missing {exc})"
+        ) from None
+    return lines
+
+
+def _body_reproduce(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    from undulate.report.reproduce import RECORD
+
+    doc = _result(run, RECORD, finished)
+    if doc is None:
+        return _not_yet(RECORD)
+    try:
+        lines = [f"reproduce    {len(doc['studies'])} studies of {doc['paper']}"]
+        for st in doc["studies"]:
+            counts = ", ".join(f"{n} {k}" for k, n in st["statuses"].items() if n)
+            lines.append(
+                f"study        {st['id']} ({st['kind']}): {st['n_points']} points ({counts}); "
+                f"computed {st['n_computed']}, reused {st['n_reused']}"
+            )
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise StorageError(
+            f"{display_path(run / RECORD)} is not a reproduce record (bad or missing {exc})"
+        ) from None
+    return lines
+
+
+def _body_report(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    doc = _result(run, "claims.json", finished)
+    if doc is None:
+        return _not_yet("claims.json")
+    try:
+        s = doc["summary"]
+        lines = [
+            f"report       {doc['paper']}: {s['n_claims']} claims, {s['n_hold']} hold, "
+            f"{s['n_fail']} fail, {s['n_no_data']} without data"
+        ]
+        lines += [
+            f"fails        {c['id']}: {c.get('statement', '')}".rstrip(": ")
+            for c in doc["claims"]
+            if c.get("holds") is False
+        ][:5]
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'claims.json')} is not a report's claims (bad or missing {exc})"
+        ) from None
+    return lines
+
+
+_BODIES = {
+    "simulate": _body_simulate,
+    "sweep": _body_sweep,
+    "characterize": _body_characterize,
+    "calibrate": _body_calibrate,
+    "optimize": _body_optimize,
+    "sensitivity": _body_sensitivity,
+    "reproduce": _body_reproduce,
+    "report": _body_report,
+}
 
 
 def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) -> list[str]:

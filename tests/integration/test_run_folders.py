@@ -83,7 +83,11 @@ def test_show_says_a_run_without_provenance_is_incomplete_and_refuses_a_mixed_on
     line = one_error_line(invoke("show", out))
     assert "mixes two runs" in line
 
-    (out / "provenance.json").unlink()  # as if killed before its last file
+    (out / "provenance.json").unlink()
+    line = one_error_line(invoke("show", out))  # its manifest says finished: a file is lost
+    assert "damaged" in line and "provenance.json" in line
+
+    (out / "manifest.json").unlink()  # a run of an older undulate killed before its last file
     shown = invoke("show", out)
     assert shown.exit_code == 0, shown.output
     assert "INCOMPLETE" in shown.output and "speed" in shown.output
@@ -181,5 +185,5 @@ def test_show_prints_paths_relative_to_the_working_directory(tmp_path, monkeypat
     assert made.exit_code == 0, made.output
     monkeypatch.chdir(tmp_path)
     shown = invoke("show", out)
-    assert shown.exit_code == 0 and "fit folder   fit\n" in shown.output
+    assert shown.exit_code == 0 and "folder       fit\n" in shown.output
     assert str(tmp_path) not in shown.output.split("command")[0]

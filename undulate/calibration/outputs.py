@@ -98,6 +98,38 @@ def _write_config(path: Path, doc: dict[str, Any], header: str) -> Path:
     return storage.write_yaml(path, doc, header=header)
 
 
+def _touches(problem: Any, choice: dict[str, Any], prefix: str) -> bool:
+    """Whether the fit (its parameters or its alternative) sets values under ``prefix``."""
+    damping = prefix == "joints." and any(
+        p.specimen_inertia_kg_m2 is not None for p in problem.parameters
+    )
+    by_path = any(x.startswith(prefix) for p in problem.parameters for x in p.paths)
+    return damping or by_path or any(k.startswith(prefix) for k in choice)
+
+
+def check_calibrated_files(problem: Any, choice: dict[str, Any]) -> dict[str, str]:
+    """The calibrated substrate file of each substrate of the observations (``<stem>.yaml``);
+    two substrates with one file name are refused before any run (one would overwrite the
+    other's calibrated file)."""
+    from undulate.errors import ConfigError
+
+    files: dict[str, str] = {}
+    for name in dict.fromkeys(s.substrate for s in problem.specs):
+        files[name] = f"{Path(name).stem}.yaml"
+    if _touches(problem, choice, "substrate."):
+        by_file: dict[str, list[str]] = {}
+        for name, file in files.items():
+            by_file.setdefault(file, []).append(name)
+        clash = next((names for names in by_file.values() if len(names) > 1), None)
+        if clash:
+            raise ConfigError(
+                f"observations: substrates {' and '.join(map(repr, clash))} would both be "
+                f"calibrated into configs/substrates/{files[clash[0]]}; give the files "
+                "different names"
+            )
+    return files
+
+
 def write_calibrated_configs(
     folder: Path,
     result: FitResult,
@@ -133,13 +165,9 @@ def write_calibrated_configs(
     }
 
     def touches(prefix: str) -> bool:
-        damping = prefix == "joints." and any(
-            p.specimen_inertia_kg_m2 is not None for p in problem.parameters
-        )
-        by_path = any(x.startswith(prefix) for _, ps in paths_of for x in ps)
-        return damping or by_path or any(k.startswith(prefix) for k in choice)
+        return _touches(problem, choice, prefix)
 
-    substrates = list(dict.fromkeys(s.substrate for s in problem.specs))
+    substrates = check_calibrated_files(problem, choice)
     if touches("substrate."):
         for name in substrates:
             spec = next(s for s in problem.specs if s.substrate == name)
@@ -150,7 +178,7 @@ def write_calibrated_configs(
                         if x.startswith("substrate."):
                             _tag(doc, x.removeprefix("substrate."))
                             _add_uncertainty(doc, x.removeprefix("substrate."), se_of[p.name])
-            path = folder / "substrates" / f"{Path(name).stem}.yaml"
+            path = folder / "substrates" / substrates[name]
             written.append(
                 _write_config(
                     path, _provenance(doc, **kw), header=f"Calibrated substrate {name}: {note}"

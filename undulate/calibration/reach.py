@@ -132,6 +132,8 @@ def run_reach(
 
     folder = Path(sweep_dir)
     table_path = folder / "points.parquet"
+    if folder.is_dir() and storage.folder_kind(folder) is not None:  # reach adds to sweeps only
+        storage.check_addition(folder, "reach", "sweep folder")
     if not table_path.is_file():
         raise ConfigError(f"{folder}: no points.parquet (run undulate sweep into it first)")
     targets, sha = load_targets(targets_path)
@@ -148,4 +150,10 @@ def run_reach(
         from undulate.plots.calibration import plot_reach
 
         written.append(plot_reach(result, folder / "reach.png"))
+    storage.add_to_manifest(  # the sweep's manifest lists what reach added
+        folder,
+        addition="reach",
+        files=[p.name for p in written],
+        inputs=[storage.hash_input("targets", sha, targets_path)],
+    )
     return result, written

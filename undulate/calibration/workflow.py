@@ -32,6 +32,7 @@ from undulate.calibration.fit import (
     refit_from,
 )
 from undulate.calibration.outputs import (
+    check_calibrated_files,
     choice_label,
     format_summary,
     profiles_below_fit,
@@ -47,7 +48,7 @@ from undulate.calibration.problem import (
 )
 from undulate.calibration.targets import Parameter, Targets, load_targets
 from undulate.config.space import parse_variable
-from undulate.errors import ConfigError, StorageError
+from undulate.errors import ConfigError
 
 RESULTS_ROOT = Path("results")
 
@@ -138,8 +139,17 @@ def run_calibration(
         if out_dir
         else (RESULTS_ROOT / "calibrate" / f"{Path(targets_path).stem}-{ident[:8]}")
     )
-    storage.check_output_dir(run_dir)
-    _check_run_dir(run_dir)
+    claim = storage.check_folder(  # a new folder, or a calibrate folder (a re-run resumes)
+        run_dir,
+        kind="calibrate",
+        identity=ident,
+        command=list(command),
+        inputs=[
+            storage.hash_input("targets", sha, targets_path),
+            storage.file_input("config", config_path),
+            storage.hash_input("config", digest),
+        ],
+    )
     store = Path(store_dir) if store_dir else run_dir / "points"
     base_dir = Path(config_path).parent
     evaluator = SimulationEvaluator(
@@ -160,8 +170,9 @@ def run_calibration(
             initial_from=value_in_experiment(evaluator),
         )
         check_problem(problem, evaluator)
+        check_calibrated_files(problem, choice)
         problems.append((choice, problem))
-    storage.ensure_writable_dir(run_dir)
+    claim.start()
     storage.write_json(run_dir / "problem.json", {"identity": ident, "targets_sha256": sha})
     fits = []
     for choice, problem in problems:
@@ -222,10 +233,11 @@ def run_calibration(
         command=cmd,
         choice=fits[best][0],
     )
+    figs = []
     if figures:
         from undulate.plots.calibration import plot_calibration
 
-        plot_calibration(run_dir, fits[best][1], title=choice_label(fits[best][0]))
+        figs = plot_calibration(run_dir, fits[best][1], title=choice_label(fits[best][0]))
     summary = format_summary(
         fits,
         best,
@@ -237,23 +249,13 @@ def run_calibration(
         n_computed=evaluator.n_runs_computed,
     )
     storage.write_text(run_dir / "summary.txt", summary + "\n")
+    owned = ["problem.json", "evaluations.parquet", "fit.json", "summary.txt"]
+    if store == run_dir / "points":
+        owned.append("points")
+    claim.finish([*owned, *written, *figs])  # last; removes an earlier fit's calibrated files
     return CalibrationResult(
         run_dir, fits, best, wall, evaluator.n_runs_requested, n_points, summary
     )
-
-
-def _check_run_dir(run_dir: Path) -> None:
-    """A new or empty folder, or a calibration folder (re-run: resume)."""
-    if (
-        run_dir.is_dir()
-        and any(run_dir.iterdir())
-        and not (run_dir / "problem.json").is_file()
-        and not (run_dir / "points").is_dir()
-    ):
-        raise StorageError(
-            f"output folder {run_dir} is not empty and is not a calibration folder; "
-            "choose a new --out"
-        )
 
 
 def _criterion(result: FitResult) -> float:

@@ -122,15 +122,17 @@ def characterize(test: BenchTest[Any], *, out_dir: str | Path | None) -> Charact
     ``out_dir`` defaults to ``results/characterize/<kind>-<data file stem>``. Files are written
     only once the document validates.
     """
+    from undulate import storage
     from undulate.storage import write_json, write_yaml
 
+    claim = storage.check_folder(_out_dir(out_dir, test.kind, test.data_path), kind="characterize")
     data = read_bench_csv(test.data_path, test.kind)
     fit = test.fit(data)
     command = _command(test.kind, test.data_path, test.options())
     doc, stats, note = test.document(data, fit)
     doc["provenance"] = _provenance(data, command, stats, note=note)
     fit = test.review(fit, _validated(test.schema(), doc, test.model))
-    out = _out_dir(out_dir, test.kind, test.data_path)
+    out = claim.start().folder
     header = (
         f"{test.subject()} fitted by `undulate characterize {test.kind}` from "
         f"{data.path.as_posix()}{test.results(fit)}"
@@ -149,6 +151,8 @@ def characterize(test: BenchTest[Any], *, out_dir: str | Path | None) -> Charact
             **fit.to_dict(),
         },
     )
+    inputs = [storage.hash_input("data", data.sha256, data.path)]
+    claim.finish([yaml_path, figure, json_path], inputs=inputs)  # the last file
     summary = tuple(test.summary(data, fit))
     return CharacterizeResult(
         test.kind, test.name, fit, doc, yaml_path, figure, json_path, summary, test.model

@@ -1,4 +1,4 @@
-"""``undulate show``: what a run folder is, over :func:`undulate.show.describe_run`."""
+"""``undulate show``: what a folder undulate wrote is, over :func:`undulate.show.describe_run`."""
 
 from __future__ import annotations
 
@@ -12,11 +12,15 @@ from undulate.cli.support import UnconvergedOption, echo, reports_errors
 @reports_errors
 def show(
     run_dir: Path = typer.Argument(
-        ..., help="A folder written by simulate, a sweep or characterize.", show_default=False
+        ...,
+        help="A folder written by undulate (simulate, a sweep, characterize, calibrate, "
+        "optimize, sensitivity, reproduce, report).",
+        show_default=False,
     ),
     include_unconverged: bool = UnconvergedOption,
 ) -> None:
-    """Print what a run was: config summary, status counts, best point or fit, files."""
+    """Print what a folder is, from its manifest: kind and status, command, versions, inputs,
+    its result (config summary, status counts, best point, fit or claims) and files."""
     from undulate.show import describe_run
 
     echo(describe_run(run_dir, include_unconverged=include_unconverged))

@@ -209,7 +209,13 @@ def build_report(
     manifest: Manifest = cfg.load_config(Manifest, manifest_path)
     spec: ClaimsFile = cfg.load_config(ClaimsFile, resolve(manifest_path, manifest.claims))
     expected = _read_expected(Path(check)) if check is not None else None
-    out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir), "report folder"))
+    claim = storage.claim_folder(  # never into a folder of other files: it prunes figures/
+        out_dir,
+        kind="report",
+        what="report folder",
+        inputs=[storage.file_input("reproduce record", studies_dir / RECORD)],
+    )
+    out = claim.folder
     figures_dir = storage.ensure_writable_dir(out / "figures")
     drawn = Drawn(figures_dir)
 
@@ -303,6 +309,8 @@ def build_report(
             "reproduce": record,
         },
     )
+    owned = ["claims.json", "claims.parquet", "report.md", "index.html", "provenance.json"]
+    claim.finish([*owned, *(figures_dir / name for name in sorted(kept))])  # the last file
     result = ReportResult(out_dir=out, records=plain)
     if update_readme_path is not None:
         path = Path(update_readme_path)

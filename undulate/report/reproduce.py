@@ -268,7 +268,13 @@ def run_studies(
     for s in manifest.studies:
         if s.id in wanted and s.optima_of:
             wanted.add(s.optima_of)
-    out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir)))
+    claim = storage.claim_folder(  # never into a folder of another kind
+        out_dir,
+        kind="reproduce",
+        command=list(command or []),
+        inputs=[storage.file_input("manifest", manifest_path)],
+    )
+    out = claim.folder
     options = {
         "n_jobs": n_jobs,
         "backend": backend,
@@ -332,4 +338,6 @@ def run_studies(
             "command": list(command or []),
         },
     )
+    studies = [f"{s.id}/" for s in manifest.studies if (out / s.id).is_dir()]
+    claim.finish([RECORD, *studies])  # the last file
     return Reproduced(out_dir=out, runs=runs, wall_time_s=wall)

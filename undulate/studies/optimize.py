@@ -181,8 +181,6 @@ def optimize(
         raise ConfigError(f"--budget: {budget} is less than one generation ({popsize} designs)")
     check_bounds(base, variables)
     n_generations = budget // popsize
-    out_dir = storage.ensure_writable_dir(Path(out_dir))
-    store_dir = out_dir / "points"
     key = study_hash(
         experiment=base.model_dump(mode="json"),
         variables=[_variable_doc(v) for v in variables],
@@ -191,6 +189,16 @@ def optimize(
         popsize=popsize,
         constraints=constraints.__dict__,
     )
+    claim = storage.claim_folder(  # before study.yaml: a folder of another study is refused
+        out_dir,
+        kind="optimize",
+        identity=key,
+        other_identity="holds another optimisation (other variables, objective, seed, "
+        "population or experiment); choose another --out",
+        inputs=[storage.hash_input("experiment", cfg.config_hash(base))],
+    )
+    out_dir = claim.folder
+    store_dir = out_dir / "points"
     storage.write_yaml(
         out_dir / "study.yaml",
         {
@@ -217,7 +225,7 @@ def optimize(
     from undulate.sweeps.execution import shared_workers
 
     with shared_workers(n_jobs):
-        return _run(
+        result = _run(
             base=base,
             variables=variables,
             objective=objective,
@@ -240,6 +248,12 @@ def optimize(
             progress=progress,
             stop_after_generations=stop_after_generations,
         )
+    if not result.best:  # stopped before the last generation: resumable
+        claim.stop("interrupted", "stopped after a number of generations; re-run to resume")
+        return result
+    owned = ["study.yaml", CHECKPOINT, "trials.parquet", "best.json", "best.yaml", "points"]
+    claim.finish([*owned, *result.figures])  # the last file
+    return result
 
 
 def _run(

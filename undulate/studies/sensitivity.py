@@ -157,7 +157,8 @@ def sensitivity(
         raise ConfigError("--output: give at least one output")
     if samples < 2:
         raise ConfigError(f"--samples: at least 2 (got {samples})")
-    out_dir = storage.ensure_writable_dir(Path(out_dir))
+    claim = storage.claim_folder(out_dir, kind="sensitivity")  # before the samples run
+    out_dir = claim.folder
     unit = sample_unit(variables, method=method, samples=samples, seed=seed)
     values = [{v.path: v.from_unit(float(u)) for v, u in zip(variables, row)} for row in unit]
     results = model(values)
@@ -233,6 +234,8 @@ def sensitivity(
         from undulate.plots.studies import plot_indices
 
         figs.append(plot_indices(indices, out_dir / "indices.png"))
+    owned = ["samples.parquet", "indices.parquet", "sensitivity.json", "points"]
+    claim.finish([*owned, *figs])  # the last file
     return SensitivityResult(out_dir, method, indices, samples_frame, notes, figs)
 
 

@@ -137,8 +137,16 @@ def run_sweep(
         raise cfg.ConfigError(f"--backend: {backend!r} is not one of: local, dask")
     started = now_iso()
     t0 = time.perf_counter()
-    out_dir = storage.ensure_writable_dir(out_dir)
     sweep_hash = cfg.config_hash(sweep)
+    claim = storage.check_folder(  # before anything is written: a folder of this kind only
+        out_dir,
+        kind=sweep_kind.command,
+        what="sweep folder",
+        identity=sweep_hash,
+        command=command,
+        inputs=[storage.hash_input("sweep", sweep_hash)],
+    )
+    out_dir = storage.ensure_writable_dir(out_dir)
     store = PointStore(out_dir / "points")
     wanted_keys = {pt.key for pt in points}
 
@@ -150,6 +158,7 @@ def run_sweep(
         )
 
     with resumable(out_dir, interrupted) as interrupts:  # what is stored stays
+        claim.start()
         storage.remove_stale_temporaries(out_dir, out_dir / "points")
         storage.write_yaml(
             out_dir / "sweep.resolved.yaml",
@@ -228,6 +237,8 @@ def run_sweep(
                     wall_time_s=wall,
                 ),
             )
+        owned = ["points", "sweep.resolved.yaml", extra_name, "points.parquet", "provenance.json"]
+        claim.finish([*owned, *figs])  # last; removes the figures of an earlier grid
     return SweepResult(
         kind=kind,
         out_dir=out_dir,
