@@ -179,7 +179,8 @@ def _body_sweep(run: Path, finished: bool | None, include_unconverged: bool) -> 
 def _body_characterize(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
     if _result(run, "fit.json", finished) is None:
         return _not_yet("fit.json")
-    return _describe_fit(run)[1:]  # its folder line is the manifest's
+    lines = _describe_fit(run)
+    return [lines[1], *lines[4:]]  # its folder, command and made lines are the manifest's
 
 
 def _body_calibrate(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:

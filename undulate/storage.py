@@ -694,8 +694,9 @@ def check_folder(
         found = kind  # new or empty
     if found != kind:
         found = {"sweep?": "sweep", "points?": "point store"}.get(found, found)
+        article = "an" if found[0] in "aeiou" else "a"
         raise StorageError(
-            f"{shown} is a {found} folder; undulate {kind} does not write into it; "
+            f"{shown} is {article} {found} folder; undulate {kind} does not write into it; "
             "choose another --out"
         )
     if (
@@ -758,7 +759,8 @@ def check_addition(folder: str | Path, addition: str, what: str) -> str:
     if kind == "sweep?" and any(k.startswith("sweep") for k in allowed):
         return kind
     if kind not in allowed:
-        described = f"a {kind} folder" if kind else "not an undulate folder"
+        article = "an" if kind and kind[0] in "aeiou" else "a"
+        described = f"{article} {kind.rstrip('?')} folder" if kind else "not an undulate folder"
         raise StorageError(
             f"{what} {display_path(Path(folder))} is {described}; undulate {addition} adds to "
             f"{' or '.join(allowed)} folders only"

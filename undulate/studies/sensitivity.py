@@ -157,7 +157,12 @@ def sensitivity(
         raise ConfigError("--output: give at least one output")
     if samples < 2:
         raise ConfigError(f"--samples: at least 2 (got {samples})")
-    claim = storage.claim_folder(out_dir, kind="sensitivity")  # before the samples run
+    experiment = (meta or {}).get("experiment_hash")
+    claim = storage.claim_folder(  # before the samples run
+        out_dir,
+        kind="sensitivity",
+        inputs=[storage.hash_input("experiment", experiment)] if experiment else [],
+    )
     out_dir = claim.folder
     unit = sample_unit(variables, method=method, samples=samples, seed=seed)
     values = [{v.path: v.from_unit(float(u)) for v, u in zip(variables, row)} for row in unit]
