@@ -226,7 +226,9 @@ def _body_optimize(run: Path, finished: bool | None, include_unconverged: bool) 
         ]
         items = [*best["optima"], *([best["snapped"]] if best.get("snapped") else [])]
         for item in items[:6]:
-            values = ", ".join(f"{k}={v}" for k, v in item["values"].items())
+            values = ", ".join(
+                f"{k}={_num(v) if isinstance(v, float) else v}" for k, v in item["values"].items()
+            )
             lines.append(
                 f"optimum      {item.get('name', 'snapped to materials')}: {values}; "
                 f"{_num(item.get('speed_mm_s'), '.3f')} mm/s, cost of transport "

@@ -468,3 +468,16 @@ def test_show_describes_reproduce_and_report_folders(paper, kind):
         assert code == 0 and "kind         sweep-stiffness (finished)" in study, study
     else:
         assert "claims" in shown and "hold" in shown
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("kind", "result"), [("reproduce", "reproduce.json"), ("report", "claims.json")]
+)
+def test_show_calls_a_reproduce_or_report_folder_that_lost_its_record_damaged(
+    paper, kind, result, tmp_path
+):
+    damaged = copy_of(paper["studies"] if kind == "reproduce" else paper["report"], tmp_path)
+    (damaged / result).unlink()
+    line = one_error_line(*run_cli("show", str(damaged)))
+    assert "damaged" in line and result in line
