@@ -576,13 +576,18 @@ class Claim:
     ) -> None:
         self.folder, self.kind, self.started = folder, kind, started
         self.previous, self.command, self.identity = previous, command, identity
+        # what the folder's previous run wrote: its manifest's list, or for a sweep written
+        # before manifests the figures its points table names
+        self.previous_files = (
+            list(previous.files) if previous is not None else _legacy_sweep_files(folder, kind)
+        )
         self.inputs = list(inputs)
         self.open = False
 
     def start(self) -> Claim:
         """Create the folder and mark it as this command's (manifest ``running``)."""
         ensure_writable_dir(self.folder)
-        self.write("running", list(self.previous.files) if self.previous is not None else [])
+        self.write("running", self.previous_files)
         self.open = True
         _OPEN_CLAIMS[self.folder] = self
         return self
@@ -591,7 +596,7 @@ class Claim:
         """End the claim without finishing: the folder says ``interrupted`` or ``failed``."""
         if self.open and (self.folder / MANIFEST).is_file():
             with contextlib.suppress(StorageError, OSError):  # gone: nothing to mark
-                self.write(status, list(self.previous.files) if self.previous else [], message)
+                self.write(status, self.previous_files, message)
         self.open = False
         _OPEN_CLAIMS.pop(self.folder, None)
 
@@ -619,11 +624,10 @@ class Claim:
         (its figures of another grid, say), then write the manifest, finished, last."""
         names = [self._relative(f) for f in files if (self.folder / self._relative(f)).exists()]
         self.inputs += list(inputs)
-        if self.previous is not None:
-            for stale in sorted(set(self.previous.files) - set(names)):
-                path = self.folder / stale
-                if path.suffix in OUTPUT_SUFFIXES and path.is_file() and not path.is_symlink():
-                    path.unlink()
+        for stale in sorted(set(self.previous_files) - set(names)):
+            path = self.folder / stale
+            if path.suffix in OUTPUT_SUFFIXES and path.is_file() and not path.is_symlink():
+                path.unlink()
         path = self.write("finished", names)
         self.open = False
         _OPEN_CLAIMS.pop(self.folder, None)
@@ -639,6 +643,17 @@ class Claim:
         if not _inside(name):
             raise ValueError(f"{f} is not inside {self.folder}")
         return name + ("/" if (self.folder / name).is_dir() and not name.endswith("/") else "")
+
+
+def _legacy_sweep_files(folder: Path, kind: str) -> list[str]:
+    """The figures a sweep folder without a manifest lists in its ``points.parquet``."""
+    if not kind.startswith("sweep") or not (folder / "points.parquet").is_file():
+        return []
+    try:
+        figures = read_parquet_metadata(folder / "points.parquet").get("figures", [])
+    except Exception:  # a damaged table: the sweep rebuilds it; no figure is known
+        return []
+    return [f for f in figures if isinstance(f, str) and _inside(f) and "/" not in f]
 
 
 _OPEN_CLAIMS: dict[Path, Claim] = {}

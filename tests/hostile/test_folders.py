@@ -226,6 +226,14 @@ def test_a_one_axis_rerun_of_sweep_leaves_no_heat_map_of_the_two_axis_grid(tmp_p
     assert "heatmap_cardboard.png" not in storage.read_manifest(out).files
 
 
+def test_a_one_axis_rerun_of_a_sweep_written_before_manifests_leaves_no_heat_map(tmp_path):
+    out = tmp_path / "s"
+    assert sweep(out, *SECOND_AXIS)[0] == 0
+    (out / "manifest.json").unlink()  # as written before manifests: its table lists its figures
+    assert sweep(out)[0] == 0
+    assert not (out / "heatmap_cardboard.png").exists()
+
+
 # --------------------------------------------------------------------------- folder identity
 def test_every_study_command_refuses_a_folder_of_foreign_files(tmp_path):
     mine = tmp_path / "mine"

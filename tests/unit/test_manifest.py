@@ -113,3 +113,25 @@ def test_a_manifest_that_is_not_a_regular_file_is_never_read(tmp_path):
     (tmp_path / storage.MANIFEST).mkdir()
     with pytest.raises(StorageError, match="not a regular file"):
         storage.read_manifest(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("error", "status", "code"),
+    [(KeyboardInterrupt, "interrupted", 130), (StorageError("disk full"), "failed", 2)],
+)
+def test_the_command_line_marks_a_claimed_folder_of_a_command_that_ended_with_an_error(
+    tmp_path, error, status, code
+):
+    import typer
+
+    from undulate.cli.support import reports_errors
+
+    @reports_errors
+    def command() -> None:
+        storage.claim_folder(tmp_path / "o", kind="sweep")
+        raise error
+
+    with pytest.raises(typer.Exit) as ended:
+        command()
+    assert ended.value.exit_code == code
+    assert storage.read_manifest(tmp_path / "o").status == status
