@@ -489,3 +489,18 @@ def test_show_calls_a_reproduce_or_report_folder_that_lost_its_record_damaged(
     (damaged / result).unlink()
     line = one_error_line(*run_cli("show", str(damaged)))
     assert "damaged" in line and result in line
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("kind", "says"), [("reproduce", "study        fig08"), ("report", "claims")]
+)
+def test_show_describes_reproduce_and_report_folders_written_before_manifests(
+    paper, kind, says, tmp_path
+):
+    legacy = copy_of(paper["studies"] if kind == "reproduce" else paper["report"], tmp_path)
+    (legacy / "manifest.json").unlink()
+    code, shown = run_cli("show", str(legacy))
+    assert code == 0, shown
+    assert f"kind         {kind} (written before manifests" in shown and says in shown
+    assert "made None" not in shown and "not an undulate run folder" not in shown
