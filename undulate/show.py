@@ -1,7 +1,8 @@
 """``undulate show RUN_DIR``: what a folder is, from its ``manifest.json``.
 
 Every kind of folder undulate writes is described (simulate, each sweep kind, characterize,
-calibrate, optimize, sensitivity, reproduce, report, and what reach and animate added): the
+calibrate, optimize, sensitivity, reproduce, report, trial, compare, and what reach and animate
+added): the
 manifest says the kind, the command, the versions, the physics digest, the status and the
 inputs; the kind's own files give its result. A folder written before manifests is recognised
 by its files (:func:`undulate.storage.legacy_kind`). A finished folder is described as
@@ -18,6 +19,7 @@ from typing import Any
 
 from undulate import storage
 from undulate.characterize.workflow import show_number as _num
+from undulate.characterize.workflow import show_pm as _pm
 from undulate.errors import StorageError
 from undulate.paths import display_path
 
@@ -311,6 +313,60 @@ def _body_report(run: Path, finished: bool | None, include_unconverged: bool) ->
     return lines
 
 
+def _body_trial(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    summary = _result(run, "summary.json", finished)
+    if summary is None:
+        return _not_yet("summary.json")
+    prov = _read_json(run / "provenance.json") if (run / "provenance.json").is_file() else {}
+    try:
+        c, m = summary["cleaning"], summary["metrics"]
+        markers = ", ".join(f"{k['name']} ({k['place']})" for k in summary["markers"])
+        amplitudes = ", ".join(
+            f"{k} {_pm(m[f'amplitude_{k}_mm'], m[f'amplitude_{k}_se_mm'], '.3g')}"
+            for k in m["marker_places"]
+        )
+        lines = [
+            f"trial        {prov.get('source_file', 'unknown export')} ({c['format']} export, "
+            f"sha256 {str(prov.get('source_sha256'))[:12]})",
+            f"markers      {len(summary['markers'])} tail to head: {markers}",
+            f"frames       {c['n_frames']} at {_num(c['frame_rate_hz'])} Hz "
+            f"({c['frame_rate_source']}); {c['n_points_filled']} points filled",
+            f"speed        {_pm(m['speed_mm_s'], m['speed_se_mm_s'])} mm/s over "
+            f"{m['n_periods']} periods of {_num(m['period_s'])} s",
+            f"stride       {_pm(m['stride_length_mm'], m['stride_length_se_mm'])} mm, Froude "
+            f"{_pm(m['froude'], m['froude_se'])}",
+            f"amplitudes   {amplitudes} mm",
+        ]
+    except (KeyError, TypeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'summary.json')} is not a trial summary (bad or missing {exc})"
+        ) from None
+    return lines
+
+
+def _body_compare(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    doc = _result(run, "compare.json", finished)
+    if doc is None:
+        return _not_yet("compare.json")
+    try:
+        rows = sorted(
+            (r for r in doc["rows"] if isinstance(r["z"], (int, float))),
+            key=lambda r: -abs(r["z"]),
+        )
+        lines = [f"compares     trial {doc['trial_dir']} with run {doc['run_dir']}"]
+        lines += [
+            f"largest |z|  {r['metric']}: trial {_pm(r['trial'], r['trial_se'])}, run "
+            f"{_pm(r['run'], r['run_se'])}, z {_num(r['z'], '.1f')}"
+            for r in rows[:3]
+        ]
+        lines += [f"note         {n}" for n in doc["notes"]]
+    except (KeyError, TypeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'compare.json')} is not a comparison (bad or missing {exc})"
+        ) from None
+    return lines
+
+
 _BODIES = {
     "simulate": _body_simulate,
     "sweep": _body_sweep,
@@ -320,6 +376,8 @@ _BODIES = {
     "sensitivity": _body_sensitivity,
     "reproduce": _body_reproduce,
     "report": _body_report,
+    "trial": _body_trial,
+    "compare": _body_compare,
 }
 
 

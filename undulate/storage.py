@@ -291,7 +291,11 @@ FOLDER_KINDS = (
     "sensitivity",
     "reproduce",
     "report",
+    "trial",
+    "compare",
 )
+# the command that writes a kind, where it is not ``undulate <kind>``
+KIND_COMMANDS = {"trial": "track import"}
 FOLDER_STATUSES = ("running", "finished", "interrupted", "failed")
 # what a command may add to a folder of another kind (reach into a sweep, a GIF into a run)
 ADDITIONS = {"reach": ("sweep-stiffness", "sweep-frequency", "sweep"), "animate": ("simulate",)}
@@ -495,6 +499,8 @@ _LEGACY = (
     ("sweep", ("sweep.resolved.yaml",)),
     ("sweep", ("points.parquet",)),
     ("characterize", ("fit.json",)),
+    ("trial", ("trial.yaml", "trajectory.parquet")),  # before simulate: it has a trajectory too
+    ("compare", ("compare.json",)),
     *(
         ("simulate", (name,))
         for name in (
@@ -711,7 +717,8 @@ def check_folder(
         found = {"sweep?": "sweep", "points?": "point store"}.get(found, found)
         article = "an" if found[0] in "aeiou" else "a"
         raise StorageError(
-            f"{shown} is {article} {found} folder; undulate {kind} does not write into it; "
+            f"{shown} is {article} {found} folder; undulate {KIND_COMMANDS.get(kind, kind)} "
+            "does not write into it; "
             "choose another --out"
         )
     if (

@@ -87,6 +87,7 @@ def test_round_trip_gives_the_simulations_speed_and_amplitudes(run, exports, tmp
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["kind"] == "trial" and prov["source_sha256"] == file_sha256(csv)
     assert sorted(p.name for p in out.iterdir()) == [
+        "manifest.json",
         "provenance.json",
         "summary.json",
         "trajectory.parquet",
@@ -173,6 +174,7 @@ def test_compare_and_trial_set(run, exports, tmp_path):
         "compare.png",
         "compare.csv",
         "compare.json",
+        "manifest.json",
         "provenance.json",
     }
     rows = pd.read_csv(tmp_path / "cmp" / "compare.csv").set_index("metric")
@@ -252,5 +254,5 @@ def test_a_non_empty_trial_folder_is_refused_before_any_work(exports, tmp_path):
     out.mkdir()
     (out / "notes.txt").write_text("mine")
     r = invoke("track", "import", tmp_path / "missing.csv", "--spec", yaml, "--out", out)
-    assert r.exit_code == 2 and "is not empty" in r.output  # not the missing file
+    assert r.exit_code == 2 and "did not write (notes.txt)" in r.output  # not the missing file
     assert [p.name for p in out.iterdir()] == ["notes.txt"]

@@ -221,10 +221,11 @@ def test_kinovea_time_needs_its_unit(tmp_path):
         readers.read_tracks(path, "kinovea")
 
 
-def test_a_failure_while_writing_leaves_no_trial_folder(tmp_path, monkeypatch):
+def test_a_failure_while_writing_leaves_a_trial_folder_that_is_never_read(tmp_path, monkeypatch):
     from undulate import storage
     from undulate.errors import StorageError
     from undulate.tracks import trial as trial_module
+    from undulate.tracks.compare import load_trial
 
     t = np.arange(0, 2.0, 0.01)
     xy, _ = travelling(t)
@@ -252,9 +253,13 @@ def test_a_failure_while_writing_leaves_no_trial_folder(tmp_path, monkeypatch):
     out = tmp_path / "trial"
     with pytest.raises(StorageError, match="disk full"):
         trial_module.import_trial(tracks_path=csv, spec_path=spec_path, out_dir=out)
-    assert not out.exists() and not list(tmp_path.glob(".trial.*"))
+    storage.settle_claims("failed", "disk full")  # what the command line does on an error
+    assert storage.read_manifest(out).status == "failed"
+    with pytest.raises(DataError, match="not a finished trial folder"):
+        load_trial(out)
     monkeypatch.setattr(storage, "write_json", real)
     result = trial_module.import_trial(tracks_path=csv, spec_path=spec_path, out_dir=out)
+    assert storage.read_manifest(out).status == "finished"
     assert (out / "provenance.json").is_file()
     assert result.metrics.scalars["speed_mm_s"].value == pytest.approx(20.0, rel=1e-3)
 

@@ -28,7 +28,7 @@ def import_(
         None,
         "--out",
         "-o",
-        help="Trial folder (default results/trials/<time>-<sha>). New or empty.",
+        help="Trial folder (default results/trials/<time>-<sha>): new, empty, or this export's.",
     ),
     fps: float | None = typer.Option(
         None, "--fps", help="Frame rate [Hz] (same as frame_rate_hz in the track YAML)."
@@ -99,7 +99,8 @@ def compare(
         None,
         "--out",
         "-o",
-        help="Folder for compare.json and compare.png (default results/compare/...).",
+        help="Folder for compare.json and compare.png (default results/compare/...): new, "
+        "empty, or a compare folder.",
     ),
 ) -> None:
     """Model against experiment: metric differences with uncertainties and one figure."""

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from undulate import storage
-from undulate.errors import DataError, StorageError
+from undulate.errors import DataError
 from undulate.paths import display_path
 from undulate.provenance import describe, now_iso
 from undulate.tracks.metrics import (
@@ -65,6 +63,18 @@ def load_trial(folder: Path) -> Trial:
     from undulate.tracks.schema import TrackSpec
 
     folder = Path(folder)
+    manifest = storage.read_manifest(folder)  # damaged: one line
+    if manifest is not None and manifest.kind != "trial":
+        article = "an" if manifest.kind[0] in "aeiou" else "a"
+        raise DataError(
+            f"{display_path(folder)} is {article} {manifest.kind} folder, not a trial folder "
+            "(make one with undulate track import)"
+        )
+    if manifest is not None and manifest.status != "finished":
+        raise DataError(
+            f"{display_path(folder)} is not a finished trial folder (its manifest says "
+            f"{manifest.status}); import the trial again"
+        )
     prov = folder / "provenance.json"
     if not prov.is_file() or _read_json(prov).get("kind") != "trial":
         raise DataError(
@@ -238,10 +248,13 @@ def compare_trial_run(
     *, trial_dir: Path, run_dir: Path, out_dir: Path | None = None, command: list[str] | None = None
 ) -> Comparison:
     """Measure a trial and a run alike, write ``compare.json``, ``compare.csv`` and
-    ``compare.png`` (built in a hidden sibling folder and renamed into place)."""
+    ``compare.png``, then the folder's manifest last. The folder is checked before any work (a
+    new or empty folder, or a compare folder, whose files a re-run replaces)."""
     from undulate.plots.tracks import plot_compare
 
     started = now_iso()
+    if out_dir is not None:  # before any work
+        storage.check_folder(out_dir, kind="compare", what="compare folder")
     trial = load_trial(trial_dir)
     run = load_run(run_dir, trial.markers.keys)
     notes: list[str] = []
@@ -261,39 +274,43 @@ def compare_trial_run(
             RESULTS_ROOT, "compare", storage.content_sha256([str(trial_dir), str(run_dir)])
         )
     )
-    storage.check_output_dir(out, "compare folder")
-    if out.exists() and any(out.iterdir()):
-        raise StorageError(f"compare folder {display_path(out)} is not empty; choose another --out")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    import tempfile
-
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
-        windows = {}
-        for name, markers, m in (("run", run.markers, m_run), ("trial", trial.markers, m_trial)):
-            t, xy, com = window(
-                markers,
-                m.period_s,
-                last_periods=m.n_periods,
-                samples_per_period=m.samples_per_period,
-            )
-            windows[name] = (t, xy, com, head_phase(t, xy, com, m.period_s))
-        plot_compare(
-            stage / "compare.png",
-            windows=windows,
-            keys=trial.markers.keys,
-            trial_metrics=m_trial,
-            run_metrics=m_run,
-            rows=rows,
-            title=(
-                f"experiment {m_trial.scalars['speed_mm_s'].value:.2f} mm/s (period "
-                f"{m_trial.period_s:.3f} s, {m_trial.n_periods} periods) vs model "
-                f"{m_run.scalars['speed_mm_s'].value:.2f} mm/s on {run.experiment.substrate.name}"
-            ),
+    claim = storage.claim_folder(
+        out,
+        kind="compare",
+        what="compare folder",
+        command=command,
+        inputs=[
+            storage.file_input("trial trajectory", Path(trial_dir) / "trajectory.parquet"),
+            storage.file_input("run trajectory", Path(run_dir) / "trajectory.parquet"),
+        ],
+    )
+    windows = {}
+    for name, markers, m in (("run", run.markers, m_run), ("trial", trial.markers, m_trial)):
+        t, xy, com = window(
+            markers,
+            m.period_s,
+            last_periods=m.n_periods,
+            samples_per_period=m.samples_per_period,
         )
-        storage.write_text(stage / "compare.csv", rows.to_csv(index=False))
+        windows[name] = (t, xy, com, head_phase(t, xy, com, m.period_s))
+    plot_compare(
+        out / "compare.png",
+        windows=windows,
+        keys=trial.markers.keys,
+        trial_metrics=m_trial,
+        run_metrics=m_run,
+        rows=rows,
+        title=(
+            f"experiment {m_trial.scalars['speed_mm_s'].value:.2f} mm/s (period "
+            f"{m_trial.period_s:.3f} s, {m_trial.n_periods} periods) vs model "
+            f"{m_run.scalars['speed_mm_s'].value:.2f} mm/s on {run.experiment.substrate.name}"
+        ),
+    )
+    written = [
+        out / "compare.png",
+        storage.write_text(out / "compare.csv", rows.to_csv(index=False)),
         storage.write_json(
-            stage / "compare.json",
+            out / "compare.json",
             {
                 "trial_dir": str(trial_dir),
                 "run_dir": str(run_dir),
@@ -302,9 +319,9 @@ def compare_trial_run(
                 "run_metrics": m_run.as_dict(),
                 "notes": notes,
             },
-        )
+        ),
         storage.write_json(
-            stage / "provenance.json",
+            out / "provenance.json",
             describe(
                 command=list(command or []),
                 config_hash="",
@@ -312,13 +329,9 @@ def compare_trial_run(
                 started=started,
                 kind="compare",
             ),
-        )
-        if out.exists():
-            out.rmdir()
-        os.replace(stage, out)
-    finally:
-        if stage.exists():
-            shutil.rmtree(stage, ignore_errors=True)
+        ),
+    ]
+    claim.finish(written)  # the last file
     return Comparison(out, rows, m_trial, m_run, out / "compare.png", notes)
 
 

@@ -12,17 +12,15 @@ The folder holds ``trajectory.parquet`` (``time_s``, the columns a simulate run 
 places: ``x_c{i}_m``/``y_c{i}_m`` link centres, ``x_p{j}_m``/``y_p{j}_m`` joint points,
 ``x_com_m``/``y_com_m`` when every link carries a centre marker, and ``n_filled`` points filled
 per frame), ``trial.yaml`` (the resolved import settings), ``summary.json`` (what the cleaning
-did and the trial's metrics) and, last, ``provenance.json`` with the source file's sha256. It is
-built in a hidden sibling folder and renamed into place, so it is never half-written.
+did and the trial's metrics), ``provenance.json`` with the source file's sha256 and, last, the
+folder's ``manifest.json`` (kind ``trial``; it says ``finished`` only once every other file is
+written, and only a finished trial folder is read).
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,7 +30,7 @@ import pandas as pd
 
 from undulate import __version__, storage
 from undulate.config.loading import load_config
-from undulate.errors import DataError, StorageError
+from undulate.errors import DataError
 from undulate.paths import display_path
 from undulate.provenance import describe, now_iso
 from undulate.tracks.readers import MAX_ROWS, RawTracks, read_tracks
@@ -281,15 +279,8 @@ class ImportResult:
         )
 
 
-def _check_empty(out: Path) -> None:
-    storage.check_output_dir(out, "trial folder")
-    if out.exists() and any(out.iterdir()):
-        raise StorageError(f"trial folder {display_path(out)} is not empty; choose another --out")
-
-
-def _staging_dir(out: Path) -> Path:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    return Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+TRIAL_FOLDER = "trial folder"
+ANOTHER_EXPORT = "holds the trial of another export; choose another --out"
 
 
 def import_trial(
@@ -302,16 +293,17 @@ def import_trial(
 ) -> ImportResult:
     """Read, clean, measure and write one trial folder (see the module docstring).
 
-    Everything is read and checked before anything is written; the folder is built next to
-    ``out_dir`` and renamed into place, so a failure leaves nothing behind. ``out_dir`` must be
-    new or empty.
+    The folder is checked before any work (:func:`undulate.storage.check_folder`: a new or
+    empty folder, or a trial folder of the same export, which is imported again), and claimed
+    only once everything is read, cleaned and measured, so a bad file writes nothing; its
+    ``manifest.json`` is written last.
     """
     from undulate.tracks.metrics import measure_trial
 
     started = now_iso()
     tracks_path, spec_path = Path(tracks_path), Path(spec_path)
     if out_dir is not None:  # before any work
-        _check_empty(Path(out_dir))
+        storage.check_folder(out_dir, kind="trial", what=TRIAL_FOLDER)
     spec = load_config(TrackSpec, spec_path, overrides or [])
     raw = read_tracks(tracks_path, spec.format)
     trial = clean(raw, spec, tracks_path)
@@ -319,24 +311,34 @@ def import_trial(
     sha = file_sha256(tracks_path)
 
     out = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "trials", sha)
-    _check_empty(out)
-    stage = _staging_dir(out)
-    try:
-        meta = {
-            "kind": "trial",
-            "source_sha256": sha,
-            "undulate_version": __version__,
-            "markers": dict(zip(trial.names, trial.keys, strict=True)),
-            "units": storage.column_units(list(trial.frame)),
-        }
-        storage.write_parquet(stage / "trajectory.parquet", trial.frame, meta)
+    claim = storage.claim_folder(  # a trial folder of another export is refused
+        out,
+        kind="trial",
+        what=TRIAL_FOLDER,
+        identity=sha,
+        other_identity=ANOTHER_EXPORT,
+        command=command,
+        inputs=[
+            storage.hash_input("export", sha, tracks_path),
+            storage.file_input("track yaml", spec_path),
+        ],
+    )
+    meta = {
+        "kind": "trial",
+        "source_sha256": sha,
+        "undulate_version": __version__,
+        "markers": dict(zip(trial.names, trial.keys, strict=True)),
+        "units": storage.column_units(list(trial.frame)),
+    }
+    written = [
+        storage.write_parquet(out / "trajectory.parquet", trial.frame, meta),
         storage.write_yaml(
-            stage / TRIAL_FILE,
+            out / TRIAL_FILE,
             spec.model_dump(mode="json"),
             header=f"Track import settings, resolved. Source: {tracks_path.name} sha256 {sha}",
-        )
+        ),
         storage.write_json(
-            stage / "summary.json",
+            out / "summary.json",
             {
                 "kind": "trial",
                 "cleaning": trial.report,
@@ -347,9 +349,9 @@ def import_trial(
                 "metrics": metrics.as_dict(),
                 "units": metrics.units(),
             },
-        )
+        ),
         storage.write_json(
-            stage / PROVENANCE,
+            out / PROVENANCE,
             describe(
                 command=list(command or []),
                 config_hash="",
@@ -362,13 +364,7 @@ def import_trial(
                 track_yaml=spec_path.name,
                 track_yaml_sha256=file_sha256(spec_path),
             ),
-        )
-        if out.exists():
-            out.rmdir()  # empty (checked above)
-        os.replace(stage, out)
-    except OSError as exc:
-        raise StorageError(f"cannot write trial folder {display_path(out)}: {exc}") from None
-    finally:
-        if stage.exists():
-            shutil.rmtree(stage, ignore_errors=True)
+        ),
+    ]
+    claim.finish(written)  # the last file
     return ImportResult(trial_dir=out, clean=trial, metrics=metrics)
