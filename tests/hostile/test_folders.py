@@ -20,6 +20,7 @@ from tests.integration.paper_study import write_reduced_studies
 from undulate import storage
 
 BENCH = ROOT / "examples" / "bench-data"
+TRACKS = ROOT / "examples" / "tracks"
 TWO_POINTS = ["--grid", "actuation.omega_rad_s=10:20:10", "-s", "cardboard", "-j", "1"]
 SECOND_AXIS = ["--grid", "substrate.eps_m2_s2=log:1e-4:1e-2:2"]
 TARGETS = (
@@ -339,7 +340,8 @@ def paper(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def folders(tmp_path_factory, run_folder) -> dict[str, Path]:
-    """A small finished folder of every kind but reproduce and report."""
+    """A small finished folder of every kind but reproduce and report (a trial of a shipped
+    synthetic export, compared with the simulate run)."""
     root = tmp_path_factory.mktemp("kinds")
     targets = root / "targets.yaml"
     targets.write_text(TARGETS)
@@ -389,6 +391,14 @@ def folders(tmp_path_factory, run_folder) -> dict[str, Path]:
             "-j",
             "1",
         ],
+        "trial": [
+            "track",
+            "import",
+            str(TRACKS / "kinovea_trial1.csv"),
+            "--spec",
+            str(TRACKS / "kinovea.yaml"),
+        ],
+        "compare": ["compare", str(root / "trial"), str(run_folder)],
     }
     for kind, args in commands.items():
         code, output = run_cli(*args, "--out", str(root / kind))
@@ -410,6 +420,15 @@ SAYS = {
     ],
     "optimize": ["optimize     speed: 2 evaluations", "optimum      best: "],
     "sensitivity": ["sensitivity  morris: 4 runs", "ranking      speed_mm_s: actuation"],
+    "trial": [
+        "trial        kinovea_trial1.csv (kinovea export, sha256 ",
+        "markers      5 tail to head: m1 (c1),",
+        "frames       209 at 100 Hz",
+        "speed        19.91 ± 0.064 mm/s over 5 periods",
+        "stride       7.978 ± 0.026 mm, Froude",
+        "amplitudes   c1 1.58 ± ",
+    ],
+    "compare": ["compares     trial ", "largest |z|  amplitude_c"],
 }
 RESULT_FILE = {
     "simulate": "summary.json",
@@ -420,6 +439,8 @@ RESULT_FILE = {
     "calibrate": "fit.json",
     "optimize": "best.json",
     "sensitivity": "sensitivity.json",
+    "trial": "summary.json",
+    "compare": "compare.json",
 }
 
 
@@ -441,7 +462,9 @@ def test_show_calls_a_finished_folder_that_lost_its_result_damaged(folders, kind
     assert "damaged" in line and RESULT_FILE[kind] in line
 
 
-@pytest.mark.parametrize("kind", ["calibrate", "optimize", "sensitivity", "characterize"])
+@pytest.mark.parametrize(
+    "kind", ["calibrate", "optimize", "sensitivity", "characterize", "trial", "compare"]
+)
 def test_show_calls_a_result_file_that_does_not_parse_corrupt(folders, kind, tmp_path):
     damaged = copy_of(folders[kind], tmp_path)
     (damaged / RESULT_FILE[kind]).write_text("{}")
