@@ -69,6 +69,8 @@ def test_a_rerun_removes_only_the_stale_files_its_previous_manifest_listed(tmp_p
         (["sweep.resolved.yaml", "points/"], "sweep?"),
         (["fit.json", "x.yaml"], "characterize"),
         (["trajectory.parquet"], "simulate"),
+        (["trial.yaml", "trajectory.parquet", "provenance.json", "summary.json"], "trial"),
+        (["compare.json", "provenance.json"], "compare"),
         (["points/"], "points?"),
         (["index.html", "notes.md"], None),
     ],
