@@ -163,3 +163,16 @@ def test_a_trial_folder_written_before_manifests_is_a_trial_not_a_simulate_run(m
     code, output = track_import("kinovea_trial1.csv", legacy)  # its import gives it a manifest
     assert code == 0, output
     assert storage.read_manifest(legacy).status == "finished"
+
+
+def test_a_bad_reimport_leaves_the_finished_trial_as_it_was(made, tmp_path):
+    trial = copy_of(made["trial"], tmp_path)
+    before = snapshot(trial)
+    no_scale = tmp_path / "spec.yaml"
+    no_scale.write_text(
+        "".join(ln for ln in SPEC.read_text().splitlines(True) if not ln.startswith("scale:"))
+    )
+    args = ["track", "import", str(TRACKS / "kinovea_trial1.csv"), "--spec", str(no_scale)]
+    assert "no scale" in one_error_line(*run_cli(*args, "--out", str(trial)))
+    assert snapshot(trial) == before
+    assert storage.read_manifest(trial).status == "finished"

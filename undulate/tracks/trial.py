@@ -302,16 +302,13 @@ def import_trial(
 
     started = now_iso()
     tracks_path, spec_path = Path(tracks_path), Path(spec_path)
-    if out_dir is not None:  # before any work
+    if out_dir is not None:  # before the export is read
         storage.check_folder(out_dir, kind="trial", what=TRIAL_FOLDER)
     spec = load_config(TrackSpec, spec_path, overrides or [])
     raw = read_tracks(tracks_path, spec.format)
-    trial = clean(raw, spec, tracks_path)
-    metrics = measure_trial(trial, spec)
     sha = file_sha256(tracks_path)
-
     out = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "trials", sha)
-    claim = storage.claim_folder(  # a trial folder of another export is refused
+    claim = storage.check_folder(  # before the cleaning: a trial of another export is refused
         out,
         kind="trial",
         what=TRIAL_FOLDER,
@@ -323,6 +320,9 @@ def import_trial(
             storage.file_input("track yaml", spec_path),
         ],
     )
+    trial = clean(raw, spec, tracks_path)
+    metrics = measure_trial(trial, spec)
+    claim.start()  # everything is read, cleaned and measured: a bad file wrote nothing
     meta = {
         "kind": "trial",
         "source_sha256": sha,
