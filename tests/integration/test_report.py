@@ -57,6 +57,11 @@ def test_the_report_writes_every_file_and_each_claim_names_its_rows(paper):
     assert cloth and all(c["verdict"] == "no data" for c in cloth)
     md = (out / "report.md").read_text()
     assert "## Figure 10: the stiffness grid" in md and "| claim | source | paper |" in md
+    # the header counts each basis apart; every failing claim says why
+    assert doc["summary"]["by_basis"] and "independent predictions" in md
+    failing = [c["id"] for c in doc["claims"] if c["verdict"] == "fails"]
+    assert failing and sorted(doc["why"]) == sorted(failing)
+    assert all(f"- `{cid}`: " in md.split("Why they fail:", 1)[-1] or cid in md for cid in failing)
 
 
 def test_points_shared_between_studies_are_computed_once(paper):
@@ -126,6 +131,7 @@ def _probe(report: Path, tmp_path: Path):
     expression = """JSON.stringify({
         images: [...document.images].map(i => ({w: i.naturalWidth, done: i.complete})),
         claims_rows: document.querySelectorAll('table#claims tr').length,
+        counts: [...document.querySelectorAll('#counts li')].map(li => li.textContent),
         verdicts: [...document.querySelectorAll('table#claims td:last-child')]
             .map(t => t.textContent),
         title: document.title})"""
@@ -145,7 +151,9 @@ def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(p
     assert len(value["images"]) == n_figures >= 5
     assert all(i["done"] and i["w"] > 0 for i in value["images"]), value["images"]
     assert value["claims_rows"] == 1 + 35  # a header and one row per claim
-    assert set(value["verdicts"]) <= {"holds", "fails", "no data"} and "holds" in value["verdicts"]
+    verdicts = {"holds", "fails", "inconclusive", "no data"}
+    assert set(value["verdicts"]) <= verdicts and "holds" in value["verdicts"]
+    assert value["counts"] and all(c.startswith("of ") for c in value["counts"])
     others = [u for u in page.requests if not u.startswith(("data:", index.as_uri()))]
     assert others == [], f"the page asked for {others}"
     assert page.requests[0] == index.as_uri()

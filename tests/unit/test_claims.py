@@ -181,6 +181,113 @@ def test_optimum_frequency_depends_on_stiffness_not_substrate():
     assert evaluate(span, _frequency_table(flat))["holds"] is False
 
 
+def test_a_peak_at_the_edge_of_the_frequency_grid_is_inconclusive_never_holds():
+    # (5,5,5) is fastest at 25 rad/s, the grid's last point, on both substrates: its optimum
+    # may lie beyond, so "the same on every substrate" cannot be decided for it
+    edge = {
+        ("cardboard", (1, 1, 1)): 10.0,
+        ("panel", (1, 1, 1)): 10.0,
+        ("cardboard", (5, 5, 5)): 25.0,
+        ("panel", (5, 5, 5)): 25.0,
+    }
+    spread = claim(test="frequency_spread", tolerance=1.32)
+    r = evaluate(spread, _frequency_table(edge))
+    assert r["verdict"] == "inconclusive" and r["holds"] is None
+    assert "(5,5,5) fastest at an end of the 5.00-25.00 rad/s grid" in r["detail"]
+    # a bound that already breaks the claim decides it: (1,1,1) moves by 10 rad/s
+    broken = {**edge, ("panel", (1, 1, 1)): 20.0}
+    assert evaluate(spread, _frequency_table(broken))["verdict"] == "fails"
+    # "depends on stiffness" decided by bodies peaking inside the grid, never by edge ones
+    span = claim(test="frequency_range", tolerance=1.32)
+    r = evaluate(span, _frequency_table(edge))
+    assert r["verdict"] == "inconclusive"  # only (1,1,1) peaks inside
+    inside = {**edge, ("cardboard", (3, 3, 3)): 20.0, ("panel", (3, 3, 3)): 20.0}
+    r = evaluate(span, _frequency_table(inside))
+    assert r["verdict"] == "holds" and r["our_value"] == 10  # (1,1,1) against (3,3,3)
+    # the peak height of an edge body is a lower bound: it cannot make the claim hold
+    heights = {k: 20.0 for k in edge} | {("panel", (5, 5, 5)): 30.0, ("panel", (1, 1, 1)): 30.0}
+    height = claim(test="peak_height_spread", tolerance=0.10)
+    assert evaluate(height, _frequency_table(edge, heights))["verdict"] == "inconclusive"
+    heights[("panel", (1, 1, 1))] = 20.5  # an inside body breaks it: decided
+    assert evaluate(height, _frequency_table(edge, heights))["verdict"] == "fails"
+
+
+def test_a_peak_with_no_converged_run_beyond_it_is_inconclusive_too():
+    rows = []
+    for w in (1.0, 2.0, 3.0, 4.0, 5.0):
+        # (3,5,4) rises on; its runs above 3 rad/s did not converge
+        rows.append(("panel", (3, 5, 4), 10.0 * w, "ok" if w <= 3.0 else "not_converged", w))
+        rows.append(("panel", (5, 1, 5), 30.0 - 5.0 * abs(w - 2.0), "ok", w))
+    c = claim(
+        test="band_wider", substrate="panel", body=[3, 5, 4], against=[5, 1, 5], tolerance=0.5
+    )
+    r = evaluate(c, table(rows))
+    assert r["verdict"] == "inconclusive" and "(3,5,4) fastest at an end" in r["detail"]
+    rows[-4] = ("panel", (3, 5, 4), 20.0, "ok", 4.0)  # converged beyond its top: bracketed
+    assert evaluate(c, table(rows))["verdict"] in ("holds", "fails")
+
+
+def test_inconclusive_is_counted_apart_and_a_check_names_it():
+    edge = {("cardboard", (5, 5, 5)): 25.0, ("panel", (5, 5, 5)): 25.0}
+    c = claim(test="frequency_spread", tolerance=1.32, basis="qualitative")
+    (r,) = claims.evaluate_claims(claims=[c], tables={"s": _frequency_table(edge)})
+    s = claims.summary([r])
+    assert (s["n_hold"], s["n_inconclusive"], s["n_no_data"]) == (0, 1, 0)
+    assert claims.summary_sentences([r]) == ["of 1 qualitative claims, 0 hold, 1 inconclusive"]
+    held = {**r, "holds": True, "verdict": "holds"}
+    problems, _ = claims.check_claims(current=[r], expected=[held])
+    assert problems and "now inconclusive" in problems[0]
+
+
+def test_strength_follows_the_tolerance_and_the_header_counts_each_basis_apart():
+    assert claims.claim_strength(claim(test="factor", tolerance=2.0)) == "weak"
+    assert claims.claim_strength(claim(test="factor", tolerance=1.05)) == "strong"
+    assert claims.claim_strength(claim(test="speed", tolerance=0.25)) == "weak"
+    assert claims.claim_strength(claim(test="speed", tolerance=0.05)) == "strong"
+    assert claims.claim_strength(claim(test="optimum")) == "strong"
+    assert claims.claim_strength(claim(test="optimum", strength="weak")) == "weak"
+    t = table([("panel", (3, 5, 4), 30.0), ("panel", (3, 3, 3), 20.0)])
+    cs = [
+        claim(id="a", test="optimum", substrate="panel", body=[3, 5, 4]),
+        claim(
+            id="b",
+            test="factor",
+            substrate="panel",
+            body=[3, 3, 3],
+            paper_value=35.0,
+            tolerance=2.0,
+        ),
+        claim(
+            id="c",
+            test="speed",
+            substrate="panel",
+            paper_value=29.0,
+            tolerance=0.25,
+            basis="range-fitted",
+        ),
+        claim(id="d", test="gain_positive", substrate="panel", body=[3, 5, 4], basis="qualitative"),
+    ]
+    records = claims.evaluate_claims(claims=cs, tables={"s": t})
+    assert [r["verdict"] for r in records] == ["holds"] * 4
+    assert [r["strength"] for r in records] == ["strong", "weak", "weak", "strong"]
+    by = claims.summary(records)["by_basis"]
+    assert list(by) == ["prediction", "range-fitted", "qualitative"]
+    assert (by["prediction"]["n_hold"], by["prediction"]["n_hold_weak"]) == (2, 1)
+    assert claims.summary_sentences(records) == [
+        "of 2 independent predictions, 2 hold (1 of them weakly)",
+        "of 1 range-fitted numbers, 1 hold (all weakly)",
+        "of 1 qualitative claims, 1 hold",
+    ]
+
+
+def test_the_shipped_claims_have_a_basis_each_and_the_loose_ones_are_weak():
+    spec = load_claims()
+    by_test = {c.test: c.basis for c in spec.claims}
+    assert by_test["factor"] == "prediction" and by_test["optimum"] == "prediction"
+    assert by_test["speed"] == "range-fitted" and by_test["law_top"] == "qualitative"
+    assert all(claims.claim_strength(c) == "weak" for c in spec.claims if c.test == "factor")
+
+
 def test_the_substrate_sets_the_height_of_the_peak():
     peaks = {(s, b): 15.0 for s in ("cardboard", "panel") for b in ((1, 1, 1), (5, 5, 5))}
     heights = {
@@ -273,8 +380,10 @@ def test_readme_block_is_deterministic_and_replaces_only_its_block(tmp_path):
     block = build.readme_block(records)
     assert block == build.readme_block(copy.deepcopy(records))
     assert block.startswith(build.README_BEGIN) and block.endswith(build.README_END)
+    assert "of 3 independent predictions, 2 hold (1 of them weakly), 1 fail" in block
+    assert "| it | p | (3,5,4) (30.00 mm/s) | exact | prediction | **holds** |" in block
     assert (
-        "**2 hold**, 1 fail" in block and "| it | p | (3,5,4) (30.00 mm/s) | **holds** |" in block
+        "| it | p | 30.00 mm/s at our optimum (3,5,4) | within ±25 % | prediction, weak |" in block
     )
     readme = tmp_path / "README.md"
     readme.write_text(f"# x\n\nbefore\n\n{build.README_BEGIN}\nold\n{build.README_END}\n\nafter\n")

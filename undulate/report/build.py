@@ -28,11 +28,18 @@ from undulate import config as cfg
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
+from undulate.report import why as why_mod
 from undulate.report.figures import MIME, Drawn, Figure, section_figures
+from undulate.report.markdown import (
+    BASIS_LEGEND,
+    basis_text,
+    readme_block,
+    report_md,
+    update_readme,
+)
 from undulate.report.markdown import README_BEGIN as README_BEGIN  # re-exported, as before
 from undulate.report.markdown import README_END as README_END
 from undulate.report.markdown import claims_table_md as claims_table_md
-from undulate.report.markdown import readme_block, report_md, update_readme
 from undulate.report.markdown import readme_block_of as readme_block_of
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
@@ -67,13 +74,13 @@ class ReportResult:
     def report(self) -> str:
         s = claims_mod.summary(self.records)
         lines = [
-            f"{s['n_claims']} claims: {s['n_hold']} hold, {s['n_fail']} fail, "
-            f"{s['n_no_data']} without data"
+            f"{s['n_claims']} claims: " + "; ".join(claims_mod.summary_sentences(self.records))
         ]
         width = max(len(r["id"]) for r in self.records)
         for r in self.records:
             lines.append(
-                f"  {r['id']:<{width}}  {r['verdict']:<7}  paper {r['paper']}; ours {r['ours']}"
+                f"  {r['id']:<{width}}  {r['verdict']:<12}  {basis_text(r):<18}  "
+                f"paper {r['paper']}; ours {r['ours']}"
             )
         if self.readme is not None:
             lines.append(f"updated the generated block of {display_path(self.readme)}")
@@ -192,11 +199,14 @@ def build_report(
     update_readme_path: str | Path | None = None,
     write_expected: str | Path | None = None,
     compare: list[str | Path] | None = None,
+    evidence: why_mod.Evidence | None = None,
 ) -> ReportResult:
     """Evaluate the claims on a reproduced folder and write the report; see the module doc.
 
     ``compare``: other reproduced folders (another parameter set, say), whose verdicts are shown
     beside each claim's; the claims, the check and the README use ``studies_dir`` only.
+    ``evidence``: what the calibration and reach studies found, shown beside each failing claim
+    (default: :func:`undulate.report.why.load_evidence` from their usual folders).
 
     Everything is written before ``check`` is applied: a failed check raises
     :class:`ClaimsChanged` after the report and the README are up to date.
@@ -219,6 +229,9 @@ def build_report(
     for r, c in zip(records, spec.claims):
         r["study_title"] = titles[c.study]
         r["substrate"] = c.substrate
+    evidence = evidence if evidence is not None else why_mod.load_evidence()
+    for r, c in zip(records, spec.claims):
+        r["_why"] = why_mod.explain(r, c.body, evidence)
     compared = [_compared(Path(d), manifest, spec) for d in compare or []]
     for i, r in enumerate(records):
         r["_compare"] = [
@@ -246,12 +259,19 @@ def build_report(
         "wall_time_s": record.get("wall_time_s"),
         "load": record.get("load_average_start"),
     }
-    plain = [{k: v for k, v in r.items() if k != "_compare"} for r in records]
+    plain = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
     doc: dict[str, Any] = {
         "paper": manifest.paper,
         "parameter_set": {k: params[k] for k in ("name", "kind", "counts", "notes")},
         "summary": claims_mod.summary(plain),
         "claims": plain,
+    }
+    expected_doc = dict(doc)  # --write-expected: the claims, not what this machine's studies say
+    doc["why"] = {r["id"]: r["_why"] for r in records if r["_why"]}
+    doc["evidence"] = {
+        "calibration": str(evidence.fit_path) if evidence.fit_path else None,
+        "reach": [str(p) for _, _, p in evidence.reach],
+        "problems": evidence.problems,
     }
     if compared:
         doc["compared"] = [
@@ -287,6 +307,8 @@ def build_report(
         "run": run,
         "sections": sections,
         "summary": claims_mod.summary(records),
+        "counts": claims_mod.summary_sentences(records),
+        "basis_legend": BASIS_LEGEND,
         "version": __version__,
         "commit": git_commit() or "unknown",
         "made": now_iso(),
@@ -309,11 +331,15 @@ def build_report(
         update_readme(path, readme_block(plain))
         result.readme = path
     if write_expected is not None:
-        storage.write_json(Path(write_expected), doc)
+        storage.write_json(Path(write_expected), {**expected_doc, **_compared_of(doc)})
     if expected is not None:
         result.problems, result.notes = claims_mod.check_claims(current=plain, expected=expected)
         result.checked_against = Path(check)  # type: ignore[arg-type]
     return result
+
+
+def _compared_of(doc: dict[str, Any]) -> dict[str, Any]:
+    return {"compared": doc["compared"]} if "compared" in doc else {}
 
 
 def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[str, Any]:

@@ -26,6 +26,12 @@ The tests, and what each one's ``tolerance`` means:
 - ``band_wider``: on ``substrate``, ``body`` keeps a speed of at least ``tolerance`` times the
   higher of the two bodies' top speeds over a wider band of drive frequencies than ``against``
   (band = number of such grid frequencies x grid step, rad/s); our number is the difference.
+
+A curve whose fastest converged point is at the first or last frequency of its grid, or has no
+converged run beyond it, has its true maximum there or beyond: its peak frequency and height are
+bounds, not values. The frequency tests decide
+on the other curves where they can (a bound that already breaks the claim breaks it) and are
+otherwise ``inconclusive`` (``holds`` None), never ``holds``.
 """
 
 from __future__ import annotations
@@ -50,9 +56,11 @@ class Outcome:
 
     ours: str
     our_value: float = math.nan
-    holds: bool | None = None  # None: no data
+    holds: bool | None = None  # None: no data, or inconclusive
     rows: list[tuple[str, int, str]] = field(default_factory=list)  # (study, point, hash)
     detail: str = ""
+    # the data are there but cannot decide: a maximum at the edge of its grid may lie beyond it
+    inconclusive: bool = False
 
 
 def _used(table: pd.DataFrame) -> pd.DataFrame:
@@ -279,13 +287,41 @@ def _fastest_omegas(table: pd.DataFrame, study: str) -> tuple[dict[str, dict[str
     return out, refs
 
 
-def _at_grid_end(fastest: dict[str, dict[str, Any]], table: pd.DataFrame) -> str:
-    """Which bodies are fastest at the grid's highest frequency (their optimum may lie above)."""
-    top = float(table["omega_rad_s"].max())
-    ends = [b for b, per in fastest.items() if any(abs(o - top) < EPS for o, _ in per.values())]
-    if not ends:
+def _grid_ends(table: pd.DataFrame) -> tuple[float, float]:
+    w = table["omega_rad_s"]
+    return float(w.min()), float(w.max())
+
+
+def _unbracketed(curve: pd.DataFrame) -> bool:
+    """True when a curve's fastest converged point has no converged point on one side: at an
+    end of the grid, or where the runs beyond it did not converge. Its maximum may lie beyond."""
+    used = _used(curve)
+    if not len(used):
+        return False
+    top = float(_ranked(used).iloc[0]["omega_rad_s"])
+    w = used["omega_rad_s"]
+    return not ((w < top - EPS).any() and (w > top + EPS).any())
+
+
+def _edge_bodies(fastest: dict[str, dict[str, Any]], table: pd.DataFrame) -> list[str]:
+    """The bodies whose fastest point is not bracketed by converged points on some substrate
+    (:func:`_unbracketed`): their optimum may lie beyond what was computed."""
+    edge = {
+        str(body)
+        for (_, body), curve in table.groupby(["substrate", "combination"], sort=False)
+        if _unbracketed(curve)
+    }
+    return [b for b in fastest if b in edge]
+
+
+def _edge_note(edge: list[str], table: pd.DataFrame) -> str:
+    if not edge:
         return ""
-    return f"; fastest at the grid's highest frequency {top:.2f} rad/s: {', '.join(ends)}"
+    lo, hi = _grid_ends(table)
+    return (
+        f"; {', '.join(edge)} fastest at an end of the {lo:.2f}-{hi:.2f} rad/s grid or of its "
+        "converged runs (the peak may lie beyond: inconclusive for them)"
+    )
 
 
 def _complete(fastest: dict[str, dict[str, Any]], table: pd.DataFrame) -> str:
@@ -313,14 +349,17 @@ def _frequency_spread(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     for body, per in fastest.items():
         w = [o for o, _ in per.values()]
         spreads[body] = (min(w), max(w))
+    # an edge maximum only widens the true spread: the spread as measured is a lower bound
     worst = max(hi - lo for lo, hi in spreads.values())
+    edge = _edge_bodies(fastest, table)
+    fails = worst > float(claim.tolerance or 0.0) + EPS
     return Outcome(
         ours=", ".join(f"{b} {lo:.2f}-{hi:.2f}" for b, (lo, hi) in spreads.items()) + " rad/s",
         our_value=worst,
-        holds=worst <= float(claim.tolerance or 0.0) + EPS,
+        holds=None if edge and not fails else not fails,
+        inconclusive=bool(edge) and not fails,
         rows=refs,
-        detail=f"largest spread between substrates {worst:.2f} rad/s"
-        + _at_grid_end(fastest, table),
+        detail=f"largest spread between substrates {worst:.2f} rad/s" + _edge_note(edge, table),
     )
 
 
@@ -331,14 +370,24 @@ def _frequency_range(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     if problem or len(fastest) < 2:
         return no_data(problem or "fewer than two bodies")
     medians = {b: statistics.median(o for o, _ in per.values()) for b, per in fastest.items()}
-    span = max(medians.values()) - min(medians.values())
+    edge = _edge_bodies(fastest, table)
+    inside = {b: w for b, w in medians.items() if b not in edge}
+    # decided on the bodies whose peaks lie inside the grid
+    span = max(inside.values()) - min(inside.values()) if len(inside) >= 2 else 0.0
+    holds = span > float(claim.tolerance or 0.0) + EPS
+    undecided = bool(edge) and not holds
+    on = (
+        f"span over the bodies peaking inside the grid {span:.2f} rad/s"
+        if edge
+        else (f"span {span:.2f} rad/s")
+    )
     return Outcome(
         ours=", ".join(f"{b} {w:.2f}" for b, w in medians.items()) + " rad/s",
         our_value=span,
-        holds=span > float(claim.tolerance or 0.0) + EPS,
+        holds=None if undecided else holds,
+        inconclusive=undecided,
         rows=refs,
-        detail=f"median fastest frequency per body; span {span:.2f} rad/s"
-        + _at_grid_end(fastest, table),
+        detail=f"median fastest frequency per body; {on}" + _edge_note(edge, table),
     )
 
 
@@ -350,13 +399,21 @@ def _peak_height_spread(claim: Claim, study: str, table: pd.DataFrame) -> Outcom
     for body, per in fastest.items():
         v = [s for _, s in per.values()]
         rel[body] = max(v) / min(v) - 1.0 if min(v) > 0 else math.inf
-    smallest = min(rel.values())
+    edge = _edge_bodies(fastest, table)
+    inside = [r for b, r in rel.items() if b not in edge]
+    # an edge body's top speeds are lower bounds: its ratio decides nothing
+    smallest = min(inside) if inside else math.nan
+    fails = bool(inside) and not smallest > float(claim.tolerance or 0.0)
+    undecided = bool(edge) and not fails
     return Outcome(
         ours=", ".join(f"{b} +{100 * r:.0f} %" for b, r in rel.items()),
         our_value=smallest,
-        holds=smallest > float(claim.tolerance or 0.0),
+        holds=None if undecided else not fails,
+        inconclusive=undecided,
         rows=refs,
-        detail="fastest over slowest substrate's top speed, per body",
+        detail="fastest over slowest substrate's top speed, per body"
+        + (f"; smallest inside the grid +{100 * smallest:.0f} %" if edge and inside else "")
+        + _edge_note(edge, table),
     )
 
 
@@ -381,13 +438,36 @@ def _band_wider(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     threshold = float(claim.tolerance or 0.5) * top
     w_band, w_rows = _band(wide, threshold, step)
     n_band, n_rows = _band(narrow, threshold, step)
+    holds = w_band > n_band
+    # a top speed at an end of what converged may be exceeded beyond it (raising the
+    # threshold), and a band that reaches an end of the grid may go on: undecided when that
+    # could turn the verdict
+    ends = (float(omegas[0]), float(omegas[-1]))
+    unbracketed = [
+        body_label(b or [])
+        for b, c in ((claim.body, wide), (claim.against, narrow))
+        if _unbracketed(c)
+    ]
+    could_grow = n_rows if holds else w_rows
+    reaches_end = any(abs(float(w) - e) < EPS for w in could_grow["omega_rad_s"] for e in ends)
+    undecided = bool(unbracketed) or reaches_end
+    why = ""
+    if unbracketed:
+        why = (
+            f"; {', '.join(unbracketed)} fastest at an end of the {ends[0]:.2f}-{ends[1]:.2f} "
+            "rad/s grid or of its converged runs (a higher top speed beyond would raise the "
+            "threshold): inconclusive"
+        )
+    elif reaches_end:
+        why = "; a band reaches an end of the grid (it may go on beyond): inconclusive"
     return Outcome(
         ours=f"{body_label(claim.body or [])} {w_band:.2f} rad/s, "
         f"{body_label(claim.against or [])} {n_band:.2f} rad/s",
         our_value=w_band - n_band,
-        holds=w_band > n_band,
+        holds=None if undecided else holds,
+        inconclusive=undecided,
         rows=_refs(study, w_rows) + _refs(study, n_rows),
-        detail=f"speed >= {threshold:.2f} mm/s ({claim.tolerance or 0.5:g} x {top:.2f})",
+        detail=f"speed >= {threshold:.2f} mm/s ({claim.tolerance or 0.5:g} x {top:.2f})" + why,
     )
 
 

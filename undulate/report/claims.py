@@ -68,7 +68,35 @@ def tolerance_text(claim: Claim) -> str:
     }[claim.test]
 
 
-def verdict(holds: bool | None) -> str:
+# a tolerance that lets through numbers this far (relative) from the paper's is weak: a clearly
+# different answer would pass too (31.93 mm/s "within a factor of 2" passes 16 to 64 mm/s)
+WEAK_RELATIVE = 0.10
+BASES = ("prediction", "fitted", "range-fitted", "qualitative")  # the header's order
+BASIS_NAMES = {
+    "prediction": "independent predictions",
+    "fitted": "fitted numbers",
+    "range-fitted": "range-fitted numbers",
+    "qualitative": "qualitative claims",
+}
+VERDICTS = ("holds", "fails", "inconclusive", "no data")
+
+
+def claim_strength(claim: Claim) -> str:
+    """``weak`` when the claim's tolerance admits numbers more than :data:`WEAK_RELATIVE` from
+    the paper's (or the claims file says so), else ``strong``."""
+    if claim.strength is not None:
+        return claim.strength
+    t = claim.tolerance
+    if claim.test == "speed" and t is not None and t > WEAK_RELATIVE:
+        return "weak"
+    if claim.test == "factor" and t is not None and t > 1.0 + WEAK_RELATIVE:
+        return "weak"
+    return "strong"
+
+
+def verdict(holds: bool | None, inconclusive: bool = False) -> str:
+    if inconclusive:
+        return "inconclusive"
     return "no data" if holds is None else ("holds" if holds else "fails")
 
 
@@ -103,9 +131,10 @@ def evaluate_claims(
                 "tolerance_text": tolerance_text(claim),
                 "check_tolerance": check,
                 "check_tolerance_kind": kind,
-                "holds": outcome.holds,
-                "verdict": verdict(outcome.holds),
+                "holds": None if outcome.inconclusive else outcome.holds,
+                "verdict": verdict(outcome.holds, outcome.inconclusive),
                 "basis": claim.basis,
+                "strength": claim_strength(claim),
                 "detail": outcome.detail,
                 "note": claim.note,
                 "rows": [f"{s}/{p}" for s, p, _ in rows],
@@ -128,13 +157,63 @@ def claims_frame(records: list[dict[str, Any]]) -> pd.DataFrame:
     return frame
 
 
-def summary(records: list[dict[str, Any]]) -> dict[str, int]:
+def _count(records: list[dict[str, Any]]) -> dict[str, int]:
+    def n(v: str) -> int:
+        return sum(_verdict_of(r) == v for r in records)
+
     return {
         "n_claims": len(records),
-        "n_hold": sum(r["holds"] is True for r in records),
-        "n_fail": sum(r["holds"] is False for r in records),
-        "n_no_data": sum(r["holds"] is None for r in records),
+        "n_hold": n("holds"),
+        "n_hold_weak": sum(
+            _verdict_of(r) == "holds" and r.get("strength") == "weak" for r in records
+        ),
+        "n_fail": n("fails"),
+        "n_inconclusive": n("inconclusive"),
+        "n_no_data": n("no data"),
     }
+
+
+def summary(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """The verdicts counted, over all claims and per basis (``by_basis``, in :data:`BASES`
+    order, the bases with claims only): a range-fitted number that holds is not a prediction
+    that holds, and a weak one (``n_hold_weak``) is counted apart."""
+    out: dict[str, Any] = _count(records)
+    out["by_basis"] = {
+        b: _count([r for r in records if r.get("basis", "prediction") == b])
+        for b in BASES
+        if any(r.get("basis", "prediction") == b for r in records)
+    }
+    return out
+
+
+def summary_sentences(records: list[dict[str, Any]]) -> list[str]:
+    """The header's counts in words, one sentence per basis: "of 16 independent predictions,
+    6 hold (4 of them only weakly), 10 fail"."""
+    out = []
+    for basis, c in summary(records)["by_basis"].items():
+        parts = [f"{c['n_hold']} hold"]
+        if c["n_hold_weak"]:
+            parts[0] += (
+                " (all weakly)"
+                if c["n_hold_weak"] == c["n_hold"]
+                else f" ({c['n_hold_weak']} of them weakly)"
+            )
+        parts += [
+            f"{c[k]} {word}"
+            for k, word in (
+                ("n_fail", "fail"),
+                ("n_inconclusive", "inconclusive"),
+                ("n_no_data", "without data"),
+            )
+            if c[k]
+        ]
+        out.append(f"of {c['n_claims']} {BASIS_NAMES[basis]}, " + ", ".join(parts))
+    return out
+
+
+def _verdict_of(record: dict[str, Any]) -> str:
+    v = record.get("verdict")
+    return v if v in VERDICTS else verdict(record.get("holds"))
 
 
 def check_claims(
@@ -156,11 +235,10 @@ def check_claims(
             continue
         if exp.get("holds") is True and cur.get("holds") is not True:
             problems.append(
-                f"{cid}: held ({exp.get('ours')}) and now {verdict(cur.get('holds'))} "
-                f"({cur.get('ours')})"
+                f"{cid}: held ({exp.get('ours')}) and now {_verdict_of(cur)} ({cur.get('ours')})"
             )
         elif exp.get("holds") is not True and cur.get("holds") is True:
-            notes.append(f"{cid}: now holds ({cur.get('ours')}); was {verdict(exp.get('holds'))}")
+            notes.append(f"{cid}: now holds ({cur.get('ours')}); was {_verdict_of(exp)}")
         if exp.get("test") in CATEGORICAL and _body_of(exp) != _body_of(cur):
             problems.append(f"{cid}: changed from {exp.get('ours')} to {cur.get('ours')}")
         moved = _moved(exp, cur)

@@ -93,7 +93,8 @@ Test = Literal[
     "peak_height_spread",
     "band_wider",
 ]
-Basis = Literal["prediction", "fitted", "range-fitted"]
+Basis = Literal["prediction", "fitted", "range-fitted", "qualitative"]
+Strength = Literal["strong", "weak"]
 
 
 class Claim(Model):
@@ -102,9 +103,13 @@ class Claim(Model):
     ``paper`` is the published value as printed; ``paper_value`` its number (if it is one);
     ``tolerance`` what "holds" allows, in the test's own terms (see
     :mod:`undulate.report.claims`); ``check_tolerance`` how far our number may move before
-    ``undulate report --check`` calls it changed (default: the test's). ``basis`` says whether
-    ours is a prediction or was fitted to (``fitted``) or chosen to fall in the range of
-    (``range-fitted``) the paper's numbers.
+    ``undulate report --check`` calls it changed (default: the test's). ``basis`` says what
+    kind of agreement the claim is: an independent prediction of a published number or body
+    (``prediction``), a number fitted to (``fitted``) or chosen to fall in the range of
+    (``range-fitted``) the paper's, or a qualitative statement (``qualitative``: an ordering, a
+    sign, a dependence). ``strength``: ``weak`` when the tolerance would let a clearly different
+    answer pass too; left out, it follows from the tolerance
+    (:func:`undulate.report.claims.claim_strength`).
     """
 
     id: str = Field(pattern=r"^[a-z0-9_.-]+$")
@@ -122,6 +127,7 @@ class Claim(Model):
     tolerance: float | None = Field(None, ge=0)
     check_tolerance: float | None = Field(None, ge=0)
     basis: Basis = "prediction"
+    strength: Strength | None = None
     note: str = ""
 
 

@@ -1,8 +1,11 @@
 # Every published number and qualitative claim of Yaqoob et al. 2023 that `undulate report`
 # compares with ours, with its place in the paper (figure, table, section). `test` names how
 # ours is computed and compared (undulate/report/claims.py documents each test and what its
-# `tolerance` means); `basis` says whether our number is a prediction or was fitted to, or
-# chosen to fall in the range of (range-fitted), the paper's numbers.
+# `tolerance` means); `basis` says what kind of agreement it is: an independent prediction of a
+# published number or body (prediction, the default), a number fitted to (fitted) or chosen to
+# fall in the range of (range-fitted) the paper's, or a qualitative statement (qualitative: an
+# ordering, a sign, a dependence). `strength: weak` marks a tolerance that a clearly different
+# answer would pass too; left out, it follows from the tolerance (claims.py, claim_strength).
 paper: "Yaqoob et al. 2023, J. R. Soc. Interface 20: 20230330"
 claims:
   - id: fig08.best-uniform.cardboard
@@ -122,6 +125,7 @@ claims:
     source: "section 3 (figure 10): the law found over all substrates"
     statement: "the fastest combinations obey k1 <= k2 > k3 on every substrate"
     test: law_top
+    basis: qualitative
     paper: "k1 <= k2 > k3"
     top: 5
     note: "holds when all of the 5 fastest combinations of every substrate obey the law (40 of the 125 do)"
@@ -130,6 +134,7 @@ claims:
     source: "figure 12 and its text"
     statement: "the optimum drive frequency of a body hardly depends on the substrate"
     test: frequency_spread
+    basis: qualitative
     paper: "hardly depends on the substrate"
     tolerance: 1.32
     note: "each uniform body's fastest drive frequency (1-30 rad/s) on the four substrates spans at most the tolerance (2 grid steps, rad/s)"
@@ -138,6 +143,7 @@ claims:
     source: "figure 12 and its text"
     statement: "the optimum drive frequency depends on the body's stiffness"
     test: frequency_range
+    basis: qualitative
     paper: "depends on stiffness"
     tolerance: 1.32
     note: "the median over substrates of each uniform body's fastest drive frequency differs between bodies by more than the tolerance (2 grid steps, rad/s)"
@@ -146,6 +152,7 @@ claims:
     source: "figure 12 and its text"
     statement: "the substrate sets the height of the peak"
     test: peak_height_spread
+    basis: qualitative
     paper: "the substrate sets the height of the peak"
     tolerance: 0.1
     note: "every uniform body's top speed (1-30 rad/s) differs between its slowest and fastest substrate by more than the tolerance (relative)"
@@ -154,6 +161,7 @@ claims:
     source: "figure 13 and its text"
     statement: "(3,5,4) has a wider band of effective frequencies than (5,1,5) on cardboard"
     test: band_wider
+    basis: qualitative
     paper: "(3,5,4) widens the band of effective frequencies"
     substrate: cardboard
     body: [3, 5, 4]
@@ -165,6 +173,7 @@ claims:
     source: "figure 13 and its text"
     statement: "(3,5,4) has a wider band of effective frequencies than (5,1,5) on panel"
     test: band_wider
+    basis: qualitative
     paper: "(3,5,4) widens the band of effective frequencies"
     substrate: panel
     body: [3, 5, 4]
@@ -187,6 +196,7 @@ claims:
     source: "table 1"
     statement: "the paper's simulated optimum (3,5,4) on cardboard is faster than the best uniform body (robot: +69 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+69 %"
     paper_value: 69
     substrate: cardboard
@@ -208,6 +218,7 @@ claims:
     source: "table 1"
     statement: "the paper's simulated optimum (5,5,3) on cloth is faster than the best uniform body (robot: +184 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+184 %"
     paper_value: 184
     substrate: cloth
@@ -229,6 +240,7 @@ claims:
     source: "table 1"
     statement: "the paper's simulated optimum (3,5,4) on panel is faster than the best uniform body (robot: +2 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+2 %"
     paper_value: 2
     substrate: panel
@@ -250,6 +262,7 @@ claims:
     source: "table 1"
     statement: "the paper's simulated optimum (4,5,3) on POMC is faster than the best uniform body (robot: +17 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+17 %"
     paper_value: 17
     substrate: pomc
@@ -271,6 +284,7 @@ claims:
     source: "table 1"
     statement: "the robot's optimum (3,4,2) on cardboard is faster than the best uniform body (robot: +71 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+71 %"
     paper_value: 71
     substrate: cardboard
@@ -292,6 +306,7 @@ claims:
     source: "table 1"
     statement: "the robot's optimum (5,5,3) on cloth is faster than the best uniform body (robot: +184 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+184 %"
     paper_value: 184
     substrate: cloth
@@ -313,6 +328,7 @@ claims:
     source: "table 1"
     statement: "the robot's optimum (4,5,2) on panel is faster than the best uniform body (robot: +31 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+31 %"
     paper_value: 31
     substrate: panel
@@ -334,6 +350,7 @@ claims:
     source: "table 1"
     statement: "the robot's optimum (3,5,4) on POMC is faster than the best uniform body (robot: +51 %)"
     test: gain_positive
+    basis: qualitative
     paper: "+51 %"
     paper_value: 51
     substrate: pomc
@@ -344,6 +361,7 @@ claims:
     source: "section 4 (the false law, after table 1)"
     statement: "all 40 panel combinations with k1 > k2 <= k3 are slower than (3,5,4)"
     test: false_law
+    basis: qualitative
     paper: "all 40 slower than (3,5,4) (34.3 mm/s on the robot)"
     paper_value: 40
     substrate: panel
