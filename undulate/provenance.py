@@ -86,17 +86,44 @@ def runtime_requirements() -> list[str]:
     return names
 
 
+def _requirement_name(req: str) -> str:
+    return _canonical(re.split(r"[\s\[<>=!~;(]", req.strip(), maxsplit=1)[0])
+
+
+def runtime_closure(required: list[str]) -> set[str]:
+    """``required`` and everything they need in turn (their installed metadata, extras left
+    out): the packages a run of undulate imports from. pip, setuptools, wheel and the test
+    tools are not in it unless a runtime dependency needs them."""
+    seen: set[str] = set()
+    todo = [_canonical(n) for n in required]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        try:
+            requires = metadata.requires(name) or []
+        except metadata.PackageNotFoundError:
+            continue
+        todo += [_requirement_name(r) for r in requires if "extra ==" not in r.replace('"', "")]
+    return seen
+
+
 def lock_status(
     *,
     lock_text: str | None = None,
     installed: dict[str, str] | None = None,
     required: list[str] | None = None,
+    runtime: set[str] | None = None,
 ) -> dict[str, Any]:
-    """Whether the installed versions are the locked ones.
+    """Whether the installed versions of undulate's runtime dependencies are the locked ones.
 
-    ``matches`` is true when every locked package that is installed has its locked version and
-    every runtime dependency of undulate is installed. Locked packages that are absent (the test
-    tools in a plain install) are listed in ``not_installed`` and do not count against it.
+    ``matches`` is true when every locked package of the runtime (``runtime``, default
+    :func:`runtime_closure` of ``required``) that is installed has its locked version and every
+    runtime dependency of undulate is installed. Other locked packages that differ (pip,
+    setuptools, the test tools) are listed in ``differs_not_runtime``, and locked packages that
+    are absent (the test tools in a plain install) in ``not_installed``; neither counts against
+    it.
     """
     if lock_text is None:
         lock = resources.files("undulate") / LOCK_FILE
@@ -106,18 +133,22 @@ def lock_status(
     pins, python = parse_lock(lock_text)
     installed = installed_versions() if installed is None else installed
     required = runtime_requirements() if required is None else required
-    differs = {
+    runtime = runtime_closure(required) if runtime is None else runtime
+    all_differ = {
         name: {"locked": version, "installed": installed[name]}
         for name, version in sorted(pins.items())
         if name in installed and installed[name] != version
     }
+    differs = {n: v for n, v in all_differ.items() if n in runtime}
     not_installed = sorted(name for name in pins if name not in installed)
     missing = sorted(name for name in required if name not in installed or name not in pins)
     return {
         "available": True,
         "file": f"undulate/{LOCK_FILE}",
         "matches": not differs and not missing,
+        "compared": "the runtime dependencies of undulate and theirs",
         "differs": differs,
+        "differs_not_runtime": {n: v for n, v in all_differ.items() if n not in runtime},
         "required_not_installed_or_not_locked": missing,
         "not_installed": not_installed,
         "python": {"locked": python, "installed": platform.python_version()},

@@ -79,7 +79,15 @@ def test_pyproject_lists_every_package_under_undulate():
         for p in (ROOT / "undulate").rglob("__init__.py")
         if "__pycache__" not in p.parts
     }
-    assert found | {"undulate.configs"} == set(listed)
+    # the folders of data files, listed so that setuptools does not warn it would ignore them:
+    # each file's folder, up to its first part that is not a Python name (paper-calibrated)
+    data = {"undulate.report.templates"}
+    for f in (ROOT / "configs").rglob("*"):
+        if f.is_file() and f.parent != ROOT / "configs":
+            parts = f.parent.relative_to(ROOT).parts
+            n = next((i for i, part in enumerate(parts) if not part.isidentifier()), len(parts))
+            data.add(".".join(("undulate", *parts[:n])))
+    assert found | {"undulate.configs"} | data == set(listed)
 
 
 @pytest.mark.slow

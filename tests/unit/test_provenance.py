@@ -41,6 +41,40 @@ def test_lock_status_names_every_package_whose_version_differs():
     assert status["differs"] == {"numpy": {"locked": "2.4.6", "installed": "2.4.5"}}
 
 
+def test_only_the_runtime_dependencies_count_not_pip_setuptools_or_the_test_tools():
+    lock = LOCK + "pip==26.3\nsetuptools==84.2.1\n"
+    installed = {
+        "numpy": "2.4.6",
+        "pyyaml": "6.0.4",
+        "typing-extensions": "4.16.0",
+        "pip": "24.0",  # the README's pip recipe: whatever pip and setuptools the venv has
+        "setuptools": "70.0",
+        "pytest": "8.0",  # another test tool's version
+    }
+    status = provenance.lock_status(
+        lock_text=lock,
+        installed=installed,
+        required=["numpy", "pyyaml"],
+        runtime={"numpy", "pyyaml", "typing-extensions"},
+    )
+    assert status["matches"] is True and status["differs"] == {}
+    assert sorted(status["differs_not_runtime"]) == ["pip", "pytest", "setuptools"]
+    installed["typing-extensions"] = "4.0"  # needed by a runtime dependency: it counts
+    status = provenance.lock_status(
+        lock_text=lock,
+        installed=installed,
+        required=["numpy", "pyyaml"],
+        runtime={"numpy", "pyyaml", "typing-extensions"},
+    )
+    assert status["matches"] is False and list(status["differs"]) == ["typing-extensions"]
+
+
+def test_the_runtime_closure_follows_the_installed_metadata_without_extras_or_tools():
+    closure = provenance.runtime_closure(provenance.runtime_requirements())
+    assert {"numba", "llvmlite", "pandas", "pydantic", "pydantic-core"} <= closure
+    assert not {"pip", "setuptools", "pytest", "hypothesis", "ruff"} & closure
+
+
 def test_lock_status_does_not_match_when_a_runtime_dependency_is_missing_or_unlocked():
     installed = {"pyyaml": "6.0.4", "scipy": "1.0"}
     status = provenance.lock_status(
