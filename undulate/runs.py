@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +21,8 @@ from undulate.provenance import describe, now_iso
 from undulate.simulation import Trajectory, simulate
 
 RESULTS_ROOT = Path("results")
+COMPILE_MESSAGE = "compiling the kernel once, ~30 s (numba; later runs load it from the cache)"
+COMPILE_NOTE_S = 5.0  # a kernel load this long was a compilation: the report says so
 
 # A simulate folder holds only files (no sub-folders) with these suffixes, among them at least one
 # of the marker files; anything else is not emptied by --overwrite. The provenance is written
@@ -101,6 +104,7 @@ class SimulationResult:
     wall_time_s: float
     n_rhs_evals: int
     integrator: str
+    kernel_load_s: float = 0.0  # compiling or loading the kernel, before the timed run
 
     def _servo_lines(self) -> list[str]:
         """A physical servo's line: what it achieved against its command."""
@@ -139,7 +143,12 @@ class SimulationResult:
                 f"per-period disp. {status}: relative change {m.convergence_rel_change:.2e} "
                 f"(tol {self.experiment.protocol.convergence_tol:g})",
                 f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs "
-                f"evaluations ({self.integrator})",
+                f"evaluations ({self.integrator})"
+                + (
+                    f"; kernel compiled in {self.kernel_load_s:.0f} s before (not counted)"
+                    if self.kernel_load_s >= COMPILE_NOTE_S
+                    else ""
+                ),
                 f"files            {display_path(self.run_dir)}",
             ]
         )
@@ -153,10 +162,13 @@ def run_simulation(
     command: list[str] | None = None,
     figures: bool = True,
     overwrite: bool = False,
+    notify: Callable[[str], None] | None = None,
 ) -> SimulationResult:
     """Load, simulate, measure and write one run folder; return what was measured.
 
     A non-empty ``out_dir`` is refused unless ``overwrite`` (see :func:`prepare_run_dir`).
+    The compiled kernel is compiled (or loaded from numba's cache) before the timed run, so
+    ``wall_time_s`` is the run's own; ``notify`` (if given) is told once when it compiles.
     """
     started = now_iso()
     experiment = cfg.load_config(cfg.Experiment, config_path, overrides)
@@ -164,6 +176,14 @@ def run_simulation(
     run_dir = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "simulate", digest)
     prepare_run_dir(run_dir, overwrite=overwrite)
 
+    kernel_load_s = 0.0
+    if experiment.solver.integrator == "compiled":
+        from undulate.physics import kernel_cached
+        from undulate.simulation import warm_up
+
+        if notify is not None and not kernel_cached():
+            notify(COMPILE_MESSAGE)
+        kernel_load_s = warm_up(experiment)
     t0 = time.perf_counter()
     traj = simulate(experiment)
     metrics = compute_metrics(traj, experiment)
@@ -189,6 +209,7 @@ def run_simulation(
         "n_rhs_evals": traj.n_rhs_evals,
         "integrator": traj.integrator,
         "wall_time_s": wall,
+        "kernel_load_s": kernel_load_s,
         "config_hash": digest,
     }
     storage.write_json(run_dir / "summary.json", summary)
@@ -224,4 +245,5 @@ def run_simulation(
         wall_time_s=wall,
         n_rhs_evals=traj.n_rhs_evals,
         integrator=traj.integrator,
+        kernel_load_s=kernel_load_s,
     )

@@ -192,6 +192,20 @@ def trajectory(
     )
 
 
+def warm_up(experiment: Experiment) -> float:
+    """Compile (or load from numba's cache) the kernels a run of ``experiment`` needs, on its
+    first three output samples; return the seconds it took. A run timed after this measures
+    the integration, not the compilation."""
+    start = time.perf_counter()
+    p, y0, t_eval = prepare(experiment)
+    short = t_eval[:3]
+    ys, nfev, integrator = integrate(p, y0, short, experiment.solver)
+    trajectory(
+        experiment, p, short, ys, n_rhs_evals=nfev, integrator=integrator, integration_wall_s=0.0
+    )
+    return time.perf_counter() - start
+
+
 def simulate(experiment: Experiment) -> Trajectory:
     """Run one experiment from rest and return its sampled trajectory."""
     p, y0, t_eval = prepare(experiment)

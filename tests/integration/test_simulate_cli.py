@@ -99,3 +99,42 @@ def test_shipped_example_experiment_runs(tmp_path):
     assert result.exit_code == 0, result.output
     frame = pd.read_parquet(tmp_path / "seven" / "trajectory.parquet")
     assert "theta7_rad" in frame.columns and "x_p7_m" in frame.columns
+
+
+SHORT = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+
+
+def test_simulate_names_the_compile_only_when_the_kernel_cache_is_cold(tmp_path, monkeypatch):
+    import undulate.physics
+    from undulate.runs import COMPILE_MESSAGE
+
+    runner = CliRunner()
+    warm = runner.invoke(app, ["simulate", *SHORT, "--out", str(tmp_path / "warm")])
+    assert warm.exit_code == 0, warm.output
+    assert COMPILE_MESSAGE not in warm.output  # the cache of this tree is warm
+    summary = json.loads((tmp_path / "warm" / "summary.json").read_text())
+    assert summary["kernel_load_s"] >= 0 and summary["wall_time_s"] > 0
+    # a cold cache (no compiled integrator for these sources): said once, on stderr
+    monkeypatch.setattr(undulate.physics, "CACHE_DIR", tmp_path / "empty-cache")
+    (tmp_path / "empty-cache").mkdir()
+    assert undulate.physics.kernel_cached() is False
+    cold = runner.invoke(app, ["simulate", *SHORT, "--out", str(tmp_path / "cold")])
+    assert cold.exit_code == 0, cold.output
+    assert cold.output.count(COMPILE_MESSAGE) == 1
+
+
+def test_the_timed_run_leaves_the_kernel_load_out(tmp_path):
+    """wall_time_s is the run's own: two runs of one config take about the same time, whatever
+    the first one spent loading the kernel."""
+    from undulate.config import CONFIG_ROOT
+    from undulate.runs import run_simulation
+
+    config = CONFIG_ROOT / "experiments" / "simulate.yaml"
+    overrides = ["protocol.n_periods=4", "protocol.n_avg=2"]
+    a = run_simulation(
+        config_path=config, overrides=overrides, out_dir=tmp_path / "a", figures=False
+    )
+    b = run_simulation(
+        config_path=config, overrides=overrides, out_dir=tmp_path / "b", figures=False
+    )
+    assert abs(a.wall_time_s - b.wall_time_s) < max(a.kernel_load_s, 0.5 * b.wall_time_s, 0.2)

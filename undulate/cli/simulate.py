@@ -40,6 +40,7 @@ def simulate(
         out_dir=out,
         command=sys.argv,
         overwrite=overwrite,
+        notify=lambda line: typer.echo(line, err=True),
     )
     echo(result.report())
     if animate:

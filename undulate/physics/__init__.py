@@ -49,3 +49,16 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(CACHE_DIR)
 else:
     CACHE_DIR = Path(os.environ["NUMBA_CACHE_DIR"])
+
+# the compiled functions a run needs first: when their index files are in the cache, a run
+# loads them (about a second) instead of compiling them (about 30 s)
+_FIRST_COMPILED = ("integrator._advance", "rhs.sample_outputs")
+
+
+def kernel_cached() -> bool:
+    """Whether numba's cache holds the compiled integrator for these physics sources (if not,
+    the first run compiles it, about 30 s on one core)."""
+    try:
+        return all(any(CACHE_DIR.rglob(f"{name}-*.nbi")) for name in _FIRST_COMPILED)
+    except OSError:
+        return False
