@@ -134,7 +134,25 @@ def _probe(report: Path, tmp_path: Path):
         counts: [...document.querySelectorAll('#counts li')].map(li => li.textContent),
         verdicts: [...document.querySelectorAll('table#claims td:last-child')]
             .map(t => t.textContent),
-        title: document.title})"""
+        title: document.title,
+        figures: [...document.images].map(img => {
+            const shown = img.getBoundingClientRect().width;
+            const label = img.closest('label');
+            const box = label && label.htmlFor ? document.getElementById(label.htmlFor) : null;
+            const zoom = !!(box && box.classList.contains('zoom'));
+            let enlarged = shown, closed = shown;
+            if (zoom) {
+                label.click();  // what a reader does: click the figure ...
+                enlarged = img.getBoundingClientRect().width;
+                label.click();  // ... and click again to close it
+                closed = img.getBoundingClientRect().width;
+            }
+            return {natural: img.naturalWidth, shown, zoom, enlarged, closed};
+        }),
+        parameters: [...document.querySelectorAll('#parameters-table tr td:nth-child(2)')]
+            .map(td => td.textContent),
+        parameter_values: [...document.querySelectorAll('#parameters-table tr td:nth-child(3)')]
+            .map(td => td.textContent)})"""
     return open_page(report.as_uri(), expression, tmp_path / "chromium-profile")
 
 
@@ -154,6 +172,22 @@ def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(p
     verdicts = {"holds", "fails", "inconclusive", "no data"}
     assert set(value["verdicts"]) <= verdicts and "holds" in value["verdicts"]
     assert value["counts"] and all(c.startswith("of ") for c in value["counts"])
+    # legible: no figure is shown below half its natural width unless a click shows it whole
+    for fig in value["figures"]:
+        if fig["shown"] < fig["natural"] / 2:
+            assert fig["zoom"], fig
+        if fig["zoom"]:
+            assert fig["enlarged"] >= 0.99 * fig["natural"] and fig["closed"] == fig["shown"], fig
+    # every figure can be enlarged, and some are shown below their natural width
+    assert all(f["zoom"] for f in value["figures"])
+    assert any(f["enlarged"] > f["shown"] for f in value["figures"]), value["figures"]
+    # the parameters by name, with the protocol and the solver, no list indices, no None
+    names = value["parameters"]
+    assert "cardboard normal mu_inf" in names and "label 3 (pdms) stiffness" in names
+    assert {"n_periods", "rtol", "method"} <= set(names)
+    assert not [n for n in names if "substrates." in n or "joint_sets" in n]
+    assert "None" not in value["parameter_values"] and "none" not in value["parameter_values"]
+    assert len(names) == len(set(names)) < 80
     others = [u for u in page.requests if not u.startswith(("data:", index.as_uri()))]
     assert others == [], f"the page asked for {others}"
     assert page.requests[0] == index.as_uri()

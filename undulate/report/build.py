@@ -41,6 +41,7 @@ from undulate.report.markdown import README_BEGIN as README_BEGIN  # re-exported
 from undulate.report.markdown import README_END as README_END
 from undulate.report.markdown import claims_table_md as claims_table_md
 from undulate.report.markdown import readme_block_of as readme_block_of
+from undulate.report.params import SETTING, parameter_rows
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
 
@@ -137,14 +138,11 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
         sweep = cfg.load_config(get_kind(study.kind).config_model(), path)
         tags = cfg.value_sources(sweep)
         dump = sweep.model_dump(mode="json")
-        rows = []
-        for key, tag in sorted(tags.items()):
-            if key.startswith(("protocol.", "solver.", "omega.")):
-                continue
-            rows.append({"field": key, "value": _value_at(dump, key), "tag": tag})
+        rows = parameter_rows(sweep, tags)
         counts: dict[str, int] = {}
         for r in rows:
-            counts[r["tag"]] = counts.get(r["tag"], 0) + 1
+            if r["tag"] and r["tag"] != SETTING:
+                counts[r["tag"]] = counts.get(r["tag"], 0) + 1
         notes = sorted(
             {s["provenance"]["note"] for s in dump.get("substrates", []) if s["provenance"]["note"]}
         )
@@ -163,17 +161,6 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
             "from_study": study.id,
         }
     return {"name": "unknown", "kind": "unknown", "counts": {}, "values": [], "notes": []}
-
-
-def _value_at(doc: Any, dotted: str) -> str:
-    for part in dotted.split("."):
-        if isinstance(doc, list):
-            doc = doc[int(part)]
-        elif isinstance(doc, dict):
-            doc = doc.get(part)
-        else:
-            return ""
-    return json.dumps(doc) if isinstance(doc, (list, dict)) else f"{doc}"
 
 
 # ------------------------------------------------------------------------------------ html

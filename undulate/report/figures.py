@@ -18,6 +18,7 @@ from undulate.report.reproduce import ANIMATION, SNAPSHOTS
 from undulate.report.spec import OPTIMA_RUNS
 
 MIME = {".png": "image/png", ".gif": "image/gif"}
+WIDE_PX = 1200  # a figure wider than this gets the page's whole width (and can be enlarged)
 
 
 @dataclass
@@ -28,6 +29,21 @@ class Figure:
     @property
     def name(self) -> str:
         return self.path.name
+
+    @property
+    def width_px(self) -> int:
+        """The image's natural width in pixels, from its header (PNG, GIF); 0 if unknown."""
+        head = self.path.read_bytes()[:32]
+        if head[:8] == b"\x89PNG\r\n\x1a\n":
+            return int.from_bytes(head[16:20], "big")
+        if head[:3] == b"GIF":
+            return int.from_bytes(head[6:8], "little")
+        return 0
+
+    @property
+    def wide(self) -> bool:
+        """Wider than two figures side by side can show legibly: it gets a row of its own."""
+        return self.width_px > WIDE_PX
 
     def data_uri(self) -> str:
         data = base64.b64encode(self.path.read_bytes()).decode("ascii")

@@ -147,8 +147,11 @@ def report_md(
         "",
     ]
     lines += [f"- {n}" for n in params["notes"]]
-    lines += ["", "| field | value | tag |", "|---|---|---|"]
-    lines += [f"| `{v['field']}` | {_md_cell(v['value'])} | {v['tag']} |" for v in params["values"]]
+    lines += ["", "| group | parameter | value | unit | tag |", "|---|---|---|---|---|"]
+    lines += [
+        "| " + " | ".join(_md_cell(v[k]) for k in ("group", "name", "value", "unit", "tag")) + " |"
+        for v in params["values"]
+    ]
     if compared:
         lines += ["", "## Compared with other parameter sets", ""]
         head = ["claim", "this report", *(_md_cell(c["label"]) for c in compared)]
