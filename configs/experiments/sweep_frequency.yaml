@@ -35,6 +35,6 @@ provenance:
     solver.rtol: estimated
     solver.atol: estimated
     solver.max_wall_s: estimated
-    omega.start_rad_s: estimated
-    omega.stop_rad_s: estimated
-    omega.step_rad_s: estimated
+    omega.start_rad_s: published
+    omega.stop_rad_s: published
+    omega.step_rad_s: published

@@ -25,6 +25,7 @@ from undulate.cli.sweeps import (
     SchedulerOption,
     run_sweep_command,
 )
+from undulate.config.errors import not_one_of
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
 GridOption = typer.Option(
@@ -271,7 +272,7 @@ def sensitivity(
 
     check_scheduler(backend, scheduler)
     if method not in ("morris", "sobol"):
-        raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
+        raise ConfigError(not_one_of("--method", method, ["morris", "sobol"]))
     variables = [parse_variable(text, option="--vary") for text in vary]
     base, variables = _checked_design(config, set_, variables)
     check_variables(base, variables)

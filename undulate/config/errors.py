@@ -1,7 +1,8 @@
 """Pydantic validation errors flattened to one ``field.path: message`` line per problem.
 
 A range error also says what is allowed (``allowed: 0 < value <= 1000``), read from the field's
-constraints; union tags (``exp_plateau``, ``trapezoid``) are left out of the field path.
+constraints; an unknown field, the known ones it most likely meant (``did you mean
+omega_rad_s?``); union tags (``exp_plateau``, ``trapezoid``) are left out of the field path.
 """
 
 from __future__ import annotations
@@ -23,10 +24,9 @@ _UNION_TAGS = frozenset(variant_tags(FrictionLaw) + variant_tags(Waveform))
 _BOUND_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 
 
-def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
-    """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if none)."""
-    import annotated_types as at
-
+def _walk(root: type[BaseModel], loc: tuple[Any, ...]) -> tuple[list[Any], Any]:
+    """The model class(es) that the field at ``loc`` belongs to (several: a union) and the
+    field's info; ``([], None)`` when ``loc`` leaves the models."""
     classes: list[Any] = [root]  # the model class(es) the next part belongs to (several: a union)
     info = None
     for part in loc:
@@ -42,10 +42,45 @@ def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
                 if tag in c.model_fields and part in typing.get_args(c.model_fields[tag].annotation)
             ]
             if not classes:
-                return ""
+                return [], None
             continue
         info = owner[0].model_fields[part]
         classes = model_classes(info.annotation)
+    return classes, info
+
+
+def did_you_mean(name: str, known: list[str]) -> list[str]:
+    """The known names that ``name`` most likely meant: those it begins (a field without its
+    unit: ``omega`` -> ``omega_rad_s``), then the closest spellings."""
+    import difflib
+
+    starts = [k for k in known if name and k.startswith(f"{name}_")]
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+    return list(dict.fromkeys([*starts, *close]))[:3]
+
+
+def not_one_of(option: str, value: str, allowed: list[str] | tuple[str, ...]) -> str:
+    """``--method: 'morri' is not one of morris, sobol; did you mean morris?``"""
+    found = did_you_mean(value, list(allowed))
+    hint = f"; did you mean {' or '.join(found)}?" if found else ""
+    return f"{option}: {value!r} is not one of {', '.join(allowed)}{hint}"
+
+
+def _suggest(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """``"; did you mean omega_rad_s?"`` for an unknown field at ``loc`` ('' if nothing close)."""
+    if not loc or not isinstance(loc[-1], str):
+        return ""
+    classes, _ = _walk(root, loc[:-1])
+    known = sorted({f for c in classes for f in c.model_fields})
+    found = did_you_mean(loc[-1], known)
+    return f"; did you mean {' or '.join(found)}?" if found else ""
+
+
+def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if none)."""
+    import annotated_types as at
+
+    _, info = _walk(root, loc)
     if info is None:
         return ""
     nested = [m for a in walk_types(info.annotation) for m in getattr(a, "__metadata__", ())]
@@ -73,6 +108,9 @@ def format_validation_error(
             # the range is a courtesy; never let it hide the error
             with contextlib.suppress(Exception):
                 msg += _field_bounds(model, tuple(err["loc"]))
+        if err["type"] == "extra_forbidden" and model is not None:
+            with contextlib.suppress(Exception):  # so is the suggestion
+                msg += _suggest(model, tuple(err["loc"]))
         got = err.get("input")
         shown = (
             ""

@@ -28,6 +28,7 @@ import numpy as np
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.config.errors import not_one_of
 from undulate.errors import ConfigError
 from undulate.studies.design import Choice, DesignVariable, experiment_at, point_store_batch
 from undulate.studies.optima import TIGHT_RTOL, optimum_figures, report_optima
@@ -167,7 +168,7 @@ def optimize(
     """
 
     if objective not in OBJECTIVES:
-        raise ConfigError(f"--objective: {objective!r} is not one of {', '.join(OBJECTIVES)}")
+        raise ConfigError(not_one_of("--objective", objective, list(OBJECTIVES)))
     if not variables:
         raise ConfigError("--vary: give at least one design variable")
     if n_jobs < 1:

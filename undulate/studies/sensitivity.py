@@ -24,6 +24,7 @@ import numpy as np
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.config.errors import not_one_of
 from undulate.config.space import Variable
 from undulate.errors import ConfigError
 
@@ -150,7 +151,7 @@ def sensitivity(
     import pandas as pd
 
     if method not in METHODS:
-        raise ConfigError(f"--method: {method!r} is not one of {', '.join(METHODS)}")
+        raise ConfigError(not_one_of("--method", method, list(METHODS)))
     if not variables:
         raise ConfigError("--vary: give at least one uncertain input")
     if not outputs:

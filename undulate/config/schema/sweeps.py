@@ -76,6 +76,29 @@ def _unique_substrates(substrates: list[Substrate]) -> list[Substrate]:
     return substrates
 
 
+def _substrate_hint(name: str, here: list[str]) -> str:
+    """How to sweep a substrate the sweep does not list: add it to its ``substrates`` (a
+    shipped one by name, another by its file), or the closest names when it is a typo."""
+    from undulate.config.errors import did_you_mean
+    from undulate.config.resolution import shipped_names
+
+    shipped = shipped_names("substrates")
+    listed = ",".join([*here, name])
+    if name in shipped:
+        return (
+            f". {name!r} is a shipped substrate: add it to the sweep config's substrates list, "
+            f"or --set 'substrates=[{listed}]'"
+        )
+    close = did_you_mean(name, sorted({*here, *shipped}))
+    if close:
+        return f"; did you mean {' or '.join(close)}?"
+    return (
+        f". A substrate of your own: add its file to the substrates list "
+        f"(--set 'substrates=[{','.join(here)},path/to/{name}.yaml]'); shipped: "
+        f"{', '.join(shipped)}"
+    )
+
+
 class _SweepBase(RunSettings):
     substrates: list[SubstrateRef] = Field(min_length=1)
 
@@ -88,9 +111,10 @@ class _SweepBase(RunSettings):
         for s in self.substrates:
             if s.name == name:
                 return s
+        here = [s.name for s in self.substrates]
         raise ConfigError(
-            f"substrate: {name!r} is not in this sweep; "
-            f"allowed: {', '.join(s.name for s in self.substrates)}"
+            f"substrate: {name!r} is not in this sweep; allowed: {', '.join(here)}"
+            + _substrate_hint(name, here)
         )
 
     def select_substrates(self, names: list[str]) -> Any:
