@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from undulate import config as cfg
 from undulate.sweeps.batch import evaluate
 
@@ -31,6 +33,7 @@ def test_rows_in_order_each_point_once_and_reused(tmp_path):
     assert json.loads(stored[0].read_text())["config_hash"] == stored[0].stem
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_batches_in_a_shared_workers_block_use_one_pool(tmp_path):
     from undulate.sweeps import execution
 

@@ -43,6 +43,7 @@ def short_run():
     return run, p, t_eval, ys, nfev, info["accepted_steps"] + info["rejected_steps"]
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_profile_of_a_real_run_counts_its_kernel_calls_and_splits_only_when_consistent(
     bench, short_run
 ):
@@ -62,6 +63,7 @@ def test_profile_of_a_real_run_counts_its_kernel_calls_and_splits_only_when_cons
         assert prof["kernel_share"] is None and prof["integrator_us_per_step"] is None
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_profile_splits_the_minimum_run_time_into_kernel_and_integrator(
     bench, short_run, monkeypatch
 ):
@@ -86,6 +88,7 @@ def test_profile_splits_the_minimum_run_time_into_kernel_and_integrator(
     assert prof["kernel_us_per_eval"] == pytest.approx(1e6 * 0.009 / nfev)
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_profile_reports_no_split_when_the_kernel_loop_outlasts_the_run(bench, short_run):
     _, p, t_eval, ys, nfev, steps = short_run
     prof = bench.profile_compiled(lambda: None, p, t_eval, ys, nfev, steps)  # a "run" doing nothing

@@ -427,6 +427,7 @@ def _points(study):
     return sweep, kind.points(sweep)
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_shipped_study_configs_share_their_points_with_the_stiffness_grid():
     manifest = load_manifest()
     keys = {}
@@ -442,6 +443,7 @@ def test_shipped_study_configs_share_their_points_with_the_stiffness_grid():
     assert len(set().union(*keys.values())) == 1680
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_shipped_frequency_grids_are_the_papers():
     manifest = load_manifest()
     sweep, _ = _points(manifest.study("fig12"))

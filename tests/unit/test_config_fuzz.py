@@ -109,6 +109,7 @@ def _check(model, doc):
     return obj
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 @FUZZ
 @given(data=st.data(), name=st.sampled_from(sorted(BASE)))
 def test_mutated_experiment_documents(data, name):

@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -59,6 +60,7 @@ def _draws(tmp_path: Path, name: str, profile: str | None) -> list[str]:
     return log.read_text().splitlines()
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_default_profile_draws_the_same_examples_every_run(tmp_path):
     first = _draws(tmp_path, "first", None)
     second = _draws(tmp_path, "second", None)

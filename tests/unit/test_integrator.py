@@ -298,6 +298,7 @@ def test_one_compiled_signature_across_configurations():
         assert len(fn.signatures) == 1, fn
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 @pytest.mark.parametrize(
     "case", [(), ("actuation=relative",), ("substrate=pomc",)], ids=["default", "relative", "pomc"]
 )

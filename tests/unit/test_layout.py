@@ -6,9 +6,12 @@ import ast
 import re
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[2] / "undulate"
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_no_module_of_the_package_imports_or_loads_the_tests():
     offenders = []
     for path in sorted(PACKAGE.rglob("*.py")):

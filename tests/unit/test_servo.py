@@ -195,6 +195,7 @@ POWER_CASES = {
 }
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 @pytest.mark.parametrize("case", list(POWER_CASES))
 def test_servo_work_is_dissipation_plus_the_change_of_energy(case):
     """Over one period from rest: the servo's work = friction dissipation + joint-damping

@@ -27,6 +27,7 @@ def _cli(args):
     return runner.invoke(root, ["characterize", *map(str, args)])
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_cli_commands_succeed(tmp_path):
     f, v, labels = cantilever(13, noise_N=0.003)
     ps = write_csv(tmp_path / "s.csv", "force_N,deflection_m,specimen", zip(f, v, labels))

@@ -12,6 +12,7 @@ from undulate import characterize as ch
 from undulate.errors import DataError
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_exp_plateau_data_picks_exp_plateau_and_recovers_parameters():
     z, picks = [], []
     for seed in range(40):
@@ -34,6 +35,7 @@ def test_exp_plateau_data_picks_exp_plateau_and_recovers_parameters():
     assert fit.laws["exp_plateau"].aic < fit.laws["linear"].aic < fit.laws["constant"].aic
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_linear_data_picks_linear_and_recovers_parameters():
     picks, z = [], []
     for seed in range(40):

@@ -77,6 +77,7 @@ def test_characterize_stiffness_writes_a_valid_material(tmp_path):
     )
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_characterize_damping_into_a_material(tmp_path):
     t, x, _ = free_decay(10, noise=2e-5, zeta=0.08)
     p = write_csv(tmp_path / "decay.csv", "time_s,angle_rad", zip(t, x))
@@ -198,6 +199,7 @@ def _load_example_truth():
     return module
 
 
+@pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not
 def test_shipped_examples_recover_their_true_values(tmp_path):
     truth = _load_example_truth()
     s = ch.characterize_stiffness(
