@@ -124,7 +124,8 @@ def test_a_relative_ordering_in_a_targets_file_builds_relative_terms():
     from undulate.calibration.outputs import order_lines
 
     result = SimpleNamespace(problem=problem, predictions=np.array([0.05, -0.125]))
-    assert order_lines(result) == ["order observation 1: 1 of 2 hold; closest (2): -12.5 %"]
+    # an unlabelled observation is named by its substrate and body, not by its number
+    assert order_lines(result) == ["order s (3) faster: 1 of 2 hold; closest (2): -12.5 %"]
 
 
 def test_the_observed_predicted_figure_puts_each_unit_on_its_own_axis():

@@ -332,3 +332,66 @@ def test_legend_entries_reads_axes_and_figure_legends():
     ax.legend()
     fig.legend(handles=[plt.Line2D([], [], label="b")])
     assert legend_entries(fig) == ["a", "b"]
+
+
+def test_body_wave_says_which_phase_lag_is_the_summarys_in_its_one_unit(short_run):
+    exp, frame, metrics = short_run
+    fig, _ = run_plots.figure_body_wave(frame, metrics.period_s, exp.protocol.n_avg)
+    amp, lag = fig.axes[:2]
+    assert "envelope" not in amp.get_title().lower()  # the summary's envelope is another thing
+    assert lag.get_ylabel() == "phase lag [rad]" and "deg" not in lag.get_title()
+    # the summary's phase lag: joint 1's bend behind the servo joint's, as the title says
+    assert f"by {metrics.phase_lag_rad:.2f} rad (the summary's phase lag)" in lag.get_title()
+
+
+def _captured(monkeypatch, module):
+    figs = []
+    monkeypatch.setattr(module, "save", lambda fig, path, **kw: figs.append(fig) or path)
+    return figs
+
+
+def test_convergence_counts_whole_generations_and_steps_the_best_so_far(monkeypatch, tmp_path):
+    from undulate.plots import studies
+
+    figs = _captured(monkeypatch, studies)
+    trials = pd.DataFrame(
+        {"generation": [0, 0, 1, 1, 2], "feasible": True, "speed_mm_s": [1.0, 2.0, 1.5, 3.0, 2.5]}
+    )
+    studies.plot_convergence(trials, "speed", tmp_path / "c.png")
+    ax = figs[0].axes[0]
+    figs[0].canvas.draw()
+    ticks = [t for t in ax.get_xticks() if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+    assert ticks and all(float(t).is_integer() for t in ticks)
+    best = next(line for line in ax.get_lines() if line.get_label() == "best so far")
+    assert best.get_drawstyle() == "steps-post"
+    assert list(best.get_ydata()) == [2.0, 3.0, 3.0]
+
+
+def test_sensitivity_bars_are_sorted_and_their_axis_is_labelled(monkeypatch, tmp_path):
+    from undulate.plots import studies
+
+    figs = _captured(monkeypatch, studies)
+    rows = [
+        {"output": o, "method": "morris", "parameter": p, "mu_star": v, "mu_star_conf": 0.1}
+        for o in ("speed_mm_s", "cost_of_transport")
+        for p, v in (("a", 0.5), ("b", 3.0), ("c", 1.2))
+    ]
+    studies.plot_indices(pd.DataFrame(rows), tmp_path / "i.png")
+    ax = figs[0].axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["b", "c", "a"]  # largest first
+    assert ax.get_xlabel() == "mu* [units of speed_mm_s]"
+    assert figs[0].get_layout_engine() is not None  # the suptitle has its own room
+
+
+def test_an_unlabelled_observation_is_named_by_its_substrate_and_body():
+    from undulate.calibration.targets import Targets, observation_label
+
+    t = Targets.model_validate(
+        {"observations": [
+            {"kind": "speed", "substrate": "panel", "joints": [3, 5, 4], "value_mm_s": 20.0,
+             "sigma_mm_s": 1.0},
+            {"kind": "speed", "substrate": "panel", "joints": [3, 5, 4], "value_mm_s": 20.0,
+             "sigma_mm_s": 1.0, "label": "mine"},
+        ]}
+    )  # fmt: skip
+    assert [observation_label(o) for o in t.observations] == ["panel (3,5,4) speed", "mine"]

@@ -31,6 +31,7 @@ from undulate.calibration.targets import (
     RatioObservation,
     SpeedObservation,
     Targets,
+    observation_label,
 )
 from undulate.config.overrides import apply_overrides
 from undulate.config.space import Variable, check_paths, expand, number_at
@@ -361,7 +362,7 @@ def build_problem(
 
     terms: list[Term] = []
     for n, obs in enumerate(targets.observations):
-        where = obs.label or f"observation {n + 1}"
+        where = observation_label(obs)
         if isinstance(obs, (SpeedObservation, MetricObservation)):
             i = spec_index(obs, obs.joints)
             if isinstance(obs, SpeedObservation):

@@ -21,7 +21,7 @@ from typing import Any
 import pandas as pd
 
 from undulate import config as cfg
-from undulate.calibration.targets import OrderObservation, Targets
+from undulate.calibration.targets import OrderObservation, Targets, observation_label
 from undulate.errors import ConfigError
 
 JOINT_AXIS = "joints."
@@ -69,7 +69,7 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
                 f"observation {n + 1}: a body of {len(obs.faster)} joints; the sweep has "
                 f"{len(joints)}"
             )
-        label = obs.label or f"observation {n + 1}"
+        label = observation_label(obs)
         sub = used[used["substrate"] == obs.substrate]
         if not len(sub):
             continue

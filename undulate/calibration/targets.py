@@ -52,6 +52,25 @@ class _Observation(Model):
     label: str = ""
 
 
+def observation_label(obs: _Observation) -> str:
+    """An observation's ``label``, or where and what it is when it has none ("cardboard (3,5,4)
+    speed", "panel (3,5,4) faster"), never a bare number."""
+    if obs.label:
+        return obs.label
+    from undulate.config import body_label
+
+    kind = getattr(obs, "kind", "")
+    body = getattr(obs, "joints", None) or getattr(obs, "faster", None)
+    if kind == "ratio":
+        shown = f"{body_label(obs.numerator)} / {body_label(obs.denominator)}"  # type: ignore[attr-defined]
+        return f"{obs.substrate} ratio {shown}"
+    if kind == "order":
+        return f"{obs.substrate} {body_label(body)} faster"
+    if kind == "metric":
+        return f"{obs.substrate} {body_label(body)} {obs.metric}"  # type: ignore[attr-defined]
+    return f"{obs.substrate} {body_label(body)} {kind}".strip()
+
+
 class SpeedObservation(_Observation):
     """An observed speed of one body."""
 

@@ -133,7 +133,7 @@ def figure_correlations(result: Any) -> Any:
     ax.set_yticks(range(len(names)), names, fontsize=6)
     ax.grid(False)
     fig.colorbar(im, ax=ax, label="correlation")
-    ax.set_title("parameter correlations (from the Jacobian)")
+    ax.set_title("parameter correlations\n(from the Jacobian)", fontsize=9)
     return fig
 
 
@@ -142,7 +142,7 @@ def plot_calibration(run_dir: Path, result: Any, title: str = "") -> list[Path]:
     out = [save(figure_observed_predicted(result, title), run_dir / "observed_predicted.png")]
     if result.profiles:
         out.append(save(figure_profiles(result), run_dir / "profiles.png"))
-    if len(result.problem.parameters) > 0:
+    if len(result.problem.parameters) > 1:  # one parameter has no correlations to draw
         out.append(save(figure_correlations(result), run_dir / "correlations.png"))
     return out
 

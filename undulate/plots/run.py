@@ -101,7 +101,7 @@ def figure_paths(
     exaggeration = nice_factor(0.25 * (x1 - x0) / max(y1 - y0, 1e-9))
     ax.set_aspect(exaggeration, adjustable="box")
     ax.set_xlabel("x [mm]")
-    ax.set_ylabel(f"y [mm] (x{exaggeration:g})")
+    ax.set_ylabel(f"y [mm] (true mm; axis stretched x{exaggeration:g})")
     head = title or "Link-centre paths"
     ax.set_title(f"{head}\nplan view, lateral axis exaggerated x{exaggeration:g}")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
@@ -203,9 +203,17 @@ def figure_snapshots(
     return fig, info
 
 
-def plot_snapshots(frame: pd.DataFrame, path: Path, period_s: float, n_snapshots: int = 10) -> Path:
-    """Save :func:`figure_snapshots`."""
+def plot_snapshots(
+    frame: pd.DataFrame,
+    path: Path,
+    period_s: float,
+    n_snapshots: int = 10,
+    title: str | None = None,
+) -> Path:
+    """Save :func:`figure_snapshots`; ``title`` (which run it is) goes above its own."""
     fig, _ = figure_snapshots(frame, period_s, n_snapshots)
+    if title:
+        fig.suptitle(title, fontsize=11)
     return save(fig, path)
 
 
@@ -372,17 +380,24 @@ def figure_body_wave(frame: pd.DataFrame, period_s: float, n_avg: int) -> tuple[
     amp.set_ylim(0.0, 1.15 * float(wave["amplitude_mm"].max()))
     amp.set_xlabel("link (1 = tail)")
     amp.set_ylabel("lateral amplitude [mm]")
-    amp.set_title("Amplitude envelope", fontsize=10)
+    amp.set_title("Link-centre amplitudes (the summary's 'amplitudes')", fontsize=10)
     for column, style, colour, label in (
         ("phase_lag_deg", "-o", "tab:blue", "link centre (behind the head)"),
         ("bend_phase_lag_deg", "--s", "tab:orange", "joint bend (behind the servo joint)"),
     ):
-        lag.plot(wave["link"], wave[column], style, color=colour, label=label)
+        # radians, as the summary's phase lag (one unit per quantity)
+        lag.plot(wave["link"], np.radians(wave[column]), style, color=colour, label=label)
     lag.set_xlabel("link i (1 = tail); joint i joins links i and i+1")
-    lag.set_ylabel("phase lag [deg]")
+    lag.set_ylabel("phase lag [rad]")
     lag.legend(fontsize=8)
-    total = float(wave["phase_lag_deg"].iloc[0])
-    lag.set_title(f"Tail lags head by {total:.0f} deg ({total / 360:.2f} periods)", fontsize=10)
+    total = math.radians(float(wave["phase_lag_deg"].iloc[0]))
+    bend = math.radians(float(wave["bend_phase_lag_deg"].iloc[0]))
+    lag.set_title(
+        f"Tail link centre lags the head link by {total:.2f} rad ({total / (2 * math.pi):.2f} "
+        f"periods);\njoint 1's bend lags the servo joint's by {bend:.2f} rad (the summary's "
+        "phase lag)",
+        fontsize=9,
+    )
     for ax in (amp, lag):
         ax.set_xticks(wave["link"])
     fig.suptitle(f"Body wave over the last {n_avg} periods (lateral motion, true scale)")

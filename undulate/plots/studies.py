@@ -89,7 +89,11 @@ def plot_convergence(trials: pd.DataFrame, objective: str, path: Path) -> Path:
     best = feasible.groupby("generation")[column]
     per_gen = best.max() if objective == "speed" else best.min()
     so_far = per_gen.cummax() if objective == "speed" else per_gen.cummin()
-    ax.plot(so_far.index, so_far.to_numpy(), "-", color="C3", lw=2, label="best so far")
+    # the best so far changes only when a generation finds better: a step, not a ramp
+    ax.step(so_far.index, so_far.to_numpy(), where="post", color="C3", lw=2, label="best so far")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # generations are whole numbers
     ax.set_xlabel("generation")
     ax.set_ylabel("speed [mm/s]" if objective == "speed" else "cost of transport [-]")
     n_out = int((~trials["feasible"]).sum())
@@ -148,19 +152,23 @@ def plot_indices(indices: pd.DataFrame, path: Path) -> Path:
     fig, axs = plt.subplots(
         1,
         len(outputs),
-        figsize=(4.5 * len(outputs), 1.2 + 0.45 * indices["parameter"].nunique()),
+        figsize=(4.5 * len(outputs), 1.6 + 0.45 * indices["parameter"].nunique()),
         squeeze=False,
         sharey=True,
+        layout="constrained",  # the suptitle gets its own room above the panels
     )
+    pairs = (
+        [("mu_star", "mu_star_conf", "mu*")]
+        if method == "morris"
+        else [("S1", "S1_conf", "first order S1"), ("ST", "ST_conf", "total ST")]
+    )
+    # one order for the shared parameter axis: most influential first, on the first output
+    main = pairs[-1][0]
+    first = indices[indices["output"] == outputs[0]].set_index("parameter")[main]
+    names = list(first.sort_values(ascending=False, kind="stable").index)
     for k_ax, (ax, output) in enumerate(zip(axs[0], outputs)):
         sub = indices[indices["output"] == output]
-        names = list(dict.fromkeys(sub["parameter"]))
         y = np.arange(len(names))
-        pairs = (
-            [("mu_star", "mu_star_conf", "mu*")]
-            if method == "morris"
-            else [("S1", "S1_conf", "first order S1"), ("ST", "ST_conf", "total ST")]
-        )
         h = 0.8 / len(pairs)
         for k, (col, conf, label) in enumerate(pairs):
             vals = sub.set_index("parameter").loc[names]
@@ -176,7 +184,13 @@ def plot_indices(indices: pd.DataFrame, path: Path) -> Path:
             ax.set_yticks(y, names)
             ax.invert_yaxis()
         ax.set_title(output, fontsize=10)
+        ax.set_xlabel(
+            f"mu* [units of {output}]"
+            if method == "morris"
+            else "Sobol index [-] (share of variance)"
+        )
         ax.legend(fontsize=8)
     unit = " (in the output's units)" if method == "morris" else ""
-    fig.suptitle(f"{method} indices with confidence intervals{unit}", fontsize=10)
+    order = f"; sorted by {pairs[-1][2]} of {outputs[0]}"
+    fig.suptitle(f"{method} indices with confidence intervals{unit}{order}", fontsize=10)
     return save(fig, path)

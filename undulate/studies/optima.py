@@ -231,5 +231,16 @@ def optimum_figures(
             )
     traj = simulate(best_exp)
     metrics = compute_metrics(traj, best_exp)
-    figs.append(plot_snapshots(trajectory_frame(traj), out_dir / "best_gait.png", metrics.period_s))
+    from undulate.plots.run import run_title
+
+    title = "Best design: " + run_title(
+        best_exp.substrate.name,
+        [(j.label, j.name) for j in best_exp.joints],
+        metrics.speed_mm_s,
+    )
+    figs.append(
+        plot_snapshots(
+            trajectory_frame(traj), out_dir / "best_gait.png", metrics.period_s, title=title
+        )
+    )
     return figs
