@@ -22,7 +22,6 @@ from undulate.simulation import Trajectory, simulate
 
 RESULTS_ROOT = Path("results")
 COMPILE_MESSAGE = "compiling the kernel once, ~30 s (numba; later runs load it from the cache)"
-COMPILE_NOTE_S = 5.0  # a kernel load this long was a compilation: the report says so
 
 # A simulate folder holds only files (no sub-folders) with these suffixes, among them at least one
 # of the marker files; anything else is not emptied by --overwrite. The provenance is written
@@ -105,6 +104,7 @@ class SimulationResult:
     n_rhs_evals: int
     integrator: str
     kernel_load_s: float = 0.0  # compiling or loading the kernel, before the timed run
+    kernel_compiled: bool = False  # numba's cache was cold: the load was a compilation
 
     def _servo_lines(self) -> list[str]:
         """A physical servo's line: what it achieved against its command."""
@@ -146,7 +146,7 @@ class SimulationResult:
                 f"evaluations ({self.integrator})"
                 + (
                     f"; kernel compiled in {self.kernel_load_s:.0f} s before (not counted)"
-                    if self.kernel_load_s >= COMPILE_NOTE_S
+                    if self.kernel_compiled
                     else ""
                 ),
                 f"files            {display_path(self.run_dir)}",
@@ -176,12 +176,13 @@ def run_simulation(
     run_dir = Path(out_dir) if out_dir else storage.new_run_dir(RESULTS_ROOT, "simulate", digest)
     prepare_run_dir(run_dir, overwrite=overwrite)
 
-    kernel_load_s = 0.0
+    kernel_load_s, compiled = 0.0, False
     if experiment.solver.integrator == "compiled":
         from undulate.physics import kernel_cached
         from undulate.simulation import warm_up
 
-        if notify is not None and not kernel_cached():
+        compiled = not kernel_cached()
+        if notify is not None and compiled:
             notify(COMPILE_MESSAGE)
         kernel_load_s = warm_up(experiment)
     t0 = time.perf_counter()
@@ -246,4 +247,5 @@ def run_simulation(
         n_rhs_evals=traj.n_rhs_evals,
         integrator=traj.integrator,
         kernel_load_s=kernel_load_s,
+        kernel_compiled=compiled,
     )

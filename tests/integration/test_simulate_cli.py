@@ -121,6 +121,7 @@ def test_simulate_names_the_compile_only_when_the_kernel_cache_is_cold(tmp_path,
     cold = runner.invoke(app, ["simulate", *SHORT, "--out", str(tmp_path / "cold")])
     assert cold.exit_code == 0, cold.output
     assert cold.output.count(COMPILE_MESSAGE) == 1
+    assert "kernel compiled in" in cold.output and "kernel compiled in" not in warm.output
 
 
 def test_the_timed_run_leaves_the_kernel_load_out(tmp_path):
