@@ -283,4 +283,8 @@ def test_compare_shows_another_reproduced_folder_beside_each_claim(paper, tmp_pa
     assert [c["verdict"] for c in other["claims"]] == [c["verdict"] for c in doc["claims"]]
     assert all("_compare" not in c for c in doc["claims"])
     assert 'id="compared-claims"' in (out / "index.html").read_text()
-    assert "## Compared with other parameter sets" in (out / "report.md").read_text()
+    md = (out / "report.md").read_text()
+    assert "## Compared with other parameter sets" in md
+    # each set's claims counted by basis, side by side
+    assert md.count("independent predictions") >= 3  # the header, this report, the other
+    assert "- this report (`" in md

@@ -341,7 +341,8 @@ def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[s
         "studies": str(studies_dir.resolve()),
         "overrides": overrides,
         "parameter_set": {k: params[k] for k in ("name", "kind", "counts", "notes")},
-        "claims": claims_mod.evaluate_claims(claims=list(spec.claims), tables=tables),
+        "claims": (found := claims_mod.evaluate_claims(claims=list(spec.claims), tables=tables)),
+        "counts": claims_mod.summary_sentences(found),
     }
 
 

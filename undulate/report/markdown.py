@@ -154,6 +154,15 @@ def report_md(
     ]
     if compared:
         lines += ["", "## Compared with other parameter sets", ""]
+        lines += [
+            f"- this report (`{params['name']}`): " + "; ".join(claims_mod.summary_sentences(every))
+        ]
+        lines += [
+            f"- {_md_cell(c['label'])} (`{c['parameter_set']['name']}`): "
+            + "; ".join(claims_mod.summary_sentences(c["claims"]))
+            for c in compared
+        ]
+        lines += [""]
         head = ["claim", "this report", *(_md_cell(c["label"]) for c in compared)]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for sec in sections:
