@@ -551,3 +551,39 @@ def test_a_per_substrate_parameter_may_be_limited_to_some_substrates():
     )  # fmt: skip
     with pytest.raises(ConfigError, match="pomc"):
         build_problem(t, parameters=t.parameters)
+
+
+def test_every_evaluation_is_reported_with_its_phase_for_progress():
+    t = targets([truth(x) for x in XS], 0.1, [param(k, v) for k, v in TRUE.items()])
+    problem = build_problem(t, parameters=t.parameters)
+    seen = []
+    result = fit(
+        problem,
+        stand_in,
+        FitSettings(n_starts=2, seed=7, profiles=False),
+        on_evaluation=seen.append,
+    )
+    assert seen == result.evaluations and len(seen) > 2
+    phases = list(dict.fromkeys(e.purpose for e in seen))
+    assert phases[:3] == ["initial", "start 0", "start 1"]
+
+
+def test_calibrate_progress_says_each_phase_then_at_most_one_line_per_interval():
+    from types import SimpleNamespace
+
+    from undulate.calibration.workflow import _Progress
+
+    lines = []
+    tell = _Progress(lines.append, every_s=3600.0)
+    tell.start("actuation.mode=absolute")
+    for purpose, chi2 in [
+        ("initial", 40.0),
+        ("start 0", 30.0),
+        ("start 0", 10.0),
+        ("start 0", 20.0),
+    ]:
+        tell(SimpleNamespace(purpose=purpose, chi2=chi2))
+    tell(SimpleNamespace(purpose="grid check 1", chi2=50.0))
+    assert len(lines) == 3  # a line per new phase; none in between within the interval
+    assert lines[1].startswith("  actuation.mode=absolute, start 0: evaluation 2, cost 15")
+    assert "evaluation 5, cost 25, lowest so far 5;" in lines[2]

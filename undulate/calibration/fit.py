@@ -16,7 +16,7 @@ stage.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -97,6 +97,8 @@ class Objective:
     _memo: dict[tuple[float, ...], np.ndarray] = field(default_factory=dict)
     _rows: dict[tuple[float, ...], list[dict[str, Any]]] = field(default_factory=dict)
     purpose: str = "fit"
+    # told of every new evaluation (progress: the phase is its ``purpose``)
+    on_evaluation: Callable[[Evaluation], None] | None = None
 
     def _key(self, u: np.ndarray, inactive: frozenset[int]) -> tuple[Any, ...]:
         return (inactive, *(float(x) for x in np.clip(u, 0.0, 1.0)))
@@ -137,6 +139,8 @@ class Objective:
                         n_not_converged=sum(r.get("status") == "not_converged" for r in ran),
                     )
                 )
+                if self.on_evaluation is not None:
+                    self.on_evaluation(self.evaluations[-1])
         return [self._memo[k] for k in keys]
 
     def residuals(self, u: np.ndarray, *, every_spec: bool = False) -> np.ndarray:
@@ -333,11 +337,16 @@ class FitResult:
         }
 
 
-def fit(problem: Problem, evaluator: Evaluator, settings: FitSettings) -> FitResult:
+def fit(
+    problem: Problem,
+    evaluator: Evaluator,
+    settings: FitSettings,
+    on_evaluation: Callable[[Evaluation], None] | None = None,
+) -> FitResult:
     """Calibrate ``problem``: multi-start trf (plus the global stage's best, if asked), then
     uncertainty at the best optimum and, if ``settings.profiles``, a profile per parameter
-    (:func:`add_profiles`)."""
-    objective = Objective(problem, evaluator, fd_step=settings.fd_step)
+    (:func:`add_profiles`). ``on_evaluation`` is told of every evaluation (progress)."""
+    objective = Objective(problem, evaluator, fd_step=settings.fd_step, on_evaluation=on_evaluation)
     u_init = problem.initial_unit()
     objective.purpose = "initial"
     chi2_initial = float(np.sum(objective.residuals(u_init, every_spec=True) ** 2))

@@ -164,6 +164,7 @@ def run_calibration(
     storage.ensure_writable_dir(run_dir)
     storage.write_json(run_dir / "problem.json", {"identity": ident, "targets_sha256": sha})
     fits = []
+    tell = _Progress(log) if log else None
     for choice, problem in problems:
         if log:
             log(
@@ -176,7 +177,11 @@ def run_calibration(
                     else ""
                 )
             )
-        fits.append((choice, fit(problem, evaluator, replace(settings, profiles=False))))
+        if tell is not None:
+            tell.start(choice_label(choice))
+        fits.append(
+            (choice, fit(problem, evaluator, replace(settings, profiles=False), on_evaluation=tell))
+        )
     best = _best(fits)
     if settings.profiles:  # the chosen alternative only: profiles cost the most runs
         if log:
@@ -240,6 +245,37 @@ def run_calibration(
     return CalibrationResult(
         run_dir, fits, best, wall, evaluator.n_runs_requested, n_points, summary
     )
+
+
+class _Progress:
+    """Calibrate's progress lines: one when a phase (a start, a grid check, a profile) begins,
+    then at most one every ``every_s`` seconds: the evaluation count, this evaluation's cost
+    and the lowest so far (costs of the runs active in that evaluation), the elapsed time."""
+
+    def __init__(self, log: Any, every_s: float = 15.0) -> None:
+        self.log, self.every_s = log, every_s
+        self.t0 = time.perf_counter()
+        self.last = -math.inf
+        self.phase = ""
+        self.alternative = ""
+        self.n = 0
+        self.lowest = math.inf
+
+    def start(self, alternative: str) -> None:
+        self.alternative, self.lowest, self.phase = alternative, math.inf, ""
+
+    def __call__(self, evaluation: Any) -> None:
+        self.n += 1
+        cost = evaluation.chi2 / 2.0
+        self.lowest = min(self.lowest, cost)
+        now = time.perf_counter()
+        new_phase = evaluation.purpose != self.phase
+        if new_phase or now - self.last >= self.every_s:
+            self.phase, self.last = evaluation.purpose, now
+            self.log(
+                f"  {self.alternative}, {evaluation.purpose}: evaluation {self.n}, cost "
+                f"{cost:.4g}, lowest so far {self.lowest:.4g}; {now - self.t0:.0f} s"
+            )
 
 
 def _check_run_dir(run_dir: Path) -> None:

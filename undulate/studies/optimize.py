@@ -18,6 +18,7 @@ power and drift. An infeasible design gets ``PENALTY`` plus its violation as obj
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -243,6 +244,25 @@ def optimize(
         )
 
 
+def _generation_line(
+    state: dict[str, Any], n_generations: int, objective: str, gen_wall: float
+) -> str:
+    """Optimize's progress line after a generation: the generation, the evaluations so far and
+    the best feasible design's speed (and cost of transport)."""
+    feasible = [r for r in state["records"] if r.get("feasible")]
+    head = (
+        f"generation {state['generation']}/{n_generations}: {len(state['records'])} evaluations"
+        f" ({len(feasible)} feasible), {gen_wall:.1f} s"
+    )
+    if not feasible:
+        return head + "; no feasible design yet"
+    if objective == "cost_of_transport":
+        best = min(feasible, key=lambda r: r.get("cost_of_transport") or math.inf)
+        return head + f"; best so far: cost of transport {best['cost_of_transport']:.3g}"
+    best = max(feasible, key=lambda r: r.get("speed_mm_s") or -math.inf)
+    return head + f"; fastest so far: {best['speed_mm_s']:.2f} mm/s"
+
+
 def _run(
     *,
     base: cfg.Experiment,
@@ -311,6 +331,8 @@ def _run(
         save_checkpoint(out_dir / CHECKPOINT, state)
         write_trials(out_dir, state["records"], key, variables)
         done_this_call += 1
+        if progress:
+            print(_generation_line(state, n_generations, objective, gen_wall), file=sys.stderr)
     trials = trials_frame(state["records"], variables)
     if state["generation"] < n_generations:  # stopped early on purpose: no best yet
         return OptimizationResult(
