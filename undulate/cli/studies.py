@@ -26,6 +26,7 @@ from undulate.cli.sweeps import (
     SchedulerOption,
     run_sweep_command,
 )
+from undulate.config.errors import not_one_of
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
 GridOption = typer.Option(
@@ -272,7 +273,7 @@ def sensitivity(
 
     check_scheduler(backend, scheduler)
     if method not in ("morris", "sobol"):
-        raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
+        raise ConfigError(not_one_of("--method", method, ["morris", "sobol"]))
     parts = {"method": method, "samples": samples, "seed": seed}
     base, variables, out = _design_study("sensitivity", config, set_, vary, out, **parts)
     result = run_sensitivity(
