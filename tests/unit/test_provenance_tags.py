@@ -28,7 +28,9 @@ FILES = sorted(
     [
         *(p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "targets"),
         *(ROOT / "configs" / "parameter_sets").glob("*/*/*.yaml"),
-        *(ROOT / "examples").glob("*/*.yaml"),
+        # a track spec (examples/tracks/) describes a recording (markers, scale, frame rate),
+        # not model parameters: its model is undulate.tracks.schema, checked by its own tests
+        *(p for p in (ROOT / "examples").glob("*/*.yaml") if p.parent.name != "tracks"),
     ],
     key=lambda p: p.as_posix(),
 )
