@@ -4,8 +4,8 @@ scan), and the one-line errors of bad ``--grid``/``--vary`` specifications."""
 
 from __future__ import annotations
 
+import json
 import os
-import pickle
 import signal
 import time
 from pathlib import Path
@@ -225,8 +225,7 @@ def test_stopped_optimisation_resumes_to_the_same_result(tmp_path):
     part = optimize(**kwargs, out_dir=tmp_path / "part", stop_after_generations=1)
     assert part.n_generations == 1 and not part.best
     # a point computed but its generation never finished: the resumed run reuses it
-    with (tmp_path / "part" / "checkpoint.pkl").open("rb") as fh:
-        assert pickle.load(fh)["generation"] == 1
+    assert json.loads((tmp_path / "part" / "checkpoint.json").read_text())["generation"] == 1
     rest = optimize(**kwargs, out_dir=tmp_path / "part")
     pd.testing.assert_frame_equal(_trials(tmp_path / "whole"), _trials(tmp_path / "part"))
     assert rest.best["optima"] == whole.best["optima"]
@@ -254,17 +253,16 @@ def test_sigkill_mid_optimisation_resumes_to_the_same_result(tmp_path):
     killed = tmp_path / "killed"
     proc = start_cli(*args, "--out", str(killed))
     deadline = time.time() + 120
-    while time.time() < deadline and not (killed / "checkpoint.pkl").is_file():
+    while time.time() < deadline and not (killed / "checkpoint.json").is_file():
         time.sleep(0.01)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert (killed / "checkpoint.pkl").is_file() and not (killed / "best.json").exists()
+    assert (killed / "checkpoint.json").is_file() and not (killed / "best.json").exists()
     code, output = run_cli(*args, "--out", str(killed))
     assert code == 0, output
     pd.testing.assert_frame_equal(_trials(tmp_path / "whole"), _trials(killed))
     whole = (tmp_path / "whole" / "best.json").read_text()
     assert '"optima"' in whole
-    import json
 
     a, b = (
         json.loads(p.read_text()) for p in (tmp_path / "whole" / "best.json", killed / "best.json")
@@ -362,7 +360,6 @@ def test_a_grid_point_at_the_defaults_is_the_simulate_run(tmp_path):
         str(tmp_path / "s"),
     )
     assert code == 0, out
-    import json
 
     summary = json.loads((tmp_path / "sim" / "summary.json").read_text())
     row = pd.read_parquet(tmp_path / "s" / "points.parquet").iloc[0]

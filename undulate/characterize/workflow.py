@@ -156,19 +156,18 @@ def characterize(test: BenchTest[Any], *, out_dir: str | Path | None) -> Charact
 
 
 # --------------------------------------------------------------------------- shared pieces
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
-
-
 def output_name(name: str | None, data_path: Path) -> str:
-    """``--name``, or the data file stem made safe (other characters become ``_``)."""
+    """``--name``, or the data file stem made safe (other characters become ``_``); a name is
+    the config's ``name`` and its file name, so it must be a safe name (config ``SafeName``)."""
+    from undulate.config.schema.base import check_name
+
     if name is None:
-        name = re.sub(r"[^A-Za-z0-9_.+-]", "_", data_path.stem).lstrip("._+-")[:100] or "fitted"
-    if not _NAME.match(name) or len(name) > 100:
-        raise DataError(
-            f"--name {name!r}: use letters, digits and _ . + - (it becomes the file name "
-            "<name>.yaml)"
-        )
-    return name
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", data_path.stem).lstrip("._-")[:64] or "fitted"
+        name = re.sub(r"\.{2,}", ".", name)
+    try:
+        return check_name(name)
+    except ValueError as exc:
+        raise DataError(f"--name {name!r}: {exc} (the name of <name>.yaml)") from None
 
 
 def load_reference(schema: type, folder: str, option: str, ref: str | Path) -> Any:

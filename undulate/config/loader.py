@@ -9,7 +9,9 @@ document or file larger than ``MAX_DOCUMENT_BYTES``. Every refusal is a :class:`
 from __future__ import annotations
 
 import json
+import os
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -161,16 +163,47 @@ def decode_text(
         ) from None
 
 
-def read_text(path: Path, what: str = "config file") -> str:
-    """A UTF-8 text file of at most ``MAX_DOCUMENT_BYTES``; anything else is a ConfigError."""
+def read_bytes(
+    path: Path,
+    what: str = "config file",
+    *,
+    max_bytes: int = MAX_DOCUMENT_BYTES,
+    error: type[UndulateError] = ConfigError,
+) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``; anything else is one ``error``.
+
+    Every file a user names is read through here: a FIFO, a device (``/dev/zero``) or a folder
+    is refused before a byte is read (opening a FIFO does not wait for a writer), and the read
+    stops one byte past the cap, so no file can hang a command or fill its memory.
+    """
+    path = Path(path)
     try:
-        with Path(path).open("rb") as fh:
-            data = fh.read(MAX_DOCUMENT_BYTES + 1)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
-        raise ConfigError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
-    if len(data) > MAX_DOCUMENT_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_DOCUMENT_BYTES} bytes; is it a {what}?")
-    return decode_text(data, path, ConfigError, "a YAML text file")
+        raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "rb") as fh:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise error(f"{path}: not a regular file; the {what} must be a file")
+        try:
+            data = fh.read(max_bytes + 1)
+        except OSError as exc:
+            raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:
+        raise error(f"{path}: larger than {max_bytes} bytes; is it a {what}?")
+    return data
+
+
+def read_text(
+    path: Path,
+    what: str = "config file",
+    *,
+    max_bytes: int = MAX_DOCUMENT_BYTES,
+    error: type[UndulateError] = ConfigError,
+) -> str:
+    """A UTF-8 regular text file of at most ``max_bytes`` (:func:`read_bytes`); anything else
+    is one ``error``."""
+    data = read_bytes(path, what, max_bytes=max_bytes, error=error)
+    return decode_text(data, path, error, f"a {what} (text)")
 
 
 def read_yaml(path: Path) -> dict[str, Any]:

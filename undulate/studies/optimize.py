@@ -5,10 +5,11 @@ Every design variable is searched on the unit interval (log-spaced for a log var
 integer is rounded, a choice takes equal shares of the interval). Each generation is one batch
 through :func:`undulate.sweeps.batch.evaluate` (the study folder's point store: parallel,
 dask-capable, every point computed once). After every generation the optimiser's state and
-the trials so far are checkpointed atomically (``checkpoint.pkl``: a pickle of the optimiser,
-used for resumption only; the results are ``trials.parquet`` and ``best.json``), so a killed
-optimisation resumes at the last finished generation and, with the same seed, ends with the
-same result. The random numbers come from one seeded generator held in that state.
+the trials so far are checkpointed atomically (``checkpoint.json``: data only, the designs asked
+for and the trials, used for resumption only; the results are ``trials.parquet`` and
+``best.json``), so a killed optimisation resumes at the last finished generation and, with the
+same seed, ends with the same result: the optimiser is re-created from the seed and told the
+stored generations again (the random numbers come from one seeded generator it holds).
 
 A design is feasible when its run converged (unless ``allow_unconverged``), its speed is
 positive (for the cost of transport) and it keeps the bounds on servo torque, mean positive
@@ -24,8 +25,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-
 from undulate import config as cfg
 from undulate import storage
 from undulate.errors import ConfigError
@@ -34,12 +33,11 @@ from undulate.studies.optima import TIGHT_RTOL, optimum_figures, report_optima
 from undulate.studies.optimizers import (
     CHECKPOINT,
     CHECKPOINT_FORMAT,
+    ask,
     load_checkpoint,
     new_optimizer,
     save_checkpoint,
-)
-from undulate.studies.optimizers import (
-    _Normal as _Normal,  # a checkpoint pickled before the split names it here
+    tell,
 )
 from undulate.studies.trials import Constraints as Constraints
 from undulate.studies.trials import trial_record, trials_frame, write_trials
@@ -204,13 +202,16 @@ def optimize(
         },
         header=f"optimize study. study_hash: {key}",
     )
-    state = load_checkpoint(out_dir / CHECKPOINT, key)
+    state = load_checkpoint(
+        out_dir / CHECKPOINT, key, objective=objective, d=d, popsize=popsize, seed=seed
+    )
     if state is None:
         state = {
             "format": CHECKPOINT_FORMAT,
             "study_hash": key,
             "generation": 0,
             "optimizer": new_optimizer(objective, d, popsize, seed),
+            "asked": [],
             "records": [],
             "wall_time_s": 0.0,
         }
@@ -278,13 +279,7 @@ def _run(
             break
         t_gen = time.perf_counter()
         gen = state["generation"]
-        opt = state["optimizer"]
-        if objective == "pareto":
-            pop = opt.ask()
-            unit = np.asarray(pop.get("X"), dtype=float)
-        else:
-            asked = opt.ask()
-            unit = np.asarray(asked, dtype=float)
+        asked, unit = ask(state["optimizer"], objective)
         designs = [decode(variables, u[:d]) for u in unit]
         rows = _evaluate_designs(base, designs, batch)
         records = []
@@ -293,17 +288,11 @@ def _run(
             records.append(
                 trial_record(gen, len(state["records"]) + i, values, row, violation, why, objective)
             )
-        if objective == "pareto":
-            f = np.array([[r["f1"], r["f2"]] for r in records])
-            g = np.array([[r["violation"] if r["violation"] > 0 else -1.0] for r in records])
-            pop.set("F", f)
-            pop.set("G", g)
-            opt.tell(infills=pop)
-        else:
-            opt.tell(list(asked), [r["f1"] for r in records])
+        tell(state["optimizer"], objective, asked, records)
         gen_wall = time.perf_counter() - t_gen
         for r in records:
             r["generation_wall_s"] = gen_wall
+        state["asked"].append(unit.tolist())
         state["records"] += records
         state["generation"] = gen + 1
         state["wall_time_s"] += gen_wall

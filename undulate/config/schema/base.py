@@ -6,13 +6,32 @@ reject NaN/inf and do not coerce strings to numbers.
 
 from __future__ import annotations
 
+import re
 import typing
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 from pydantic.fields import FieldInfo
 
 Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
+
+# A name that becomes part of a file name (figures per substrate, calibrated and characterized
+# configs): one path component of safe characters, so no '/', '\\', NUL or '..' can lead a write
+# outside the command's folder (docs/security.md)
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
+
+
+def check_name(value: str) -> str:
+    """``value`` if it is a safe name (:data:`NAME_PATTERN`, no ``..``), else a ValueError."""
+    if re.fullmatch(NAME_PATTERN[1:-1], value) is None or ".." in value:
+        raise ValueError(
+            "not a safe name: it becomes part of file names, so it must match "
+            f"{NAME_PATTERN} (letters, digits and . _ -, at most 64) and not contain '..'"
+        )
+    return value
+
+
+SafeName = Annotated[str, AfterValidator(check_name)]
 
 
 class Model(BaseModel):

@@ -10,7 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from undulate.config.schema.base import Model, Provenance, Tag
+from undulate.config.schema.base import Model, Provenance, SafeName, Tag
 
 # bounds of the law parameters, shared with the fits of undulate.friction_laws
 MU_BOUNDS = (0.0, 10.0)
@@ -90,7 +90,7 @@ LAW_MODELS = (ConstantLaw, LinearLaw, ExpPlateauLaw, TableLaw)
 class Substrate(Model):
     """A substrate: anisotropic, speed-dependent dry friction (docs/model.md §5)."""
 
-    name: str = Field(min_length=1)
+    name: SafeName
     description: str = ""
     normal: FrictionLaw
     tangential: FrictionLaw

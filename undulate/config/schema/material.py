@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from undulate.config.schema.base import Model, Provenance, Tag
+from undulate.config.schema.base import Model, Provenance, SafeName, Tag
 
 
 class Material(Model):
     """A joint material: torsional spring-damper (docs/model.md §4)."""
 
-    name: str = Field(min_length=1)
+    name: SafeName
     label: int | None = Field(None, ge=1, le=5, description="stiffness rank 1 (softest) .. 5")
     stiffness_N_m_per_rad: float = Field(ge=1e-9, le=1e3)
     damping_N_m_s_per_rad: float = Field(ge=0.0, le=1e2)
