@@ -5,11 +5,32 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
-from undulate.errors import StorageError
+from undulate.config.limits import MAX_ANIMATION_FRAMES, MAX_ANIMATION_PX
+from undulate.config.loader import read_text
+from undulate.errors import ConfigError, StorageError
 from undulate.paths import display_path
 
 ANIMATION = "animation.gif"
+MAX_SUMMARY_BYTES = 16 * 1024 * 1024  # a summary.json is a few KB
+
+
+def _check_trajectory(frame: Any, shown: str) -> None:
+    """The columns the animation draws are there, numeric and of some rows (a StorageError
+    naming the first one missing otherwise): time, centre of mass and every link end."""
+    import re
+
+    n = sum(1 for c in frame.columns if re.fullmatch(r"x_c\d+_m", str(c)))
+    needed = ["time_s", "x_com_m", "y_com_m"]
+    needed += [f"{a}_p{j}_m" for j in range(n + 1) for a in ("x", "y")]
+    missing = [c for c in needed if c not in frame.columns]
+    if n < 2 or missing or len(frame) < 2:
+        what = f"column {missing[0]}" if missing else "links or rows"
+        raise StorageError(f"{shown}: trajectory.parquet lacks {what}; is it a simulate run?")
+    bad = [c for c in needed if frame[c].dtype.kind not in "fiu"]
+    if bad:
+        raise StorageError(f"{shown}: trajectory.parquet column {bad[0]} is not numeric")
 
 
 def animate_run(
@@ -37,20 +58,30 @@ def animate_run(
         raise StorageError(
             f"{shown} is not a simulate run folder (it needs trajectory.parquet and summary.json)"
         )
-    if n_frames < 2 or fps < 1 or width_px < 64 or height_px < 48:
-        raise StorageError(
-            "animation: at least 2 frames, 1 frame per second and 64 x 48 pixels "
+    if not (
+        2 <= n_frames <= MAX_ANIMATION_FRAMES
+        and 1 <= fps <= 100
+        and 64 <= width_px <= MAX_ANIMATION_PX
+        and 48 <= height_px <= MAX_ANIMATION_PX
+    ):
+        raise ConfigError(
+            f"animation: 2 to {MAX_ANIMATION_FRAMES} frames, 1 to 100 frames per second and "
+            f"64 x 48 to {MAX_ANIMATION_PX} x {MAX_ANIMATION_PX} pixels "
             f"(got {n_frames} frames, {fps} fps, {width_px} x {height_px} px)"
         )
     if n_periods is not None and n_periods <= 0:
         raise StorageError(f"animation: the number of periods must be positive (got {n_periods})")
     try:
-        metrics = json.loads(summary.read_text())["metrics"]
+        text = read_text(summary, "run summary", max_bytes=MAX_SUMMARY_BYTES, error=StorageError)
+        metrics = json.loads(text)["metrics"]
         frame = pd.read_parquet(trajectory)
         period_s = float(metrics["period_s"])
         speed = float(metrics["speed_mm_s"])
+    except StorageError:
+        raise
     except Exception as exc:
         raise StorageError(f"{shown}: cannot read the run ({exc})") from None
+    _check_trajectory(frame, shown)
     title = f"{run.name}: {speed:.2f} mm/s"
     return animate_trajectory(
         frame,

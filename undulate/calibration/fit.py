@@ -69,6 +69,36 @@ class FitSettings:
     # whole grid's)
     grid_rounds: int = 3
 
+    def __post_init__(self) -> None:
+        """Every count bounded and every multiple finite and positive, before any work (a
+        ConfigError naming the option)."""
+        from undulate.config.limits import (
+            MAX_FIT_STARTS,
+            MAX_PROFILE_POINTS,
+            MAX_PROFILE_SE_MULTIPLE,
+            check_seed,
+        )
+        from undulate.errors import ConfigError
+
+        check_seed(self.seed)
+        for option, value, low, high in (
+            ("--n-starts", self.n_starts, 1, MAX_FIT_STARTS),
+            ("--profile-points", self.profile_points, 2, MAX_PROFILE_POINTS),
+            ("--max-nfev", self.max_nfev, 1, 100_000),
+            ("--profile-max-nfev", self.profile_max_nfev, 1, 100_000),
+            ("--grid-rounds", self.grid_rounds, 0, 100),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"{option}: a whole number from {low} to {high} (got {value!r})")
+        multiples = self.profile_se_multiples
+        if not multiples or not all(
+            isinstance(k, (int, float)) and 0 < k <= MAX_PROFILE_SE_MULTIPLE for k in multiples
+        ):
+            raise ConfigError(
+                f"--profile-se {','.join(map(str, multiples))!r}: give one or more multiples of "
+                f"the standard error, each above 0 and at most {MAX_PROFILE_SE_MULTIPLE:g}"
+            )
+
 
 @dataclass
 class Evaluation:

@@ -34,13 +34,18 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from undulate.config.loader import read_yaml
+from undulate.config.limits import MAX_ALTERNATIVES
+from undulate.config.loader import read_bytes, read_yaml
 from undulate.config.loading import validate
 from undulate.config.schema.base import Model
 from undulate.errors import ConfigError
 
 Body = list[int | str]
 Scale = Literal["linear", "log"]
+# Observed numbers and their standard deviations: wide enough for any metric in any unit, and
+# narrow enough that a residual (value - model) / sigma, and its square, stays finite.
+Value = Annotated[float, Field(ge=-1e9, le=1e9)]
+Sigma = Annotated[float, Field(ge=1e-9, le=1e9)]
 
 
 class _Observation(Model):
@@ -51,14 +56,25 @@ class _Observation(Model):
     source: str = Field("", description="where the number comes from (figure, table, ...)")
     label: str = ""
 
+    @model_validator(mode="after")
+    def _check_set(self) -> _Observation:
+        if "substrate" in self.set:
+            # the observation's own field: a second one would run it on another substrate
+            # while the fit, its outputs and calibrated files name this one
+            raise ValueError(
+                f"set.substrate: the observation's substrate is its substrate field "
+                f"({self.substrate!r}); do not set it again"
+            )
+        return self
+
 
 class SpeedObservation(_Observation):
     """An observed speed of one body."""
 
     kind: Literal["speed"]
     joints: Body = Field(min_length=1)
-    value_mm_s: float
-    sigma_mm_s: float = Field(gt=0.0)
+    value_mm_s: Value
+    sigma_mm_s: Sigma
 
 
 class MetricObservation(_Observation):
@@ -67,8 +83,8 @@ class MetricObservation(_Observation):
     kind: Literal["metric"]
     joints: Body = Field(min_length=1)
     metric: str = Field(min_length=1)
-    value: float
-    sigma: float = Field(gt=0.0)
+    value: Value
+    sigma: Sigma
 
 
 class OrderObservation(_Observation):
@@ -83,15 +99,17 @@ class OrderObservation(_Observation):
     than: list[Body] | Literal["grid"] = Field(
         description="bodies, or grid: every other combination of the stiffness labels"
     )
-    margin_mm_s: float | None = Field(None, ge=0.0, description="[mm/s] absolute margin, default 0")
+    margin_mm_s: float | None = Field(
+        None, ge=0.0, le=1e9, description="[mm/s] absolute margin, default 0"
+    )
     sigma_mm_s: float | None = Field(
-        None, gt=0.0, description="[mm/s] speed difference of one unit of residual"
+        None, ge=1e-9, le=1e9, description="[mm/s] speed difference of one unit of residual"
     )
     margin_fraction: float | None = Field(
         None, ge=0.0, lt=2.0, description="[-] relative margin, default 0"
     )
     sigma_fraction: float | None = Field(
-        None, gt=0.0, le=2.0, description="[-] relative difference of one unit of residual"
+        None, ge=1e-9, le=2.0, description="[-] relative difference of one unit of residual"
     )
 
     @model_validator(mode="after")
@@ -150,8 +168,8 @@ class RatioObservation(_Observation):
     numerator: Body = Field(min_length=1)
     denominator: Body = Field(min_length=1)
     metric: str = "speed_mm_s"
-    value: float
-    sigma: float = Field(gt=0.0)
+    value: Value
+    sigma: Sigma
 
 
 Observation = Annotated[
@@ -218,20 +236,103 @@ class Targets(Model):
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise ValueError(f"parameter names must be unique: {', '.join(twice)}")
+        combinations = 1
         for path, options in self.alternatives.items():
             if len(options) < 1:
                 raise ValueError(f"alternatives.{path}: give at least one value")
+            combinations *= len(options)
+        if combinations > MAX_ALTERNATIVES:
+            raise ValueError(
+                f"alternatives: {combinations} combinations (a whole fit each); "
+                f"at most {MAX_ALTERNATIVES} are allowed"
+            )
+        _check_orderings(self.observations)
         return self
+
+
+def _check_orderings(observations: list[Any]) -> None:
+    """Refuse orderings that no speeds can satisfy: a body faster than itself, or a cycle of
+    orderings (A > B and B > A, or longer) among the bodies of one substrate and settings."""
+    import json
+
+    edges: dict[tuple[str, str], dict[str, set[str]]] = {}
+    shown: dict[str, str] = {}
+    for n, obs in enumerate(observations):
+        if not isinstance(obs, OrderObservation):
+            continue
+        where = obs.label or f"observation {n + 1}"
+        group = (obs.substrate, json.dumps(obs.set, sort_keys=True, default=str))
+        faster = json.dumps(obs.faster)
+        shown[faster] = str(obs.faster)
+        if obs.than != "grid" and any(json.dumps(o) == faster for o in obs.than):
+            raise ValueError(f"{where}: {obs.faster} cannot be faster than itself")
+        graph = edges.setdefault(group, {})
+        for other in obs.others():
+            key = json.dumps(other)
+            shown[key] = str(other)
+            graph.setdefault(faster, set()).add(key)
+    for (substrate, _), graph in edges.items():
+        cycle = _cycle(graph)
+        if cycle:
+            chain = " > ".join(shown[b] for b in cycle)
+            raise ValueError(
+                f"orderings on {substrate} contradict each other ({chain}): "
+                "no speeds can satisfy them"
+            )
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of the directed graph ``graph`` (its nodes, the first repeated last), or
+    None; iterative depth-first search."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    for start in graph:
+        if state.get(start):
+            continue
+        path = [start]
+        stack = [iter(sorted(graph.get(start, ())))]
+        state[start] = 1
+        while stack:
+            nxt = next(stack[-1], None)
+            if nxt is None:
+                state[path.pop()] = 2
+                stack.pop()
+            elif state.get(nxt) == 1:
+                return [*path[path.index(nxt) :], nxt]
+            elif not state.get(nxt):
+                state[nxt] = 1
+                path.append(nxt)
+                stack.append(iter(sorted(graph.get(nxt, ()))))
+    return None
+
+
+def check_metrics(targets: Targets, n_links: int) -> None:
+    """Every ``metric`` of an observation is a numeric run metric of its body (a column of
+    the points table; not ``converged``, nor timings such as ``wall_time_s``): an unknown
+    name would make every residual the failure penalty."""
+    from undulate.metrics import flat_columns
+
+    for n, obs in enumerate(targets.observations):
+        metric = getattr(obs, "metric", None)
+        if metric is None:
+            continue
+        links = obs.set.get("body.n_links", n_links)
+        allowed = [c for c in flat_columns(links if isinstance(links, int) else n_links)]
+        allowed.remove("converged")
+        if metric not in allowed:
+            raise ConfigError(
+                f"observations.{n}.metric: {metric!r} is not a numeric run metric of a "
+                f"{links}-link body; allowed: {', '.join(allowed)}"
+            )
 
 
 def load_targets(path: str | Path) -> tuple[Targets, str]:
     """The validated targets file and its sha256 (of the file's bytes). An empty file, an
     unknown key or a bad value is one :class:`ConfigError` naming the field."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ConfigError(f"targets file not found: {path}")
     doc = read_yaml(path)
     if not doc:
         raise ConfigError(f"{path}: the targets file is empty (it needs observations:)")
     targets = validate(Targets, doc, source=f"({path})", base_dir=path.parent)
-    return targets, hashlib.sha256(path.read_bytes()).hexdigest()
+    return targets, hashlib.sha256(read_bytes(path, "targets file")).hexdigest()

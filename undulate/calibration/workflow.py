@@ -45,7 +45,7 @@ from undulate.calibration.problem import (
     check_problem,
     value_in_experiment,
 )
-from undulate.calibration.targets import Parameter, Targets, load_targets
+from undulate.calibration.targets import Parameter, Targets, check_metrics, load_targets
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError, StorageError
 
@@ -131,6 +131,7 @@ def run_calibration(
             f"{targets_path}: nothing to fit: give parameters: in the targets file or --fit"
         )
     base = cfg.load_config(cfg.Experiment, config_path, list(overrides))
+    check_metrics(targets, base.body.n_links)
     digest = cfg.config_hash(base)
     ident = problem_identity(sha, parameters, digest, settings)
     run_dir = (

@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from undulate.config.loader import decode_text
+from undulate.config.loader import decode_text, read_bytes
 from undulate.errors import DataError
 
 Kind = Literal["stiffness", "damping", "friction"]
@@ -123,7 +123,7 @@ def _read_bytes(path: Path) -> bytes:
             raise DataError(
                 f"{path}: larger than {MAX_FILE_BYTES // 1_000_000} MB; not a bench-data file"
             )
-        return path.read_bytes()
+        return read_bytes(path, "data file", max_bytes=MAX_FILE_BYTES, error=DataError)
     except OSError as exc:
         raise DataError(f"cannot read data file {path}: {exc.strerror or exc}") from None
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from undulate.characterize.numerics import numerical_failures, positive_option, r_squared
+from undulate.config.limits import MAX_SPECIMENS
 from undulate.errors import DataError
 
 
@@ -112,15 +113,22 @@ def fit_stiffness(
     specimens: list[SpecimenStiffness] = []
     spread = math.nan
     if specimen is not None:
-        labels = np.asarray(specimen, dtype=str)
-        for label in dict.fromkeys(labels.tolist()):
-            sel = labels == label
-            if sel.sum() < 2 or np.unique(v[sel]).size < 2:
+        rows: dict[str, list[int]] = {}  # each specimen's rows, in file order (one pass)
+        for i, label in enumerate(np.asarray(specimen, dtype=str).tolist()):
+            rows.setdefault(label, []).append(i)
+        if len(rows) > MAX_SPECIMENS:
+            raise DataError(
+                f"{len(rows)} specimens; at most {MAX_SPECIMENS} are fitted (is the specimen "
+                "column a specimen label?)"
+            )
+        for label, where_rows in rows.items():
+            sel = np.asarray(where_rows)
+            if sel.size < 2 or np.unique(v[sel]).size < 2:
                 notes.append(f"specimen {label!r}: fewer than 2 load levels, not fitted on its own")
                 continue
             cs, cs_se, r2s = _through_origin(v[sel], f[sel])
             specimens.append(
-                SpecimenStiffness(label, int(sel.sum()), cs * scale, cs_se * scale, r2s)
+                SpecimenStiffness(label, int(sel.size), cs * scale, cs_se * scale, r2s)
             )
         if len(specimens) >= 2:
             ks = np.array([s.stiffness_N_m_per_rad for s in specimens])

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -150,8 +151,10 @@ def _multiples(text: str) -> tuple[float, ...]:
         values = tuple(float(x) for x in text.split(",") if x.strip())
     except ValueError:
         raise ConfigError(f"--profile-se {text!r}: expected numbers such as 2,4") from None
-    if any(not v > 0 for v in values):
-        raise ConfigError(f"--profile-se {text!r}: multiples must be positive")
+    if not values or any(not math.isfinite(v) or not v > 0 for v in values):
+        raise ConfigError(
+            f"--profile-se {text!r}: give one or more finite positive multiples such as 2,4"
+        )
     return values
 
 

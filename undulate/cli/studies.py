@@ -264,6 +264,8 @@ def sensitivity(
     from undulate.config.space import parse_variable
     from undulate.errors import ConfigError
     from undulate.studies.sensitivity import (
+        check_outputs,
+        check_size,
         check_variables,
         experiment_model,
     )
@@ -275,6 +277,9 @@ def sensitivity(
     variables = [parse_variable(text, option="--vary") for text in vary]
     base, variables = _checked_design(config, set_, variables)
     check_variables(base, variables)
+    check_size(method, samples, len(variables), seed)
+    outputs = output or ["speed_mm_s", "cost_of_transport"]
+    check_outputs(base, outputs)
     if out is None:
         out = _study_dir(
             "sensitivity",
@@ -286,7 +291,7 @@ def sensitivity(
         )
     result = run_sensitivity(
         variables=variables,
-        outputs=output or ["speed_mm_s", "cost_of_transport"],
+        outputs=outputs,
         model=experiment_model(
             base,
             store_dir=Path(out) / "points",

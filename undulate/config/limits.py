@@ -6,6 +6,8 @@ the pre-run cost estimate read them from here.
 
 from __future__ import annotations
 
+from undulate.errors import ConfigError
+
 OMEGA_MIN_RAD_S = 0.01  # one period is 628 s: slower drives are a typo, not an experiment
 OMEGA_MAX_RAD_S = 1000.0
 OMEGA_STEP_MIN_RAD_S = 1e-3  # a frequency grid step; the grid has at most 10000 values anyway
@@ -23,3 +25,25 @@ MAX_NODES = 100_000  # values in a YAML document after alias expansion (billion 
 RHS_EVALS_PER_PERIOD_MIN = 20
 WORK_PER_S_MAX = 1e7
 COST_REFUSAL_FACTOR = 100.0
+
+# Sizes of a study, refused before any work starts (docs/security.md). Each bounds what one
+# command holds in memory or runs; the largest is still hours of work on a cluster.
+MAX_STUDY_RUNS = 1_000_000  # runs one study may ask for: the grid bound of every sweep
+MAX_GRID_AXIS_VALUES = 10_000  # values of one --grid axis (counted before they are built)
+MIN_MAGNITUDE = 1e-300  # a nonzero grid value smaller than this is subnormal: ratios overflow
+MAX_POPSIZE = 10_000  # optimize: designs per generation (CMA-ES costs popsize x d^2 per step)
+MAX_SEED = 2**32 - 2  # seeds: numpy's legacy generator (cma) takes 0 .. 2^32 - 1; cma adds 1
+MAX_FIT_STARTS = 1_000  # calibrate --n-starts: each start is a whole local fit
+MAX_PROFILE_POINTS = 1_000  # calibrate --profile-points per parameter: each point is a fit
+MAX_PROFILE_SE_MULTIPLE = 100.0  # --profile-se: past 100 standard errors is past any bound
+MAX_ALTERNATIVES = 10_000  # calibrate: combinations of discrete alternatives, a fit each
+MAX_ANIMATION_FRAMES = 10_000  # animate --frames: every frame is drawn and held by the GIF writer
+MAX_ANIMATION_PX = 4_096  # animate --width / height [px]: a frame is width x height x 3 bytes
+MAX_SPECIMENS = 1_000  # characterize: specimens per CSV (the per-specimen fits are quadratic)
+
+
+def check_seed(seed: int, option: str = "--seed") -> int:
+    """A seed every generator of a study takes: 0 to ``MAX_SEED`` (one ConfigError otherwise)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise ConfigError(f"{option}: a whole number from 0 to {MAX_SEED} (got {seed!r})")
+    return seed

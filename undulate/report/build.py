@@ -25,17 +25,20 @@ from typing import Any
 
 from undulate import __version__, storage
 from undulate import config as cfg
+from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
 from undulate.report.figures import MIME, Drawn, Figure, section_figures
 from undulate.report.markdown import README_BEGIN as README_BEGIN  # re-exported, as before
 from undulate.report.markdown import README_END as README_END
+from undulate.report.markdown import check_readme, readme_block, report_md, update_readme
 from undulate.report.markdown import claims_table_md as claims_table_md
-from undulate.report.markdown import readme_block, report_md, update_readme
 from undulate.report.markdown import readme_block_of as readme_block_of
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
+
+MAX_RECORD_BYTES = 16 * 1024 * 1024  # a reproduce.json is a few KB
 
 TEMPLATE = "report.html.j2"
 
@@ -93,7 +96,14 @@ class ReportResult:
 def _read_record(studies_dir: Path) -> dict[str, Any]:
     path = studies_dir / RECORD
     try:
-        return json.loads(path.read_text())
+        if not path.exists():
+            raise FileNotFoundError(path)
+        record = json.loads(read_text(path, RECORD, max_bytes=MAX_RECORD_BYTES, error=StorageError))
+        if not isinstance(record, dict) or not isinstance(record.get("manifest"), str):
+            raise ValueError("not a record of undulate reproduce (no manifest)")
+        if not isinstance(record.get("studies"), list):
+            raise ValueError("not a record of undulate reproduce (no studies)")
+        return record
     except FileNotFoundError:
         raise StorageError(
             f"{display_path(studies_dir)} holds no reproduced studies ({RECORD} is missing); "
@@ -204,11 +214,14 @@ def build_report(
     from undulate.provenance import git_commit, now_iso
 
     studies_dir = Path(studies_dir)
+    # the files given as options first: a bad one is refused before anything is read or written
+    expected = _read_expected(Path(check)) if check is not None else None
+    if update_readme_path is not None:
+        check_readme(Path(update_readme_path))
     record = _read_record(studies_dir)
     manifest_path = Path(record["manifest"])
     manifest: Manifest = cfg.load_config(Manifest, manifest_path)
     spec: ClaimsFile = cfg.load_config(ClaimsFile, resolve(manifest_path, manifest.claims))
-    expected = _read_expected(Path(check)) if check is not None else None
     out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir), "report folder"))
     figures_dir = storage.ensure_writable_dir(out / "figures")
     drawn = Drawn(figures_dir)
@@ -333,13 +346,4 @@ def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[s
 
 
 def _read_expected(path: Path) -> list[dict[str, Any]]:
-    try:
-        doc = json.loads(path.read_text())
-        claims = doc["claims"]
-        if not isinstance(claims, list) or not all("id" in c for c in claims):
-            raise ValueError("'claims' is not a list of claim records")
-        return claims
-    except FileNotFoundError:
-        raise StorageError(f"--check: {display_path(path)} does not exist") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise StorageError(f"--check: {display_path(path)} is not a claims file ({exc})") from None
+    return claims_mod.read_expected(path)

@@ -7,12 +7,15 @@ whether the claim holds. The tests are in :mod:`undulate.report.claim_tests`.
 
 ``undulate report --check EXPECTED.json`` compares a new evaluation with a stored one
 (:func:`check_claims`): a claim that held and now does not, a categorical result that changed,
-or a number that moved by more than its check tolerance is a problem.
+a number that moved by more than its check tolerance (the claim definition's), or a current
+claim the expected file lacks is a problem; an expected file is validated when read
+(:func:`read_expected`).
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from undulate.report.claim_tests import EPS, TESTS, no_data
@@ -137,17 +140,74 @@ def summary(records: list[dict[str, Any]]) -> dict[str, int]:
     }
 
 
+MAX_EXPECTED_BYTES = 64 * 1024 * 1024  # a claims.json is some hundred KB
+
+
+def read_expected(path: Path) -> list[dict[str, Any]]:
+    """The claim records of an expected file (``--check``; a ``claims.json`` or a
+    ``--write-expected`` file), each checked: an id given once, ``holds`` true, false or null,
+    ``our_value`` null or a finite number, ``ours`` text. A file that is not such a list of
+    claims, or holds none, is one StorageError."""
+    import json
+
+    from undulate.config.loader import read_text
+    from undulate.errors import StorageError
+    from undulate.paths import display_path
+
+    shown = display_path(path)
+    if not Path(path).exists():
+        raise StorageError(f"--check: {shown} does not exist")
+    text = read_text(path, "claims file", max_bytes=MAX_EXPECTED_BYTES, error=StorageError)
+    try:
+        doc = json.loads(text)
+        claims = doc["claims"] if isinstance(doc, dict) else None
+        if not isinstance(claims, list) or not claims:
+            raise ValueError("'claims' is not a list of claim records, or is empty")
+        seen: set[str] = set()
+        for i, c in enumerate(claims):
+            _check_record(i, c, seen)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StorageError(f"--check: {shown} is not a claims file ({exc})") from None
+    return claims
+
+
+def _check_record(i: int, c: Any, seen: set[str]) -> None:
+    if not isinstance(c, dict) or not isinstance(c.get("id"), str) or not c["id"]:
+        raise ValueError(f"claim {i} has no id")
+    cid = c["id"]
+    if cid in seen:
+        raise ValueError(f"claim {cid} is given twice")
+    seen.add(cid)
+    if c.get("holds") not in (True, False, None) or "holds" not in c:
+        raise ValueError(f"{cid}: holds must be true, false or null")
+    value = c.get("our_value")
+    if value is not None and (
+        isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+    ):
+        raise ValueError(f"{cid}: our_value must be a finite number or null (got {value!r})")
+    if not isinstance(c.get("ours", ""), str):
+        raise ValueError(f"{cid}: ours must be text")
+
+
 def check_claims(
     *, current: list[dict[str, Any]], expected: list[dict[str, Any]]
 ) -> tuple[list[str], list[str]]:
     """``(problems, notes)`` of ``current`` against ``expected`` claim records.
 
-    A problem: an expected claim that is gone, one that held and does not now, a categorical
-    result (a body) that changed, a number that moved by more than its check tolerance (the
-    expected record's). A note: a claim that failed and now holds (update the expected file).
+    A problem: an expected claim that is gone, a current claim the expected file lacks (every
+    claim is checked), one that held and does not now, a categorical result (a body) that
+    changed, a number that moved by more than its check tolerance. The tolerance is the claim
+    definition's (the current record's), never the expected file's. A note: a claim that
+    failed and now holds (update the expected file).
     """
     now = {r["id"]: r for r in current}
-    problems, notes = [], []
+    known = {e["id"] for e in expected}
+    problems = [
+        f"{r['id']}: evaluated, but not in the expected file (write it again with --write-expected)"
+        for r in current
+        if r["id"] not in known
+    ]
+    notes = []
     for exp in expected:
         cid = exp["id"]
         cur = now.get(cid)
@@ -161,7 +221,7 @@ def check_claims(
             )
         elif exp.get("holds") is not True and cur.get("holds") is True:
             notes.append(f"{cid}: now holds ({cur.get('ours')}); was {verdict(exp.get('holds'))}")
-        if exp.get("test") in CATEGORICAL and _body_of(exp) != _body_of(cur):
+        if cur.get("test") in CATEGORICAL and _body_of(exp) != _body_of(cur):
             problems.append(f"{cid}: changed from {exp.get('ours')} to {cur.get('ours')}")
         moved = _moved(exp, cur)
         if moved:
@@ -177,11 +237,12 @@ def _moved(exp: dict[str, Any], cur: dict[str, Any]) -> str:
     a, b = exp.get("our_value"), cur.get("our_value")
     if a is None:
         return ""
-    unit = exp.get("unit", "")
+    unit = cur.get("unit", "")
     if b is None:
         return f"our value was {a:g} {unit}, now none"
-    tol = float(exp.get("check_tolerance") or 0.0)
-    relative = exp.get("check_tolerance_kind") == "relative"
+    # the claim definition's tolerance: the file checked against cannot widen it
+    tol = float(cur.get("check_tolerance") or 0.0)
+    relative = cur.get("check_tolerance_kind") == "relative"
     allowed = tol * abs(a) if relative else tol
     if abs(b - a) > allowed + EPS * max(1.0, abs(a)):
         shown = f"{100 * tol:g} %" if relative else f"{tol:g} {unit}"

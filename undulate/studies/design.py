@@ -24,10 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
+from undulate.config.limits import MAX_GRID_AXIS_VALUES, MIN_MAGNITUDE
 from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
 
-MAX_AXIS_VALUES = 10_000
+MAX_AXIS_VALUES = MAX_GRID_AXIS_VALUES
 GRID_FORMS = "PATH=START:STOP:STEP, PATH=log:LOW:HIGH:N or PATH=A,B,C"
 
 Value = float | int | str
@@ -73,6 +74,11 @@ def _number(text: str, option: str, whole: str) -> float:
         raise ConfigError(f"{option} {whole!r}: {text.strip()!r} is not a number") from None
     if not math.isfinite(value):
         raise ConfigError(f"{option} {whole!r}: {text.strip()!r} is not a finite number")
+    if value != 0.0 and abs(value) < MIN_MAGNITUDE:
+        raise ConfigError(
+            f"{option} {whole!r}: {text.strip()!r} is too close to zero "
+            f"(a nonzero value needs |value| >= {MIN_MAGNITUDE:g})"
+        )
     return value
 
 
@@ -118,6 +124,8 @@ def parse_axis(text: str, option: str = "--grid") -> Axis:
         if not _is_int(parts[2]) or int(parts[2]) < 2:
             raise ConfigError(f"{option} {text!r}: N must be a whole number >= 2")
         n = int(parts[2])
+        if n > MAX_AXIS_VALUES:
+            raise ConfigError(f"{option} {text!r}: {n} values; at most {MAX_AXIS_VALUES}")
         if low <= 0.0 or high <= 0.0:
             raise ConfigError(
                 f"{option} {text!r}: a log range needs positive bounds (> 0); it cannot "
@@ -125,6 +133,8 @@ def parse_axis(text: str, option: str = "--grid") -> Axis:
             )
         if not low < high:
             raise ConfigError(f"{option} {text!r}: the lower bound must be below the upper bound")
+        if not math.isfinite(high / low):
+            raise ConfigError(f"{option} {text!r}: the range spans too many decades")
         inner = [float(f"{low * (high / low) ** (i / (n - 1)):.12g}") for i in range(1, n - 1)]
         values: tuple[Value, ...] = (low, *inner, high)
     elif ":" in spec and "," not in spec:
@@ -136,7 +146,10 @@ def parse_axis(text: str, option: str = "--grid") -> Axis:
             raise ConfigError(f"{option} {text!r}: the step must be positive")
         if stop < start:
             raise ConfigError(f"{option} {text!r}: the stop value is below the start value")
-        n = math.floor((stop - start) / step + 1e-9) + 1
+        span = (stop - start) / step
+        if not span < MAX_AXIS_VALUES:  # an overflow (inf) too: counted before it is built
+            raise ConfigError(f"{option} {text!r}: more than {MAX_AXIS_VALUES} values")
+        n = math.floor(span + 1e-9) + 1
         if n > MAX_AXIS_VALUES:
             raise ConfigError(f"{option} {text!r}: {n} values; at most {MAX_AXIS_VALUES}")
         if all(_is_int(p) for p in parts):

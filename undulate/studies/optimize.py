@@ -27,6 +27,7 @@ from typing import Any, Literal
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.config.limits import MAX_POPSIZE, MAX_STUDY_RUNS, check_seed
 from undulate.errors import ConfigError
 from undulate.studies.design import Choice, DesignVariable, experiment_at, point_store_batch
 from undulate.studies.optima import TIGHT_RTOL, optimum_figures, report_optima
@@ -173,8 +174,11 @@ def optimize(
     d = len(variables)
     if popsize is None:
         popsize = 20 if objective == "pareto" else max(6, 4 + int(3 * math.log(d)))
-    if popsize < 2:
-        raise ConfigError(f"--popsize: must be at least 2 (got {popsize})")
+    if not 2 <= popsize <= MAX_POPSIZE:
+        raise ConfigError(f"--popsize: 2 to {MAX_POPSIZE} designs per generation (got {popsize})")
+    if budget > MAX_STUDY_RUNS:
+        raise ConfigError(f"--budget: at most {MAX_STUDY_RUNS} evaluations (got {budget})")
+    check_seed(seed)
     if budget < popsize:
         raise ConfigError(f"--budget: {budget} is less than one generation ({popsize} designs)")
     check_bounds(base, variables)

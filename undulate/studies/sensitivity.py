@@ -24,6 +24,7 @@ import numpy as np
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.config.limits import MAX_STUDY_RUNS
 from undulate.config.space import Variable
 from undulate.errors import ConfigError
 
@@ -155,8 +156,7 @@ def sensitivity(
         raise ConfigError("--vary: give at least one uncertain input")
     if not outputs:
         raise ConfigError("--output: give at least one output")
-    if samples < 2:
-        raise ConfigError(f"--samples: at least 2 (got {samples})")
+    check_size(method, samples, len(variables), seed)
     out_dir = storage.ensure_writable_dir(Path(out_dir))
     unit = sample_unit(variables, method=method, samples=samples, seed=seed)
     values = [{v.path: v.from_unit(float(u)) for v, u in zip(variables, row)} for row in unit]
@@ -170,7 +170,10 @@ def sensitivity(
     for output in outputs:
         if output not in extra:
             raise ConfigError(f"--output: {output!r} is not an output of the runs")
-        y = extra[output].to_numpy(dtype=float)
+        try:
+            y = extra[output].to_numpy(dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"--output: {output!r} is not a numeric output of the runs") from None
         missing = int((~np.isfinite(y)).sum())
         if missing:
             notes.append(
@@ -268,6 +271,35 @@ def experiment_model(
         return out
 
     return run
+
+
+def check_size(method: str, samples: int, d: int, seed: int) -> int:
+    """The number of runs of a study of ``samples`` for ``d`` inputs, refused (one ConfigError)
+    past ``MAX_STUDY_RUNS``, before anything is sampled; ``seed`` is checked too."""
+    from undulate.config.limits import check_seed
+
+    check_seed(seed)
+    if samples < 2:
+        raise ConfigError(f"--samples: at least 2 (got {samples})")
+    runs = samples * (d + 1) if method == "morris" else samples * (d + 2)
+    if runs > MAX_STUDY_RUNS:
+        raise ConfigError(
+            f"--samples {samples}: {runs} runs for {d} inputs ({method}); "
+            f"at most {MAX_STUDY_RUNS} are allowed"
+        )
+    return runs
+
+
+def check_outputs(base: cfg.Experiment, outputs: Sequence[str]) -> None:
+    """Every ``--output`` is a numeric run metric (the points table's metric columns)."""
+    from undulate.metrics import flat_columns
+
+    allowed = [c for c in flat_columns(base.body.n_links) if c != "converged"]
+    for output in outputs:
+        if output not in allowed:
+            raise ConfigError(
+                f"--output: {output!r} is not a numeric run metric; allowed: {', '.join(allowed)}"
+            )
 
 
 def check_variables(base: cfg.Experiment, variables: Sequence[Variable]) -> None:
