@@ -160,7 +160,7 @@ def read_expected(path: Path) -> list[dict[str, Any]]:
     text = read_text(path, "claims file", max_bytes=MAX_EXPECTED_BYTES, error=StorageError)
     try:
         doc = json.loads(text)
-        claims = doc["claims"] if isinstance(doc, dict) else None
+        claims = doc.get("claims") if isinstance(doc, dict) else None
         if not isinstance(claims, list) or not claims:
             raise ValueError("'claims' is not a list of claim records, or is empty")
         seen: set[str] = set()
