@@ -22,7 +22,7 @@ import pandas as pd
 
 from undulate import config as cfg
 from undulate.calibration.targets import OrderObservation, Targets
-from undulate.errors import ConfigError
+from undulate.errors import ConfigError, StorageError
 
 JOINT_AXIS = "joints."
 
@@ -60,6 +60,15 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
     orders = [(n, o) for n, o in enumerate(targets.observations) if isinstance(o, OrderObservation)]
     if not orders:
         raise ConfigError("the targets file has no order observations to check")
+    _check_table(table, joints)
+    swept = set(table["substrate"])
+    lacking = [f"{n + 1} ({o.substrate})" for n, o in orders if o.substrate not in swept]
+    if lacking:
+        raise ConfigError(
+            f"observations {', '.join(lacking)}: the sweep has no runs on that substrate "
+            f"(it has {', '.join(sorted(map(str, swept)))}); sweep every substrate the "
+            "orderings name (-s ...)"
+        )
     used = table[table["status"].isin(used_statuses(include_unconverged))].copy()
     used["body"] = [body_key(b) for b in used[joints].itertuples(index=False)]
     records = []
@@ -71,8 +80,6 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
             )
         label = obs.label or f"observation {n + 1}"
         sub = used[used["substrate"] == obs.substrate]
-        if not len(sub):
-            continue
         faster = body_key(obs.faster)
         wanted = {faster, *(body_key(b) for b in obs.others())}
         sub = sub[sub["body"].isin(wanted)]
@@ -104,10 +111,28 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
     return ReachResult(frame, params, _lines(frame, params))
 
 
+def _check_table(table: pd.DataFrame, joints: list[str]) -> None:
+    """A points table of a field sweep over stiffness labels (a ConfigError otherwise)."""
+    missing = [c for c in ("point", "substrate", "status", "speed_mm_s") if c not in table]
+    if missing:
+        raise ConfigError(f"points.parquet lacks column {missing[0]}; is it a sweep's table?")
+    for c in joints:
+        values = table[c]
+        numeric = pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values)
+        if not numeric or not values.dropna().map(lambda v: float(v).is_integer()).all():
+            shown = next((v for v in values if not isinstance(v, (int, float))), values.iloc[0])
+            raise ConfigError(
+                f"axis {c}: reach ranks bodies of stiffness labels (1, 2, ...), got {shown!r}; "
+                f"sweep {c}=1,2,3,4,5"
+            )
+    if not pd.api.types.is_numeric_dtype(table["speed_mm_s"]):
+        raise ConfigError("points.parquet: speed_mm_s is not numeric")
+
+
 def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
     lines = []
     if not len(frame):
-        return ["no order observation's substrate is in the sweep"]
+        return ["no run of the orderings' bodies is in the sweep"]
     lines.append(
         f"{'ordering':<28} {'holds at':>10} {'best rank':>10} {'gap':>8}  fastest there / at"
     )
@@ -116,9 +141,16 @@ def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
         at = ", ".join(f"{short_path(p)}={best[p]:.3g}" for p in params)
         lines.append(
             f"{label[:28]:<28} {int(g['holds'].sum()):>4} of {len(g):<3} "
-            f"{best['rank']:>4.0f} of {best['n_bodies']:<3} {best['gap_mm_s']:>8.2f}  "
+            f"{best['rank']:>4.0f} of {best['n_used']:<3} {best['gap_mm_s']:>8.2f}  "
             f"{best['fastest']} / {at}"
         )
+    for label, g in frame.groupby("observation", sort=False):
+        fewest, wanted = int(g["n_used"].min()), int(g["n_bodies"].iloc[0])
+        if fewest < wanted:
+            lines.append(
+                f"  {label}: only {fewest} of its {wanted} bodies have a run at some points; "
+                "its rank there is among those, and it never holds there"
+            )
     return lines
 
 
@@ -135,7 +167,14 @@ def run_reach(
     if not table_path.is_file():
         raise ConfigError(f"{folder}: no points.parquet (run undulate sweep into it first)")
     targets, sha = load_targets(targets_path)
-    result = reach(pd.read_parquet(table_path), targets, include_unconverged)
+    try:
+        table = pd.read_parquet(table_path)
+    except Exception as exc:  # pyarrow raises several kinds for a damaged file
+        raise StorageError(
+            f"{table_path}: not a readable points table ({type(exc).__name__}); "
+            "run undulate sweep into the folder again"
+        ) from None
+    result = reach(table, targets, include_unconverged)
     meta = {
         "units": {"gap_mm_s": "mm/s", "fastest_speed_mm_s": "mm/s", "faster_speed_mm_s": "mm/s"},
         "targets_file": str(targets_path),
