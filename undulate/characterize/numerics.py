@@ -11,10 +11,20 @@ import numpy as np
 
 from undulate.errors import DataError
 
+# a bench option (a length in m, a mass in kg, a stiffness in N m/rad) outside this range is a
+# unit mistake, and its squares and products would overflow the fits
+OPTION_MIN, OPTION_MAX = 1e-12, 1e6
+
 
 def positive_option(name: str, value: float) -> float:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise DataError(f"{name} must be a positive finite number (got {value})")
+    if (
+        not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or not OPTION_MIN <= value <= OPTION_MAX
+    ):
+        raise DataError(
+            f"{name} must be a positive number from {OPTION_MIN:g} to {OPTION_MAX:g} (got {value})"
+        )
     return float(value)
 
 
@@ -33,7 +43,12 @@ def numerical_failures(what: str) -> Callable[[Callable[..., Any]], Callable[...
             try:
                 with np.errstate(all="raise", under="ignore"):
                     return func(*args, **kwargs)
-            except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+            except (
+                FloatingPointError,
+                OverflowError,
+                np.linalg.LinAlgError,
+                ZeroDivisionError,
+            ) as exc:
                 raise DataError(f"{what}: numerical failure on this data ({exc})") from None
 
         return inner
