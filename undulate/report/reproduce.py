@@ -9,8 +9,9 @@ An ``optima-runs`` study runs each substrate's optimum of an earlier stiffness s
 simulate run folder (``<out>/<study id>/<substrate>/``) with its centreline snapshots and an
 animation, reused while its config hash is unchanged.
 
-``<out>/reproduce.json`` records what ran: the manifest, every study's folder and counts, the
-overrides, the wall time and the machine's load.
+``<out>/reproduce.json`` records what ran: the manifest, every study's folder, counts and
+overrides, the wall time and the machine's load. A folder holds one protocol: a run whose
+``--set`` overrides differ from those its studies were reproduced with is refused.
 """
 
 from __future__ import annotations
@@ -115,7 +116,7 @@ def _run_sweep_study(
     out_dir: Path,
     overrides: list[str],
     run_options: dict[str, Any],
-) -> tuple[StudyRun, Any]:
+) -> tuple[StudyRun, Any, Any]:
     from undulate.sweeps import run_sweep
     from undulate.sweeps.kinds import get_kind
     from undulate.sweeps.store import STATUSES
@@ -144,11 +145,15 @@ def _run_sweep_study(
         wall_time_s=result.wall_time_s,
         statuses=statuses,
     )
-    return run, result
+    return run, result, sweep
 
 
-def optimum_overrides(summary_row: Any, table: Any) -> list[str]:
-    """``--set`` overrides that make an experiment the optimum of a stiffness summary row."""
+def optimum_overrides(summary_row: Any, table: Any, sweep: Any = None) -> list[str]:
+    """``--set`` overrides that make an experiment the optimum of a stiffness summary row.
+
+    With the stiffness ``sweep`` the row came from, the substrate and the materials are the
+    sweep's own (written inline), not whatever a shipped file of the same name or label holds:
+    a study run on a substrate file named ``panel`` re-runs that file's optimum."""
     best = table[
         (table["substrate"] == summary_row["substrate"])
         & (table["combination"] == summary_row["optimum"])
@@ -158,12 +163,27 @@ def optimum_overrides(summary_row: Any, table: Any) -> list[str]:
     for j in range(1, n + 1):
         label = best.get(f"k{j}_label")
         joints.append(str(int(label)) if label is not None and label == label else None)
+    if sweep is not None:
+        from undulate.sweeps.tables import material_hash
+
+        materials = {material_hash(m): m for m in sweep.materials}
+        used = [materials.get(best.get(f"k{j}_material_hash")) for j in range(1, n + 1)]
+        if all(m is not None for m in used):
+            joints = [_inline(m) for m in used]
     if any(j is None for j in joints):
         raise StorageError(
             f"the optimum {summary_row['optimum']} on {summary_row['substrate']} has a material "
             "without a stiffness label; optima runs need labelled materials"
         )
-    return [f"substrate={summary_row['substrate']}", f"joints=[{','.join(joints)}]"]
+    substrate = str(summary_row["substrate"])
+    if sweep is not None:
+        substrate = _inline(sweep.substrate(substrate))
+    return [f"substrate={substrate}", f"joints=[{','.join(joints)}]"]
+
+
+def _inline(model: Any) -> str:
+    """A config model as a ``--set`` value (JSON is a YAML flow mapping)."""
+    return json.dumps(model.model_dump(mode="json"), sort_keys=True)
 
 
 def _current_run(run_dir: Path, digest: str) -> bool:
@@ -183,6 +203,7 @@ def _run_optima(
     overrides: list[str],
     source: Any,
     command: list[str],
+    source_sweep: Any = None,
 ) -> StudyRun:
     from undulate.runs import run_simulation
 
@@ -193,7 +214,7 @@ def _run_optima(
     for _, row in source.extra.iterrows():
         if row["optimum"] is None:
             continue
-        sets = optimum_overrides(row, source.table) + list(overrides)
+        sets = optimum_overrides(row, source.table, source_sweep) + list(overrides)
         experiment = cfg.load_config(cfg.Experiment, config_path, sets)
         digest = cfg.config_hash(experiment)
         run_dir = study_dir / str(row["substrate"])
@@ -236,6 +257,36 @@ def _run_figures(run_dir: Path, period_s: float, n_avg: int) -> None:
     animate_run(run_dir=run_dir, out=run_dir / ANIMATION, **ANIMATION_OPTIONS)
 
 
+def _earlier_studies(out: Path, overrides: list[str]) -> list[dict[str, Any]]:
+    """The studies an earlier ``reproduce`` recorded in ``out`` (kept in the new record), after
+    checking that they ran with these ``--set`` overrides: one folder holds one protocol, so a
+    report never mixes studies run with different settings (a StorageError otherwise)."""
+    path = out / RECORD
+    if not path.exists():
+        return []
+    from undulate.config.loader import read_text
+
+    try:
+        record = json.loads(read_text(path, RECORD, max_bytes=16 * 1024 * 1024, error=StorageError))
+        studies = record["studies"]
+        if not isinstance(studies, list) or not all(isinstance(x, dict) for x in studies):
+            raise TypeError("studies is not a list of records")
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StorageError(
+            f"{path}: not a record of undulate reproduce ({exc}); choose another --out"
+        ) from None
+    for study in studies:
+        theirs = study.get("overrides", record.get("overrides", []))
+        if theirs != overrides:
+            shown = " ".join(f"--set {o}" for o in theirs) or "no --set"
+            mine = " ".join(f"--set {o}" for o in overrides) or "no --set"
+            raise StorageError(
+                f"{out}: study {study.get('id')} was reproduced with {shown}, this run has "
+                f"{mine}; one folder holds one protocol: use the same settings, or another --out"
+            )
+    return studies
+
+
 def run_studies(
     *,
     manifest_path: str | Path = DEFAULT_MANIFEST,
@@ -268,7 +319,9 @@ def run_studies(
     for s in manifest.studies:
         if s.id in wanted and s.optima_of:
             wanted.add(s.optima_of)
-    out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir)))
+    out = storage.check_output_dir(Path(out_dir))
+    earlier = _earlier_studies(out, list(overrides or []))
+    out = storage.ensure_writable_dir(out)
     options = {
         "n_jobs": n_jobs,
         "backend": backend,
@@ -279,6 +332,7 @@ def run_studies(
     }
     runs: list[StudyRun] = []
     results: dict[str, Any] = {}
+    sweeps: dict[str, Any] = {}  # each sweep study's validated config (its own files)
     for study in manifest.studies:
         if study.id not in wanted:
             continue
@@ -291,20 +345,23 @@ def run_studies(
                 list(overrides or []),
                 results[study.optima_of],
                 list(command or []),
+                sweeps[study.optima_of],
             )
         else:
-            run, results[study.id] = _run_sweep_study(
+            run, results[study.id], sweeps[study.id] = _run_sweep_study(
                 study, config_path, out, list(overrides or []), options
             )
         runs.append(run)
     wall = time.perf_counter() - t0
+    ran = {r.study.id for r in runs}
     storage.write_json(
         out / RECORD,
         {
             "manifest": str(manifest_path.resolve()),
             "paper": manifest.paper,
             "overrides": list(overrides or []),
-            "studies": [
+            "studies": [s for s in earlier if s.get("id") not in ran]
+            + [
                 {
                     "id": r.study.id,
                     "kind": r.study.kind,
@@ -317,6 +374,7 @@ def run_studies(
                     "n_linked": r.n_linked,
                     "wall_time_s": r.wall_time_s,
                     "statuses": r.statuses,
+                    "overrides": list(overrides or []),
                 }
                 for r in runs
             ],
