@@ -8,6 +8,7 @@ from __future__ import annotations
 import pytest
 
 from .support import SHORT, files, refused
+from .support import run as run_cli
 
 SPEED = "{kind: speed, substrate: cardboard, joints: [3, 5, 4], value_mm_s: 10.0, sigma_mm_s: 1.0}"
 PARAMETERS = """parameters:
@@ -117,3 +118,32 @@ def test_the_shipped_targets_files_are_still_accepted():
     root = Path(__file__).resolve().parents[2] / "configs" / "targets"
     for path in sorted(root.glob("*.yaml")):
         load_targets(path)
+
+
+def test_calibrated_files_hold_no_observations_own_settings(tmp_path):
+    """The first observation runs at omega 12 (its own ``set:``); the calibrated actuation file
+    is the experiment's (omega 15.7, as published) with only the fitted beta changed."""
+    from undulate import config as cfg
+
+    path = tmp_path / "targets.yaml"
+    path.write_text(
+        "observations:\n"
+        "  - {kind: speed, substrate: cardboard, joints: [3, 5, 4], value_mm_s: 10.0,"
+        " sigma_mm_s: 1.0, set: {actuation.omega_rad_s: 12.0}}\n"
+        "  - {kind: speed, substrate: cardboard, joints: [1, 1, 1], value_mm_s: 5.0,"
+        " sigma_mm_s: 1.0}\n"
+        "parameters:\n"
+        "  - {name: beta, paths: [actuation.waveform.beta], low: 1.0, high: 5.0}\n"
+    )
+    out = tmp_path / "out"
+    code, output = run_cli(
+        "calibrate", "--targets", path, *SHORT, "--n-starts", "1", "--max-nfev", "2",
+        "--no-profiles", "--n-jobs", "1", "--out", out,
+    )  # fmt: skip
+    assert code == 0, output
+    actuation = cfg.validate(
+        cfg.Actuation, cfg.read_yaml(out / "configs" / "actuation" / "default.yaml")
+    )
+    assert actuation.omega_rad_s == 15.7
+    tags = cfg.value_sources(actuation)
+    assert tags["omega_rad_s"] == "published" and tags["waveform.beta"] == "fitted"

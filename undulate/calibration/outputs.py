@@ -128,6 +128,12 @@ def write_calibrated_configs(
     }
     written: list[Path] = []
     paths_of = [(p, list(p.paths)) for p in problem.parameters]
+
+    def plain(spec: Spec) -> Spec:
+        # a calibrated file is the experiment with the fitted values and the chosen
+        # alternatives, never with one observation's own `set:` (its omega, say)
+        return Spec(spec.substrate, spec.joints, tuple(sorted(choice.items())))
+
     se_of = {
         p.name: float(se) for p, se in zip(problem.parameters, result.uncertainty.standard_errors)
     }
@@ -142,7 +148,7 @@ def write_calibrated_configs(
     substrates = list(dict.fromkeys(s.substrate for s in problem.specs))
     if touches("substrate."):
         for name in substrates:
-            spec = next(s for s in problem.specs if s.substrate == name)
+            spec = plain(next(s for s in problem.specs if s.substrate == name))
             doc = _fitted_experiment(result, evaluator, spec).model_dump(mode="json")["substrate"]
             for p, ps in paths_of:
                 if p.applies_to(spec):
@@ -156,11 +162,11 @@ def write_calibrated_configs(
                     path, _provenance(doc, **kw), header=f"Calibrated substrate {name}: {note}"
                 )
             )
-    spec0 = problem.specs[0]
+    spec0 = plain(problem.specs[0])
     if touches("joints."):
         n = len(spec0.joints)
         for mat in cfg.shipped_names("materials"):
-            spec = Spec(spec0.substrate, (mat,) * n, spec0.overrides)
+            spec = Spec(spec0.substrate, (mat,) * n, spec0.overrides)  # the choice only
             doc = _fitted_experiment(result, evaluator, spec).model_dump(mode="json")["joints"][0]
             for p, ps in paths_of:
                 if p.specimen_inertia_kg_m2 is not None:
