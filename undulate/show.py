@@ -16,6 +16,7 @@ from undulate.characterize.workflow import show_number as _num
 from undulate.errors import StorageError
 from undulate.paths import display_path
 
+MAX_RUN_FILE = 64 * 1024 * 1024  # a summary or fit.json is KBs; the largest provenance some MB
 SIMULATE_FILES = ("summary.json", "config.resolved.yaml", "trajectory.parquet")
 SWEEP_FILES = ("points.parquet", "points", "sweep.resolved.yaml")
 
@@ -86,15 +87,23 @@ def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) 
     return lines
 
 
+def _run_text(path: Path, what: str, max_bytes: int) -> str:
+    """A run folder's text file through the shared reader (a regular file, bounded, UTF-8);
+    anything else is ``<file> is corrupt (<why>)``."""
+    from undulate.config.loader import read_text
+
+    try:
+        return read_text(path, what, max_bytes=max_bytes, error=StorageError)
+    except StorageError as exc:
+        why = str(exc).replace(f"{path}: ", "")
+        raise StorageError(f"{display_path(path)} is corrupt ({why})") from None
+
+
 def _read_json(path: Path) -> dict[str, Any]:
     """A JSON object from ``path``, or a one-line StorageError saying why not."""
     shown = display_path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise StorageError(f"{shown} cannot be read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise StorageError(f"{shown} is corrupt (not UTF-8 text)") from None
+        data = json.loads(_run_text(path, "run file", MAX_RUN_FILE))
     except json.JSONDecodeError as exc:
         raise StorageError(f"{shown} is corrupt (not JSON: {exc})") from None
     if not isinstance(data, dict):
@@ -131,10 +140,13 @@ def _describe_simulation(run: Path, prov: dict[str, Any]) -> list[str]:
 def _describe_experiment(cfg_path: Path) -> str:
     import yaml
 
+    from undulate.config.limits import MAX_DOCUMENT_BYTES
+    from undulate.config.loader import parse_yaml
+
     shown = display_path(cfg_path)
     try:
-        c = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        c = parse_yaml(_run_text(cfg_path, "run config", MAX_DOCUMENT_BYTES))
+    except yaml.YAMLError as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise StorageError(f"{shown} is corrupt ({reason})") from None
     try:

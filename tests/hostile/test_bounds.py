@@ -162,6 +162,16 @@ def _report_studies(folder: Path) -> Path:
 
 
 @pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_show_refuses_a_fifo_or_a_device_in_a_run_folder(tmp_path, kind):
+    run = _fake_run(tmp_path)
+    (run / "summary.json").unlink()
+    fake = _special(tmp_path, kind)
+    (run / "summary.json").symlink_to(fake)
+    line = refused("show", run)
+    assert "summary.json" in line and "regular file" in line
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device"])
 @pytest.mark.parametrize(
     "command",
     [
