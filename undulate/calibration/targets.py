@@ -251,7 +251,7 @@ class Targets(Model):
 
 
 def _check_orderings(observations: list[Any]) -> None:
-    """Refuse orderings that no speeds can satisfy: a body faster than itself, or a cycle of
+    """Refuse orderings that contradict each other: a body faster than itself, or a cycle of
     orderings (A > B and B > A, or longer) among the bodies of one substrate and settings."""
     import json
 
@@ -277,7 +277,7 @@ def _check_orderings(observations: list[Any]) -> None:
             chain = " > ".join(shown[b] for b in cycle)
             raise ValueError(
                 f"orderings on {substrate} contradict each other ({chain}): "
-                "no speeds can satisfy them"
+                "every body of a cycle cannot be faster than the next; drop one of them"
             )
 
 
