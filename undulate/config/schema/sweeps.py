@@ -8,7 +8,13 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field, field_validator, model_validator
 
-from undulate.config.limits import OMEGA_MAX_RAD_S, OMEGA_MIN_RAD_S, OMEGA_STEP_MIN_RAD_S
+from undulate.config.limits import (
+    MAX_GRID_AXIS_VALUES,
+    MAX_STUDY_RUNS,
+    OMEGA_MAX_RAD_S,
+    OMEGA_MIN_RAD_S,
+    OMEGA_STEP_MIN_RAD_S,
+)
 from undulate.config.schema.base import Model
 from undulate.config.schema.friction import Substrate
 from undulate.config.schema.material import Material
@@ -27,8 +33,11 @@ class OmegaGrid(Model):
     def _check_grid(self) -> OmegaGrid:
         if self.stop_rad_s < self.start_rad_s:
             raise ValueError("stop_rad_s must be >= start_rad_s")
-        if self.count() > 10_000:
-            raise ValueError(f"the grid has {self.count()} frequencies; at most 10000 are allowed")
+        if self.count() > MAX_GRID_AXIS_VALUES:
+            raise ValueError(
+                f"the grid has {self.count()} frequencies; at most {MAX_GRID_AXIS_VALUES} are "
+                "allowed"
+            )
         return self
 
     def count(self) -> int:
@@ -128,8 +137,10 @@ class StiffnessSweep(_SweepBase):
     @model_validator(mode="after")
     def _check_size(self) -> StiffnessSweep:
         n = len(self.materials) ** (self.body.n_links - 2)
-        if n > 1_000_000:
-            raise ValueError(f"the grid has {n} points per substrate; at most 1000000 are allowed")
+        if n > MAX_STUDY_RUNS:
+            raise ValueError(
+                f"the grid has {n} points per substrate; at most {MAX_STUDY_RUNS} are allowed"
+            )
         return self
 
 
@@ -171,7 +182,7 @@ class FieldAxis(Model):
     """One axis of a grid over config fields: a dotted config path and its values."""
 
     path: str = Field(min_length=1)
-    values: list[int | AxisNumber | str] = Field(min_length=1, max_length=10_000)
+    values: list[int | AxisNumber | str] = Field(min_length=1, max_length=MAX_GRID_AXIS_VALUES)
 
 
 class FieldSweep(Model):
@@ -198,6 +209,6 @@ class FieldSweep(Model):
             if paths.count(p) > 1:
                 raise ValueError(f"grid: {p} is given twice; give each path once")
         n = len(self.substrates) * math.prod(len(a.values) for a in self.grid)
-        if n > 1_000_000:
-            raise ValueError(f"the grid has {n} points; at most 1000000 are allowed")
+        if n > MAX_STUDY_RUNS:
+            raise ValueError(f"the grid has {n} points; at most {MAX_STUDY_RUNS} are allowed")
         return self
