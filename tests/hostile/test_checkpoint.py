@@ -46,7 +46,7 @@ def test_a_pickle_in_a_study_folder_is_never_loaded(tmp_path, monkeypatch):
     marker = tmp_path / "CODE_RAN"
     (out / "checkpoint.pkl").write_bytes(pickle.dumps({"format": _RunsCode(marker)}))
     line = refused(*OPTIMIZE, "--out", out)
-    assert "checkpoint.pkl" in line and "pickle" in line
+    assert "checkpoint.pkl" in line  # refused by name (a foreign file, or an old pickle)
     assert not marker.exists()
     assert not (out / "points").exists()  # refused before any run
 
@@ -72,11 +72,12 @@ def test_a_checkpoint_that_is_a_fifo_or_a_device_is_refused(tmp_path):
     out = tmp_path / "study"
     out.mkdir()
     os.mkfifo(out / "checkpoint.json")  # a FIFO no one writes to would hang a plain read
-    line = refused(*OPTIMIZE, "--out", out)
-    assert "regular file" in line
+    # refused without a hang: by the folder check (a file undulate did not write there) or,
+    # in a folder of this study, by the reader (not a regular file)
+    assert "checkpoint.json" in refused(*OPTIMIZE, "--out", out)
     (out / "checkpoint.json").unlink()
     (out / "checkpoint.json").symlink_to("/dev/zero")
-    assert "regular file" in refused(*OPTIMIZE, "--out", out)
+    assert "checkpoint.json" in refused(*OPTIMIZE, "--out", out)
 
 
 def _base() -> cfg.Experiment:
@@ -117,6 +118,14 @@ def test_resume_from_the_data_checkpoint_is_bit_identical(objective, tmp_path):
     rest = optimize(**kwargs, out_dir=tmp_path / "part")
     pd.testing.assert_frame_equal(_trials(tmp_path / "whole"), _trials(tmp_path / "part"))
     assert rest.best["optima"] == whole.best["optima"]
+
+
+def test_a_checkpoint_of_this_study_that_is_a_device_is_refused_by_the_reader(tmp_path):
+    out = tmp_path / "part"
+    optimize(**_kwargs("speed"), out_dir=out, stop_after_generations=1)
+    (out / "checkpoint.json").unlink()
+    (out / "checkpoint.json").symlink_to("/dev/zero")
+    assert "regular file" in refused(*OPTIMIZE, "--out", out)
 
 
 def test_a_forged_design_in_the_checkpoint_does_not_replay(tmp_path):

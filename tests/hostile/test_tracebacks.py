@@ -1,5 +1,6 @@
 """Inputs that ended in a traceback (or a silently wrong line) and are now one error line, exit
-2, before any run: ``reach`` on material-name axes, on a corrupt ``points.parquet`` and with
+2, before any run (or, for material-name axes, a ranking): ``reach`` on material-name axes, on
+a corrupt ``points.parquet`` and with
 orderings of substrates the sweep lacks; ``sensitivity --output`` of a non-numeric column. And
 ``reach`` says how many bodies were really ranked (issue 22)."""
 
@@ -33,12 +34,13 @@ def _targets(tmp_path, *observations):
     return path
 
 
-def test_reach_refuses_material_name_axes(tmp_path):
+def test_reach_ranks_material_name_axes_without_a_traceback(tmp_path):
     sweep = _sweep(tmp_path / "s", [["pdms"] * 3, ["elastic_50a"] * 3])
-    before = files(tmp_path)
-    line = refused("reach", sweep, "-t", _targets(tmp_path, ORDER))
-    assert "joints.0" in line and "stiffness labels" in line
-    assert files(tmp_path) - before == {tmp_path / "t.yaml"}
+    order = "{kind: order, substrate: cardboard, faster: [pdms, pdms, pdms],"
+    order += " than: [[elastic_50a, elastic_50a, elastic_50a]], sigma_mm_s: 1}"
+    code, output = run("reach", sweep, "-t", _targets(tmp_path, order))
+    assert code == 0 and "Traceback" not in output, output
+    assert "2 of 2" in output  # pdms is the slower of the two bodies here
 
 
 @pytest.mark.parametrize("content", [b"PAR1 not really", b"", b"\x00" * 64])

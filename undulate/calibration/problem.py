@@ -32,8 +32,9 @@ from undulate.calibration.targets import (
     SpeedObservation,
     Targets,
 )
-from undulate.config.overrides import apply_overrides
-from undulate.config.space import Variable, check_paths, expand, number_at
+from undulate.config.assign import Assignment, apply, expand_path, parse_value, value_text
+from undulate.config.loading import experiment_at
+from undulate.config.space import Variable, number_at
 from undulate.errors import ConfigError
 
 FAILED_RESIDUAL = 1000.0
@@ -75,14 +76,18 @@ class FreeParameter:
     def applies_to(self, spec: Spec) -> bool:
         return self.substrate is None or self.substrate == spec.substrate
 
-    def overrides(self, value: float, doc: Mapping[str, Any]) -> dict[str, float]:
-        """Config path -> value for an experiment (``doc``: its resolved dump)."""
+    def assigned_paths(self, doc: Mapping[str, Any]) -> list[str]:
+        """The config paths it sets in an experiment (``doc``: its resolved dump), one per
+        list index of a ``*`` path, in order (a path given twice is listed twice)."""
         if self.specimen_inertia_kg_m2 is None:
-            out: dict[str, float] = {}
-            for path in self.paths:
-                for var in expand(Variable(path, self.low, self.high), doc):
-                    out[var.path] = value
-            return out
+            return [x for path in self.paths for x in expand_path(path, doc)]
+        return [f"joints.{i}.damping_N_m_s_per_rad" for i in range(len(doc["joints"]))]
+
+    def overrides(self, value: float, doc: Mapping[str, Any]) -> dict[str, float]:
+        """Config path -> value for an experiment (``doc``: its resolved dump); a ``*`` path
+        sets every index (:func:`undulate.config.assign.apply`)."""
+        if self.specimen_inertia_kg_m2 is None:
+            return dict.fromkeys(self.paths, value)
         inertia = self.specimen_inertia_kg_m2
         return {
             f"joints.{i}.damping_N_m_s_per_rad": 2.0
@@ -94,11 +99,22 @@ class FreeParameter:
 
 @dataclass(frozen=True)
 class Spec:
-    """One experiment an observation needs: substrate, body and other overrides."""
+    """One experiment an observation needs: substrate, body and other overrides (path and
+    value as YAML text, :func:`~undulate.config.assign.value_text`: hashable, and read back as
+    the same value)."""
 
     substrate: str
     joints: tuple[Any, ...]
-    overrides: tuple[tuple[str, Any], ...] = ()
+    overrides: tuple[tuple[str, str], ...] = ()
+
+    @staticmethod
+    def frozen(values: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+        """``overrides`` from config path -> value, in path order."""
+        return tuple(sorted((path, value_text(v)) for path, v in values.items()))
+
+    def assignments(self) -> list[Assignment]:
+        where = f"({self.describe()})"
+        return [Assignment(k, parse_value(v, where), f"{where} {k}={v}") for k, v in self.overrides]
 
     def describe(self) -> str:
         extra = "".join(f" {k}={v}" for k, v in self.overrides)
@@ -200,22 +216,19 @@ class SimulationEvaluator:
             doc = self.base.model_dump(mode="json")
             doc["substrate"] = spec.substrate
             doc["joints"] = list(spec.joints)
-            texts = [f"{k}={_yaml(v)}" for k, v in spec.overrides]
-            doc = apply_overrides(doc, texts, self.base_dir or Path.cwd())
+            doc = apply(doc, spec.assignments(), self.base_dir)
             self._specs[spec] = cfg.validate(
                 cfg.Experiment, doc, source=f"({spec.describe()})", base_dir=self.base_dir
             )
         return self._specs[spec]
 
     def build(self, request: Request) -> cfg.Experiment:
-        from undulate.config.space import with_values
-
         exp = self.experiment(request.spec)
         doc = exp.model_dump(mode="json")
         values: dict[str, float] = {}
         for param, value in request.assignments:
             values.update(param.overrides(value, doc))
-        return with_values(cfg.Experiment, exp, values, self.base_dir) if values else exp
+        return experiment_at(exp, values, self.base_dir)
 
     def __call__(self, requests: Sequence[Request]) -> list[dict[str, Any]]:
         from undulate.sweeps.batch import evaluate
@@ -247,12 +260,6 @@ class SimulationEvaluator:
             seen.add(key)
         self._run_seconds = self._run_seconds[-200:]
         return rows
-
-
-def _yaml(value: Any) -> str:
-    import json
-
-    return json.dumps(value) if not isinstance(value, str) else value
 
 
 @dataclass
@@ -330,8 +337,14 @@ class Problem:
         }
 
 
-def _spec(obs: Any, joints: Sequence[Any]) -> Spec:
-    return Spec(obs.substrate, tuple(joints), tuple(sorted(obs.set.items())))
+def _spec(obs: Any, joints: Sequence[Any], choice: Mapping[str, Any]) -> Spec:
+    both = sorted(set(obs.set) & set(choice))
+    if both:
+        raise ConfigError(
+            f"{obs.label or 'an observation'}: {both[0]} is assigned twice, by its set: and by "
+            "alternatives:; give each config path once"
+        )
+    return Spec(obs.substrate, tuple(joints), Spec.frozen({**obs.set, **choice}))
 
 
 def build_problem(
@@ -351,8 +364,7 @@ def build_problem(
     eager: set[int] = set()
 
     def spec_index(obs: Any, joints: Sequence[Any], *, lazily: bool = False) -> int:
-        s = _spec(obs, joints)
-        s = Spec(s.substrate, s.joints, tuple(sorted({**dict(s.overrides), **choice}.items())))
+        s = _spec(obs, joints, choice)
         if s not in index:
             index[s] = len(specs)
             specs.append(s)
@@ -446,25 +458,57 @@ def build_problem(
 
 
 def check_problem(problem: Problem, evaluator: SimulationEvaluator) -> None:
-    """Refuse, before any run, a spec that does not make an experiment (unknown substrate,
-    unknown stiffness label, wrong joint count) or a parameter path that is not a number of
-    it; each one readable :class:`ConfigError` naming the observation."""
+    """Refuse, before any run, each with one readable :class:`ConfigError`: a spec that does
+    not make an experiment (unknown substrate, unknown stiffness label, wrong joint count), a
+    parameter path that is not a number of it, a config path assigned twice (by two
+    parameters, or by a parameter and an observation's ``set:`` or an alternative), and a
+    parameter whose initial value or either bound the config refuses."""
     for spec in problem.specs:
         try:
             exp = evaluator.experiment(spec)
         except ConfigError as exc:
             raise ConfigError(f"experiment {spec.describe()}: {exc}") from None
         doc = exp.model_dump(mode="json")
-        paths = [
-            var
-            for p in problem.parameters
-            if p.applies_to(spec)
-            for path in p.paths
-            for var in expand(Variable(path, p.low, p.high), doc)
+        claims = [
+            (path, f"set:/alternatives: ({key}={text})")
+            for key, text in spec.overrides
+            for path in expand_path(key, doc)
         ]
-        check_paths(exp, paths)
-    # the initial values must make valid experiments too
-    for req in problem.requests([p.initial for p in problem.parameters]):
+        for p in problem.parameters:
+            if not p.applies_to(spec):
+                continue
+            for path in p.assigned_paths(doc):
+                if isinstance(number_at(doc, path), int):
+                    raise ConfigError(
+                        f"parameter {p.name}: {path} holds a whole number "
+                        f"({number_at(doc, path)}); a fit varies real numbers"
+                    )
+                claims.append((path, f"parameter {p.name}"))
+        owner: dict[str, str] = {}
+        for path, by in claims:
+            if path in owner:
+                raise ConfigError(
+                    f"{path} is assigned twice, by {owner[path]} and by {by} "
+                    f"(experiment {spec.describe()}); give each config path once"
+                )
+            owner[path] = by
+    # the initial value and each bound, on the first experiment of each substrate the
+    # parameter applies to: a bound the config refuses would otherwise be found mid-fit
+    initial = [p.initial for p in problem.parameters]
+    first = {s.substrate: i for i, s in reversed(list(enumerate(problem.specs)))}
+    for k, p in enumerate(problem.parameters):
+        for i in (i for i in first.values() if p.applies_to(problem.specs[i])):
+            for what, value in (("initial value", p.initial), ("bound", p.low), ("bound", p.high)):
+                values = [value if j == k else v for j, v in enumerate(initial)]
+                try:
+                    evaluator.build(problem.requests(values, [i])[0])
+                except ConfigError as exc:
+                    problems = "; ".join(line.strip() for line in str(exc).splitlines()[1:])
+                    raise ConfigError(
+                        f"parameter {p.name} (bounds [{p.low:g}, {p.high:g}]): at its {what} "
+                        f"{value:g} the config refuses it: {problems or exc}"
+                    ) from None
+    for req in problem.requests(initial):  # every experiment at the initial values
         evaluator.build(req)
 
 
@@ -481,7 +525,6 @@ def value_in_experiment(evaluator: SimulationEvaluator) -> Callable[[Parameter, 
                     joint["stiffness_N_m_per_rad"] * par.damping_ratio.specimen_inertia_kg_m2
                 )
             )
-        first = expand(Variable(par.paths[0], par.low, par.high), doc)[0].path
-        return float(number_at(doc, first, name=par.paths[0]))
+        return float(number_at(doc, expand_path(par.paths[0], doc)[0], name=par.paths[0]))
 
     return get

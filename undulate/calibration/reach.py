@@ -13,6 +13,7 @@ it over the box at once. The sweep must be of the targets' experiment (the same 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from undulate import config as cfg
 from undulate.calibration.targets import OrderObservation, Targets
 from undulate.errors import ConfigError, StorageError
 
-JOINT_AXIS = "joints."
+JOINT_AXIS = "joints."  # a body axis: joints.<i> (the other axes are parameters)
 
 
 @dataclass(frozen=True)
@@ -35,9 +36,26 @@ class ReachResult:
 
 
 def body_key(joints: Sequence[Any]) -> str:
-    """A body of stiffness labels as :func:`undulate.config.body_label` writes it (a label column
-    read from a table may hold floats)."""
-    return cfg.body_label([int(j) for j in joints])
+    """A body as :func:`undulate.config.body_label` writes it: stiffness labels (a label column
+    read from a table may hold floats) or material names and paths."""
+    whole = [
+        int(j) if isinstance(j, numbers.Real) and math.isfinite(j) and float(j).is_integer() else j
+        for j in joints
+    ]
+    return cfg.body_label(whole)
+
+
+def body_axes(columns: Sequence[str]) -> tuple[list[str], list[str]]:
+    """The axes of a field sweep's table (its columns named by a config path, as
+    :mod:`undulate.config.assign` reads them): the body axes ``joints.<i>`` in joint order, and
+    the parameter axes (any other path, ``joints.*.x`` and ``joints.0.x`` too)."""
+    axes = [c for c in columns if "." in c]
+    body = [c for c in axes if c.startswith(JOINT_AXIS) and c[len(JOINT_AXIS) :].isdigit()]
+    return sorted(body, key=lambda c: int(c[len(JOINT_AXIS) :])), [c for c in axes if c not in body]
+
+
+def _shown(value: Any) -> str:
+    return f"{value:.3g}" if isinstance(value, numbers.Real) else str(value)
 
 
 def short_path(path: str) -> str:
@@ -50,9 +68,7 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
     a field sweep (columns ``joints.<i>`` and the parameter axes, named by config path)."""
     from undulate.sweeps.tables import used_statuses
 
-    axes = [c for c in table.columns if "." in c]
-    joints = sorted((c for c in axes if c.startswith(JOINT_AXIS)), key=lambda c: int(c[7:]))
-    params = [c for c in axes if not c.startswith(JOINT_AXIS)]
+    joints, params = body_axes(list(table.columns))
     if not joints:
         raise ConfigError(
             "the sweep has no joints.<i> axes: scan the bodies too (--grid joints.0=1,2,3,4,5 ...)"
@@ -60,7 +76,7 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
     orders = [(n, o) for n, o in enumerate(targets.observations) if isinstance(o, OrderObservation)]
     if not orders:
         raise ConfigError("the targets file has no order observations to check")
-    _check_table(table, joints)
+    _check_table(table)
     swept = set(table["substrate"])
     lacking = [f"{n + 1} ({o.substrate})" for n, o in orders if o.substrate not in swept]
     if lacking:
@@ -111,20 +127,11 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
     return ReachResult(frame, params, _lines(frame, params))
 
 
-def _check_table(table: pd.DataFrame, joints: list[str]) -> None:
-    """A points table of a field sweep over stiffness labels (a ConfigError otherwise)."""
+def _check_table(table: pd.DataFrame) -> None:
+    """A points table of a field sweep (a ConfigError otherwise)."""
     missing = [c for c in ("point", "substrate", "status", "speed_mm_s") if c not in table]
     if missing:
         raise ConfigError(f"points.parquet lacks column {missing[0]}; is it a sweep's table?")
-    for c in joints:
-        values = table[c]
-        numeric = pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values)
-        if not numeric or not values.dropna().map(lambda v: float(v).is_integer()).all():
-            shown = next((v for v in values if not isinstance(v, (int, float))), values.iloc[0])
-            raise ConfigError(
-                f"axis {c}: reach ranks bodies of stiffness labels (1, 2, ...), got {shown!r}; "
-                f"sweep {c}=1,2,3,4,5"
-            )
     if not pd.api.types.is_numeric_dtype(table["speed_mm_s"]):
         raise ConfigError("points.parquet: speed_mm_s is not numeric")
 
@@ -138,7 +145,7 @@ def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
     )
     for label, g in frame.groupby("observation", sort=False):
         best = g.sort_values(["rank", "gap_mm_s"]).iloc[0]
-        at = ", ".join(f"{short_path(p)}={best[p]:.3g}" for p in params)
+        at = ", ".join(f"{short_path(p)}={_shown(best[p])}" for p in params)
         lines.append(
             f"{label[:28]:<28} {int(g['holds'].sum()):>4} of {len(g):<3} "
             f"{best['rank']:>4.0f} of {best['n_used']:<3} {best['gap_mm_s']:>8.2f}  "
@@ -164,6 +171,8 @@ def run_reach(
 
     folder = Path(sweep_dir)
     table_path = folder / "points.parquet"
+    if folder.is_dir() and storage.folder_kind(folder) is not None:  # reach adds to sweeps only
+        storage.check_addition(folder, "reach", "sweep folder")
     if not table_path.is_file():
         raise ConfigError(f"{folder}: no points.parquet (run undulate sweep into it first)")
     targets, sha = load_targets(targets_path)
@@ -187,4 +196,10 @@ def run_reach(
         from undulate.plots.calibration import plot_reach
 
         written.append(plot_reach(result, folder / "reach.png"))
+    storage.add_to_manifest(  # the sweep's manifest lists what reach added
+        folder,
+        addition="reach",
+        files=[p.name for p in written],
+        inputs=[storage.hash_input("targets", sha, targets_path)],
+    )
     return result, written

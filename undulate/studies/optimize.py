@@ -29,7 +29,14 @@ from undulate import config as cfg
 from undulate import storage
 from undulate.config.limits import MAX_POPSIZE, MAX_STUDY_RUNS, check_seed
 from undulate.errors import ConfigError
-from undulate.studies.design import Choice, DesignVariable, experiment_at, point_store_batch
+from undulate.studies.design import (
+    Choice,
+    DesignVariable,
+    bound_values,
+    experiment_at,
+    largest_body,
+    point_store_batch,
+)
 from undulate.studies.optima import TIGHT_RTOL, optimum_figures, report_optima
 from undulate.studies.optimizers import (
     CHECKPOINT,
@@ -125,15 +132,14 @@ def _variable_doc(var: DesignVariable) -> dict[str, Any]:
 
 
 def check_bounds(base: cfg.Experiment, variables: Sequence[DesignVariable]) -> None:
-    """Every variable at its bounds (every option of a choice) makes a valid experiment; a
-    value the config refuses is one :class:`ConfigError` before anything runs."""
+    """Every variable at its bounds (every option of a choice) makes a valid experiment, on
+    the largest body a varied ``body.n_links`` reaches; a value the config refuses is one
+    :class:`ConfigError` before anything runs."""
+    body = largest_body(variables)
     for var in variables:
-        values = (
-            var.options if isinstance(var, Choice) else (var.from_unit(0.0), var.from_unit(1.0))
-        )
-        for v in values:
+        for v in bound_values(var):
             try:
-                experiment_at(base, {var.path: v})
+                experiment_at(base, {**body, var.path: v})
             except ConfigError as exc:
                 raise ConfigError(f"--vary {var.path}: the value {v!r} is refused: {exc}") from None
 
@@ -183,8 +189,6 @@ def optimize(
         raise ConfigError(f"--budget: {budget} is less than one generation ({popsize} designs)")
     check_bounds(base, variables)
     n_generations = budget // popsize
-    out_dir = storage.ensure_writable_dir(Path(out_dir))
-    store_dir = out_dir / "points"
     key = study_hash(
         experiment=base.model_dump(mode="json"),
         variables=[_variable_doc(v) for v in variables],
@@ -193,6 +197,16 @@ def optimize(
         popsize=popsize,
         constraints=constraints.__dict__,
     )
+    claim = storage.claim_folder(  # before study.yaml: a folder of another study is refused
+        out_dir,
+        kind="optimize",
+        identity=key,
+        other_identity="holds another optimisation (other variables, objective, seed, "
+        "population or experiment); choose another --out",
+        inputs=[storage.hash_input("experiment", cfg.config_hash(base))],
+    )
+    out_dir = claim.folder
+    store_dir = out_dir / "points"
     storage.write_yaml(
         out_dir / "study.yaml",
         {
@@ -222,7 +236,7 @@ def optimize(
     from undulate.sweeps.execution import shared_workers
 
     with shared_workers(n_jobs):
-        return _run(
+        result = _run(
             base=base,
             variables=variables,
             objective=objective,
@@ -245,6 +259,12 @@ def optimize(
             progress=progress,
             stop_after_generations=stop_after_generations,
         )
+    if not result.best:  # stopped before the last generation: resumable
+        claim.stop("interrupted", "stopped after a number of generations; re-run to resume")
+        return result
+    owned = ["study.yaml", CHECKPOINT, "trials.parquet", "best.json", "best.yaml", "points"]
+    claim.finish([*owned, *result.figures])  # the last file
+    return result
 
 
 def _run(

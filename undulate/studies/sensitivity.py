@@ -157,7 +157,13 @@ def sensitivity(
     if not outputs:
         raise ConfigError("--output: give at least one output")
     check_size(method, samples, len(variables), seed)
-    out_dir = storage.ensure_writable_dir(Path(out_dir))
+    experiment = (meta or {}).get("experiment_hash")
+    claim = storage.claim_folder(  # before the samples run
+        out_dir,
+        kind="sensitivity",
+        inputs=[storage.hash_input("experiment", experiment)] if experiment else [],
+    )
+    out_dir = claim.folder
     unit = sample_unit(variables, method=method, samples=samples, seed=seed)
     values = [{v.path: v.from_unit(float(u)) for v, u in zip(variables, row)} for row in unit]
     results = model(values)
@@ -236,6 +242,8 @@ def sensitivity(
         from undulate.plots.studies import plot_indices
 
         figs.append(plot_indices(indices, out_dir / "indices.png"))
+    owned = ["samples.parquet", "indices.parquet", "sensitivity.json", "points"]
+    claim.finish([*owned, *figs])  # the last file
     return SensitivityResult(out_dir, method, indices, samples_frame, notes, figs)
 
 
@@ -300,10 +308,3 @@ def check_outputs(base: cfg.Experiment, outputs: Sequence[str]) -> None:
             raise ConfigError(
                 f"--output: {output!r} is not a numeric run metric; allowed: {', '.join(allowed)}"
             )
-
-
-def check_variables(base: cfg.Experiment, variables: Sequence[Variable]) -> None:
-    """Every input at both bounds makes a valid experiment (one ConfigError otherwise)."""
-    from undulate.studies.optimize import check_bounds
-
-    check_bounds(base, variables)
