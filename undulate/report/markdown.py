@@ -4,6 +4,7 @@ generated block (between :data:`README_BEGIN` and :data:`README_END`).
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,10 +27,19 @@ BASIS_LEGEND = (
     "different answer would pass too. `inconclusive`: the data cannot decide (a maximum at the "
     "edge of its grid)."
 )
+MAX_README_BYTES = 4 * 1024 * 1024  # a README (this one is ~60 KB)
+_TAG_START = re.compile(r"<(?=[A-Za-z/!?])")
+
+
+def _md_text(text: Any) -> str:
+    """Text from a manifest, a claims file or a study folder, safe in Markdown: every ``<``
+    that could open an HTML tag, comment or declaration becomes ``&lt;`` (a Markdown viewer
+    would run ``<script>`` or draw ``<img onerror=...>``; ``k1 <= k2`` is left as it is)."""
+    return _TAG_START.sub("&lt;", str(text))
 
 
 def _md_cell(text: Any) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    return _md_text(text).replace("|", "\\|").replace("\n", " ")
 
 
 def basis_text(record: dict[str, Any]) -> str:
@@ -96,17 +106,23 @@ def readme_block(records: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def update_readme(path: Path, block: str) -> bool:
-    """Replace the generated block of a README (exactly one pair of markers); True if changed."""
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise StorageError(f"{display_path(path)} cannot be read: {exc.strerror or exc}") from None
+def check_readme(path: Path) -> str:
+    """The text of a README whose generated block ``--update-readme`` may replace: a regular
+    UTF-8 file of bounded size holding the markers exactly once (a StorageError otherwise)."""
+    from undulate.config.loader import read_text
+
+    text = read_text(path, "README", max_bytes=MAX_README_BYTES, error=StorageError)
     if text.count(README_BEGIN) != 1 or text.count(README_END) != 1:
         raise StorageError(
             f"{display_path(path)} must hold the generated block's markers exactly once "
             f"({README_BEGIN!r} ... {README_END!r})"
         )
+    return text
+
+
+def update_readme(path: Path, block: str) -> bool:
+    """Replace the generated block of a README (exactly one pair of markers); True if changed."""
+    text = check_readme(path)
     head, rest = text.split(README_BEGIN)
     _, tail = rest.split(README_END)
     new = head + block + tail
@@ -130,7 +146,7 @@ def report_md(
 ) -> str:
     every = [r for sec in sections for r in sec.claims]
     lines = [
-        f"# {paper}: reproduced with undulate",
+        f"# {_md_text(paper)}: reproduced with undulate",
         "",
         counts_md(every),
         "",
@@ -141,12 +157,12 @@ def report_md(
         "",
         "## Parameter set",
         "",
-        f"`{params['name']}`: {params['kind']}. Values by provenance tag: "
-        + ", ".join(f"{n} {t}" for t, n in sorted(params["counts"].items()))
+        f"`{_md_text(params['name'])}`: {_md_text(params['kind'])}. Values by provenance tag: "
+        + ", ".join(f"{n} {_md_text(t)}" for t, n in sorted(params["counts"].items()))
         + ".",
         "",
     ]
-    lines += [f"- {n}" for n in params["notes"]]
+    lines += [f"- {_md_text(n)}" for n in params["notes"]]
     lines += ["", "| group | parameter | value | unit | tag |", "|---|---|---|---|---|"]
     lines += [
         "| " + " | ".join(_md_cell(v[k]) for k in ("group", "name", "value", "unit", "tag")) + " |"
@@ -171,13 +187,13 @@ def report_md(
                 cells += [f"{x['ours']} ({x['verdict']})" for x in r["_compare"]]
                 lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
     for sec in sections:
-        lines += ["", f"## {sec.title}", "", sec.about, ""]
+        lines += ["", f"## {_md_text(sec.title)}", "", _md_text(sec.about), ""]
         for fig in sec.figures:
-            lines += [f"![{fig.caption}](figures/{fig.name})", ""]
+            lines += [f"![{_md_cell(fig.caption)}](figures/{fig.name})", ""]
         if sec.claims:
             lines += claims_table_md(sec.claims)
             lines += [""] + [
-                f"- `{r['id']}`: {r['note']} Rows: {len(r['rows'])}."
+                f"- `{_md_text(r['id'])}`: {_md_text(r['note'])} Rows: {len(r['rows'])}."
                 for r in sec.claims
                 if r["note"]
             ]
