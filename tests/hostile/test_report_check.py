@@ -120,9 +120,11 @@ def test_report_md_escapes_html_from_the_claims_and_the_manifest(current):
         "kind": HOSTILE,
         "counts": {HOSTILE: 1},
         "notes": [HOSTILE],
-        "values": [{"field": HOSTILE, "value": HOSTILE, "tag": HOSTILE}],
+        "values": [
+            {"group": HOSTILE, "name": HOSTILE, "value": HOSTILE, "unit": HOSTILE, "tag": HOSTILE}
+        ],
     }
-    compared = [{"label": HOSTILE}]
+    compared = [{"label": HOSTILE, "parameter_set": {"name": HOSTILE}, "claims": [record]}]
     record["_compare"] = [{"ours": HOSTILE, "verdict": "holds"}]
     md = report_md(HOSTILE, params, {}, sections, compared)
     for tag in ("<script", "<img", "<!--", "</script"):

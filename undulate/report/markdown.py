@@ -171,10 +171,11 @@ def report_md(
     if compared:
         lines += ["", "## Compared with other parameter sets", ""]
         lines += [
-            f"- this report (`{params['name']}`): " + "; ".join(claims_mod.summary_sentences(every))
+            f"- this report (`{_md_text(params['name'])}`): "
+            + "; ".join(claims_mod.summary_sentences(every))
         ]
         lines += [
-            f"- {_md_cell(c['label'])} (`{c['parameter_set']['name']}`): "
+            f"- {_md_cell(c['label'])} (`{_md_cell(c['parameter_set']['name'])}`): "
             + "; ".join(claims_mod.summary_sentences(c["claims"]))
             for c in compared
         ]
