@@ -480,7 +480,7 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
     scratch in a temporary folder with the warm compile cache, then the instant re-run."""
     import tempfile
 
-    from undulate.sweeps import SweepResult, sweep_from_config
+    from undulate.sweeps import ExecutionSettings, SweepResult, sweep_from_config
 
     config = ROOT / "configs" / "experiments" / "sweep_stiffness.yaml"
 
@@ -491,8 +491,7 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
             config_path=config,
             overrides=[],
             out_dir=out_dir,
-            n_jobs=n_jobs,
-            progress=False,
+            execution=ExecutionSettings(n_jobs=n_jobs),
         )
         return result, time.perf_counter() - t0
 

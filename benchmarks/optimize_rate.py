@@ -38,6 +38,7 @@ def main() -> None:
     from undulate import config as cfg
     from undulate.studies.design import expand_all, parse_design_variable
     from undulate.studies.optimize import optimize
+    from undulate.sweeps.execution import ExecutionSettings
 
     base = cfg.load_config(cfg.Experiment, ROOT / "configs" / "experiments" / "simulate.yaml")
     variables = expand_all(
@@ -58,7 +59,7 @@ def main() -> None:
             snap_materials=False,
             tight_check=False,
             figures=False,
-            n_jobs=args.n_jobs,
+            execution=ExecutionSettings(n_jobs=args.n_jobs),
         )
         wall = time.perf_counter() - t0
     finally:

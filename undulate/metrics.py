@@ -28,7 +28,9 @@ centre-of-mass displacement; ``amplitude_link{i}_mm`` is the same at the link ce
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -181,7 +183,7 @@ def body_wave(
 
 
 def servo_measures(
-    traj: Trajectory, window: slice, achieved_rad: np.ndarray, rate_rad_s: np.ndarray
+    traj: Trajectory | RawWindow, window: slice, achieved_rad: np.ndarray, rate_rad_s: np.ndarray
 ) -> dict[str, float]:
     """The servo over the window (docs/model.md §7): achieved amplitude (half range of the
     servo angle ``phi``), tracking error ``phi - phi_cmd`` (RMS and max |.|), peak |rate| and the
@@ -201,28 +203,109 @@ def servo_measures(
     }
 
 
+@dataclass(frozen=True)
+class RawWindow:
+    """What every metric needs of a run: the samples of its averaging window (the last
+    ``n_avg`` periods, both ends included: ``n_avg * samples_per_period + 1`` samples) and the
+    centre of mass at every period mark of the whole run. The run cache stores this, so metrics
+    are computed when a table is read and a new metric needs no new simulation.
+
+    ``t_s``, ``tau_N_m`` (W,), ``q``, ``dq`` (W, N + 2), ``period_com_m`` (periods + 1, 2),
+    ``lengths_m``, ``masses_kg`` (N,); the servo command ``phi_cmd_rad`` and ``servo_saturated``
+    (W,) or None for the ideal servo.
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    tau_N_m: np.ndarray
+    period_com_m: np.ndarray
+    lengths_m: np.ndarray
+    masses_kg: np.ndarray
+    phi_cmd_rad: np.ndarray | None = None
+    servo_saturated: np.ndarray | None = None
+
+    ARRAYS: ClassVar[tuple[str, ...]] = (
+        "t_s",
+        "q",
+        "dq",
+        "tau_N_m",
+        "period_com_m",
+        "lengths_m",
+        "masses_kg",
+        "phi_cmd_rad",
+        "servo_saturated",
+    )
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays by name (the servo ones only for a physical servo)."""
+        return {k: getattr(self, k) for k in self.ARRAYS if getattr(self, k) is not None}
+
+
 def _window(traj: Trajectory, n_avg: int, samples_per_period: int) -> slice:
     end = traj.t_s.size - 1
     return slice(end - n_avg * samples_per_period, end + 1)
 
 
+def window_of(traj: Trajectory, experiment: Experiment) -> RawWindow:
+    """The raw window of a trajectory (see :class:`RawWindow`)."""
+    proto = experiment.protocol
+    spp = proto.samples_per_period
+    win = _window(traj, proto.n_avg, spp)
+    n_per = (traj.t_s.size - 1) // spp
+    # of the whole run, then every period mark: numpy's sums depend on the array's layout, so
+    # this gives the marks to the last bit as before
+    com = centre_of_mass(traj.q, traj.lengths_m, traj.masses_kg)[::spp]
+
+    def cut(a: np.ndarray | None) -> np.ndarray | None:
+        return None if a is None else np.ascontiguousarray(a[win])
+
+    return RawWindow(
+        t_s=cut(traj.t_s),
+        q=cut(traj.q),
+        dq=cut(traj.dq),
+        tau_N_m=cut(traj.tau_N_m),
+        period_com_m=np.ascontiguousarray(com[: n_per + 1]),
+        lengths_m=np.asarray(traj.lengths_m, dtype=float),
+        masses_kg=np.asarray(traj.masses_kg, dtype=float),
+        phi_cmd_rad=cut(traj.phi_cmd_rad),
+        servo_saturated=cut(traj.servo_saturated),
+    )
+
+
+def _period_marks(marks: np.ndarray, samples_per_period: int) -> np.ndarray:
+    """The period marks as the strided view of a whole run's centre of mass (which
+    :func:`centre_of_mass` returns column-major) that they were taken from: numpy's matrix
+    product picks its summation by the memory layout, and this layout gives the per-period
+    displacements to the last bit as they were computed before the run cache stored raw
+    windows (a contiguous copy differs in the last digit)."""
+    full = np.empty(((marks.shape[0] - 1) * samples_per_period + 1, 2), order="F")
+    full[::samples_per_period] = marks
+    return full[::samples_per_period]
+
+
 def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
     """Every metric of a run over its averaging window (the last ``n_avg`` periods)."""
+    return metrics_of(window_of(traj, experiment), experiment)
+
+
+def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
+    """Every metric of a run from its raw window (:func:`window_of`)."""
     proto = experiment.protocol
     spp = proto.samples_per_period
     period = 2.0 * math.pi / experiment.actuation.omega_rad_s
-    win = _window(traj, proto.n_avg, spp)
     window_len = proto.n_avg * period
-    lengths, masses = traj.lengths_m, traj.masses_kg
+    lengths, masses = raw.lengths_m, raw.masses_kg
+    q, dq = raw.q, raw.dq
 
-    com = centre_of_mass(traj.q, lengths, masses)
-    points = joint_points(traj.q[win], lengths)
+    com = centre_of_mass(q, lengths, masses)
+    points = joint_points(q, lengths)
     chord = points[:, -1] - points[:, 0]
     chord_angle = np.arctan2(chord[:, 1], chord[:, 0])
     heading = math.atan2(np.mean(np.sin(chord_angle)), np.mean(np.cos(chord_angle)))
     h = np.array([math.cos(heading), math.sin(heading)])
 
-    disp = com[win.stop - 1] - com[win.start]
+    disp = com[-1] - com[0]
     speed = float(disp @ h) / window_len
     net_speed = float(np.hypot(*disp)) / window_len
     drift = math.atan2(h[0] * disp[1] - h[1] * disp[0], float(h @ disp))
@@ -231,7 +314,7 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
     d_norm = float(np.hypot(*disp))
     along = disp / d_norm if d_norm > 0 else h
     perp = np.array([-along[1], along[0]])
-    c_win = centres(traj.q[win], lengths)  # (s, N, 2)
+    c_win = centres(q, lengths)  # (s, N, 2)
     lateral = c_win @ perp
     amplitudes = 0.5 * (lateral.max(axis=0) - lateral.min(axis=0))
     lateral_p = points @ perp  # (s, N + 1): the envelope at the joint points, tail to head
@@ -243,37 +326,35 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
 
     # body wave: first harmonic of each joint's bending over whole periods (last sample is
     # the first of the next period, so it is left out)
-    whole = slice(win.start, win.stop - 1)
-    wave = body_wave(traj.t_s[whole], traj.q[whole, 2:], lengths, experiment.actuation.omega_rad_s)
+    whole = slice(0, q.shape[0] - 1)
+    wave = body_wave(raw.t_s[whole], q[whole, 2:], lengths, experiment.actuation.omega_rad_s)
 
     # friction dominance: Froude number with the largest normal coefficient reached
-    v_c = centre_velocities(traj.q[win], traj.dq[win], lengths)
-    th = traj.q[win, 2:]
+    v_c = centre_velocities(q, dq, lengths)
+    th = q[:, 2:]
     v_n = np.abs(-v_c[..., 0] * np.sin(th) + v_c[..., 1] * np.cos(th))
     mu_n = friction_laws.mu_max(experiment.substrate.normal, float(v_n.max()))
     g = experiment.gravity_m_s2
     froude = wavelength / (mu_n * period**2 * g) if mu_n > 0 else math.nan
 
     # actuator: couple, power, cost of transport (window mean over whole periods)
-    body = slice(win.start, win.stop - 1)
-    tau = traj.tau_N_m[body]
+    body = whole
+    tau = raw.tau_N_m[body]
     if experiment.actuation.mode == "relative":
-        rate = traj.dq[body, -1] - traj.dq[body, -2]
-        achieved = traj.q[body, -1] - traj.q[body, -2]
+        rate = dq[body, -1] - dq[body, -2]
+        achieved = q[body, -1] - q[body, -2]
     else:
-        rate = traj.dq[body, -1]
-        achieved = traj.q[body, -1]
+        rate = dq[body, -1]
+        achieved = q[body, -1]
     power = tau * rate
-    servo = servo_measures(traj, body, achieved, rate)
+    servo = servo_measures(raw, body, achieved, rate)
     p_pos = float(np.mean(np.maximum(power, 0.0)))
     v_m_s = speed
     total_mass = float(masses.sum())
     cot = p_pos / (total_mass * g * v_m_s) if v_m_s > 0 else math.nan
 
     # convergence of the per-period displacement along the heading
-    n_per = (traj.t_s.size - 1) // spp
-    marks = com[::spp][: n_per + 1]
-    per_period = np.diff(marks, axis=0) @ h
+    per_period = np.diff(_period_marks(raw.period_com_m, spp), axis=0) @ h
     last, prev = per_period[-1], per_period[-2]
     rel_change = float(abs(last - prev) / max(abs(last), CONVERGENCE_FLOOR_M))
 
@@ -307,3 +388,61 @@ def compute_metrics(traj: Trajectory, experiment: Experiment) -> Metrics:
             float(v) for v in 1e3 * np.concatenate([[0.0], np.cumsum(lengths)])
         ),
     )
+
+
+# ------------------------------------------------------------------ metrics as table columns
+Value = float | bool | None
+
+
+@dataclass(frozen=True)
+class MetricSet:
+    """A group of table columns computed from a run's raw window: a pure function, versioned.
+
+    ``columns(n_links)`` names the columns in order; ``compute(raw, experiment)`` returns them
+    (any other key is an error). Raise ``version`` whenever ``compute`` changes what it gives:
+    the run cache keeps computed columns by :func:`metrics_version`, never re-simulates.
+    """
+
+    version: int
+    columns: Callable[[int], list[str]]
+    compute: Callable[[RawWindow, Experiment], Mapping[str, Value]]
+
+
+def _core(raw: RawWindow, experiment: Experiment) -> Mapping[str, Value]:
+    return metrics_of(raw, experiment).flat()
+
+
+# The metric columns of every table, in this order. A new metric is one entry here: a re-run of
+# any study fills its column from the stored runs without simulating again.
+METRIC_SETS: dict[str, MetricSet] = {
+    "core": MetricSet(version=1, columns=flat_columns, compute=_core)
+}
+
+
+def metrics_version() -> str:
+    """The identity of :data:`METRIC_SETS` (their names and versions), 16 hex digits."""
+    import hashlib
+
+    text = ";".join(f"{name}={m.version}" for name, m in METRIC_SETS.items())
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def metric_columns(n_links: int) -> list[str]:
+    """Every metric column of a body of ``n_links`` links, in table order."""
+    return [c for m in METRIC_SETS.values() for c in m.columns(n_links)]
+
+
+def metric_row(raw: RawWindow, experiment: Experiment) -> dict[str, Value]:
+    """Every metric column of one run, in table order; raises whatever a metric raises, or
+    ValueError when a metric set gives other columns than it names."""
+    n_links = int(raw.lengths_m.size)
+    row: dict[str, Value] = {}
+    for name, m in METRIC_SETS.items():
+        values = dict(m.compute(raw, experiment))
+        wanted = m.columns(n_links)
+        if list(values) != wanted:
+            raise ValueError(
+                f"metric set {name!r} gave columns {sorted(values)}, not {sorted(wanted)}"
+            )
+        row.update(values)
+    return row

@@ -214,6 +214,8 @@ def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
                 f"{row['message']}"
             )
     else:
-        n = len(list((run / "points").glob("*.json")))
+        from undulate.sweeps.cache import RunCache
+
+        n = RunCache(run / "points").count()
         out.append(f"sweep        unfinished: {n} points stored; re-run its command to resume")
     return out

@@ -14,6 +14,7 @@ import pytest
 from undulate import config as cfg
 from undulate.config.space import with_values
 from undulate.sweeps.batch import evaluate
+from undulate.sweeps.execution import ExecutionSettings
 
 from .helpers import ROOT, SHORT, run_cli, start_cli
 
@@ -33,7 +34,7 @@ def synthetic_targets(tmp_path, initial: float) -> tuple[object, list[str]]:
         cfg.validate(cfg.Experiment, {**e.model_dump(mode="json"), "joints": list(b)})
         for e, b in zip(exps, BODIES)
     ]
-    rows = evaluate(exps, store_dir=tmp_path / "truth", n_jobs=1)
+    rows = evaluate(exps, ExecutionSettings(n_jobs=1), store_dir=tmp_path / "truth")
     obs = "\n".join(
         f"  - {{kind: speed, substrate: cardboard, joints: {list(b)}, "
         f"value_mm_s: {r['speed_mm_s']!r}, sigma_mm_s: 0.1}}"

@@ -108,18 +108,18 @@ def test_an_interrupt_while_figures_are_written_says_how_to_resume(tmp_path, nam
 def test_a_point_that_finishes_during_shutdown_is_stored(tmp_path, monkeypatch):
     """Ctrl-C arrives while the first of two parallel points is being stored; by the time it
     takes effect the second has finished too, and it is kept, not thrown away."""
-    real_write = sweeps.PointStore.write
+    real_write = sweeps.RunCache.write
     calls = []
 
-    def write_then_interrupt(self, key, row):
-        stored = real_write(self, key, row)
+    def write_then_interrupt(self, key, run, raw):
+        stored = real_write(self, key, run, raw)
         calls.append(key)
         if len(calls) == 1:
             time.sleep(2.0)  # the other point (about 0.02 s of work) finishes meanwhile
             os.kill(os.getpid(), signal.SIGINT)
         return stored
 
-    monkeypatch.setattr(sweeps.PointStore, "write", write_then_interrupt)
+    monkeypatch.setattr(sweeps.RunCache, "write", write_then_interrupt)
     out = tmp_path / "late"
     small = [*ARGS, "--set", "body.n_links=3", "--set", "materials=[1, 5]", "--n-jobs", "2"]
     result = CliRunner().invoke(app, [*small, "--out", str(out)])

@@ -19,6 +19,7 @@ from tests.integration.paper_study import write_reduced_studies
 from undulate.plots.animation import LINK_COLOUR
 from undulate.report.build import build_report
 from undulate.report.reproduce import ANIMATION, ANIMATION_OPTIONS, run_studies
+from undulate.sweeps.execution import ExecutionSettings
 
 pytestmark = pytest.mark.slow
 
@@ -29,7 +30,7 @@ def paper(tmp_path_factory):
     root = tmp_path_factory.mktemp("paper")
     manifest = write_reduced_studies(root / "configs")
     reproduced = run_studies(
-        manifest_path=manifest, out_dir=root / "studies", n_jobs=1, progress=False
+        manifest_path=manifest, out_dir=root / "studies", execution=ExecutionSettings(n_jobs=1)
     )
     report = build_report(studies_dir=root / "studies", out_dir=root / "report")
     return {"root": root, "manifest": manifest, "reproduced": reproduced, "report": report}
@@ -65,7 +66,9 @@ def test_points_shared_between_studies_are_computed_once(paper):
     assert runs["table1"].n_linked == runs["table1"].n_points
     start = time.perf_counter()
     again = run_studies(
-        manifest_path=paper["manifest"], out_dir=paper["root"] / "studies", progress=False
+        manifest_path=paper["manifest"],
+        out_dir=paper["root"] / "studies",
+        execution=ExecutionSettings(),
     )
     assert again.n_computed == 0 and time.perf_counter() - start < 30
 

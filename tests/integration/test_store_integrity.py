@@ -1,5 +1,5 @@
-"""The point store and the tables are checked before they are used: a damaged, edited, swapped
-or foreign point file is quarantined and recomputed, an unreadable table is rebuilt, and the
+"""The run cache and the tables are checked before they are used: a damaged, edited, swapped
+or foreign run file is quarantined and recomputed, an unreadable table is rebuilt, and the
 results equal those of an undamaged sweep."""
 
 from __future__ import annotations
@@ -52,21 +52,29 @@ def _rewrite(path: Path, edit) -> None:
     path.write_text(json.dumps({**body, "sha256": storage.content_sha256(body)}))
 
 
-def _drop_speed(body):
-    del body["row"]["speed_mm_s"]
+def _drop_field(body):
+    del body["run"]["integrator"]
 
 
-def _text_speed(body):
-    body["row"]["speed_mm_s"] = "fast"
+def _text_count(body):
+    body["run"]["n_rhs_evals"] = "many"
 
 
 def _foreign_hash(body):
-    body["config_hash"] = "0" * 64
+    body["run_key"] = "0" * 64
+
+
+def _reshape_raw(body):
+    body["raw"]["q"]["shape"] = [1, 2]
+
+
+def _drop_raw(body):
+    body["raw"] = None
 
 
 def _edit_value(path: Path) -> None:
     doc = json.loads(path.read_text())
-    doc["row"]["speed_mm_s"] *= 2  # checksum left as it was
+    doc["run"]["n_rhs_evals"] *= 2  # checksum left as it was
     path.write_text(json.dumps(doc))
 
 
@@ -79,12 +87,14 @@ CORRUPTIONS = {
     "garbage": (lambda victim, other: victim.write_bytes(b"\xff\x00\x13 garbage"), "UTF-8"),
     "bare-row": (lambda victim, other: victim.write_text("{}"), "no checksum"),
     "wrong-schema": (
-        lambda victim, other: _rewrite(victim, _drop_speed),
-        "missing column speed_mm_s",
+        lambda victim, other: _rewrite(victim, _drop_field),
+        "missing field integrator",
     ),
-    "wrong-type": (lambda victim, other: _rewrite(victim, _text_speed), "speed_mm_s is 'fast'"),
+    "wrong-type": (lambda victim, other: _rewrite(victim, _text_count), "n_rhs_evals is 'many'"),
+    "raw-shape": (lambda victim, other: _rewrite(victim, _reshape_raw), "raw results do not fit"),
+    "no-raw": (lambda victim, other: _rewrite(victim, _drop_raw), "raw results exactly when"),
     "edited": (lambda victim, other: _edit_value(victim), "checksum does not match"),
-    "wrong-hash": (lambda victim, other: _rewrite(victim, _foreign_hash), "holds point 000000"),
+    "wrong-hash": (lambda victim, other: _rewrite(victim, _foreign_hash), "holds run 000000"),
     "swapped": (lambda victim, other: shutil.copyfile(other, victim), "copied or renamed"),
 }
 MODES = ("finished", "no-tables", "half-finished", "retry-failed")
@@ -95,7 +105,7 @@ MODES = ("finished", "no-tables", "half-finished", "retry-failed")
 def test_a_bad_point_file_is_quarantined_and_recomputed(reference, tmp_path, corruption, mode):
     out = tmp_path / "sweep"
     shutil.copytree(reference, out)
-    victim, other = sorted((out / "points").glob("*.json"))
+    victim, other = sorted((out / "points").glob("*.run.json"))
     damage, reason = CORRUPTIONS[corruption]
     damage(victim, other)
     extra, n_computed = [], 1
@@ -166,11 +176,13 @@ def test_a_table_of_other_points_is_rebuilt(reference, tmp_path):
     )
 
 
-def test_every_row_run_point_makes_fits_the_schema(reference):
-    """The schema is the one definition of a row: a real ok row and a failed row fit it."""
-    store = sweeps.PointStore(reference / "points")
+def test_every_run_run_point_makes_fits_the_schema(reference):
+    """The schema is the one definition of a stored run: a real ok run and a failed one fit."""
+    store = sweeps.RunCache(reference / "points")
+    assert store.count() == 2
     for key in store.stored_keys():
-        assert sweeps.row_problem(store.read(key, n_links=3), 3) is None
+        stored = store.read(key, n_links=3)
+        assert sweeps.run_problem(stored.run) is None and stored.raw is not None
     failed = {
         "status": "failed",
         "message": "time limit",
@@ -178,6 +190,7 @@ def test_every_row_run_point_makes_fits_the_schema(reference):
         "integrator": "compiled:DOP853",
         "wall_time_s": 0.1,
     }
-    assert sweeps.row_problem(failed, 3) is None
-    assert "n_rhs_evals" in sweeps.row_problem({**failed, "n_rhs_evals": True}, 3)
-    assert "status" in sweeps.row_problem({**failed, "status": None}, 3)
+    assert sweeps.run_problem(failed) is None
+    assert "n_rhs_evals" in sweeps.run_problem({**failed, "n_rhs_evals": True})
+    assert "status" in sweeps.run_problem({**failed, "status": None})
+    assert "status" in sweeps.run_problem({**failed, "status": "not_converged"})

@@ -17,10 +17,13 @@ import pytest
 from undulate import config as cfg
 from undulate.studies.design import expand_all, parse_design_variable
 from undulate.studies.optimize import Constraints, optimize
+from undulate.sweeps.execution import ExecutionSettings
 from undulate.sweeps.tables import comparable
 
 from ..conftest import SIMULATE_YAML
 from .helpers import SHORT, run_cli, start_cli
+
+ONE = ExecutionSettings(n_jobs=1)
 
 TIMINGS = ["wall_time_s", "integration_wall_s", "generation_wall_s"]
 
@@ -194,13 +197,13 @@ def test_optimisation_is_deterministic_given_a_seed(objective, tmp_path):
         tight_check=False,
         figures=False,
     )
-    a = optimize(**kwargs, out_dir=tmp_path / "a", n_jobs=2)
-    b = optimize(**kwargs, out_dir=tmp_path / "b", n_jobs=1)
+    a = optimize(**kwargs, out_dir=tmp_path / "a", execution=ExecutionSettings(n_jobs=2))
+    b = optimize(**kwargs, out_dir=tmp_path / "b", execution=ONE)
     pd.testing.assert_frame_equal(_trials(tmp_path / "a"), _trials(tmp_path / "b"))
     assert len(a.trials) == 12 and list(a.trials["generation"]) == [0] * 6 + [1] * 6
     assert a.best["optima"] == b.best["optima"]
     assert set(a.trials["joints.2"]) <= {1, 3, 5}
-    optimize(**{**kwargs, "seed": 4}, out_dir=tmp_path / "c", n_jobs=1)
+    optimize(**{**kwargs, "seed": 4}, out_dir=tmp_path / "c", execution=ONE)
     assert not _trials(tmp_path / "c")["joints.0.stiffness_N_m_per_rad"].equals(
         _trials(tmp_path / "a")["joints.0.stiffness_N_m_per_rad"]
     )
@@ -219,7 +222,7 @@ def test_stopped_optimisation_resumes_to_the_same_result(tmp_path):
         snap_materials=False,
         tight_check=False,
         figures=False,
-        n_jobs=1,
+        execution=ONE,
     )
     whole = optimize(**kwargs, out_dir=tmp_path / "whole")
     part = optimize(**kwargs, out_dir=tmp_path / "part", stop_after_generations=1)
@@ -311,7 +314,7 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
         tight_check=False,
         figures=False,
         out_dir=tmp_path / "opt",
-        n_jobs=1,
+        execution=ONE,
     )
     best = result.best["optima"][0]
     assert k[i - 1] <= best["values"]["joints.2.stiffness_N_m_per_rad"] <= k[i + 1]

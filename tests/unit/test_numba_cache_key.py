@@ -19,14 +19,14 @@ def _copy_package(tmp_path: Path) -> Path:
 def test_cache_key_changes_with_a_kernel_source_and_with_the_tableaux_data(tmp_path, monkeypatch):
     folder = _copy_package(tmp_path)
     monkeypatch.setattr(physics, "__file__", str(folder / "__init__.py"))
-    before = physics._source_digest()
-    assert physics._source_digest() == before  # stable while nothing changes
+    before = physics.source_digest()
+    assert physics.source_digest() == before  # stable while nothing changes
 
     data = folder / "tableaux.json"
     data.write_text(data.read_text() + "\n")
-    after_data = physics._source_digest()
+    after_data = physics.source_digest()
     assert after_data != before
 
     rhs = folder / "rhs.py"
     rhs.write_text(rhs.read_text() + "\n# edited\n")
-    assert physics._source_digest() != after_data
+    assert physics.source_digest() != after_data

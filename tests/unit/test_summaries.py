@@ -161,7 +161,7 @@ def small_sweep(tmp_path: Path, materials: list) -> tuple[cfg.StiffnessSweep, li
 
 def fake_rows(points, speed, status=lambda pt: "ok") -> dict:
     return {
-        pt.key: {"speed_mm_s": speed(pt), "status": status(pt), "message": "", "n_rhs_evals": 1}
+        pt.run_key: {"speed_mm_s": speed(pt), "status": status(pt), "message": "", "n_rhs_evals": 1}
         for pt in points
     }
 

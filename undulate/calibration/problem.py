@@ -35,6 +35,7 @@ from undulate.calibration.targets import (
 from undulate.config.overrides import apply_overrides
 from undulate.config.space import Variable, check_paths, expand, number_at
 from undulate.errors import ConfigError
+from undulate.sweeps.execution import ExecutionSettings
 
 FAILED_RESIDUAL = 1000.0
 # a batch whose new points would take less than this in one process runs there: starting a
@@ -183,16 +184,13 @@ class SimulationEvaluator:
 
     base: cfg.Experiment
     store_dir: Path
-    n_jobs: int = 2
-    backend: str = "local"
-    scheduler: str | None = None
-    progress: bool = False
+    execution: ExecutionSettings = field(default_factory=ExecutionSettings)
     base_dir: Path | None = None
     n_runs_requested: int = 0
     n_runs_computed: int = 0
     _run_seconds: list[float] = field(default_factory=list)
     _specs: dict[Spec, cfg.Experiment] = field(default_factory=dict)
-    _stored: set[str] | None = None  # config hashes in the store (listed once, then kept)
+    _stored: set[str] | None = None  # run keys in the cache (listed once, then kept)
 
     def experiment(self, spec: Spec) -> cfg.Experiment:
         """The resolved experiment of a spec (before free-parameter values)."""
@@ -219,24 +217,22 @@ class SimulationEvaluator:
 
     def __call__(self, requests: Sequence[Request]) -> list[dict[str, Any]]:
         from undulate.sweeps.batch import evaluate
+        from undulate.sweeps.cache import RunCache, run_key
 
         experiments = [self.build(r) for r in requests]
         self.n_runs_requested += len(experiments)
         # a fresh worker pool costs seconds: a batch with few new points runs in this process
         if self._stored is None:
-            self._stored = {p.stem for p in Path(self.store_dir).glob("*.json")}
-        keys = [cfg.config_hash(e) for e in experiments]
+            self._stored = RunCache(Path(self.store_dir)).stored_keys()
+        keys = [run_key(e) for e in experiments]
         missing = set(keys) - self._stored
         per_run = float(np.median(self._run_seconds)) if self._run_seconds else math.inf
-        n_jobs = self.n_jobs if len(missing) * per_run >= PARALLEL_MIN_SECONDS else 1
+        n_jobs = self.execution.n_jobs if len(missing) * per_run >= PARALLEL_MIN_SECONDS else 1
         self.n_runs_computed += len(missing)
         rows = evaluate(
             experiments,
+            self.execution.but(n_jobs=n_jobs),
             store_dir=self.store_dir,
-            n_jobs=n_jobs,
-            backend=self.backend,
-            scheduler=self.scheduler,
-            progress=self.progress,
             label="calibrate",
         )
         self._stored |= missing  # evaluate stored every row it computed

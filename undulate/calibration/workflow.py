@@ -48,6 +48,7 @@ from undulate.calibration.problem import (
 from undulate.calibration.targets import Parameter, Targets, load_targets
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError, StorageError
+from undulate.sweeps.execution import ExecutionSettings
 
 RESULTS_ROOT = Path("results")
 
@@ -105,17 +106,18 @@ def run_calibration(
     settings: FitSettings | None = None,
     out_dir: str | Path | None = None,
     store_dir: str | Path | None = None,
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
+    execution: ExecutionSettings | None = None,
     command: Sequence[str] = (),
     figures: bool = True,
-    progress: bool = False,
     log: Callable[[str], None] | None = None,
 ) -> CalibrationResult:
     """Calibrate the free parameters of ``targets_path`` (and ``fit_options``) against its
-    observations, for each discrete alternative; write the run folder."""
+    observations, for each discrete alternative; write the run folder. ``execution``
+    defaults to two local workers, no progress."""
     from undulate.provenance import describe, now_iso
+    from undulate.sweeps.cache import RunCache
+
+    execution = execution or ExecutionSettings()
 
     settings = settings or FitSettings()
     started = now_iso()
@@ -145,10 +147,7 @@ def run_calibration(
     evaluator = SimulationEvaluator(
         base=base,
         store_dir=store,
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
-        progress=progress,
+        execution=execution,
         base_dir=base_dir,
     )
     problems = []
@@ -192,7 +191,7 @@ def run_calibration(
                 break
             add_profiles(fits[best][1])
     wall = time.perf_counter() - t0
-    n_points = len(list(store.glob("*.json")))
+    n_points = RunCache(store).count()
     prov = describe(
         command=list(command),
         config_hash=digest,
@@ -201,8 +200,8 @@ def run_calibration(
         targets_file=str(targets_path),
         targets_sha256=sha,
         problem_identity=ident,
-        n_jobs=n_jobs,
-        backend=backend,
+        n_jobs=execution.n_jobs,
+        backend=execution.backend,
     )
     _write_evaluations(run_dir, fits)
     storage.write_json(

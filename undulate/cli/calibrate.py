@@ -9,10 +9,11 @@ from pathlib import Path
 import typer
 
 from undulate.cli.support import (
+    ReuseStaleOption,
     SetOption,
-    check_scheduler,
     config_option,
     echo,
+    execution_settings,
     reports_errors,
     user_path,
 )
@@ -71,6 +72,7 @@ def calibrate(
     n_jobs: int = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes."),
     backend: str = typer.Option("local", "--backend", metavar="local|dask"),
     scheduler: str | None = typer.Option(None, "--scheduler", metavar="ADDRESS"),
+    reuse_stale: bool = ReuseStaleOption,
     out: Path | None = typer.Option(
         None,
         "--out",
@@ -89,11 +91,10 @@ def calibrate(
     """Fit free parameters to observed speeds, orders and ratios; write estimates, standard
     errors, profiles, identifiability labels and calibrated config files."""
     from undulate.calibration import FitSettings, run_calibration
-    from undulate.errors import ConfigError
 
-    check_scheduler(backend, scheduler)
-    if backend not in ("local", "dask"):
-        raise ConfigError(f"--backend {backend!r}: expected local or dask")
+    execution = execution_settings(
+        n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale, progress=False
+    )
     settings = FitSettings(
         n_starts=n_starts,
         seed=seed,
@@ -113,9 +114,7 @@ def calibrate(
         settings=settings,
         out_dir=out,
         store_dir=store,
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
+        execution=execution,
         command=_command_line(ctx),
         log=lambda line: typer.echo(line, err=True),
     )

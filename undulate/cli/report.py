@@ -8,7 +8,15 @@ from pathlib import Path
 
 import typer
 
-from undulate.cli.support import SetOption, echo, reports_errors, user_path
+from undulate.cli.support import (
+    ReuseStaleOption,
+    SetOption,
+    echo,
+    execution_settings,
+    reports_errors,
+    user_path,
+)
+from undulate.cli.sweeps import BackendOption, SchedulerOption
 
 PAPER_RESULTS = Path("results") / "paper"
 
@@ -27,18 +35,27 @@ def reproduce(
     ),
     n_jobs: int = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes."),
     progress: bool = typer.Option(True, "--progress/--quiet", help="Progress on stderr."),
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+    reuse_stale: bool = ReuseStaleOption,
 ) -> None:
     """Run every study of the paper (one per figure and table), reusing stored points."""
     from undulate.report.reproduce import run_studies
     from undulate.report.spec import DEFAULT_MANIFEST
 
+    execution = execution_settings(
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        progress=progress,
+        reuse_stale=reuse_stale,
+    )
     result = run_studies(
         manifest_path=user_path(studies) if studies else DEFAULT_MANIFEST,
         out_dir=out,
         overrides=set_ or [],
         only=only,
-        n_jobs=n_jobs,
-        progress=progress,
+        execution=execution,
         command=sys.argv,
     )
     echo(result.report())

@@ -9,11 +9,12 @@ from typing import Any
 import typer
 
 from undulate.cli.support import (
+    ReuseStaleOption,
     SetOption,
     UnconvergedOption,
-    check_scheduler,
     config_option,
     echo,
+    execution_settings,
     reports_errors,
     user_path,
 )
@@ -98,24 +99,22 @@ def sweep(
     backend: str = BackendOption,
     scheduler: str | None = SchedulerOption,
     retry_failed: bool = RetryOption,
+    reuse_stale: bool = ReuseStaleOption,
     include_unconverged: bool = UnconvergedOption,
 ) -> None:
     """A grid over any config fields of an experiment, per substrate (a line plot for one
     field, heat maps for two)."""
     from undulate.studies.fields import field_sweep
 
+    execution = execution_settings(
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        retry_failed=retry_failed,
+        reuse_stale=reuse_stale,
+    )
     run_sweep_command(
-        field_sweep,
-        config,
-        set_,
-        substrate,
-        n_jobs,
-        out,
-        backend,
-        scheduler,
-        retry_failed,
-        include_unconverged,
-        grid=grid,
+        field_sweep, config, set_, substrate, out, execution, include_unconverged, grid=grid
     )
 
 
@@ -166,6 +165,7 @@ def optimize(
     out: Path | None = OptimizeOutOption,
     backend: str = BackendOption,
     scheduler: str | None = SchedulerOption,
+    reuse_stale: bool = ReuseStaleOption,
 ) -> None:
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
@@ -176,7 +176,9 @@ def optimize(
     )
     from undulate.studies.optimize import Constraints, optimize
 
-    check_scheduler(backend, scheduler)
+    execution = execution_settings(
+        n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
+    )
     for name, bound in (
         ("--max-torque", max_torque),
         ("--max-power", max_power),
@@ -213,10 +215,7 @@ def optimize(
         out_dir=out,
         snap_materials=not no_snap,
         compare_materials=compare_materials,
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
-        progress=True,
+        execution=execution,
     )
     echo(result.report())
 
@@ -257,6 +256,7 @@ def sensitivity(
     out: Path | None = SensitivityOutOption,
     backend: str = BackendOption,
     scheduler: str | None = SchedulerOption,
+    reuse_stale: bool = ReuseStaleOption,
 ) -> None:
     """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
     indices with bootstrap confidence intervals (SALib); samples run through the point store."""
@@ -269,7 +269,9 @@ def sensitivity(
     )
     from undulate.studies.sensitivity import sensitivity as run_sensitivity
 
-    check_scheduler(backend, scheduler)
+    execution = execution_settings(
+        n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
+    )
     if method not in ("morris", "sobol"):
         raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
     variables = [parse_variable(text, option="--vary") for text in vary]
@@ -290,10 +292,7 @@ def sensitivity(
         model=experiment_model(
             base,
             store_dir=Path(out) / "points",
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=True,
+            execution=execution,
         ),
         method=method,  # type: ignore[arg-type]
         samples=samples,

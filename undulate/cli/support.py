@@ -63,12 +63,21 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def check_scheduler(backend: str, scheduler: str | None) -> None:
-    """``--scheduler`` is an address for the dask backend, refused with any other."""
-    from undulate.errors import ConfigError
+ReuseStaleOption = typer.Option(
+    False,
+    "--reuse-stale",
+    help="Use stored runs made by other physics (an earlier undulate) instead of recomputing "
+    "them; tables mark them in column 'stale'.",
+)
 
-    if scheduler is not None and backend != "dask":
-        raise ConfigError(f"--scheduler {scheduler}: only used with --backend dask")
+
+def execution_settings(**options: Any) -> Any:
+    """The :class:`~undulate.sweeps.execution.ExecutionSettings` of a command's options
+    (``n_jobs``, ``backend``, ``scheduler``, ``progress``, ``retry_failed``, ``reuse_stale``),
+    checked the same way in every command: a bad value is one ``error:`` line, exit 2."""
+    from undulate.sweeps.execution import ExecutionSettings
+
+    return ExecutionSettings(**{"progress": True, **options})
 
 
 def report_points(result: Any) -> None:

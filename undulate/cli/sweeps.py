@@ -13,10 +13,11 @@ from typing import Any
 import typer
 
 from undulate.cli.support import (
+    ReuseStaleOption,
     SetOption,
     UnconvergedOption,
-    check_scheduler,
     config_option,
+    execution_settings,
     report_points,
     reports_errors,
     user_path,
@@ -32,28 +33,21 @@ def run_sweep_command(
     config: Path,
     set_: list[str] | None,
     substrate: list[str] | None,
-    n_jobs: int,
     out: Path | None,
-    backend: str,
-    scheduler: str | None,
-    retry_failed: bool,
+    execution: Any,
     include_unconverged: bool = False,
     **what: Any,
 ) -> None:
     """The body of a sweep command: ``run`` (a sweep of the library, named by ``what``: its
     kind, or its grid) on the options every sweep command takes; its report, and exit status 3
     when points failed."""
-    check_scheduler(backend, scheduler)
     result = run(
         **what,
         config_path=user_path(config),
         overrides=set_ or [],
         substrates=substrate,
         out_dir=out,
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
-        retry_failed=retry_failed,
+        execution=execution,
         include_unconverged=include_unconverged,
         command=sys.argv,
     )
@@ -101,20 +95,25 @@ def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text:
         backend: str = BackendOption,
         scheduler: str | None = SchedulerOption,
         retry_failed: bool = RetryOption,
+        reuse_stale: bool = ReuseStaleOption,
         include_unconverged: bool = UnconvergedOption,
     ) -> None:
         from undulate.sweeps import sweep_from_config
 
+        execution = execution_settings(
+            n_jobs=n_jobs,
+            backend=backend,
+            scheduler=scheduler,
+            retry_failed=retry_failed,
+            reuse_stale=reuse_stale,
+        )
         run_sweep_command(
             sweep_from_config,
             config,
             set_,
             substrate,
-            n_jobs,
             out,
-            backend,
-            scheduler,
-            retry_failed,
+            execution,
             include_unconverged,
             kind=kind,
         )

@@ -17,7 +17,11 @@ import os
 from pathlib import Path
 
 
-def _source_digest() -> str:
+def source_digest() -> str:
+    """A hash (16 hex digits) of every source and data file of this package: the identity of
+    the physics. It names the numba cache folder, and the run cache
+    (:mod:`undulate.sweeps.cache`) records it with every stored run, so a result made by other
+    physics is never used silently."""
     digest = hashlib.sha256()
     here = Path(__file__).parent
     for path in sorted([*here.glob("*.py"), *here.glob("*.json")]):
@@ -27,7 +31,7 @@ def _source_digest() -> str:
 
 
 def _cache_dir() -> Path:
-    name = f"numba-{_source_digest()}"
+    name = f"numba-{source_digest()}"
     candidates = [
         Path(__file__).parent / "__pycache__" / name,
         Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "undulate" / name,

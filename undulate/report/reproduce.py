@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,6 +27,7 @@ from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import StorageError
 from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, Manifest, Study, resolve
+from undulate.sweeps.execution import ExecutionSettings
 from undulate.sweeps.progress import stderr_warning
 
 RECORD = "reproduce.json"
@@ -81,32 +81,11 @@ class Reproduced:
         return "\n".join(lines)
 
 
-def _link_points(keys: list[str], store_dir: Path, pool: dict[str, Path]) -> int:
-    """Link every stored point of ``pool`` that ``keys`` needs and ``store_dir`` lacks."""
-    store_dir.mkdir(parents=True, exist_ok=True)
-    n = 0
-    for key in dict.fromkeys(keys):
-        src, dst = pool.get(key), store_dir / f"{key}.json"
-        if src is None or dst.exists():
-            continue
-        try:
-            os.link(src, dst)
-        except FileExistsError:
-            continue
-        except OSError:  # another file system, or no hard links: a copy, written atomically
-            with storage.atomic_path(dst) as tmp:
-                shutil.copyfile(src, tmp)
-        n += 1
-    return n
+def _other_caches(out_dir: Path, but: Path) -> list[Any]:
+    """The run caches of the folder's studies other than ``but``, in name order."""
+    from undulate.sweeps.cache import RunCache
 
-
-def _pool(out_dir: Path, but: Path) -> dict[str, Path]:
-    """Every stored point of the folder's studies other than ``but``, by config hash."""
-    found: dict[str, Path] = {}
-    for path in sorted(out_dir.glob("*/points/*.json")):
-        if path.parent.parent != but:
-            found.setdefault(path.stem, path)
-    return found
+    return [RunCache(d / "points") for d in sorted(out_dir.iterdir()) if d.is_dir() and d != but]
 
 
 def _run_sweep_study(
@@ -116,15 +95,16 @@ def _run_sweep_study(
     overrides: list[str],
     run_options: dict[str, Any],
 ) -> tuple[StudyRun, Any]:
-    from undulate.sweeps import run_sweep
+    from undulate.sweeps import run_sweep, status_counts
+    from undulate.sweeps.cache import RunCache
     from undulate.sweeps.kinds import get_kind
-    from undulate.sweeps.store import STATUSES
 
     kind = get_kind(study.kind)
     sweep = cfg.load_config(kind.config_model(), config_path, overrides)
     points = kind.points(sweep)
     study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
-    linked = _link_points([p.key for p in points], study_dir / "points", _pool(out_dir, study_dir))
+    cache = RunCache(study_dir / "points")
+    linked = cache.adopt([p.run_key for p in points], _other_caches(out_dir, study_dir))
     result = run_sweep(
         kind=study.kind,
         sweep=sweep,
@@ -133,7 +113,7 @@ def _run_sweep_study(
         figures=study.figures,
         **run_options,
     )
-    statuses = {s: int((result.table["status"] == s).sum()) for s in STATUSES}
+    statuses = status_counts(result.table)
     run = StudyRun(
         study=study,
         out_dir=study_dir,
@@ -242,10 +222,7 @@ def run_studies(
     out_dir: str | Path = Path("results") / "paper",
     overrides: list[str] | None = None,
     only: list[str] | None = None,
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
-    progress: bool = True,
+    execution: ExecutionSettings | None = None,
     command: list[str] | None = None,
     warn: Callable[[str], None] = stderr_warning,
 ) -> Reproduced:
@@ -253,6 +230,7 @@ def run_studies(
     studies their optima runs need); ``overrides`` apply to every study's config."""
     from undulate.provenance import now_iso
 
+    execution = execution or ExecutionSettings(progress=True)
     t0 = time.perf_counter()
     started = now_iso()
     load_start = os.getloadavg()
@@ -270,10 +248,7 @@ def run_studies(
             wanted.add(s.optima_of)
     out = storage.ensure_writable_dir(storage.check_output_dir(Path(out_dir)))
     options = {
-        "n_jobs": n_jobs,
-        "backend": backend,
-        "scheduler": scheduler,
-        "progress": progress,
+        "execution": execution,
         "command": list(command or []),
         "warn": warn,
     }
@@ -320,8 +295,8 @@ def run_studies(
                 }
                 for r in runs
             ],
-            "n_jobs": n_jobs,
-            "backend": backend,
+            "n_jobs": execution.n_jobs,
+            "backend": execution.backend,
             "started": started,
             "finished": now_iso(),
             "wall_time_s": wall,

@@ -21,11 +21,14 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
 from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
+
+if TYPE_CHECKING:
+    from undulate.sweeps.execution import ExecutionSettings
 
 MAX_AXIS_VALUES = 10_000
 GRID_FORMS = "PATH=START:STOP:STEP, PATH=log:LOW:HIGH:N or PATH=A,B,C"
@@ -248,27 +251,14 @@ def experiment_at(
 
 
 def point_store_batch(
-    *,
-    store_dir: Path,
-    n_jobs: int,
-    backend: str,
-    scheduler: str | None,
-    progress: bool,
+    *, store_dir: Path, execution: ExecutionSettings
 ) -> Callable[[Sequence[cfg.Experiment], str], list[dict[str, Any]]]:
-    """:func:`undulate.sweeps.batch.evaluate` through the point store at ``store_dir`` with
+    """:func:`undulate.sweeps.batch.evaluate` through the run cache at ``store_dir`` with
     these settings: the call it returns takes the experiments and the progress label."""
 
     def run(experiments: Sequence[cfg.Experiment], label: str) -> list[dict[str, Any]]:
         from undulate.sweeps.batch import evaluate
 
-        return evaluate(
-            experiments,
-            store_dir=store_dir,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
-            label=label,
-        )
+        return evaluate(experiments, execution, store_dir=store_dir, label=label)
 
     return run

@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -43,6 +43,9 @@ from undulate.studies.optimizers import (
 )
 from undulate.studies.trials import Constraints as Constraints
 from undulate.studies.trials import trial_record, trials_frame, write_trials
+
+if TYPE_CHECKING:
+    from undulate.sweeps.execution import ExecutionSettings
 
 Objective = Literal["speed", "cost_of_transport", "pareto"]
 OBJECTIVES: tuple[str, ...] = ("speed", "cost_of_transport", "pareto")
@@ -153,10 +156,7 @@ def optimize(
     compare_materials: bool = False,
     tight_check: bool = True,
     figures: bool = True,
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
-    progress: bool = False,
+    execution: ExecutionSettings | None = None,
     stop_after_generations: int | None = None,
 ) -> OptimizationResult:
     """Run (or resume) an optimisation into ``out_dir``; see the module docstring.
@@ -164,14 +164,16 @@ def optimize(
     ``budget`` caps the evaluations: ``budget // popsize`` generations of ``popsize`` designs
     (CMA-ES default ``4 + 3 ln d`` for ``d`` variables, at least 6; NSGA-II default 20).
     ``stop_after_generations`` ends this call early (the checkpoint stays; tests use it).
+    ``execution`` defaults to two local workers, no progress.
     """
+    from undulate.sweeps.execution import ExecutionSettings, shared_workers
+
+    execution = execution or ExecutionSettings()
 
     if objective not in OBJECTIVES:
         raise ConfigError(f"--objective: {objective!r} is not one of {', '.join(OBJECTIVES)}")
     if not variables:
         raise ConfigError("--vary: give at least one design variable")
-    if n_jobs < 1:
-        raise ConfigError(f"--n-jobs: must be at least 1 (got {n_jobs})")
     d = len(variables)
     if popsize is None:
         popsize = 20 if objective == "pareto" else max(6, 4 + int(3 * math.log(d)))
@@ -214,9 +216,7 @@ def optimize(
             "records": [],
             "wall_time_s": 0.0,
         }
-    from undulate.sweeps.execution import shared_workers
-
-    with shared_workers(n_jobs):
+    with shared_workers(execution.n_jobs):
         return _run(
             base=base,
             variables=variables,
@@ -234,10 +234,7 @@ def optimize(
             compare_materials=compare_materials,
             tight_check=tight_check,
             figures=figures,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
+            execution=execution,
             stop_after_generations=stop_after_generations,
         )
 
@@ -260,16 +257,11 @@ def _run(
     compare_materials: bool,
     tight_check: bool,
     figures: bool,
-    n_jobs: int,
-    backend: str,
-    scheduler: str | None,
-    progress: bool,
+    execution: ExecutionSettings,
     stop_after_generations: int | None,
 ) -> OptimizationResult:
     """The generations still to run, then the optima (see :func:`optimize`)."""
-    batch = point_store_batch(
-        store_dir=store_dir, n_jobs=n_jobs, backend=backend, scheduler=scheduler, progress=progress
-    )
+    batch = point_store_batch(store_dir=store_dir, execution=execution)
     d = len(variables)
     t0 = time.perf_counter()
     done_this_call = 0
@@ -343,7 +335,7 @@ def _run(
         n_generations=state["generation"],
         search_wall_time_s=state["wall_time_s"],
         closing_wall_time_s=time.perf_counter() - t_close,
-        n_jobs=n_jobs,
+        n_jobs=execution.n_jobs,
         study_hash=key,
     )
     storage.write_json(out_dir / "best.json", best)

@@ -18,7 +18,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from undulate import config as cfg
 from undulate import storage
 from undulate.config.space import Variable
 from undulate.errors import ConfigError
+
+if TYPE_CHECKING:
+    from undulate.sweeps.execution import ExecutionSettings
 
 Method = Literal["morris", "sobol"]
 METHODS: tuple[str, ...] = ("morris", "sobol")
@@ -240,18 +243,15 @@ def experiment_model(
     base: cfg.Experiment,
     *,
     store_dir: Path,
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
-    progress: bool = False,
+    execution: ExecutionSettings | None = None,
 ) -> Model:
-    """Samples as experiments (``base`` with the values set), run through the point store:
-    every metric of a run is an output; ``status`` and ``config_hash`` go along."""
+    """Samples as experiments (``base`` with the values set), run through the run cache:
+    every metric of a run is an output; ``status`` and ``config_hash`` go along. ``execution``
+    defaults to two local workers, no progress."""
     from undulate.studies.design import experiment_at, point_store_batch
+    from undulate.sweeps.execution import ExecutionSettings
 
-    batch = point_store_batch(
-        store_dir=store_dir, n_jobs=n_jobs, backend=backend, scheduler=scheduler, progress=progress
-    )
+    batch = point_store_batch(store_dir=store_dir, execution=execution or ExecutionSettings())
 
     def run(values: list[dict[str, Any]]) -> list[dict[str, Any]]:
         exps = [experiment_at(base, v) for v in values]

@@ -31,8 +31,8 @@ class Constraints:
     def violation(self, row: dict[str, Any], objective: str) -> tuple[float, str]:
         """How far ``row`` is outside the constraints (0 when feasible), and why."""
         status = row.get("status")
-        if status == "failed":
-            return 1.0, "failed"
+        if status in ("failed", "metric_error"):  # no metrics to judge it by
+            return 1.0, status.replace("_", " ")
         if status == "not_converged" and self.converged_only:
             return 1.0, "not converged"
         total, why = 0.0, []

@@ -3,11 +3,14 @@
 One module per concern; kinds of study (stiffness, frequency) are a registry:
 
 - :mod:`~undulate.sweeps.grid`: ``Point``, the grids of the shipped kinds, the memory check
-- :mod:`~undulate.sweeps.execution`: one point in a worker, warm-up, interrupts, executors
-- :mod:`~undulate.sweeps.store`: the point store, the row schema, quarantine, the folder lock
+- :mod:`~undulate.sweeps.execution`: ``ExecutionSettings``, one point in a worker, warm-up,
+  interrupts, executors
+- :mod:`~undulate.sweeps.cache`: the run cache (key, physics digest, raw results, metrics on
+  read), the record schema, quarantine, the folder lock
 - :mod:`~undulate.sweeps.tables`: the points table, its columns, display names, body identity
 - :mod:`~undulate.sweeps.progress`: progress on stderr
-- :mod:`~undulate.sweeps.batch`: a batch of points through the store (every study's rows)
+- :mod:`~undulate.sweeps.batch`: the Evaluator, a batch of points through the run cache
+  (every study's rows)
 - :mod:`~undulate.sweeps.kinds`: the kinds of study, each with its points, summary table,
   figures and report lines (a new kind is added there)
 - :mod:`~undulate.sweeps.runner`: ``run_sweep``, resumption, ``SweepResult``
@@ -33,20 +36,25 @@ _HOMES = {
         "stiffness_points",
     ),
     "execution": (
+        "BACKENDS",
         "DASK_CONNECT_TIMEOUT_S",
+        "ExecutionSettings",
         "PARENT_POLL_S",
         "Interrupts",
         "run_point",
         "warm_up_kernels",
     ),
-    "store": (
-        "POINT_FORMAT",
+    "cache": (
+        "RUN_FORMAT",
         "STATUSES",
-        "BadPoint",
-        "PointStore",
+        "BadRun",
+        "RunCache",
+        "StoredRun",
         "folder_lock",
-        "row_problem",
-        "row_schema",
+        "physics_digest",
+        "run_key",
+        "run_problem",
+        "run_schema",
     ),
     "tables": (
         "JOINT_COLUMN",
@@ -72,6 +80,7 @@ _HOMES = {
     "kinds.frequency": ("PEAK_COLUMNS", "frequency_peaks"),
     "runner": (
         "PointsFailed",
+        "status_counts",
         "SweepInterrupted",
         "SweepResult",
         "default_out_dir",
@@ -82,7 +91,7 @@ _HOMES = {
 }
 _WHERE = {name: (module, name) for module, names in _HOMES.items() for name in names}
 _WHERE["_shared_names_note"] = ("tables", "shared_names_note")  # its name before the split
-_SUBMODULES = {"batch", "execution", "grid", "kinds", "progress", "runner", "store", "tables"}
+_SUBMODULES = {"batch", "cache", "execution", "grid", "kinds", "progress", "runner", "tables"}
 
 __all__ = sorted(n for n in _WHERE if not n.startswith("_"))
 

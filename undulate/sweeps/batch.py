@@ -1,9 +1,10 @@
-"""Batches of points through the point store: what every study (a sweep, a calibration, an
-optimisation generation, a sensitivity sample) does to get its rows.
+"""The Evaluator: experiments in, their rows out, through the run cache
+(:mod:`undulate.sweeps.cache`). Every study gets its rows here: a sweep, a calibration, an
+optimisation generation, a sensitivity sample, a reproduced paper study.
 
-:func:`compute_points` loads the stored rows of a batch and runs the missing points;
-:func:`evaluate` wraps it for studies that are not grids of the sweep kinds: a list of
-experiments in, their rows out in the same order, each point computed at most once per store
+:func:`compute_points` loads the stored runs of a batch, runs the missing ones and computes the
+rows; :func:`evaluate` wraps it for studies that are not grids of the sweep kinds: a list of
+experiments in, their rows out in the same order, each run computed at most once per cache
 (repeated experiments and re-runs are free, a killed batch resumes).
 """
 
@@ -12,58 +13,73 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
 from undulate import storage
-from undulate.sweeps.execution import Interrupts, execute, warm_up_kernels
+from undulate.sweeps.cache import RunCache, StoredRun
+from undulate.sweeps.execution import ExecutionSettings, Interrupts, execute, warm_up_kernels
 from undulate.sweeps.grid import Point
 from undulate.sweeps.progress import Progress, stderr_warning
-from undulate.sweeps.store import PointStore
+
+if TYPE_CHECKING:
+    from undulate.metrics import RawWindow
 
 
 @dataclass
 class Computed:
-    """What :func:`compute_points` did: every wanted row by key, and how it got there."""
+    """What :func:`compute_points` did: every wanted row by run key, and how it got there."""
 
     rows: dict[str, dict[str, Any]]
     n_computed: int
     n_reused: int
+    n_stale: int = 0  # reused runs of other physics (``reuse_stale``)
 
 
 def compute_points(
     points: Sequence[Point],
-    store: PointStore,
+    cache: RunCache,
     interrupts: Interrupts,
+    settings: ExecutionSettings,
     *,
     label: str,
     warn: Callable[[str], None],
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
-    retry_failed: bool = False,
-    progress: bool = True,
 ) -> Computed:
-    """The rows of ``points``: valid stored rows are reused, the others computed and stored
-    as they finish (duplicated points once). The caller holds the folder lock and has
-    ``interrupts`` installed."""
-    wanted = {pt.key: len(pt.materials) + 2 for pt in points}
-    rows = store.load(wanted, warn)
-    done = {k for k, r in rows.items() if not (retry_failed and r["status"] == "failed")}
-    todo = list({pt.key: pt for pt in points if pt.key not in done}.values())
-    bar = Progress(len(todo), label, enabled=progress)
+    """The rows of ``points``: valid stored runs are reused, the others computed and stored
+    as they finish (a run shared by several points once). A run stored by other physics is
+    computed again unless ``settings.reuse_stale``; a failed one is reused unless
+    ``settings.retry_failed``. The caller holds the folder lock and has ``interrupts``
+    installed."""
+    by_key = {pt.run_key: pt for pt in points}
+    stored = cache.load({k: len(pt.materials) + 2 for k, pt in by_key.items()}, warn)
 
-    def keep(key: str, row: dict[str, Any]) -> None:
-        rows[key] = store.write(key, row)
-        bar.advance(row["status"] == "failed")
+    def usable(run: StoredRun) -> bool:
+        if cache.is_stale(run) and not settings.reuse_stale:
+            return False
+        return not (settings.retry_failed and run.run["status"] == "failed")
+
+    runs = {k: r for k, r in stored.items() if usable(r)}
+    todo = [pt for k, pt in by_key.items() if k not in runs]
+    bar = Progress(len(todo), label, enabled=settings.progress)
+
+    def keep(key: str, run: dict[str, Any], raw: RawWindow | None) -> None:
+        runs[key] = cache.write(key, run, raw)
+        bar.advance(run["status"] == "failed")
 
     try:
-        if todo and backend == "local":
+        if todo and settings.backend == "local":
             warm_up_kernels(todo[0])
-        execute(todo, keep, interrupts, n_jobs=n_jobs, backend=backend, scheduler=scheduler)
+        execute(todo, keep, interrupts, settings)
     finally:
         bar.close()
-    return Computed(rows=rows, n_computed=len(todo), n_reused=len(wanted) - len(todo))
+    experiments = {k: cfg.Experiment.model_validate(pt.experiment) for k, pt in by_key.items()}
+    rows = cache.rows(runs, experiments)
+    return Computed(
+        rows=rows,
+        n_computed=len(todo),
+        n_reused=len(by_key) - len(todo),
+        n_stale=sum(1 for r in rows.values() if r["stale"]),
+    )
 
 
 def point_of(index: int, experiment: cfg.Experiment) -> Point:
@@ -80,43 +96,28 @@ def point_of(index: int, experiment: cfg.Experiment) -> Point:
 
 def evaluate(
     experiments: Sequence[cfg.Experiment],
+    settings: ExecutionSettings,
     *,
     store_dir: Path,
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
-    retry_failed: bool = False,
-    progress: bool = False,
     label: str = "batch",
     warn: Callable[[str], None] = stderr_warning,
 ) -> list[dict[str, Any]]:
-    """The rows (metrics, ``status``, ``message``) of ``experiments``, in their order.
+    """The rows (metrics, ``status``, ``message``, ``stale``) of ``experiments``, in order.
 
-    Points are stored in ``store_dir`` (one JSON file per config hash, as in a sweep's
-    ``points/``), under an exclusive lock; a Ctrl-C or SIGTERM keeps every finished point and
-    raises :class:`~undulate.sweeps.runner.SweepInterrupted`.
+    Runs are kept in the run cache at ``store_dir`` under an exclusive lock; a Ctrl-C or
+    SIGTERM keeps every finished run and raises
+    :class:`~undulate.sweeps.runner.SweepInterrupted`.
     """
     from undulate.sweeps.runner import resumable
 
     points = [point_of(i, exp) for i, exp in enumerate(experiments)]
     store_dir = storage.ensure_writable_dir(Path(store_dir))
-    store = PointStore(store_dir)
+    cache = RunCache(store_dir)
     interrupted = (
         f"interrupted: finished points are stored in {store_dir}; "
         "run the same command again to resume"
     )
     with resumable(store_dir, lambda: interrupted) as interrupts:
         storage.remove_stale_temporaries(store_dir)
-        computed = compute_points(
-            points,
-            store,
-            interrupts,
-            label=label,
-            warn=warn,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            retry_failed=retry_failed,
-            progress=progress,
-        )
-    return [computed.rows[pt.key] for pt in points]
+        computed = compute_points(points, cache, interrupts, settings, label=label, warn=warn)
+    return [computed.rows[pt.run_key] for pt in points]

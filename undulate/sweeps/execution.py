@@ -1,7 +1,8 @@
-"""Running points: one point in a worker, kernel warm-up, interrupts, and the executors (this
-process, local loky worker processes with a parent watchdog, or a dask cluster).
+"""ExecutionSettings and running points: one point in a worker, kernel warm-up, interrupts,
+and the executors (this process, local loky worker processes with a parent watchdog, or a dask
+cluster).
 
-An executor calls ``store(key, row)`` for each point as it finishes; on an interrupt, every
+An executor calls ``store(key, run, raw)`` for each point as it finishes; on an interrupt, every
 point that has finished is stored before the KeyboardInterrupt propagates.
 """
 
@@ -12,6 +13,7 @@ import os
 import signal
 import time
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
@@ -20,53 +22,43 @@ from undulate.errors import IntegrationError, UndulateError
 if TYPE_CHECKING:
     from concurrent.futures import Future
 
+    from undulate.metrics import RawWindow
     from undulate.sweeps.grid import Point
 
 
-def run_point(key: str, experiment_doc: dict[str, Any]) -> tuple[str, dict[str, Any]]:
-    """Simulate one point; any failure becomes a row with its message (never an exception)."""
-    from undulate.metrics import compute_metrics
+def run_point(
+    key: str, experiment_doc: dict[str, Any]
+) -> tuple[str, dict[str, Any], RawWindow | None]:
+    """Simulate one point: its run facts (:func:`~undulate.sweeps.cache.run_schema`) and raw
+    window, or, when it fails, a failed run with its message and no window (never an
+    exception). Metrics are not computed here: the run cache computes them when it is read."""
+    from undulate.metrics import window_of
     from undulate.simulation import simulate
 
     exp = cfg.Experiment.model_validate(experiment_doc)
     _ensure_warm(exp)
     start = time.perf_counter()
-    row: dict[str, Any]
+    run: dict[str, Any]
+    raw = None
     try:
         traj = simulate(exp)
-        metrics = compute_metrics(traj, exp)
-        row = {
-            **metrics.flat(),
+        raw = window_of(traj, exp)
+        run = {
+            "status": "ok",
+            "message": "",
             "n_rhs_evals": traj.n_rhs_evals,
             "integrator": traj.integrator,
             "integration_wall_s": traj.integration_wall_s,
         }
-        if metrics.converged:
-            row.update(status="ok", message="")
-        else:
-            row.update(
-                status="not_converged",
-                message=(
-                    f"per-period displacement changed by {metrics.convergence_rel_change:.3g} "
-                    f"> convergence_tol {exp.protocol.convergence_tol:g}"
-                ),
-            )
     except IntegrationError as exc:
-        row = {
-            "status": "failed",
-            "message": str(exc),
-            "n_rhs_evals": None,
-            "integrator": exp.solver.integrator,
-        }
+        run = {"status": "failed", "message": str(exc)}
     except Exception as exc:
-        row = {
-            "status": "failed",
-            "message": f"internal error: {type(exc).__name__}: {exc}",
-            "n_rhs_evals": None,
-            "integrator": exp.solver.integrator,
-        }
-    row["wall_time_s"] = time.perf_counter() - start
-    return key, row
+        run = {"status": "failed", "message": f"internal error: {type(exc).__name__}: {exc}"}
+    if run["status"] == "failed":
+        raw = None
+        run.update(n_rhs_evals=None, integrator=exp.solver.integrator)
+    run["wall_time_s"] = time.perf_counter() - start
+    return key, run, raw
 
 
 _WARMED: set[tuple[str, str]] = set()  # (integrator, method) whose kernels this process has run
@@ -171,26 +163,61 @@ def _worker_init(parent_pid: int) -> None:
 # --------------------------------------------------------------------------- executors
 DASK_CONNECT_TIMEOUT_S = 5  # a scheduler that does not answer within this is unreachable
 
-Store = Callable[[str, dict[str, Any]], None]
+Store = Callable[[str, dict[str, Any], "RawWindow | None"], None]
+
+
+BACKENDS = ("local", "dask")
+
+
+@dataclass(frozen=True)
+class ExecutionSettings:
+    """How a study runs its points, checked once when made: the same options and the same
+    errors in every command.
+
+    ``n_jobs`` worker processes (local) or workers of a local dask cluster; ``backend``
+    ``local`` (loky processes) or ``dask``; ``scheduler`` the address of a running dask
+    scheduler (dask only); ``progress`` on stderr; ``retry_failed`` recomputes runs stored as
+    failed; ``reuse_stale`` uses runs stored by other physics (marked ``stale``) instead of
+    recomputing them.
+    """
+
+    n_jobs: int = 2
+    backend: str = "local"
+    scheduler: str | None = None
+    progress: bool = False
+    retry_failed: bool = False
+    reuse_stale: bool = False
+
+    def __post_init__(self) -> None:
+        from undulate.errors import BackendError, ConfigError
+
+        if isinstance(self.n_jobs, bool) or not isinstance(self.n_jobs, int) or self.n_jobs < 1:
+            raise ConfigError(f"--n-jobs: must be at least 1 (got {self.n_jobs})")
+        if self.backend not in BACKENDS:
+            raise BackendError(f"--backend: {self.backend!r} is not one of: {', '.join(BACKENDS)}")
+        if self.scheduler is not None and self.backend != "dask":
+            raise ConfigError(f"--scheduler {self.scheduler}: only used with --backend dask")
+
+    def but(self, **changes: Any) -> ExecutionSettings:
+        """These settings with some changed (checked again)."""
+        return replace(self, **changes)
 
 
 def execute(
     todo: list[Point],
     store: Store,
     interrupts: Interrupts,
-    *,
-    n_jobs: int,
-    backend: str,
-    scheduler: str | None,
+    settings: ExecutionSettings,
 ) -> None:
-    """Run the points and ``store(key, row)`` each as it finishes, on this process, local
+    """Run the points and ``store(key, run, raw)`` each as it finishes, on this process, local
     worker processes or a dask cluster. On an interrupt, every point that has finished is
     stored before the KeyboardInterrupt propagates."""
-    if backend == "dask":
-        _execute_dask(todo, store, interrupts, n_jobs=n_jobs, scheduler=scheduler)
+    n_jobs = settings.n_jobs
+    if settings.backend == "dask":
+        _execute_dask(todo, store, interrupts, n_jobs=n_jobs, scheduler=settings.scheduler)
     elif n_jobs == 1:
         for pt in todo:
-            result = run_point(pt.key, pt.experiment)
+            result = run_point(pt.run_key, pt.experiment)
             with interrupts.protected():
                 store(*result)
     else:
@@ -230,7 +257,7 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
 
     def top_up() -> None:
         while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
-            running.add(executor.submit(run_point, pt.key, pt.experiment))
+            running.add(executor.submit(run_point, pt.run_key, pt.experiment))
 
     def store_done(done: Iterable[Future]) -> None:
         for fut in done:
@@ -325,7 +352,7 @@ def _execute_dask(
     except (OSError, ValueError) as exc:  # unreachable (OSError) or malformed (ValueError)
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BackendError(f"cannot reach the dask scheduler {scheduler}: {reason}") from None
-    tasks = (delayed(run_point)(pt.key, pt.experiment) for pt in todo)
+    tasks = (delayed(run_point)(pt.run_key, pt.experiment) for pt in todo)
     with client, parallel_config(backend="dask"):
         gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
         try:

@@ -8,6 +8,7 @@ import json
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from undulate import config as cfg
@@ -15,7 +16,12 @@ from undulate import config as cfg
 
 @dataclass(frozen=True)
 class Point:
-    """One simulation of a sweep: where it sits in the grid and its resolved experiment."""
+    """One simulation of a sweep: where it sits in the grid and its resolved experiment.
+
+    ``key`` is the experiment's config hash (every field: the ``config_hash`` column of the
+    tables); ``run_key`` is its key in the run cache (the physics only: points that differ in
+    names or provenance tags alone share one run).
+    """
 
     index: int
     substrate: str
@@ -26,6 +32,12 @@ class Point:
     # the values of a grid over config fields (``undulate sweep``), by config path: they
     # become columns of the points table named by their path; empty for the other kinds
     coords: dict[str, Any] = field(default_factory=dict)
+
+    @cached_property
+    def run_key(self) -> str:
+        from undulate.sweeps.cache import run_key
+
+        return run_key(self.experiment)
 
 
 def make_point(

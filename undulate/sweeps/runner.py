@@ -22,11 +22,11 @@ from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import UndulateError
 from undulate.sweeps.batch import compute_points
-from undulate.sweeps.execution import Interrupts, one_line
+from undulate.sweeps.cache import STATUSES, RunCache, folder_lock
+from undulate.sweeps.execution import ExecutionSettings, Interrupts, one_line
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
-from undulate.sweeps.store import STATUSES, PointStore, folder_lock
 from undulate.sweeps.tables import NOT_CONVERGED_WHY, build_table, shared_names_note
 
 
@@ -56,7 +56,6 @@ class PointsFailed(UndulateError):
 
 
 @dataclass
-@dataclass
 class SweepResult:
     kind: str
     out_dir: Path
@@ -67,6 +66,7 @@ class SweepResult:
     wall_time_s: float
     figures: list[Path] = field(default_factory=list)
     include_unconverged: bool = False
+    n_stale: int = 0
 
     @property
     def n_failed(self) -> int:
@@ -74,11 +74,22 @@ class SweepResult:
 
     def report(self) -> str:
         t = self.table
-        counts = ", ".join(f"{(t['status'] == s).sum()} {s}" for s in STATUSES)
+        counts = ", ".join(f"{n} {s}" for s, n in status_counts(t).items())
         lines = [
             f"{self.kind}: {len(t)} points ({counts}); computed {self.n_computed}, "
             f"reused {self.n_reused}, {self.wall_time_s:.1f} s wall"
         ]
+        if self.n_stale:
+            lines.append(
+                f"{self.n_stale} points are stale (--reuse-stale): made by other physics than "
+                "this undulate's; column 'stale' marks them"
+            )
+        n_metric = int((t["status"] == "metric_error").sum())
+        if n_metric:
+            lines.append(
+                f"{n_metric} points have a metric error (a bug in a metric, not a failed run; "
+                "reason in 'message')"
+            )
         lines += self._left_out_lines()
         note = shared_names_note(t)
         if note:
@@ -112,11 +123,7 @@ def run_sweep(
     sweep: cfg.Model,
     points: list[Point],
     out_dir: Path,
-    n_jobs: int = 2,
-    backend: str = "local",
-    scheduler: str | None = None,
-    retry_failed: bool = False,
-    progress: bool = True,
+    execution: ExecutionSettings | None = None,
     figures: bool = True,
     command: list[str] | None = None,
     include_unconverged: bool = False,
@@ -125,22 +132,20 @@ def run_sweep(
     """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
 
     Summaries, peaks and ranks use converged points only unless ``include_unconverged``.
-    Stored points are checked first (:meth:`PointStore.load`); ``warn`` receives one line per
-    file moved to quarantine or table rebuilt.
+    Stored runs are checked first (:meth:`RunCache.load`); ``warn`` receives one line per
+    file moved to quarantine or table rebuilt. ``execution`` defaults to two local workers
+    with progress on stderr.
     """
     from undulate.provenance import describe, now_iso
 
+    execution = execution or ExecutionSettings(progress=True)
     sweep_kind = get_kind(kind)
-    if n_jobs < 1:
-        raise cfg.ConfigError(f"--n-jobs: must be at least 1 (got {n_jobs})")
-    if backend not in ("local", "dask"):
-        raise cfg.ConfigError(f"--backend: {backend!r} is not one of: local, dask")
     started = now_iso()
     t0 = time.perf_counter()
     out_dir = storage.ensure_writable_dir(out_dir)
     sweep_hash = cfg.config_hash(sweep)
-    store = PointStore(out_dir / "points")
-    wanted_keys = {pt.key for pt in points}
+    store = RunCache(out_dir / "points")
+    wanted_keys = {pt.run_key for pt in points}
 
     def interrupted() -> str:
         n_stored = len(store.stored_keys() & wanted_keys)
@@ -156,18 +161,7 @@ def run_sweep(
             sweep.model_dump(mode="json"),
             header=f"Resolved {kind} configuration. sweep_hash: {sweep_hash}",
         )
-        computed = compute_points(
-            points,
-            store,
-            interrupts,
-            label=kind,
-            warn=warn,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            retry_failed=retry_failed,
-            progress=progress,
-        )
+        computed = compute_points(points, store, interrupts, execution, label=kind, warn=warn)
         rows, n_computed, n_reused = computed.rows, computed.n_computed, computed.n_reused
 
         extra_name = sweep_kind.summary_file
@@ -223,8 +217,8 @@ def run_sweep(
                     n_points=len(points),
                     n_computed=n_computed,
                     n_reused=n_reused,
-                    backend=backend,
-                    n_jobs=n_jobs,
+                    backend=execution.backend,
+                    n_jobs=execution.n_jobs,
                     wall_time_s=wall,
                 ),
             )
@@ -238,13 +232,22 @@ def run_sweep(
         wall_time_s=wall,
         figures=figs,
         include_unconverged=include_unconverged,
+        n_stale=computed.n_stale,
     )
+
+
+def status_counts(table: pd.DataFrame) -> dict[str, int]:
+    """Points per status: ok, not_converged and failed always, metric_error when there is one."""
+    counts = {s: int((table["status"] == s).sum()) for s in STATUSES}
+    if not counts["metric_error"]:
+        del counts["metric_error"]
+    return counts
 
 
 def points_digest(points: list[Point], rows: dict[str, dict[str, Any]]) -> str:
     """What a sweep's tables were made from: every point's hash and its row's checksum, in
     grid order."""
-    lines = (f"{pt.key} {storage.content_sha256(rows[pt.key])}" for pt in points)
+    lines = (f"{pt.key} {storage.content_sha256(rows[pt.run_key])}" for pt in points)
     return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 

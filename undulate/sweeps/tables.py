@@ -14,7 +14,6 @@ import numpy as np
 import pandas as pd
 
 from undulate import config as cfg
-from undulate.sweeps.store import metric_order
 
 if TYPE_CHECKING:
     from undulate.sweeps.grid import Point
@@ -130,7 +129,7 @@ def build_table(
     names = MaterialNames.of(points)
     records = []
     for pt in points:
-        row = rows[pt.key]
+        row = rows[pt.run_key]
         records.append(
             {
                 "point": pt.index,
@@ -176,7 +175,9 @@ def build_table(
     ]
     fields = list(points[0].coords) if points else []  # a grid over config fields
     grid = ["body_hash", *fields] + [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
-    metrics = [c for c in metric_order(n_joints + 2) if c in frame.columns and c not in first]
+    from undulate.metrics import metric_columns
+
+    metrics = [c for c in metric_columns(n_joints + 2) if c in frame.columns and c not in first]
     order = first + grid + metrics
     return frame[order + [c for c in frame.columns if c not in order]]
 
