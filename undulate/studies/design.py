@@ -11,8 +11,9 @@ Command-line forms (docs/studies.md):
   ``optimize``, a categorical choice ``PATH=A,B,...`` (at least two options). A ``*`` in the path
   stands for every index of a list (``joints.*.stiffness_N_m_per_rad``).
 
-Values reach an experiment as ``--set`` overrides and are validated by the same models as a
-YAML file. Changing ``body.n_links`` resizes the joint list first (see :func:`resize_joints`).
+Values reach an experiment as :class:`~undulate.config.assign.Assignment` s, as ``--set`` values
+do (:func:`experiment_at`), and are validated by the same models as a YAML file; a new
+``body.n_links`` resizes the joint list first (:func:`~undulate.config.assign.resize_joints`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,17 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
+from undulate.config.assign import (
+    N_LINKS,
+    WILDCARD,
+    apply,
+    expand_path,
+    parse_value,
+    repeated,
+    split_path,
+)
+from undulate.config.assign import resize_joints as resize_joints
+from undulate.config.loading import experiment_at as experiment_at
 from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
 
@@ -61,12 +73,7 @@ DesignVariable = Variable | Choice
 
 
 def _path_of(text: str, option: str, forms: str) -> tuple[str, str]:
-    if "=" not in text:
-        raise ConfigError(f"{option} {text!r}: expected {forms}")
-    path, spec = (part.strip() for part in text.split("=", 1))
-    if not path or not all(path.split(".")):
-        raise ConfigError(f"{option} {text!r}: empty part in config path {path!r}")
-    return path, spec
+    return split_path(text, f"{option} {text!r}", forms)
 
 
 def _number(text: str, option: str, whole: str) -> float:
@@ -84,15 +91,12 @@ def _is_int(text: str) -> bool:
 
 
 def scalar(text: str) -> Value:
-    """A list item: an int, a float, or text (a name or a path)."""
-    text = text.strip()
-    if _is_int(text):
-        return int(text)
-    try:
-        value = float(text)
-    except ValueError:
-        return text
-    return value if math.isfinite(value) else text
+    """A list item, read as a ``--set`` value is: an int, a finite float, or text (a name, a
+    path, or anything else, for the config to accept or refuse)."""
+    value = parse_value(text, text)
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        return text.strip()
+    return value if not isinstance(value, float) or math.isfinite(value) else text.strip()
 
 
 def _list_items(path: str, spec: str, option: str, whole: str) -> tuple[Value, ...]:
@@ -165,34 +169,64 @@ def parse_design_variable(text: str, option: str = "--vary") -> DesignVariable:
 
 
 def expand_all(variables: Sequence[DesignVariable], doc: Mapping[str, Any]) -> list[DesignVariable]:
-    """Every ``*`` expanded over the list it stands in (a choice too); no path twice."""
+    """Every ``*`` expanded over the list it stands in (a choice too): one variable per index of
+    the base's list. With ``body.n_links`` varied too the lists change length with the design,
+    so the two are refused together. No path twice."""
     out: list[DesignVariable] = []
+    n_links_varied = any(var.path == N_LINKS for var in variables)
     for var in variables:
+        if n_links_varied and WILDCARD in var.path.split("."):
+            raise ConfigError(
+                f"--vary {var.path}: {WILDCARD} is one variable per index of the base "
+                f"experiment's list, but {N_LINKS} is varied too and the lists of other bodies "
+                f"have other lengths; keep {N_LINKS} fixed (--set {N_LINKS}=N) or vary the "
+                "joints by index"
+            )
+        paths = expand_path(var.path, doc)
         if isinstance(var, Choice):
-            probe = expand(Variable(var.path, 0.0, 1.0), doc)
-            out += [Choice(v.path, var.options) for v in probe]
+            out += [Choice(path, var.options) for path in paths]
         else:
             out += expand(var, doc)
-    paths = [v.path for v in out]
-    for p in paths:
-        if paths.count(p) > 1:
-            raise ConfigError(f"{p}: varied twice; give each config path once")
+    twice = repeated(v.path for v in out)
+    if twice:
+        raise ConfigError(f"{twice[0]}: varied twice; give each config path once")
     return out
 
 
 def check_design(base: cfg.Experiment, variables: Sequence[DesignVariable | Axis]) -> None:
     """Refuse a path that is not a field of ``base``, and bounds on a field that is not a
-    number (a choice or a list may replace a whole material, substrate or other reference)."""
-    doc = base.model_dump(mode="json")
+    number (a choice or a list may replace a whole material, substrate or other reference).
+    With ``body.n_links`` varied, the paths are those of the base at its largest link count
+    (so ``joints.4`` of a 7-link body may be varied; a smaller design lacks it and is refused
+    when it is built, as ``--set`` would refuse it)."""
+    doc = apply(base.model_dump(mode="json"), largest_body(variables))
     for var in variables:
-        node = node_at(doc, var.path)
         numeric = isinstance(var, Variable) or (
             isinstance(var, Axis) and all(isinstance(v, (int, float)) for v in var.values)
         )
-        is_number = isinstance(node, (int, float)) and not isinstance(node, bool)
         reference = var.path.split(".")[0] in cfg.REFERENCE_KINDS and len(var.path.split(".")) <= 2
-        if numeric and not is_number and not (isinstance(var, Axis) and reference):
-            raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
+        for path in expand_path(var.path, doc):  # a grid axis over joints.* sets every joint
+            node = node_at(doc, path)
+            is_number = isinstance(node, (int, float)) and not isinstance(node, bool)
+            if numeric and not is_number and not (isinstance(var, Axis) and reference):
+                raise ConfigError(f"{var.path}: not a number in the experiment (it is {node!r})")
+
+
+def bound_values(var: DesignVariable | Axis) -> tuple[Any, ...]:
+    """The values that bound a variable: an axis's or a choice's values, or its two bounds."""
+    if isinstance(var, Axis):
+        return var.values
+    if isinstance(var, Choice):
+        return var.options
+    return (var.from_unit(0.0), var.from_unit(1.0))
+
+
+def largest_body(variables: Sequence[DesignVariable | Axis]) -> dict[str, int]:
+    """``{"body.n_links": N}`` at the largest whole link count the variables reach (the body
+    whose paths every other variable is checked on), or ``{}`` if the count is not varied."""
+    counts = [n for var in variables if var.path == N_LINKS for n in bound_values(var)]
+    whole = [int(n) for n in counts if isinstance(n, (int, float)) and n % 1 == 0]
+    return {N_LINKS: max(whole)} if whole else {}
 
 
 def integer_fields(
@@ -211,43 +245,6 @@ def integer_fields(
                 continue
         out.append(var)
     return out
-
-
-def resize_joints(joints: list[Any], n_joints: int) -> list[Any]:
-    """The joint list of a body with ``n_joints`` passive joints: each new joint takes the
-    material of the old joint at the same relative position from tail to head."""
-    n_old = len(joints)
-    return [joints[min(int((j + 0.5) * n_old / n_joints), n_old - 1)] for j in range(n_joints)]
-
-
-def _override_text(value: Value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def experiment_at(
-    base: cfg.Experiment, values: Mapping[str, Value], base_dir: Path | None = None
-) -> cfg.Experiment:
-    """``base`` with each config path set to its value, validated again.
-
-    A new ``body.n_links`` is applied first, with the joint list resized to the new body
-    (:func:`resize_joints`), so the other values can name its joints.
-    """
-    doc = base.model_dump(mode="json")
-    rest = dict(values)
-    if "body.n_links" in rest:
-        n_links = rest.pop("body.n_links")
-        if isinstance(n_links, int) and not isinstance(n_links, bool) and n_links >= 3:
-            doc["joints"] = resize_joints(doc["joints"], n_links - 2)
-        doc["body"]["n_links"] = n_links
-    overrides = [f"{path}={_override_text(v)}" for path, v in rest.items()]
-    doc = cfg.apply_overrides(doc, overrides, base_dir or Path.cwd())
-    return cfg.validate(cfg.Experiment, doc, source="(varied values)", base_dir=base_dir)
 
 
 def point_store_batch(
