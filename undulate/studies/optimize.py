@@ -189,8 +189,6 @@ def optimize(
         raise ConfigError(f"--budget: {budget} is less than one generation ({popsize} designs)")
     check_bounds(base, variables)
     n_generations = budget // popsize
-    out_dir = storage.ensure_writable_dir(Path(out_dir))
-    store_dir = out_dir / "points"
     key = study_hash(
         experiment=base.model_dump(mode="json"),
         variables=[_variable_doc(v) for v in variables],
@@ -199,6 +197,16 @@ def optimize(
         popsize=popsize,
         constraints=constraints.__dict__,
     )
+    claim = storage.claim_folder(  # before study.yaml: a folder of another study is refused
+        out_dir,
+        kind="optimize",
+        identity=key,
+        other_identity="holds another optimisation (other variables, objective, seed, "
+        "population or experiment); choose another --out",
+        inputs=[storage.hash_input("experiment", cfg.config_hash(base))],
+    )
+    out_dir = claim.folder
+    store_dir = out_dir / "points"
     storage.write_yaml(
         out_dir / "study.yaml",
         {
@@ -223,7 +231,7 @@ def optimize(
             "wall_time_s": 0.0,
         }
     with shared_workers(execution.n_jobs):
-        return _run(
+        result = _run(
             base=base,
             variables=variables,
             objective=objective,
@@ -243,6 +251,12 @@ def optimize(
             execution=execution,
             stop_after_generations=stop_after_generations,
         )
+    if not result.best:  # stopped before the last generation: resumable
+        claim.stop("interrupted", "stopped after a number of generations; re-run to resume")
+        return result
+    owned = ["study.yaml", CHECKPOINT, "trials.parquet", "best.json", "best.yaml", "points"]
+    claim.finish([*owned, *result.figures])  # the last file
+    return result
 
 
 def _run(

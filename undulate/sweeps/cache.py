@@ -71,10 +71,9 @@ _DTYPES = {"<f8": np.dtype("<f8"), "|b1": np.dtype("|b1")}
 
 @functools.cache
 def physics_digest() -> str:
-    """The physics digest of this installation (read once per process)."""
-    from undulate.physics import source_digest
-
-    return source_digest()
+    """The physics digest of this installation (the one folder manifests record, read once per
+    process)."""
+    return storage.physics_digest()
 
 
 def run_key(experiment: cfg.Experiment | Mapping[str, Any]) -> str:
