@@ -1,7 +1,8 @@
 """``undulate show RUN_DIR``: what a folder is, from its ``manifest.json``.
 
 Every kind of folder undulate writes is described (simulate, each sweep kind, characterize,
-calibrate, optimize, sensitivity, reproduce, report, and what reach and animate added): the
+calibrate, optimize, sensitivity, reproduce, report, trial, compare, and what reach and animate
+added): the
 manifest says the kind, the command, the versions, the physics digest, the status and the
 inputs; the kind's own files give its result. A folder written before manifests is recognised
 by its files (:func:`undulate.storage.legacy_kind`). A finished folder is described as
@@ -18,9 +19,11 @@ from typing import Any
 
 from undulate import storage
 from undulate.characterize.workflow import show_number as _num
+from undulate.characterize.workflow import show_pm as _pm
 from undulate.errors import StorageError
 from undulate.paths import display_path
 
+MAX_RUN_FILE = 64 * 1024 * 1024  # a summary or fit.json is KBs; the largest provenance some MB
 SIMULATE_FILES = ("summary.json", "config.resolved.yaml", "trajectory.parquet")
 SWEEP_FILES = ("points.parquet", "points", "sweep.resolved.yaml")
 
@@ -311,6 +314,60 @@ def _body_report(run: Path, finished: bool | None, include_unconverged: bool) ->
     return lines
 
 
+def _body_trial(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    summary = _result(run, "summary.json", finished)
+    if summary is None:
+        return _not_yet("summary.json")
+    prov = _read_json(run / "provenance.json") if (run / "provenance.json").is_file() else {}
+    try:
+        c, m = summary["cleaning"], summary["metrics"]
+        markers = ", ".join(f"{k['name']} ({k['place']})" for k in summary["markers"])
+        amplitudes = ", ".join(
+            f"{k} {_pm(m[f'amplitude_{k}_mm'], m[f'amplitude_{k}_se_mm'], '.3g')}"
+            for k in m["marker_places"]
+        )
+        lines = [
+            f"trial        {prov.get('source_file', 'unknown export')} ({c['format']} export, "
+            f"sha256 {str(prov.get('source_sha256'))[:12]})",
+            f"markers      {len(summary['markers'])} tail to head: {markers}",
+            f"frames       {c['n_frames']} at {_num(c['frame_rate_hz'])} Hz "
+            f"({c['frame_rate_source']}); {c['n_points_filled']} points filled",
+            f"speed        {_pm(m['speed_mm_s'], m['speed_se_mm_s'])} mm/s over "
+            f"{m['n_periods']} periods of {_num(m['period_s'])} s",
+            f"stride       {_pm(m['stride_length_mm'], m['stride_length_se_mm'])} mm, Froude "
+            f"{_pm(m['froude'], m['froude_se'])}",
+            f"amplitudes   {amplitudes} mm",
+        ]
+    except (KeyError, TypeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'summary.json')} is not a trial summary (bad or missing {exc})"
+        ) from None
+    return lines
+
+
+def _body_compare(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    doc = _result(run, "compare.json", finished)
+    if doc is None:
+        return _not_yet("compare.json")
+    try:
+        rows = sorted(
+            (r for r in doc["rows"] if isinstance(r["z"], (int, float))),
+            key=lambda r: -abs(r["z"]),
+        )
+        lines = [f"compares     trial {doc['trial_dir']} with run {doc['run_dir']}"]
+        lines += [
+            f"largest |z|  {r['metric']}: trial {_pm(r['trial'], r['trial_se'])}, run "
+            f"{_pm(r['run'], r['run_se'])}, z {_num(r['z'], '.1f')}"
+            for r in rows[:3]
+        ]
+        lines += [f"note         {n}" for n in doc["notes"]]
+    except (KeyError, TypeError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'compare.json')} is not a comparison (bad or missing {exc})"
+        ) from None
+    return lines
+
+
 _BODIES = {
     "simulate": _body_simulate,
     "sweep": _body_sweep,
@@ -320,6 +377,8 @@ _BODIES = {
     "sensitivity": _body_sensitivity,
     "reproduce": _body_reproduce,
     "report": _body_report,
+    "trial": _body_trial,
+    "compare": _body_compare,
 }
 
 
@@ -359,15 +418,23 @@ def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) 
     return lines
 
 
+def _run_text(path: Path, what: str, max_bytes: int) -> str:
+    """A run folder's text file through the shared reader (a regular file, bounded, UTF-8);
+    anything else is ``<file> is corrupt (<why>)``."""
+    from undulate.config.loader import read_text
+
+    try:
+        return read_text(path, what, max_bytes=max_bytes, error=StorageError)
+    except StorageError as exc:
+        why = str(exc).replace(f"{path}: ", "")
+        raise StorageError(f"{display_path(path)} is corrupt ({why})") from None
+
+
 def _read_json(path: Path) -> dict[str, Any]:
     """A JSON object from ``path``, or a one-line StorageError saying why not."""
     shown = display_path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise StorageError(f"{shown} cannot be read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise StorageError(f"{shown} is corrupt (not UTF-8 text)") from None
+        data = json.loads(_run_text(path, "run file", MAX_RUN_FILE))
     except json.JSONDecodeError as exc:
         raise StorageError(f"{shown} is corrupt (not JSON: {exc})") from None
     if not isinstance(data, dict):
@@ -404,10 +471,13 @@ def _describe_simulation(run: Path, prov: dict[str, Any]) -> list[str]:
 def _describe_experiment(cfg_path: Path) -> str:
     import yaml
 
+    from undulate.config.limits import MAX_DOCUMENT_BYTES
+    from undulate.config.loader import parse_yaml
+
     shown = display_path(cfg_path)
     try:
-        c = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        c = parse_yaml(_run_text(cfg_path, "run config", MAX_DOCUMENT_BYTES))
+    except yaml.YAMLError as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise StorageError(f"{shown} is corrupt ({reason})") from None
     try:

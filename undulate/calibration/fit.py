@@ -16,7 +16,7 @@ stage.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -69,6 +69,36 @@ class FitSettings:
     # whole grid's)
     grid_rounds: int = 3
 
+    def __post_init__(self) -> None:
+        """Every count bounded and every multiple finite and positive, before any work (a
+        ConfigError naming the option)."""
+        from undulate.config.limits import (
+            MAX_FIT_STARTS,
+            MAX_PROFILE_POINTS,
+            MAX_PROFILE_SE_MULTIPLE,
+            check_seed,
+        )
+        from undulate.errors import ConfigError
+
+        check_seed(self.seed)
+        for option, value, low, high in (
+            ("--n-starts", self.n_starts, 1, MAX_FIT_STARTS),
+            ("--profile-points", self.profile_points, 2, MAX_PROFILE_POINTS),
+            ("--max-nfev", self.max_nfev, 1, 100_000),
+            ("--profile-max-nfev", self.profile_max_nfev, 1, 100_000),
+            ("--grid-rounds", self.grid_rounds, 0, 100),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"{option}: a whole number from {low} to {high} (got {value!r})")
+        multiples = self.profile_se_multiples
+        if not multiples or not all(
+            isinstance(k, (int, float)) and 0 < k <= MAX_PROFILE_SE_MULTIPLE for k in multiples
+        ):
+            raise ConfigError(
+                f"--profile-se {','.join(map(str, multiples))!r}: give one or more multiples of "
+                f"the standard error, each above 0 and at most {MAX_PROFILE_SE_MULTIPLE:g}"
+            )
+
 
 @dataclass
 class Evaluation:
@@ -97,6 +127,8 @@ class Objective:
     _memo: dict[tuple[float, ...], np.ndarray] = field(default_factory=dict)
     _rows: dict[tuple[float, ...], list[dict[str, Any]]] = field(default_factory=dict)
     purpose: str = "fit"
+    # told of every new evaluation (progress: the phase is its ``purpose``)
+    on_evaluation: Callable[[Evaluation], None] | None = None
 
     def _key(self, u: np.ndarray, inactive: frozenset[int]) -> tuple[Any, ...]:
         return (inactive, *(float(x) for x in np.clip(u, 0.0, 1.0)))
@@ -137,6 +169,8 @@ class Objective:
                         n_not_converged=sum(r.get("status") == "not_converged" for r in ran),
                     )
                 )
+                if self.on_evaluation is not None:
+                    self.on_evaluation(self.evaluations[-1])
         return [self._memo[k] for k in keys]
 
     def residuals(self, u: np.ndarray, *, every_spec: bool = False) -> np.ndarray:
@@ -333,11 +367,16 @@ class FitResult:
         }
 
 
-def fit(problem: Problem, evaluator: Evaluator, settings: FitSettings) -> FitResult:
+def fit(
+    problem: Problem,
+    evaluator: Evaluator,
+    settings: FitSettings,
+    on_evaluation: Callable[[Evaluation], None] | None = None,
+) -> FitResult:
     """Calibrate ``problem``: multi-start trf (plus the global stage's best, if asked), then
     uncertainty at the best optimum and, if ``settings.profiles``, a profile per parameter
-    (:func:`add_profiles`)."""
-    objective = Objective(problem, evaluator, fd_step=settings.fd_step)
+    (:func:`add_profiles`). ``on_evaluation`` is told of every evaluation (progress)."""
+    objective = Objective(problem, evaluator, fd_step=settings.fd_step, on_evaluation=on_evaluation)
     u_init = problem.initial_unit()
     objective.purpose = "initial"
     chi2_initial = float(np.sum(objective.residuals(u_init, every_spec=True) ** 2))

@@ -27,6 +27,7 @@ from undulate.cli.sweeps import (
     SchedulerOption,
     run_sweep_command,
 )
+from undulate.config.errors import not_one_of
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
 GridOption = typer.Option(
@@ -267,19 +268,22 @@ def sensitivity(
     indices with bootstrap confidence intervals (SALib); samples run through the point store."""
     from undulate import config as cfg
     from undulate.errors import ConfigError
-    from undulate.studies.sensitivity import experiment_model
+    from undulate.studies.sensitivity import check_outputs, check_size, experiment_model
     from undulate.studies.sensitivity import sensitivity as run_sensitivity
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
     )
     if method not in ("morris", "sobol"):
-        raise ConfigError(f"--method: {method!r} is not one of morris, sobol")
+        raise ConfigError(not_one_of("--method", method, ["morris", "sobol"]))
     parts = {"method": method, "samples": samples, "seed": seed}
     base, variables, out = _design_study("sensitivity", config, set_, vary, out, **parts)
+    check_size(method, samples, len(variables), seed)
+    outputs = output or ["speed_mm_s", "cost_of_transport"]
+    check_outputs(base, outputs)
     result = run_sensitivity(
         variables=variables,
-        outputs=output or ["speed_mm_s", "cost_of_transport"],
+        outputs=outputs,
         model=experiment_model(
             base,
             store_dir=Path(out) / "points",

@@ -25,17 +25,29 @@ from typing import Any
 
 from undulate import __version__, storage
 from undulate import config as cfg
+from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
+from undulate.report import why as why_mod
 from undulate.report.figures import MIME, Drawn, Figure, section_figures
+from undulate.report.markdown import (
+    BASIS_LEGEND,
+    basis_text,
+    check_readme,
+    readme_block,
+    report_md,
+    update_readme,
+)
 from undulate.report.markdown import README_BEGIN as README_BEGIN  # re-exported, as before
 from undulate.report.markdown import README_END as README_END
 from undulate.report.markdown import claims_table_md as claims_table_md
-from undulate.report.markdown import readme_block, report_md, update_readme
 from undulate.report.markdown import readme_block_of as readme_block_of
+from undulate.report.params import SETTING, parameter_rows
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
+
+MAX_RECORD_BYTES = 16 * 1024 * 1024  # a reproduce.json is a few KB
 
 TEMPLATE = "report.html.j2"
 
@@ -67,13 +79,13 @@ class ReportResult:
     def report(self) -> str:
         s = claims_mod.summary(self.records)
         lines = [
-            f"{s['n_claims']} claims: {s['n_hold']} hold, {s['n_fail']} fail, "
-            f"{s['n_no_data']} without data"
+            f"{s['n_claims']} claims: " + "; ".join(claims_mod.summary_sentences(self.records))
         ]
         width = max(len(r["id"]) for r in self.records)
         for r in self.records:
             lines.append(
-                f"  {r['id']:<{width}}  {r['verdict']:<7}  paper {r['paper']}; ours {r['ours']}"
+                f"  {r['id']:<{width}}  {r['verdict']:<12}  {basis_text(r):<18}  "
+                f"paper {r['paper']}; ours {r['ours']}"
             )
         if self.readme is not None:
             lines.append(f"updated the generated block of {display_path(self.readme)}")
@@ -93,7 +105,14 @@ class ReportResult:
 def _read_record(studies_dir: Path) -> dict[str, Any]:
     path = studies_dir / RECORD
     try:
-        return json.loads(path.read_text())
+        if not path.exists():
+            raise FileNotFoundError(path)
+        record = json.loads(read_text(path, RECORD, max_bytes=MAX_RECORD_BYTES, error=StorageError))
+        if not isinstance(record, dict) or not isinstance(record.get("manifest"), str):
+            raise ValueError("not a record of undulate reproduce (no manifest)")
+        if not isinstance(record.get("studies"), list):
+            raise ValueError("not a record of undulate reproduce (no studies)")
+        return record
     except FileNotFoundError:
         raise StorageError(
             f"{display_path(studies_dir)} holds no reproduced studies ({RECORD} is missing); "
@@ -130,14 +149,11 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
         sweep = cfg.load_config(get_kind(study.kind).config_model(), path)
         tags = cfg.value_sources(sweep)
         dump = sweep.model_dump(mode="json")
-        rows = []
-        for key, tag in sorted(tags.items()):
-            if key.startswith(("protocol.", "solver.", "omega.")):
-                continue
-            rows.append({"field": key, "value": _value_at(dump, key), "tag": tag})
+        rows = parameter_rows(sweep, tags)
         counts: dict[str, int] = {}
         for r in rows:
-            counts[r["tag"]] = counts.get(r["tag"], 0) + 1
+            if r["tag"] and r["tag"] != SETTING:
+                counts[r["tag"]] = counts.get(r["tag"], 0) + 1
         notes = sorted(
             {s["provenance"]["note"] for s in dump.get("substrates", []) if s["provenance"]["note"]}
         )
@@ -156,17 +172,6 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
             "from_study": study.id,
         }
     return {"name": "unknown", "kind": "unknown", "counts": {}, "values": [], "notes": []}
-
-
-def _value_at(doc: Any, dotted: str) -> str:
-    for part in dotted.split("."):
-        if isinstance(doc, list):
-            doc = doc[int(part)]
-        elif isinstance(doc, dict):
-            doc = doc.get(part)
-        else:
-            return ""
-    return json.dumps(doc) if isinstance(doc, (list, dict)) else f"{doc}"
 
 
 # ------------------------------------------------------------------------------------ html
@@ -192,11 +197,14 @@ def build_report(
     update_readme_path: str | Path | None = None,
     write_expected: str | Path | None = None,
     compare: list[str | Path] | None = None,
+    evidence: why_mod.Evidence | None = None,
 ) -> ReportResult:
     """Evaluate the claims on a reproduced folder and write the report; see the module doc.
 
     ``compare``: other reproduced folders (another parameter set, say), whose verdicts are shown
     beside each claim's; the claims, the check and the README use ``studies_dir`` only.
+    ``evidence``: what the calibration and reach studies found, shown beside each failing claim
+    (default: :func:`undulate.report.why.load_evidence` from their usual folders).
 
     Everything is written before ``check`` is applied: a failed check raises
     :class:`ClaimsChanged` after the report and the README are up to date.
@@ -204,11 +212,14 @@ def build_report(
     from undulate.provenance import git_commit, now_iso
 
     studies_dir = Path(studies_dir)
+    # the files given as options first: a bad one is refused before anything is read or written
+    expected = _read_expected(Path(check)) if check is not None else None
+    if update_readme_path is not None:
+        check_readme(Path(update_readme_path))
     record = _read_record(studies_dir)
     manifest_path = Path(record["manifest"])
     manifest: Manifest = cfg.load_config(Manifest, manifest_path)
     spec: ClaimsFile = cfg.load_config(ClaimsFile, resolve(manifest_path, manifest.claims))
-    expected = _read_expected(Path(check)) if check is not None else None
     claim = storage.claim_folder(  # never into a folder of other files: it prunes figures/
         out_dir,
         kind="report",
@@ -225,6 +236,9 @@ def build_report(
     for r, c in zip(records, spec.claims):
         r["study_title"] = titles[c.study]
         r["substrate"] = c.substrate
+    evidence = evidence if evidence is not None else why_mod.load_evidence()
+    for r, c in zip(records, spec.claims):
+        r["_why"] = why_mod.explain(r, c.body, evidence)
     compared = [_compared(Path(d), manifest, spec) for d in compare or []]
     for i, r in enumerate(records):
         r["_compare"] = [
@@ -252,12 +266,19 @@ def build_report(
         "wall_time_s": record.get("wall_time_s"),
         "load": record.get("load_average_start"),
     }
-    plain = [{k: v for k, v in r.items() if k != "_compare"} for r in records]
+    plain = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
     doc: dict[str, Any] = {
         "paper": manifest.paper,
         "parameter_set": {k: params[k] for k in ("name", "kind", "counts", "notes")},
         "summary": claims_mod.summary(plain),
         "claims": plain,
+    }
+    expected_doc = dict(doc)  # --write-expected: the claims, not what this machine's studies say
+    doc["why"] = {r["id"]: r["_why"] for r in records if r["_why"]}
+    doc["evidence"] = {
+        "calibration": str(evidence.fit_path) if evidence.fit_path else None,
+        "reach": [str(p) for _, _, p in evidence.reach],
+        "problems": evidence.problems,
     }
     if compared:
         doc["compared"] = [
@@ -293,6 +314,8 @@ def build_report(
         "run": run,
         "sections": sections,
         "summary": claims_mod.summary(records),
+        "counts": claims_mod.summary_sentences(records),
+        "basis_legend": BASIS_LEGEND,
         "version": __version__,
         "commit": git_commit() or "unknown",
         "made": now_iso(),
@@ -317,11 +340,15 @@ def build_report(
         update_readme(path, readme_block(plain))
         result.readme = path
     if write_expected is not None:
-        storage.write_json(Path(write_expected), doc)
+        storage.write_json(Path(write_expected), {**expected_doc, **_compared_of(doc)})
     if expected is not None:
         result.problems, result.notes = claims_mod.check_claims(current=plain, expected=expected)
         result.checked_against = Path(check)  # type: ignore[arg-type]
     return result
+
+
+def _compared_of(doc: dict[str, Any]) -> dict[str, Any]:
+    return {"compared": doc["compared"]} if "compared" in doc else {}
 
 
 def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[str, Any]:
@@ -336,18 +363,10 @@ def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[s
         "studies": str(studies_dir.resolve()),
         "overrides": overrides,
         "parameter_set": {k: params[k] for k in ("name", "kind", "counts", "notes")},
-        "claims": claims_mod.evaluate_claims(claims=list(spec.claims), tables=tables),
+        "claims": (found := claims_mod.evaluate_claims(claims=list(spec.claims), tables=tables)),
+        "counts": claims_mod.summary_sentences(found),
     }
 
 
 def _read_expected(path: Path) -> list[dict[str, Any]]:
-    try:
-        doc = json.loads(path.read_text())
-        claims = doc["claims"]
-        if not isinstance(claims, list) or not all("id" in c for c in claims):
-            raise ValueError("'claims' is not a list of claim records")
-        return claims
-    except FileNotFoundError:
-        raise StorageError(f"--check: {display_path(path)} does not exist") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise StorageError(f"--check: {display_path(path)} is not a claims file ({exc})") from None
+    return claims_mod.read_expected(path)
