@@ -409,9 +409,9 @@ def _inside(name: str) -> bool:
 
 def physics_digest() -> str:
     """The digest of the physics kernel's source (the one its numba cache is named by)."""
-    from undulate.physics import _source_digest
+    from undulate.physics import source_digest
 
-    return _source_digest()
+    return source_digest()
 
 
 def file_input(role: str, path: str | Path | None) -> dict[str, Any] | None:

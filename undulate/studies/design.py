@@ -22,7 +22,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
 from undulate.config.assign import (
@@ -39,6 +39,9 @@ from undulate.config.limits import MAX_GRID_AXIS_VALUES, MIN_MAGNITUDE
 from undulate.config.loading import experiment_at as experiment_at
 from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
+
+if TYPE_CHECKING:
+    from undulate.sweeps.execution import ExecutionSettings
 
 MAX_AXIS_VALUES = MAX_GRID_AXIS_VALUES
 GRID_FORMS = "PATH=START:STOP:STEP, PATH=log:LOW:HIGH:N or PATH=A,B,C"
@@ -258,27 +261,14 @@ def integer_fields(
 
 
 def point_store_batch(
-    *,
-    store_dir: Path,
-    n_jobs: int,
-    backend: str,
-    scheduler: str | None,
-    progress: bool,
+    *, store_dir: Path, execution: ExecutionSettings
 ) -> Callable[[Sequence[cfg.Experiment], str], list[dict[str, Any]]]:
-    """:func:`undulate.sweeps.batch.evaluate` through the point store at ``store_dir`` with
+    """:func:`undulate.sweeps.batch.evaluate` through the run cache at ``store_dir`` with
     these settings: the call it returns takes the experiments and the progress label."""
 
     def run(experiments: Sequence[cfg.Experiment], label: str) -> list[dict[str, Any]]:
         from undulate.sweeps.batch import evaluate
 
-        return evaluate(
-            experiments,
-            store_dir=store_dir,
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
-            label=label,
-        )
+        return evaluate(experiments, execution, store_dir=store_dir, label=label)
 
     return run
