@@ -19,6 +19,7 @@ from undulate import config as cfg
 from undulate.studies.design import expand_all, parse_design_variable
 from undulate.studies.optimize import optimize
 from undulate.studies.trials import Constraints
+from undulate.sweeps.execution import ExecutionSettings
 
 from .support import SHORT, files, refused
 
@@ -104,7 +105,7 @@ def _kwargs(objective: str) -> dict:
         snap_materials=False,
         tight_check=False,
         figures=False,
-        n_jobs=1,
+        execution=ExecutionSettings(n_jobs=1),
     )
 
 
