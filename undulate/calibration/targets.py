@@ -16,7 +16,11 @@ config. Kinds:
   of the stiffness grid (every combination of the stiffness labels over the joints), whose runs
   the fit computes lazily (an active set, see :mod:`undulate.calibration.fit`);
 - ``ratio``: ``metric`` of ``numerator`` over that of ``denominator`` (dimensionless) equals
-  ``value`` with standard deviation ``sigma``.
+  ``value`` with standard deviation ``sigma``;
+- ``trial``: trial folders (``undulate track import``) of one body, given relative to the
+  targets file; when the file loads, it expands into the ``speed`` and ``metric`` observations
+  ``undulate track targets`` writes (the mean over the trials, sigma its standard error), so
+  the fit sees only those.
 
 Free parameters (``parameters:``, or ``--fit`` on the command line) set one or more config
 paths to the same value (several paths tie them), or set every joint's damping through one
@@ -35,7 +39,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from undulate.config.assign import parse_path, repeated
-from undulate.config.limits import MAX_ALTERNATIVES
+from undulate.config.limits import MAX_ALTERNATIVES, MAX_TRIALS_PER_OBSERVATION
 from undulate.config.loader import read_bytes, read_yaml
 from undulate.config.loading import validate
 from undulate.config.schema.base import Model
@@ -50,6 +54,7 @@ Sigma = Annotated[float, Field(ge=1e-9, le=1e9)]
 # fields an observation names itself: an override of them in set: or alternatives: would run
 # another experiment than the one it names
 OWN_FIELDS = ("substrate", "joints")
+MAX_OBSERVATIONS = 10_000  # in a targets file, and once its trial observations expand
 
 
 def check_assigned_paths(paths: list[str], where: str) -> None:
@@ -205,8 +210,51 @@ class RatioObservation(_Observation):
     sigma: Sigma
 
 
+class TrialObservation(_Observation):
+    """Trial folders of one body, expanded when the targets file loads (:func:`load_targets`)
+    into the observations of :func:`undulate.tracks.compare.trial_observations`."""
+
+    kind: Literal["trial"]
+    joints: Body = Field(min_length=1)
+    trials: list[str] = Field(
+        min_length=1,
+        max_length=MAX_TRIALS_PER_OBSERVATION,
+        description="trial folders, relative to the targets file",
+    )
+    metrics: list[str] | None = Field(
+        None,
+        min_length=1,
+        description="default speed_mm_s, stride_length_mm, froude, amplitudes",
+    )
+
+    @field_validator("trials")
+    @classmethod
+    def _check_trials(cls, trials: list[str]) -> list[str]:
+        for t in trials:
+            if not t.strip():
+                raise ValueError("an empty trial folder name")
+            if Path(t).is_absolute():
+                raise ValueError(f"{t}: give a trial folder relative to the targets file")
+        twice = repeated(trials)
+        if twice:
+            raise ValueError(f"a trial folder given twice: {', '.join(twice)}")
+        return trials
+
+    @field_validator("metrics")
+    @classmethod
+    def _check_metrics(cls, metrics: list[str] | None) -> list[str] | None:
+        from undulate.tracks.compare import check_trial_metric
+
+        for m in metrics or []:
+            check_trial_metric(m)
+        twice = repeated(metrics or [])
+        if twice:
+            raise ValueError(f"a metric given twice: {', '.join(twice)}")
+        return metrics
+
+
 Observation = Annotated[
-    SpeedObservation | MetricObservation | OrderObservation | RatioObservation,
+    SpeedObservation | MetricObservation | OrderObservation | RatioObservation | TrialObservation,
     Field(discriminator="kind"),
 ]
 
@@ -269,7 +317,7 @@ class Targets(Model):
 
     description: str = ""
     source: str = Field("", description="the publication or data set the numbers come from")
-    observations: list[Observation] = Field(min_length=1, max_length=10_000)
+    observations: list[Observation] = Field(min_length=1, max_length=MAX_OBSERVATIONS)
     parameters: list[Parameter] = Field(default_factory=list, max_length=200)
     alternatives: dict[str, list[Any]] = Field(default_factory=dict)
 
@@ -368,9 +416,58 @@ def check_metrics(targets: Targets, n_links: int) -> None:
             )
 
 
+def expand_trials(targets: Targets, base_dir: Path, where: str) -> tuple[Targets, list[Any]]:
+    """``targets`` with every ``kind: trial`` observation replaced by the observations of its
+    trial folders (resolved relative to ``base_dir``; each must be a finished trial folder),
+    and the expanded observations (plain data, for the file's hash). A missing or damaged
+    folder is one error naming the observation and the folder."""
+    from undulate.errors import UndulateError
+
+    if not any(isinstance(o, TrialObservation) for o in targets.observations):
+        return targets, []
+    from undulate.tracks.compare import trial_observations
+
+    observations: list[Any] = []
+    expanded: list[Any] = []
+    for n, obs in enumerate(targets.observations):
+        if not isinstance(obs, TrialObservation):
+            observations.append(obs)
+            continue
+        here = f"{where}: observations.{n} (kind: trial)"
+        folders = [base_dir / t for t in obs.trials]
+        for folder, name in zip(folders, obs.trials, strict=True):
+            if not folder.is_dir():
+                raise ConfigError(f"{here}: trial folder not found: {name}")
+        try:
+            made = trial_observations(
+                folders, substrate=obs.substrate, joints=obs.joints, metrics=obs.metrics
+            )
+        except UndulateError as exc:
+            raise type(exc)(f"{here}: {exc}") from None
+        for doc in made:
+            doc["set"] = dict(obs.set)
+            doc["source"] = obs.source or doc["source"]
+            if obs.label:
+                doc["label"] = f"{obs.label} {doc.get('metric', 'speed_mm_s')}"
+            model = SpeedObservation if doc["kind"] == "speed" else MetricObservation
+            observations.append(validate(model, doc, source=f"({here})", base_dir=base_dir))
+            expanded.append(doc)
+    if len(observations) > MAX_OBSERVATIONS:
+        raise ConfigError(
+            f"{where}: {len(observations)} observations once the trials expand; "
+            f"at most {MAX_OBSERVATIONS} are allowed"
+        )
+    return targets.model_copy(update={"observations": observations}), expanded
+
+
 def load_targets(path: str | Path) -> tuple[Targets, str]:
-    """The validated targets file and its sha256 (of the file's bytes). An empty file, an
-    unknown key or a bad value is one :class:`ConfigError` naming the field."""
+    """The validated targets file, its ``kind: trial`` observations expanded
+    (:func:`expand_trials`), and its sha256: of the file's bytes, and when it has trial
+    observations, of the observations they expanded into too (so that re-imported trials
+    are another problem). An empty file, an unknown key, a bad value or a missing trial
+    folder is one :class:`ConfigError` (or :class:`DataError`) naming the field."""
+    import json
+
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"targets file not found: {path}")
@@ -378,4 +475,8 @@ def load_targets(path: str | Path) -> tuple[Targets, str]:
     if not doc:
         raise ConfigError(f"{path}: the targets file is empty (it needs observations:)")
     targets = validate(Targets, doc, source=f"({path})", base_dir=path.parent)
-    return targets, hashlib.sha256(read_bytes(path, "targets file")).hexdigest()
+    targets, expanded = expand_trials(targets, path.parent, str(path))
+    digest = hashlib.sha256(read_bytes(path, "targets file"))
+    if expanded:
+        digest.update(json.dumps(expanded, sort_keys=True).encode())
+    return targets, digest.hexdigest()

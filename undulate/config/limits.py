@@ -40,6 +40,9 @@ MAX_ALTERNATIVES = 10_000  # calibrate: combinations of discrete alternatives, a
 MAX_ANIMATION_FRAMES = 10_000  # animate --frames: every frame is drawn and held by the GIF writer
 MAX_ANIMATION_PX = 4_096  # animate --width / height [px]: a frame is width x height x 3 bytes
 MAX_SPECIMENS = 1_000  # characterize: specimens per CSV (the per-specimen fits are quadratic)
+# trials of one observation (kind: trial, or undulate track targets): each trial folder is read
+# and measured when the targets file loads (up to 2,000,000 frames each), before any run
+MAX_TRIALS_PER_OBSERVATION = 50
 
 
 def check_seed(seed: int, option: str = "--seed") -> int:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -348,20 +349,57 @@ def head_phase(t: np.ndarray, xy: np.ndarray, com: np.ndarray, period_s: float) 
 # observations a targets file may use. Body-wave lags are left out: a trial measures them on
 # marker chords, a run's summary on its joint angles.
 OBSERVABLE = {"stride_length_mm": "stride_length_mm", "froude": "froude"}
+# The metrics a set of trials gives as observations (kind: trial's metrics:), by their run
+# column; "amplitudes" stands for the amplitude of every link-centre marker.
+TRIAL_METRICS = ("speed_mm_s", "stride_length_mm", "froude", "amplitudes")
+AMPLITUDE_METRIC = re.compile(r"^amplitude_link([1-9][0-9]{0,3})_mm$")
+
+
+def check_trial_metric(name: str) -> str:
+    """``name`` if it is one of :data:`TRIAL_METRICS` or ``amplitude_link{i}_mm`` (a
+    ValueError naming the allowed ones otherwise)."""
+    if name in TRIAL_METRICS or AMPLITUDE_METRIC.match(name):
+        return name
+    raise ValueError(
+        f"{name!r} is not a trial metric; allowed: {', '.join(TRIAL_METRICS)} (every "
+        "link-centre amplitude), amplitude_link{i}_mm (one link's)"
+    )
 
 
 def trial_observations(
-    folders: list[Path], *, substrate: str, joints: list[int | str]
+    folders: list[Path],
+    *,
+    substrate: str,
+    joints: list[int | str],
+    metrics: list[str] | None = None,
 ) -> list[dict[str, Any]]:
     """Observations for ``undulate calibrate`` from trials of one body: the mean over the
-    trials of the speed, stride length, Froude number and the amplitude of every link-centre
-    marker, each with its standard error as sigma (across trials; one trial: its own)."""
+    trials of each metric, with its standard error as sigma (across trials; one trial: its
+    own). ``undulate track targets`` writes them; a ``kind: trial`` observation of a targets
+    file expands into them when the file loads.
+
+    ``metrics`` (names of :func:`check_trial_metric`) defaults to :data:`TRIAL_METRICS`, of
+    which a value the trials do not give (no Froude number without a substrate) is left out;
+    a metric asked for by name must be there. The speed is a ``speed`` observation, the
+    others ``metric`` observations of the run column of the same name."""
+    from undulate.config.limits import MAX_TRIALS_PER_OBSERVATION
+
+    if not folders:
+        raise DataError("no trial folders given")
+    if len(folders) > MAX_TRIALS_PER_OBSERVATION:
+        raise DataError(
+            f"{len(folders)} trial folders; at most {MAX_TRIALS_PER_OBSERVATION} are read for "
+            "one set of observations"
+        )
+    asked = metrics is not None
+    names = [check_trial_metric(m) for m in (metrics if asked else TRIAL_METRICS)]
     measured = [measure_loaded_trial(load_trial(f)) for f in folders]
     if len({m.keys for m in measured}) > 1:
         raise DataError("the trials have markers at different places; they are not one set")
     mean = combine([m.flat() for m in measured])
     source = f"{len(folders)} trial(s): " + ", ".join(Path(f).name for f in folders)
     base = {"substrate": substrate, "joints": list(joints), "source": source}
+    centres = [k for k in measured[0].keys if k[0] == "c"]
 
     def sigma(name: str) -> float:
         s = mean[name].se
@@ -369,29 +407,35 @@ def trial_observations(
             raise DataError(f"{name}: no standard error (give two trials or more)")
         return float(s)
 
-    out: list[dict[str, Any]] = [
-        {
-            "kind": "speed",
-            **base,
-            "value_mm_s": mean["speed_mm_s"].value,
-            "sigma_mm_s": sigma("speed_mm_s"),
-        }
-    ]
-    metrics = dict(OBSERVABLE)
-    metrics.update(
-        {f"amplitude_{k}_mm": f"amplitude_link{k[1:]}_mm" for k in measured[0].keys if k[0] == "c"}
-    )
-    for name, column in metrics.items():
-        if math.isfinite(mean[name].value):
-            out.append(
-                {
-                    "kind": "metric",
-                    **base,
-                    "metric": column,
-                    "value": mean[name].value,
-                    "sigma": sigma(name),
-                }
-            )
+    columns: list[tuple[str, str]] = []  # (name in the trial metrics, run column)
+    for name in names:
+        if name == "amplitudes":
+            columns += [(f"amplitude_{k}_mm", f"amplitude_link{k[1:]}_mm") for k in centres]
+        elif AMPLITUDE_METRIC.match(name):
+            key = f"c{AMPLITUDE_METRIC.match(name).group(1)}"  # type: ignore[union-attr]
+            if key not in centres:
+                raise DataError(
+                    f"{name}: the trials have no marker at the centre of link {key[1:]} "
+                    f"(they have {', '.join(measured[0].keys)})"
+                )
+            columns.append((f"amplitude_{key}_mm", name))
+        else:
+            columns.append((name, OBSERVABLE.get(name, name)))
+    out: list[dict[str, Any]] = []
+    for name, column in columns:
+        if not math.isfinite(mean[name].value):
+            if asked:
+                raise DataError(
+                    f"{name}: the trials give no value (the Froude number needs a substrate "
+                    "in the track YAML)"
+                )
+            continue
+        if name == "speed_mm_s":
+            value = {"value_mm_s": mean[name].value, "sigma_mm_s": sigma(name)}
+            out.append({"kind": "speed", **base, **value})
+        else:
+            value = {"value": mean[name].value, "sigma": sigma(name)}
+            out.append({"kind": "metric", **base, "metric": column, **value})
     return out
 
 
