@@ -151,3 +151,33 @@ def test_bad_trial_observations_are_one_error_and_exit_2(trials, tmp_path, case,
     assert lines[0].startswith("error: ") and len(lines) <= 2, r.output
     assert message in lines[-1] and "Traceback" not in r.output
     assert not (folder / "cal").exists()  # refused before any run
+
+
+def test_calibrating_the_tangential_plateau_from_three_trials_recovers_it(trials, tmp_path):
+    """The acceptance of issue 26: the shipped trials were filmed from the default run
+    (cardboard); calibrating its tangential plateau on their mean speed (kind: trial) gives
+    the generating value within two standard errors (about 20 model runs)."""
+    import json
+
+    from undulate import config as cfg
+    from undulate.cli.support import EXPERIMENTS_DIR
+
+    true = cfg.load_config(cfg.Experiment, EXPERIMENTS_DIR / "simulate.yaml")
+    true_mu = true.substrate.tangential.mu_inf
+    body = TRIAL_OBSERVATION + "    metrics: [speed_mm_s]\n"
+    r = invoke(
+        "calibrate",
+        "--targets",
+        targets_file(trials, body),
+        "--fit",
+        "substrate.tangential.mu_inf=0.02:0.2:log",
+        "--n-starts",
+        "1",
+        "--out",
+        tmp_path / "cal",
+    )
+    assert r.exit_code == 0, r.output
+    fit = json.loads((tmp_path / "cal" / "fit.json").read_text())
+    (p,) = fit["alternatives"][0]["parameters"]
+    assert 0 < p["standard_error"] < 0.01 * true_mu
+    assert abs(p["estimate"] - true_mu) < 2.0 * p["standard_error"], p
