@@ -181,3 +181,28 @@ def test_calibrating_the_tangential_plateau_from_three_trials_recovers_it(trials
     (p,) = fit["alternatives"][0]["parameters"]
     assert 0 < p["standard_error"] < 0.01 * true_mu
     assert abs(p["estimate"] - true_mu) < 2.0 * p["standard_error"], p
+
+
+def test_froude_without_a_substrate_is_left_out_by_default_and_refused_by_name(tmp_path):
+    """A trial imported without a substrate has no Froude number: the default metrics leave
+    it out (as track targets does), a metrics: list naming it is refused."""
+    r = invoke(
+        "track",
+        "import",
+        EXAMPLES / "kinovea_trial1.csv",
+        "--spec",
+        EXAMPLES / "kinovea.yaml",
+        "--set",
+        "substrate=null",
+        "--out",
+        tmp_path / "k1",
+    )
+    assert r.exit_code == 0, r.output
+    one = "  - {kind: trial, trials: [k1], substrate: cardboard, joints: [3, 5, 4]}\n"
+    got, _ = load_targets(targets_file(tmp_path, one))
+    names = [getattr(o, "metric", "speed") for o in got.observations]
+    assert "froude" not in names and names[:2] == ["speed", "stride_length_mm"]
+    asked = one.replace("}\n", ", metrics: [froude]}\n")
+    r = invoke("calibrate", "--targets", targets_file(tmp_path, asked), "--out", tmp_path / "c")
+    assert r.exit_code == 2 and "the trials give no value" in r.output, r.output
+    assert len(r.output.strip().splitlines()) == 1 and not (tmp_path / "c").exists()
