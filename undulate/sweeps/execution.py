@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -162,6 +163,66 @@ def _worker_init(parent_pid: int) -> None:
 
 # --------------------------------------------------------------------------- executors
 DASK_CONNECT_TIMEOUT_S = 5  # a scheduler that does not answer within this is unreachable
+DASK_PROBE_TIMEOUT_S = 2.5  # part of it spent checking that the address is a dask scheduler
+
+DASK_MAX_HANDSHAKE_BYTES = 1 << 20  # a dask scheduler's first message is well under this
+_HOST = re.compile(r"[A-Za-z0-9]([A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\]")
+
+
+def scheduler_host_port(address: str) -> tuple[str, int]:
+    """The host and port of a ``tcp://host:port`` (or bare ``host:port``) scheduler address;
+    any other scheme (``ucx://``, ``tls://``, ``inproc://``, ``ws://``, ...) or form is a
+    :class:`~undulate.errors.BackendError` naming the address and what is accepted."""
+    from undulate.errors import BackendError
+
+    rest = address[len("tcp://") :] if address.startswith("tcp://") else address
+    host, sep, port = rest.rpartition(":")
+    if sep and _HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536:
+        return host.strip("[]"), int(port)
+    raise BackendError(
+        f"--scheduler {address!r}: not a scheduler address undulate accepts; "
+        "use tcp://HOST:PORT (or HOST:PORT)"
+    )
+
+
+def _probe_scheduler(address: str, timeout_s: float) -> None:
+    """Refuse, within ``timeout_s``, an address that is not a dask scheduler: a scheduler sends
+    its handshake as soon as a connection opens, a message whose 8-byte little-endian length
+    prefix is small. A port that is closed, a server that never speaks first (HTTP, a silent
+    socket) or one whose first bytes are no plausible length is refused before dask reads it
+    (dask would wait for ever, or take ``HTTP/1.1`` as a length and try to allocate it)."""
+    import socket
+
+    from undulate.errors import BackendError
+
+    host, port = scheduler_host_port(address)
+    deadline = time.monotonic() + timeout_s
+    head = b""
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s) as sock:
+            while len(head) < 8:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError("timed out")
+                sock.settimeout(left)
+                chunk = sock.recv(8 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except TimeoutError:
+        raise BackendError(
+            f"cannot reach the dask scheduler {address}: no dask handshake within {timeout_s:g} s"
+        ) from None
+    except OSError as exc:
+        raise BackendError(
+            f"cannot reach the dask scheduler {address}: {exc.strerror or one_line(exc)}"
+        ) from None
+    length = int.from_bytes(head, "little") if len(head) == 8 else 0
+    if not 0 < length <= DASK_MAX_HANDSHAKE_BYTES:
+        raise BackendError(
+            f"cannot reach the dask scheduler {address}: it answers, but not as a dask scheduler"
+        )
+
 
 Store = Callable[[str, dict[str, Any], "RawWindow | None"], None]
 
@@ -197,6 +258,8 @@ class ExecutionSettings:
             raise BackendError(f"--backend: {self.backend!r} is not one of: {', '.join(BACKENDS)}")
         if self.scheduler is not None and self.backend != "dask":
             raise ConfigError(f"--scheduler {self.scheduler}: only used with --backend dask")
+        if self.scheduler is not None:
+            scheduler_host_port(self.scheduler)
 
     def but(self, **changes: Any) -> ExecutionSettings:
         """These settings with some changed (checked again)."""
@@ -343,9 +406,15 @@ def _execute_dask(
         raise BackendError(
             "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
         ) from None
+    connect_s = float(DASK_CONNECT_TIMEOUT_S)
+    if scheduler:
+        started = time.monotonic()
+        _probe_scheduler(scheduler, DASK_PROBE_TIMEOUT_S)
+        scheduler = "tcp://" + scheduler.removeprefix("tcp://")
+        connect_s = max(1.0, DASK_CONNECT_TIMEOUT_S - (time.monotonic() - started))
     try:
         client = (
-            Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+            Client(scheduler, timeout=connect_s)
             if scheduler
             else Client(processes=True, n_workers=n_jobs)
         )
