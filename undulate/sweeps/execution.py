@@ -103,8 +103,10 @@ class Interrupts:
     def __init__(self) -> None:
         self.depth = 0
         self.pending = False
+        self.signalled = False  # a signal arrived (kept after it is taken up)
 
     def _handler(self, signum: int, frame: Any) -> None:
+        self.signalled = True
         if self.depth:
             self.pending = True
         else:
@@ -322,12 +324,19 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
         while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
             running.add(executor.submit(run_point, pt.run_key, pt.experiment))
 
-    def store_done(done: Iterable[Future]) -> None:
+    def store_done(done: Iterable[Future], *, interrupted: bool = False) -> None:
         for fut in done:
             running.discard(fut)
             if fut.cancelled():
                 continue
             exc = fut.exception()
+            if exc is not None and (interrupted or _signalled_soon(interrupts)):
+                # a signal to the whole process group (``timeout``, Slurm) also reaches a
+                # worker still starting up, before it ignores signals: an interrupt, not a fault
+                if interrupted:
+                    continue
+                interrupts.pending = False
+                raise KeyboardInterrupt
             if exc is not None:  # run_point never raises: a worker died (killed, memory)
                 raise UndulateError(
                     f"a worker process died ({one_line(exc)}); finished points are "
@@ -345,7 +354,8 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
                 top_up()
             finished = True
         except KeyboardInterrupt:
-            store_done([f for f in list(running) if f.done()])  # finished while told to stop
+            # store what finished while told to stop
+            store_done([f for f in list(running) if f.done()], interrupted=True)
             raise
         finally:
             _settle(running)
@@ -353,6 +363,18 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
                 executor.shutdown(wait=True, kill_workers=True)
                 if shared:
                     _SHARED_POOL.pop("executor", None)
+
+
+WORKER_DEATH_GRACE_S = 0.5  # how long a dead worker waits for the signal that may have killed it
+
+
+def _signalled_soon(interrupts: Interrupts) -> bool:
+    """Whether a signal arrives within :data:`WORKER_DEATH_GRACE_S` (the parent's share of a
+    signal sent to the whole group can be handled just after a worker has died of it)."""
+    deadline = time.monotonic() + WORKER_DEATH_GRACE_S
+    while not interrupts.signalled and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return interrupts.signalled
 
 
 # While a shared_workers block is open: {"n_jobs": n} and, once started, {"executor": pool}.

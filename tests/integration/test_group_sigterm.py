@@ -1,0 +1,82 @@
+"""SIGTERM sent to the whole process group (as ``timeout`` and Slurm send it) ends a sweep like
+SIGTERM to the parent alone: exit 130 and the resume hint, never exit 1 "a worker process died"
+(a worker killed by the same signal used to be reported before the parent's own signal)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from undulate import sweeps
+from undulate.cli import app
+
+from .helpers import SHORT, wait_for_points
+
+ROOT = Path(__file__).resolve().parents[2]
+ARGS = [
+    "sweep-stiffness",
+    *SHORT,
+    "--set",
+    "materials=[1, 3, 5]",
+    "--substrate",
+    "cardboard",
+    "--n-jobs",
+    "2",
+]
+
+
+def _wait_for_workers(pid: int, n: int, timeout_s: float = 60) -> None:
+    """Wait until process ``pid`` has started ``n`` loky worker processes (still starting up:
+    none has stored a point yet)."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        workers = 0
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+                cmdline = (stat.parent / "cmdline").read_bytes()
+            except (OSError, ValueError, IndexError):
+                continue  # gone meanwhile
+            workers += ppid == pid and b"loky" in cmdline
+        if workers >= n:
+            return
+        time.sleep(0.01)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="finds workers through /proc")
+@pytest.mark.parametrize("moment", ["workers starting", "points stored"])
+def test_sigterm_to_the_process_group_exits_130_and_resumes(tmp_path, moment):
+    out = tmp_path / "term"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "undulate.cli", *ARGS, "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
+    if moment == "workers starting":  # a worker that has not yet set its signals up dies
+        _wait_for_workers(proc.pid, 2)
+    else:
+        wait_for_points(out, 3)
+    os.killpg(proc.pid, signal.SIGTERM)
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, output
+    assert "run the same command again to resume" in output, output
+    assert "worker process died" not in output and "Traceback" not in output, output
+    resumed = CliRunner().invoke(app, [*ARGS, "--out", str(out)])
+    assert resumed.exit_code == 0, resumed.output
+    whole = CliRunner().invoke(app, [*ARGS, "--out", str(tmp_path / "whole")])
+    assert whole.exit_code == 0, whole.output
+    pd.testing.assert_frame_equal(
+        sweeps.comparable(pd.read_parquet(out / "points.parquet")),
+        sweeps.comparable(pd.read_parquet(tmp_path / "whole" / "points.parquet")),
+    )
