@@ -182,8 +182,8 @@ def scheduler_host_port(address: str) -> tuple[str, int]:
     if sep and _HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536:
         return host.strip("[]"), int(port)
     raise BackendError(
-        f"--scheduler {address!r}: not a scheduler address undulate accepts; "
-        "use tcp://HOST:PORT (or HOST:PORT)"
+        f"cannot reach the dask scheduler {address!r}: --scheduler must be "
+        "tcp://HOST:PORT (or HOST:PORT)"
     )
 
 
