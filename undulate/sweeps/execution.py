@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -102,8 +103,10 @@ class Interrupts:
     def __init__(self) -> None:
         self.depth = 0
         self.pending = False
+        self.signalled = False  # a signal arrived (kept after it is taken up)
 
     def _handler(self, signum: int, frame: Any) -> None:
+        self.signalled = True
         if self.depth:
             self.pending = True
         else:
@@ -162,6 +165,66 @@ def _worker_init(parent_pid: int) -> None:
 
 # --------------------------------------------------------------------------- executors
 DASK_CONNECT_TIMEOUT_S = 5  # a scheduler that does not answer within this is unreachable
+DASK_PROBE_TIMEOUT_S = 2.5  # part of it spent checking that the address is a dask scheduler
+
+DASK_MAX_HANDSHAKE_BYTES = 1 << 20  # a dask scheduler's first message is well under this
+_HOST = re.compile(r"[A-Za-z0-9]([A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\]")
+
+
+def scheduler_host_port(address: str) -> tuple[str, int]:
+    """The host and port of a ``tcp://host:port`` (or bare ``host:port``) scheduler address;
+    any other scheme (``ucx://``, ``tls://``, ``inproc://``, ``ws://``, ...) or form is a
+    :class:`~undulate.errors.BackendError` naming the address and what is accepted."""
+    from undulate.errors import BackendError
+
+    rest = address[len("tcp://") :] if address.startswith("tcp://") else address
+    host, sep, port = rest.rpartition(":")
+    if sep and _HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536:
+        return host.strip("[]"), int(port)
+    raise BackendError(
+        f"cannot reach the dask scheduler {address!r}: --scheduler must be "
+        "tcp://HOST:PORT (or HOST:PORT)"
+    )
+
+
+def _probe_scheduler(address: str, timeout_s: float) -> None:
+    """Refuse, within ``timeout_s``, an address that is not a dask scheduler: a scheduler sends
+    its handshake as soon as a connection opens, a message whose 8-byte little-endian length
+    prefix is small. A port that is closed, a server that never speaks first (HTTP, a silent
+    socket) or one whose first bytes are no plausible length is refused before dask reads it
+    (dask would wait for ever, or take ``HTTP/1.1`` as a length and try to allocate it)."""
+    import socket
+
+    from undulate.errors import BackendError
+
+    host, port = scheduler_host_port(address)
+    deadline = time.monotonic() + timeout_s
+    head = b""
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s) as sock:
+            while len(head) < 8:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError("timed out")
+                sock.settimeout(left)
+                chunk = sock.recv(8 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except TimeoutError:
+        raise BackendError(
+            f"cannot reach the dask scheduler {address}: no dask handshake within {timeout_s:g} s"
+        ) from None
+    except OSError as exc:
+        raise BackendError(
+            f"cannot reach the dask scheduler {address}: {exc.strerror or one_line(exc)}"
+        ) from None
+    length = int.from_bytes(head, "little") if len(head) == 8 else 0
+    if not 0 < length <= DASK_MAX_HANDSHAKE_BYTES:
+        raise BackendError(
+            f"cannot reach the dask scheduler {address}: it answers, but not as a dask scheduler"
+        )
+
 
 Store = Callable[[str, dict[str, Any], "RawWindow | None"], None]
 
@@ -197,6 +260,8 @@ class ExecutionSettings:
             raise BackendError(f"--backend: {self.backend!r} is not one of: {', '.join(BACKENDS)}")
         if self.scheduler is not None and self.backend != "dask":
             raise ConfigError(f"--scheduler {self.scheduler}: only used with --backend dask")
+        if self.scheduler is not None:
+            scheduler_host_port(self.scheduler)
 
     def but(self, **changes: Any) -> ExecutionSettings:
         """These settings with some changed (checked again)."""
@@ -259,12 +324,19 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
         while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
             running.add(executor.submit(run_point, pt.run_key, pt.experiment))
 
-    def store_done(done: Iterable[Future]) -> None:
+    def store_done(done: Iterable[Future], *, interrupted: bool = False) -> None:
         for fut in done:
             running.discard(fut)
             if fut.cancelled():
                 continue
             exc = fut.exception()
+            if exc is not None and (interrupted or _signalled_soon(interrupts)):
+                # a signal to the whole process group (``timeout``, Slurm) also reaches a
+                # worker still starting up, before it ignores signals: an interrupt, not a fault
+                if interrupted:
+                    continue
+                interrupts.pending = False
+                raise KeyboardInterrupt
             if exc is not None:  # run_point never raises: a worker died (killed, memory)
                 raise UndulateError(
                     f"a worker process died ({one_line(exc)}); finished points are "
@@ -282,7 +354,8 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
                 top_up()
             finished = True
         except KeyboardInterrupt:
-            store_done([f for f in list(running) if f.done()])  # finished while told to stop
+            # store what finished while told to stop
+            store_done([f for f in list(running) if f.done()], interrupted=True)
             raise
         finally:
             _settle(running)
@@ -290,6 +363,18 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
                 executor.shutdown(wait=True, kill_workers=True)
                 if shared:
                     _SHARED_POOL.pop("executor", None)
+
+
+WORKER_DEATH_GRACE_S = 0.5  # how long a dead worker waits for the signal that may have killed it
+
+
+def _signalled_soon(interrupts: Interrupts) -> bool:
+    """Whether a signal arrives within :data:`WORKER_DEATH_GRACE_S` (the parent's share of a
+    signal sent to the whole group can be handled just after a worker has died of it)."""
+    deadline = time.monotonic() + WORKER_DEATH_GRACE_S
+    while not interrupts.signalled and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return interrupts.signalled
 
 
 # While a shared_workers block is open: {"n_jobs": n} and, once started, {"executor": pool}.
@@ -343,9 +428,15 @@ def _execute_dask(
         raise BackendError(
             "--backend dask needs dask.distributed: pip install 'undulate[dask]'"
         ) from None
+    connect_s = float(DASK_CONNECT_TIMEOUT_S)
+    if scheduler:
+        started = time.monotonic()
+        _probe_scheduler(scheduler, DASK_PROBE_TIMEOUT_S)
+        scheduler = "tcp://" + scheduler.removeprefix("tcp://")
+        connect_s = max(1.0, DASK_CONNECT_TIMEOUT_S - (time.monotonic() - started))
     try:
         client = (
-            Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+            Client(scheduler, timeout=connect_s)
             if scheduler
             else Client(processes=True, n_workers=n_jobs)
         )
