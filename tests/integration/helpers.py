@@ -16,6 +16,15 @@ ROOT = Path(__file__).resolve().parents[2]
 # few periods, averaged over fewer: most bodies do not settle, which several tests rely on
 FEW_PERIODS = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
 SHORT = [*FEW_PERIODS, "--set", "protocol.samples_per_period=25"]
+# a 27-point stiffness sweep of the short protocol on one substrate (the interrupt tests)
+SMALL_SWEEP = [
+    "sweep-stiffness",
+    *SHORT,
+    "--set",
+    "materials=[1, 3, 5]",
+    "--substrate",
+    "cardboard",
+]
 
 
 def run_cli(*args: str) -> tuple[int, str]:

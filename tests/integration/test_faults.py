@@ -18,17 +18,10 @@ from typer.testing import CliRunner
 from undulate import storage, sweeps
 from undulate.cli import app
 
-from .helpers import SHORT, start_cli, wait_for_points
+from .helpers import SMALL_SWEEP, start_cli, wait_for_points
 
 ROOT = Path(__file__).resolve().parents[2]
-ARGS = [
-    "sweep-stiffness",
-    *SHORT,
-    "--set",
-    "materials=[1, 3, 5]",
-    "--substrate",
-    "cardboard",
-]
+ARGS = SMALL_SWEEP
 
 
 def _no_noise(output: str) -> None:

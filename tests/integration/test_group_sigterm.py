@@ -18,19 +18,10 @@ from typer.testing import CliRunner
 from undulate import sweeps
 from undulate.cli import app
 
-from .helpers import SHORT, wait_for_points
+from .helpers import SMALL_SWEEP, wait_for_points
 
 ROOT = Path(__file__).resolve().parents[2]
-ARGS = [
-    "sweep-stiffness",
-    *SHORT,
-    "--set",
-    "materials=[1, 3, 5]",
-    "--substrate",
-    "cardboard",
-    "--n-jobs",
-    "2",
-]
+ARGS = [*SMALL_SWEEP, "--n-jobs", "2"]
 
 
 def _wait_for_workers(pid: int, n: int, timeout_s: float = 60) -> None:
