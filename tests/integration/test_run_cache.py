@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from undulate import config as cfg
-from undulate import metrics
+from undulate import metrics, storage, sweeps
 from undulate.sweeps import cache as run_cache
 from undulate.sweeps.batch import evaluate
 from undulate.sweeps.execution import ExecutionSettings
@@ -57,8 +57,8 @@ def test_a_run_of_other_physics_is_recomputed(reference, tmp_path, monkeypatch):
     table, output = stiffness(out)
     assert "computed 2, reused 0" in output
     assert not table["stale"].any()
-    for path in (out / "points").glob("*.run.json"):
-        assert json.loads(path.read_text())["physics_digest"] == "0" * 16
+    for path in (out / "points").glob("*.run"):
+        assert run_cache.record_header(path)["physics_digest"] == "0" * 16
     ref = pd.read_parquet(reference / "points.parquet")
     assert table["speed_mm_s"].tolist() == ref["speed_mm_s"].tolist()  # same kernel, same runs
 
@@ -81,11 +81,11 @@ def test_without_reuse_stale_evaluate_recomputes_a_stale_run(reference, tmp_path
     out = copy_of(reference, tmp_path)
     exp = simulate_experiment()
     key = run_cache.run_key(exp)
-    before = (out / "points" / f"{key}.run.json").read_text()
+    before = (out / "points" / f"{key}.run").read_bytes()
     monkeypatch.setattr(run_cache, "physics_digest", lambda: "f" * 16)
     rows = evaluate([exp], ONE, store_dir=out / "points")
     assert rows[0]["stale"] is False
-    assert (out / "points" / f"{key}.run.json").read_text() != before
+    assert (out / "points" / f"{key}.run").read_bytes() != before
 
 
 # ------------------------------------------------------------------ one key per physics
@@ -118,7 +118,7 @@ def test_the_same_physics_has_one_key_whichever_command_built_it(reference, tmp_
     # computed once: a field sweep and a calibration batch on the stiffness sweep's runs
     out = tmp_path / "field"
     (out / "points").mkdir(parents=True)
-    for path in (reference / "points").glob("*.run.json"):
+    for path in (reference / "points").glob("*.run"):
         shutil.copy(path, out / "points" / path.name)
     code, output = run_cli(
         "sweep", "-c", str(SIMULATE_YAML), *TINY, "--set", "joints=[1]", "-g", "joints.0=1,5",
@@ -196,7 +196,7 @@ def test_a_metric_error_is_not_a_failed_run_in_a_study(tmp_path, monkeypatch):
 # ------------------------------------------------------------------ old stores
 def test_an_old_store_is_retired_once_with_one_warning(reference, tmp_path):
     out = copy_of(reference, tmp_path)
-    for i, path in enumerate(sorted((out / "points").glob("*.run.json"))):
+    for i, path in enumerate(sorted((out / "points").glob("*.run"))):
         old = {"config_hash": f"{i}" * 64, "format": "undulate-point/1", "row": {}}
         (out / "points" / (f"{i}" * 64 + ".json")).write_text(json.dumps(old))
         path.unlink()
@@ -246,3 +246,47 @@ def test_settings_are_checked_once_when_made():
         ExecutionSettings(n_jobs=0)
     with pytest.raises(BackendError):
         ONE.but(backend="dsak")
+
+
+def _as_v2(path: Path, stored: run_cache.StoredRun) -> Path:
+    """Rewrite a record as the earlier format wrote it: one JSON document, arrays as shuffled
+    zlib bytes in base64."""
+    import base64
+    import zlib
+
+    def array(a):
+        shuffled = a.reshape(-1).view("u1").reshape(-1, a.itemsize).T.tobytes()
+        text = base64.b64encode(zlib.compress(shuffled, 9)).decode("ascii")
+        return {"dtype": a.dtype.str, "shape": list(a.shape), "zlib_b64": text}
+
+    body = {
+        "format": "undulate-run/2",
+        "run_key": stored.key,
+        "physics_digest": stored.physics_digest,
+        "undulate_version": "0.1.0",
+        "run": stored.run,
+        "raw": {k: array(a) for k, a in stored.raw.arrays().items()},
+    }
+    old = path.with_name(f"{stored.key}.run.json")
+    old.write_text(json.dumps({**body, "sha256": storage.content_sha256(body)}, indent=2))
+    path.unlink()
+    return old
+
+
+def test_a_store_of_the_earlier_run_format_is_converted_once(reference, tmp_path):
+    out = copy_of(reference, tmp_path)
+    cache = run_cache.RunCache(out / "points")
+    old = [_as_v2(path, cache.read(key, 3)) for key, path in cache.paths().items()]
+    assert sum(p.stat().st_size for p in old) > 1.4 * sum(
+        p.stat().st_size for p in (reference / "points").glob("*.run")
+    )  # the binary format is the smaller
+    (out / "points.parquet").unlink()  # the tables are rebuilt from the converted runs
+    table, output = stiffness(out)
+    warnings = [line for line in output.splitlines() if line.startswith("warning:")]
+    assert len(warnings) == 1 and "undulate-run/2" in warnings[0], output
+    assert "computed 0, reused 2" in output
+    assert not list((out / "points").glob("*.run.json")) and cache.count() == 2
+    ref = pd.read_parquet(reference / "points.parquet")
+    pd.testing.assert_frame_equal(sweeps.comparable(table), sweeps.comparable(ref))
+    _, output = stiffness(out)
+    assert "warning" not in output and "computed 0, reused 2" in output

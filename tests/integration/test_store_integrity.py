@@ -44,12 +44,18 @@ def reference(tmp_path_factory) -> Path:
     return out
 
 
+def _split(path: Path) -> tuple[dict, bytes]:
+    line, _, payload = path.read_bytes().partition(b"\n")
+    return json.loads(line), payload
+
+
 def _rewrite(path: Path, edit) -> None:
-    """Edit a valid record's content and give it a matching checksum (a well-formed lie)."""
-    doc = json.loads(path.read_text())
+    """Edit a valid record's header and give it a matching checksum (a well-formed lie)."""
+    doc, payload = _split(path)
     body = {k: v for k, v in doc.items() if k != "sha256"}
     edit(body)
-    path.write_text(json.dumps({**body, "sha256": storage.content_sha256(body)}))
+    header = storage.canonical_json({**body, "sha256": storage.content_sha256(body)})
+    path.write_bytes(header.encode() + b"\n" + payload)
 
 
 def _drop_field(body):
@@ -65,7 +71,8 @@ def _foreign_hash(body):
 
 
 def _reshape_raw(body):
-    body["raw"]["q"]["shape"] = [1, 2]
+    q = next(entry for entry in body["raw"]["arrays"] if entry[0] == "q")
+    q[2] = [1, 2]
 
 
 def _drop_raw(body):
@@ -73,9 +80,15 @@ def _drop_raw(body):
 
 
 def _edit_value(path: Path) -> None:
-    doc = json.loads(path.read_text())
+    doc, payload = _split(path)
     doc["run"]["n_rhs_evals"] *= 2  # checksum left as it was
-    path.write_text(json.dumps(doc))
+    path.write_bytes(json.dumps(doc).encode() + b"\n" + payload)
+
+
+def _flip_raw_byte(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[-10] ^= 0xFF  # inside the compressed arrays; the header untouched
+    path.write_bytes(bytes(data))
 
 
 CORRUPTIONS = {
@@ -94,6 +107,11 @@ CORRUPTIONS = {
     "raw-shape": (lambda victim, other: _rewrite(victim, _reshape_raw), "raw results do not fit"),
     "no-raw": (lambda victim, other: _rewrite(victim, _drop_raw), "raw results exactly when"),
     "edited": (lambda victim, other: _edit_value(victim), "checksum does not match"),
+    "raw-bytes": (lambda victim, other: _flip_raw_byte(victim), "do not match their checksum"),
+    "no-header-end": (
+        lambda victim, other: victim.write_bytes(victim.read_bytes().partition(b"\n")[0]),
+        "header does not end",
+    ),
     "wrong-hash": (lambda victim, other: _rewrite(victim, _foreign_hash), "holds run 000000"),
     "swapped": (lambda victim, other: shutil.copyfile(other, victim), "copied or renamed"),
 }
@@ -105,7 +123,7 @@ MODES = ("finished", "no-tables", "half-finished", "retry-failed")
 def test_a_bad_point_file_is_quarantined_and_recomputed(reference, tmp_path, corruption, mode):
     out = tmp_path / "sweep"
     shutil.copytree(reference, out)
-    victim, other = sorted((out / "points").glob("*.run.json"))
+    victim, other = sorted((out / "points").glob("*.run"))
     damage, reason = CORRUPTIONS[corruption]
     damage(victim, other)
     extra, n_computed = [], 1

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
 from undulate import config as cfg
+from undulate.sweeps import cache
 from undulate.sweeps.batch import evaluate
 from undulate.sweeps.execution import ExecutionSettings
 
@@ -28,13 +27,13 @@ def test_rows_in_order_each_point_once_and_reused(tmp_path):
     assert [r["status"] for r in rows] != ["failed"] * 3
     assert rows[0] == rows[2]
     assert rows[0]["speed_mm_s"] != rows[1]["speed_mm_s"]
-    stored = sorted((tmp_path / "store").glob("*.run.json"))
+    stored = sorted((tmp_path / "store").glob("*.run"))
     assert len(stored) == 2  # the repeated experiment is computed and stored once
     stamp = {p: p.stat().st_mtime_ns for p in stored}
     again = evaluate(exps[::-1], ONE, store_dir=tmp_path / "store")
     assert again == rows[::-1]
     assert {p: p.stat().st_mtime_ns for p in stored} == stamp  # nothing recomputed
-    assert json.loads(stored[0].read_text())["run_key"] + ".run.json" == stored[0].name
+    assert cache.record_header(stored[0])["run_key"] + ".run" == stored[0].name
 
 
 @pytest.mark.slow  # over 5 s: make test runs it, make test-fast does not

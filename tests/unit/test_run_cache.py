@@ -1,10 +1,9 @@
 """The run cache's pieces: the key leaves out exactly the descriptive fields, raw arrays round-trip
-bit for bit and a forged array is refused before it is decompressed, metrics from a stored raw
-window equal those of the trajectory."""
+bit for bit (and pack smaller than shuffled bytes) and a forged array is refused before it is
+decompressed, metrics from a stored raw window equal those of the trajectory."""
 
 from __future__ import annotations
 
-import base64
 import zlib
 
 import numpy as np
@@ -58,24 +57,40 @@ def test_physics_content_drops_descriptive_fields_at_any_depth():
     ],
 )
 def test_arrays_round_trip_bit_for_bit(array):
-    back = cache.decode_array(cache.encode_array(array))
-    assert back.dtype == array.dtype and back.shape == array.shape
-    assert back.tobytes() == array.tobytes()
+    layout, payload = cache.encode_arrays({"a": array, "b": array[::-1]})
+    back = cache.decode_arrays(layout, payload)
+    for name, want in (("a", array), ("b", array[::-1])):
+        assert back[name].dtype == want.dtype and back[name].shape == want.shape
+        assert back[name].flags.c_contiguous  # as made: metric sums depend on the layout
+        assert back[name].tobytes() == np.ascontiguousarray(want).tobytes()
+
+
+def test_the_bit_differences_pack_a_smooth_window_smaller_than_shuffled_bytes():
+    t = np.linspace(0.0, 1.0, 501)
+    q = np.column_stack([np.sin(7 * t + k) * (1 + 0.1 * k) for k in range(7)])
+    _, payload = cache.encode_arrays({"q": q})
+    shuffled = zlib.compress(q.view(np.uint8).reshape(-1, 8).T.tobytes(), cache.ZLIB_LEVEL)
+    assert len(payload) < 0.9 * len(shuffled)
 
 
 def test_a_forged_array_is_refused():
-    good = cache.encode_array(np.zeros(10))
-    bomb = {**good, "zlib_b64": base64.b64encode(zlib.compress(bytes(10**6))).decode()}
+    layout, payload = cache.encode_arrays({"a": np.zeros(10)})
     with pytest.raises(ValueError, match="other than the 80 bytes"):
-        cache.decode_array(bomb)
-    with pytest.raises(ValueError, match="exceeds"):
-        cache.decode_array({**good, "shape": [1 << 40]})
+        cache.decode_arrays(layout, zlib.compress(bytes(10**6)))  # a bomb: never inflated
+    with pytest.raises(ValueError, match="other than the 80 bytes"):
+        cache.decode_arrays(layout, payload + zlib.compress(b"more"))
+    with pytest.raises(ValueError, match="exceed"):
+        cache.decode_arrays([["a", "<f8", [1 << 40]]], payload)
     with pytest.raises(ValueError, match="dtype"):
-        cache.decode_array({**good, "dtype": "|O"})
+        cache.decode_arrays([["a", "|O", [10]]], payload)
     with pytest.raises(ValueError, match="shape"):
-        cache.decode_array({**good, "shape": [True]})
+        cache.decode_arrays([["a", "<f8", [True]]], payload)
+    with pytest.raises(ValueError, match="repeated"):
+        cache.decode_arrays([*layout, *layout], payload)
     with pytest.raises(ValueError, match="cannot be decoded"):
-        cache.decode_array({**good, "zlib_b64": "not base64!"})
+        cache.decode_arrays(layout, b"not zlib!")
+    with pytest.raises(ValueError, match="not one of"):
+        cache.encode_arrays({"a": np.zeros(3, dtype=object)})
 
 
 def test_metrics_of_a_stored_window_equal_those_of_the_trajectory():
@@ -85,7 +100,7 @@ def test_metrics_of_a_stored_window_equal_those_of_the_trajectory():
     exp = _experiment("protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=25")
     traj = simulate(exp)
     raw = metrics.window_of(traj, exp)
-    stored = cache.decode_raw({k: cache.encode_array(a) for k, a in raw.arrays().items()}, 5)
+    stored = cache.check_raw(cache.decode_arrays(*cache.encode_arrays(raw.arrays())), 5)
     direct = metrics.compute_metrics(traj, exp).flat()
     again = metrics.metrics_of(stored, exp).flat()
     assert list(direct) == list(again)

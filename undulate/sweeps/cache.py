@@ -54,9 +54,11 @@ if TYPE_CHECKING:
     from undulate import config as cfg
     from undulate.metrics import RawWindow
 
-RUN_FORMAT = "undulate-run/2"
+RUN_FORMAT = "undulate-run/3"
+SUFFIX = ".run"
+V2_FORMAT = "undulate-run/2"  # one JSON document, arrays as base64 text: converted when read
+V2_SUFFIX = ".run.json"
 LEGACY_FORMAT = "undulate-point/1"
-SUFFIX = ".run.json"
 RUN_STATUSES = ("ok", "failed")  # of a stored simulation
 STATUSES = ("ok", "not_converged", "failed", "metric_error")  # of a row of a table
 METRICS_FOLDER = "metrics"
@@ -66,7 +68,10 @@ _NUMBER = (int, float)
 # Largest decoded raw array: far above any run the protocol limits allow (a refused file is
 # quarantined, never decompressed past this).
 MAX_ARRAY_BYTES = 1 << 28
+MAX_RECORD_BYTES = MAX_ARRAY_BYTES  # a larger file is refused before it is read
 _DTYPES = {"<f8": np.dtype("<f8"), "|b1": np.dtype("|b1")}
+ZLIB_LEVEL = 6  # level 9 packs the raw arrays no smaller and takes longer
+_RECORD_FIELDS = ("format", "run_key", "physics_digest", "undulate_version", "run", "raw")
 
 
 @functools.cache
@@ -128,20 +133,126 @@ def run_problem(run: Any) -> str | None:
     return None
 
 
-def encode_array(a: np.ndarray) -> dict[str, Any]:
-    """An array as JSON: dtype, shape and its bytes shuffled (byte k of every element together,
-    which lets zlib find the repeated exponents of smooth data), zlib-compressed, base64."""
-    a = np.ascontiguousarray(a)
-    shuffled = a.reshape(-1).view(np.uint8).reshape(-1, a.itemsize).T.tobytes()
-    return {
-        "dtype": a.dtype.str,
-        "shape": list(a.shape),
-        "zlib_b64": base64.b64encode(zlib.compress(shuffled, 9)).decode("ascii"),
+def _columns_shape(shape: tuple[int, ...]) -> tuple[int, int]:
+    """An array of ``shape`` as (columns, samples): the first axis is time (or the only axis),
+    every other axis one column of it."""
+    if not shape:
+        return 1, 1
+    return math.prod(shape[1:]), shape[0]
+
+
+def encode_arrays(arrays: Mapping[str, np.ndarray]) -> tuple[list[list[Any]], bytes]:
+    """Arrays as a record's layout (``[name, dtype, shape]`` each) and one zlib stream.
+
+    Each float64 array is taken column by column along its first axis (time), and each
+    sample's bits are stored as their integer difference from the previous sample's bits
+    (wrapping, so exactly reversible: the floats come back bit for bit); the bytes are then
+    shuffled (byte k of every element together). Smooth states share their sign, exponent and
+    leading mantissa bits from one sample to the next, so the differences are mostly zero
+    bytes, which zlib packs: 43 kB for the 65 kB of the shipped protocol's window, against
+    53 kB for shuffled bytes alone.
+    """
+    layout, parts = [], []
+    for name, array in arrays.items():
+        a = np.asarray(array)
+        dtype = _DTYPES.get(a.dtype.str)
+        if dtype is None:
+            raise ValueError(f"raw {name} has dtype {a.dtype}, not one of {', '.join(_DTYPES)}")
+        k, n = _columns_shape(a.shape)
+        cols = np.ascontiguousarray(a.reshape(n, k).T)
+        if dtype.kind == "f":
+            bits = cols.view("<u8")
+            cols = bits.copy()
+            cols[:, 1:] -= bits[:, :-1]  # wraps modulo 2**64: reversed exactly by a cumsum
+        flat = cols.reshape(-1).view(np.uint8).reshape(-1, dtype.itemsize)
+        parts.append(flat.T.tobytes())
+        layout.append([name, dtype.str, list(a.shape)])
+    return layout, zlib.compress(b"".join(parts), ZLIB_LEVEL)
+
+
+def decode_arrays(layout: Any, payload: bytes) -> dict[str, np.ndarray]:
+    """The arrays of :func:`encode_arrays`; ValueError if ``layout`` is not one or the payload
+    does not hold exactly its bytes (never decompressed past :data:`MAX_ARRAY_BYTES`)."""
+    if not isinstance(layout, list):
+        raise ValueError("the array layout is not a list")
+    specs = []
+    for entry in layout:
+        if not (isinstance(entry, list) and len(entry) == 3 and isinstance(entry[0], str)):
+            raise ValueError("an array is not [name, dtype, shape]")
+        name, dtype_str, shape = entry
+        dtype = _DTYPES.get(dtype_str) if isinstance(dtype_str, str) else None
+        if dtype is None:
+            raise ValueError(f"array dtype {dtype_str!r} is not one of {', '.join(_DTYPES)}")
+        if not (
+            isinstance(shape, list)
+            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)
+        ):
+            raise ValueError(f"array shape {shape!r} is not a list of sizes")
+        specs.append((name, dtype, tuple(shape), math.prod(shape) * dtype.itemsize))
+    names = [s[0] for s in specs]
+    if len(set(names)) != len(names):
+        raise ValueError("an array name is repeated")
+    total = sum(s[3] for s in specs)
+    if total > MAX_ARRAY_BYTES:
+        raise ValueError(f"arrays of {total} bytes exceed {MAX_ARRAY_BYTES}")
+    try:
+        inflate = zlib.decompressobj()
+        data = inflate.decompress(payload, total + 1)
+    except zlib.error as exc:
+        raise ValueError(f"array data cannot be decoded ({exc})") from None
+    if len(data) != total or not inflate.eof or inflate.unused_data:
+        raise ValueError(f"array data holds other than the {total} bytes of its layout")
+    out, at = {}, 0
+    for name, dtype, shape, n_bytes in specs:
+        chunk = np.frombuffer(data, np.uint8, n_bytes, at)
+        at += n_bytes
+        k, n = _columns_shape(shape)
+        flat = chunk.reshape(dtype.itemsize, -1).T.copy()
+        if dtype.kind == "f":
+            cols = np.cumsum(flat.view("<u8").reshape(k, n), axis=1, dtype=np.uint64)
+        else:
+            cols = flat.view(dtype).reshape(k, n)
+        # C order, as the arrays were made: numpy's sums depend on the layout
+        out[name] = np.ascontiguousarray(cols.view(dtype).T).reshape(shape)
+    return out
+
+
+def check_raw(arrays: dict[str, np.ndarray], n_links: int) -> RawWindow:
+    """The raw window of these arrays; ValueError if they are not one of a body of
+    ``n_links``."""
+    from undulate.metrics import RawWindow
+
+    names = set(RawWindow.ARRAYS)
+    required = names - {"phi_cmd_rad", "servo_saturated"}
+    if not required <= set(arrays) <= names:
+        raise ValueError(f"raw results hold {sorted(arrays)}, not {sorted(required)} (+ servo)")
+    n_samples = arrays["t_s"].shape[0] if arrays["t_s"].ndim == 1 else -1
+    expected = {
+        "t_s": (n_samples,),
+        "q": (n_samples, n_links + 2),
+        "dq": (n_samples, n_links + 2),
+        "tau_N_m": (n_samples,),
+        "lengths_m": (n_links,),
+        "masses_kg": (n_links,),
+        "phi_cmd_rad": (n_samples,),
+        "servo_saturated": (n_samples,),
     }
+    for name, a in arrays.items():
+        shape = expected.get(name)
+        if name == "period_com_m":
+            ok = a.ndim == 2 and a.shape[1] == 2 and a.shape[0] >= 3
+        else:
+            ok = a.shape == shape
+        if not ok or n_samples < 2:
+            raise ValueError(f"raw {name} has shape {a.shape}, not that of a {n_links}-link run")
+        if (a.dtype == bool) != (name == "servo_saturated"):
+            raise ValueError(f"raw {name} has dtype {a.dtype}")
+    return RawWindow(**{k: arrays[k] for k in RawWindow.ARRAYS if k in arrays})
 
 
-def decode_array(doc: Any) -> np.ndarray:
-    """The array of :func:`encode_array`; ValueError if ``doc`` is not one."""
+def decode_array_v2(doc: Any) -> np.ndarray:
+    """An array of a record of the earlier format ``undulate-run/2`` (dtype, shape, shuffled
+    zlib bytes as base64 text); ValueError if ``doc`` is not one."""
     if not isinstance(doc, dict) or set(doc) != {"dtype", "shape", "zlib_b64"}:
         raise ValueError("an array is not {dtype, shape, zlib_b64}")
     dtype = _DTYPES.get(doc["dtype"]) if isinstance(doc["dtype"], str) else None
@@ -170,45 +281,6 @@ def decode_array(doc: Any) -> np.ndarray:
     return flat.view(dtype).reshape(shape)
 
 
-def encode_raw(raw: RawWindow) -> dict[str, Any]:
-    return {name: encode_array(a) for name, a in raw.arrays().items()}
-
-
-def decode_raw(doc: Any, n_links: int) -> RawWindow:
-    """The raw window of a record; ValueError if it is not one of a body of ``n_links``."""
-    from undulate.metrics import RawWindow
-
-    if not isinstance(doc, dict):
-        raise ValueError("raw results are not a mapping")
-    names = set(RawWindow.ARRAYS)
-    required = names - {"phi_cmd_rad", "servo_saturated"}
-    if not required <= set(doc) <= names:
-        raise ValueError(f"raw results hold {sorted(doc)}, not {sorted(required)} (+ servo)")
-    arrays = {k: decode_array(v) for k, v in doc.items()}
-    n_samples = arrays["t_s"].shape[0] if arrays["t_s"].ndim == 1 else -1
-    expected = {
-        "t_s": (n_samples,),
-        "q": (n_samples, n_links + 2),
-        "dq": (n_samples, n_links + 2),
-        "tau_N_m": (n_samples,),
-        "lengths_m": (n_links,),
-        "masses_kg": (n_links,),
-        "phi_cmd_rad": (n_samples,),
-        "servo_saturated": (n_samples,),
-    }
-    for name, a in arrays.items():
-        shape = expected.get(name)
-        if name == "period_com_m":
-            ok = a.ndim == 2 and a.shape[1] == 2 and a.shape[0] >= 3
-        else:
-            ok = a.shape == shape
-        if not ok or n_samples < 2:
-            raise ValueError(f"raw {name} has shape {a.shape}, not that of a {n_links}-link run")
-        if (a.dtype == bool) != (name == "servo_saturated"):
-            raise ValueError(f"raw {name} has dtype {a.dtype}")
-    return RawWindow(**arrays)
-
-
 class BadRun(Exception):
     """A stored run that must not be used; the message says why."""
 
@@ -223,6 +295,103 @@ class StoredRun:
     raw: RawWindow | None
     physics_digest: str
     sha256: str
+
+
+def _sha256(data: bytes) -> str:
+    import hashlib
+
+    return hashlib.sha256(data).hexdigest()
+
+
+def _read_record_bytes(path: Path) -> bytes:
+    """A record file's bytes; BadRun if it cannot be read, is empty or is larger than any run
+    record may be (refused before it is read)."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_RECORD_BYTES:
+            raise BadRun(f"is {size} bytes, more than a run record may be ({MAX_RECORD_BYTES})")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise BadRun(f"cannot be read: {exc.strerror or exc}") from None
+    if not data.strip():
+        raise BadRun("is empty")
+    return data
+
+
+def _json_header(text: bytes) -> dict[str, Any]:
+    """A JSON document that is a mapping with a checksum; BadRun if it is not."""
+    try:
+        doc = json.loads(text.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise BadRun("is not a run record: its header is not UTF-8 text") from None
+    except json.JSONDecodeError as exc:
+        raise BadRun(
+            f"is not a run record: its header is not valid JSON ({exc.msg} at line "
+            f"{exc.lineno} column {exc.colno}; truncated or damaged)"
+        ) from None
+    if not isinstance(doc, dict) or "sha256" not in doc:
+        raise BadRun("is not a run record: it has no checksum")
+    return doc
+
+
+def _header_and_payload(path: Path) -> tuple[dict[str, Any], bytes]:
+    """A record's header (its first line) and the raw bytes after it; BadRun if the file
+    cannot be read or does not start with such a header."""
+    line, newline, payload = _read_record_bytes(path).partition(b"\n")
+    header = _json_header(line)
+    if not newline:
+        raise BadRun("is not a run record: its header does not end (truncated or damaged)")
+    return header, payload
+
+
+def record_header(path: Path) -> dict[str, Any]:
+    """The header of a record file of this format (its run facts, physics digest, raw layout
+    and checksums), unchecked; BadRun if the file has none."""
+    return _header_and_payload(Path(path))[0]
+
+
+def _check_header(doc: dict[str, Any], path: Path, key: str, fmt: str, suffix: str) -> None:
+    """BadRun unless ``doc`` is a valid record header of format ``fmt`` for ``key``."""
+    if set(doc) != {*_RECORD_FIELDS, "sha256"} or doc["format"] != fmt:
+        raise BadRun(f"is not a run record of format {fmt}")
+    body = {k: v for k, v in doc.items() if k != "sha256"}
+    if storage.content_sha256(body) != doc["sha256"]:
+        raise BadRun("its checksum does not match its content (edited or damaged)")
+    stored = doc["run_key"]
+    if stored != path.name[: -len(suffix)]:
+        raise BadRun(
+            f"holds run {str(stored)[:12]}, not the {key[:12]} of its file name "
+            "(copied or renamed from another run)"
+        )
+    if stored != key:
+        raise BadRun(f"holds run {str(stored)[:12]}, not the {key[:12]} asked for")
+    if not isinstance(doc["physics_digest"], str):
+        raise BadRun("its physics digest is not text")
+    problem = run_problem(doc["run"])
+    if problem:
+        raise BadRun(f"its run does not fit the record schema: {problem}")
+    if (doc["run"]["status"] == "failed") != (doc["raw"] is None):
+        raise BadRun("it must hold raw results exactly when its run did not fail")
+
+
+def _read_v2(path: Path, key: str) -> tuple[dict[str, Any], RawWindow | None]:
+    """A valid ``undulate-run/2`` record (one JSON document) and its raw window; BadRun if it
+    is not one. Its number of links is that of its stored link lengths (checked against the
+    other arrays)."""
+    header = _json_header(_read_record_bytes(path))
+    _check_header(header, path, key, V2_FORMAT, V2_SUFFIX)
+    doc = header["raw"]
+    if doc is None:
+        return header, None
+    try:
+        if not isinstance(doc, dict):
+            raise ValueError("raw results are not a mapping")
+        arrays = {k: decode_array_v2(v) for k, v in doc.items()}
+        lengths = arrays.get("lengths_m")
+        n_links = lengths.shape[0] if lengths is not None and lengths.ndim == 1 else -1
+        return header, check_raw(arrays, n_links)
+    except ValueError as exc:
+        raise BadRun(f"its raw results do not fit the record schema: {exc}") from None
 
 
 class RunCache:
@@ -247,33 +416,40 @@ class RunCache:
         return self.folder / f"{key}{SUFFIX}"
 
     def stored_keys(self) -> set[str]:
-        """The run keys of every record in the folder (whatever its physics or validity)."""
-        if not self.folder.is_dir():
-            return set()
-        return {p.name[: -len(SUFFIX)] for p in self.folder.glob(f"*{SUFFIX}")}
+        """The run keys of every record in the folder (whatever its physics, format or
+        validity)."""
+        return set(self.paths())
 
     def count(self) -> int:
         """How many runs are stored."""
         return len(self.stored_keys())
 
     def paths(self) -> dict[str, Path]:
-        """Every record file by run key."""
-        return {k: self.path(k) for k in sorted(self.stored_keys())}
+        """Every record file by run key (a run of both formats: its current one)."""
+        if not self.folder.is_dir():
+            return {}
+        found: dict[str, Path] = {}
+        for suffix in (V2_SUFFIX, SUFFIX):  # the current format last: it wins
+            for p in self.folder.glob(f"*{suffix}"):
+                found[p.name[: -len(suffix)]] = p
+        return dict(sorted(found.items()))
 
     def adopt(self, keys: Iterable[str], sources: Iterable[RunCache]) -> int:
         """Link (a hard link, else an atomic copy) every run of ``keys`` that this cache lacks
         and one of ``sources`` holds; return how many. A linked record is checked when it is
-        read, like any other."""
+        read, like any other (one of the earlier format is converted then)."""
         self.folder.mkdir(parents=True, exist_ok=True)
         pool: dict[str, Path] = {}
         for source in sources:
             for key, path in source.paths().items():
                 pool.setdefault(key, path)
+        have = self.stored_keys()
         n = 0
         for key in dict.fromkeys(keys):
-            src, dst = pool.get(key), self.path(key)
-            if src is None or dst.exists():
+            src = pool.get(key)
+            if src is None or key in have:
                 continue
+            dst = self.folder / src.name  # the same format as its source
             try:
                 os.link(src, dst)
             except FileExistsError:
@@ -287,72 +463,66 @@ class RunCache:
         return n
 
     # ---------------------------------------------------------------- records
-    def record(self, key: str, run: dict[str, Any], raw: RawWindow | None) -> dict[str, Any]:
-        """The stored document of one run, with its checksum."""
+    def record(
+        self,
+        key: str,
+        run: dict[str, Any],
+        raw: RawWindow | None,
+        *,
+        digest: str | None = None,
+        version: str = __version__,
+    ) -> bytes:
+        """The stored bytes of one run: a header line of canonical JSON (the run's facts, the
+        raw arrays' layout and the sha256 of their bytes, and the sha256 of the rest of the
+        header) and the raw arrays as one zlib stream (:func:`encode_arrays`)."""
+        payload = b""
+        layout = None
+        if raw is not None:
+            layout, payload = encode_arrays(raw.arrays())
         body = {
             "format": RUN_FORMAT,
             "run_key": key,
-            "physics_digest": self.digest,
-            "undulate_version": __version__,
+            "physics_digest": self.digest if digest is None else digest,
+            "undulate_version": version,
             "run": run,
-            "raw": None if raw is None else encode_raw(raw),
+            "raw": None
+            if raw is None
+            else {"arrays": layout, "bytes": len(payload), "sha256": _sha256(payload)},
         }
-        return {**body, "sha256": storage.content_sha256(body)}
+        header = {**body, "sha256": storage.content_sha256(body)}
+        return storage.canonical_json(header).encode() + b"\n" + payload
 
     def write(self, key: str, run: dict[str, Any], raw: RawWindow | None) -> StoredRun:
         """Store a run; return it as a later read gives it back."""
-        record = self.record(key, run, raw)
-        storage.write_json(self.path(key), record)
-        stored_run = json.loads(storage.canonical_json(run))
-        return StoredRun(key, stored_run, raw, self.digest, record["sha256"])
+        data = self.record(key, run, raw)
+        with storage.atomic_path(self.path(key)) as tmp:
+            tmp.write_bytes(data)
+        header = json.loads(data[: data.index(b"\n")])
+        return StoredRun(key, header["run"], raw, self.digest, header["sha256"])
 
     def read(self, key: str, n_links: int) -> StoredRun:
         """The valid record of ``key`` for a body of ``n_links`` links; :class:`BadRun` if the
         file is missing, damaged, edited, of another run or does not fit the schema."""
         path = self.path(key)
-        try:
-            raw_bytes = path.read_bytes()
-        except OSError as exc:
-            raise BadRun(f"cannot be read: {exc.strerror or exc}") from None
-        if not raw_bytes.strip():
-            raise BadRun("is empty")
-        try:
-            doc = json.loads(raw_bytes.decode("utf-8"))
-        except UnicodeDecodeError:
-            raise BadRun("is not UTF-8 text") from None
-        except json.JSONDecodeError as exc:
-            raise BadRun(
-                f"is not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno}; "
-                "truncated or damaged)"
-            ) from None
-        if not isinstance(doc, dict) or "sha256" not in doc:
-            raise BadRun("is not a run record: it has no checksum")
-        expected = {"format", "run_key", "physics_digest", "undulate_version", "run", "raw"}
-        if set(doc) != {*expected, "sha256"} or doc["format"] != RUN_FORMAT:
-            raise BadRun(f"is not a run record of format {RUN_FORMAT}")
-        body = {k: v for k, v in doc.items() if k != "sha256"}
-        if storage.content_sha256(body) != doc["sha256"]:
-            raise BadRun("its checksum does not match its content (edited or damaged)")
-        stored = doc["run_key"]
-        if stored != path.name[: -len(SUFFIX)]:
-            raise BadRun(
-                f"holds run {str(stored)[:12]}, not the {key[:12]} of its file name "
-                "(copied or renamed from another run)"
-            )
-        if stored != key:
-            raise BadRun(f"holds run {str(stored)[:12]}, not the {key[:12]} asked for")
-        if not isinstance(doc["physics_digest"], str):
-            raise BadRun("its physics digest is not text")
-        problem = run_problem(doc["run"])
-        if problem:
-            raise BadRun(f"its run does not fit the record schema: {problem}")
-        if (doc["run"]["status"] == "failed") != (doc["raw"] is None):
-            raise BadRun("it must hold raw results exactly when its run did not fail")
-        try:
-            raw = None if doc["raw"] is None else decode_raw(doc["raw"], n_links)
-        except ValueError as exc:
-            raise BadRun(f"its raw results do not fit the record schema: {exc}") from None
-        return StoredRun(key, doc["run"], raw, doc["physics_digest"], doc["sha256"])
+        header, payload = _header_and_payload(path)
+        _check_header(header, path, key, RUN_FORMAT, SUFFIX)
+        raw_doc = header["raw"]
+        raw = None
+        if raw_doc is not None:
+            if not (
+                isinstance(raw_doc, dict)
+                and set(raw_doc) == {"arrays", "bytes", "sha256"}
+                and raw_doc["bytes"] == len(payload)
+                and raw_doc["sha256"] == _sha256(payload)
+            ):
+                raise BadRun("its raw results do not match their checksum (truncated or edited)")
+            try:
+                raw = check_raw(decode_arrays(raw_doc["arrays"], payload), n_links)
+            except ValueError as exc:
+                raise BadRun(f"its raw results do not fit the record schema: {exc}") from None
+        elif payload:
+            raise BadRun("it holds raw bytes but no raw results")
+        return StoredRun(key, header["run"], raw, header["physics_digest"], header["sha256"])
 
     def load(self, wanted: Mapping[str, int], warn: Callable[[str], None]) -> dict[str, StoredRun]:
         """The valid records of the ``wanted`` runs (run key -> number of links), whatever their
@@ -360,9 +530,11 @@ class RunCache:
 
         A file that fails :meth:`read` is moved to ``quarantine/`` with a one-line warning, so
         its run is recomputed; files of runs not wanted here are left alone, but for records of
-        the earlier format, moved to ``legacy/`` with one warning for all of them.
+        the earlier formats: ``undulate-run/2`` records are converted to this format (one
+        warning for all of them), ``undulate-point/1`` ones moved to ``legacy/`` (one warning).
         """
         self._retire_legacy(warn)
+        self._convert_v2(warn)
         present = self.stored_keys()
         runs = {}
         for key, n_links in wanted.items():
@@ -371,12 +543,44 @@ class RunCache:
             try:
                 runs[key] = self.read(key, n_links)
             except BadRun as exc:
-                moved = storage.quarantine(self.path(key), self.quarantine_folder)
-                warn(
-                    f"{self.path(key)} {exc}; moved to {moved.parent}{os.sep}, "
-                    "the run will be recomputed"
-                )
+                self._quarantine(self.path(key), exc, warn)
         return runs
+
+    def _quarantine(self, path: Path, exc: BadRun, warn: Callable[[str], None]) -> None:
+        moved = storage.quarantine(path, self.quarantine_folder)
+        warn(f"{path} {exc}; moved to {moved.parent}{os.sep}, the run will be recomputed")
+
+    def _convert_v2(self, warn: Callable[[str], None]) -> None:
+        """Rewrite every ``undulate-run/2`` record in this format, with its physics digest and
+        version as they were (a damaged one is quarantined as when read)."""
+        if not self.folder.is_dir():
+            return
+        old = sorted(self.folder.glob(f"*{V2_SUFFIX}"))
+        n = 0
+        for path in old:
+            key = path.name[: -len(V2_SUFFIX)]
+            try:
+                doc, raw = _read_v2(path, key)
+            except BadRun as exc:
+                self._quarantine(path, exc, warn)
+                continue
+            data = self.record(
+                key,
+                doc["run"],
+                raw,
+                digest=doc["physics_digest"],
+                version=str(doc["undulate_version"]),
+            )
+            with storage.atomic_path(self.path(key)) as tmp:
+                tmp.write_bytes(data)
+            path.unlink()
+            n += 1
+        if n:
+            warn(
+                f"{n} runs in {self.folder} were stored in the earlier format {V2_FORMAT} "
+                f"(JSON with base64 arrays); converted to {RUN_FORMAT} (binary, smaller) once, "
+                "nothing is recomputed"
+            )
 
     def is_stale(self, stored: StoredRun) -> bool:
         """Whether a record was made by other physics than this installation's."""
