@@ -193,6 +193,12 @@ bench: $(STAMP)
 bench-optimize: $(STAMP)
 	$(BIN)/python benchmarks/optimize_rate.py --n-jobs $(N_JOBS)
 
+# one substrate's stiffness sweep (125 runs) split by stage: worker start-up, integration,
+# metrics, store writes and reads, tables, dispatch (results/bench/sweep_overhead.json)
+.PHONY: bench-overhead
+bench-overhead: $(STAMP)
+	$(BIN)/python benchmarks/sweep_overhead.py --n-jobs $(N_JOBS)
+
 clean-cache:  # compiled kernels (numba); they rebuild on the next run
 	find undulate -path '*/__pycache__/*' \( -name '*.nbi' -o -name '*.nbc' -o -name 'numba-*' \) -prune -exec rm -rf {} +
 

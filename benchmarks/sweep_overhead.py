@@ -7,18 +7,19 @@ in this process, with timers around each stage of the library. It reports, in se
 
 - ``worker_start_s``: a fresh worker pool until its first result, less that run's own wall
   time (process start, imports, kernel loading);
-- ``integration_s``: the summed ``integration_wall_s`` of the runs;
-- ``in_worker_other_s``: the rest of each run in its worker (config validation, sampling the
-  output, the raw window), from the serial pass;
-- ``store_write_s``: :meth:`RunCache.write` (encode, checksum, atomic write), in the parent;
-- ``store_read_s``: :meth:`RunCache.load` of the stored runs (read, verify, decode);
-- ``metrics_s``: :meth:`RunCache.rows` (metric columns from the raw windows, metric cache);
-- ``tables_s``: the points and summary tables (build, parquet);
-- ``dispatch_s``: the parallel pass's ``execute`` wall less what its workers and the parent's
-  store writes account for (task submission, pickling, idle workers).
+- ``integration_s``: the summed ``integration_wall_s`` of the runs (serial pass);
+- ``run_other_s``: the rest of :func:`run_point` (config validation, output sampling, the raw
+  window), serial pass;
+- ``metrics_s``: the metric columns of every run (:func:`metric_columns`, in the workers);
+- ``store_write_s``: :meth:`RunCache.write` (encode, checksums, atomic write with fsync) and
+  ``metrics_keep_s`` the metrics cache files, in the parent;
+- ``store_read_s``: :meth:`RunCache.load` of the stored runs on a re-run (read, verify,
+  decode) and ``rows_s`` the rows then (from the metrics cache);
+- ``tables_s``: the points and summary tables (build, parquet), parallel pass;
+- ``dispatch_idle_s``: the parallel pass's ``execute`` wall less the worker start and the
+  workers' share of the serial work (task submission, pickling, idle or contended workers).
 
-and the bytes per stored run. ``--batch-size`` chooses the runs per worker task (0: the
-library's default). Writes ``results/bench/sweep_overhead.json``.
+and the bytes per stored run. Writes ``results/bench/sweep_overhead.json``.
 """
 
 from __future__ import annotations
@@ -47,7 +48,9 @@ class Timers:
         self._undo: list[Callable[[], None]] = []
 
     def wrap(self, owner: Any, name: str, stage: str) -> None:
-        original = getattr(owner, name)
+        original = getattr(owner, name, None)
+        if original is None:  # not in this version of undulate (comparing with an older one)
+            return
 
         def timed(*args: Any, **kwargs: Any) -> Any:
             t0 = time.perf_counter()
@@ -70,12 +73,16 @@ class Timers:
 
 def timed_sweep(out_dir: Path, overrides: list[str], execution: Any) -> tuple[Any, dict, float]:
     from undulate.sweeps import batch, cache, runner
+    from undulate.sweeps import execution as ex
     from undulate.sweeps.kinds import stiffness
 
     timers = Timers()
+    timers.wrap(ex, "run_point", "run_point_s")
+    timers.wrap(cache, "metric_columns", "metrics_s")
     timers.wrap(cache.RunCache, "write", "store_write_s")
+    timers.wrap(cache.RunCache, "keep_metrics", "metrics_keep_s")
     timers.wrap(cache.RunCache, "load", "store_read_s")
-    timers.wrap(cache.RunCache, "rows", "metrics_s")
+    timers.wrap(cache.RunCache, "rows", "rows_s")
     timers.wrap(batch, "execute", "execute_s")
     timers.wrap(runner, "build_table", "tables_s")
     timers.wrap(stiffness.StiffnessKind, "summarise", "tables_s")
@@ -118,7 +125,6 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n-jobs", type=int, default=2)
     parser.add_argument("--set", dest="overrides", action="append", default=[])
-    parser.add_argument("--batch-size", type=int, default=0)
     parser.add_argument(
         "--out", type=Path, default=ROOT / "results" / "bench" / "sweep_overhead.json"
     )
@@ -126,9 +132,8 @@ def main() -> None:
 
     from undulate.sweeps import ExecutionSettings
 
-    extra = {"batch_size": args.batch_size} if args.batch_size else {}
-    parallel = ExecutionSettings(n_jobs=args.n_jobs, **extra)
-    serial = ExecutionSettings(n_jobs=1, **extra)
+    parallel = ExecutionSettings(n_jobs=args.n_jobs)
+    serial = ExecutionSettings(n_jobs=1)
     load_start = os.getloadavg()
     start_s = worker_start(args.n_jobs, args.overrides)
     tmp = Path(tempfile.mkdtemp(prefix="undulate-overhead-"))
@@ -141,38 +146,33 @@ def main() -> None:
         shutil.rmtree(tmp, ignore_errors=True)
     t, t1 = res.table, res1.table
     n = len(t)
-    integration = float(t["integration_wall_s"].sum())
-    run_wall = float(t1["wall_time_s"].sum())
-    in_worker_other = (
-        ser["execute_s"] - float(t1["integration_wall_s"].sum()) - ser.get("store_write_s", 0.0)
-    )
-    workers = args.n_jobs * (par["execute_s"] - start_s)
-    dispatch = (
-        max(0.0, (workers - integration - in_worker_other) / args.n_jobs)
-        - par.get("store_write_s", 0.0) / args.n_jobs
-    )
+    integration = float(t1["integration_wall_s"].sum())
+    run_other = ser["run_point_s"] - integration
+    worker_work = ser["run_point_s"] + ser.get("metrics_s", 0.0)
+    dispatch = par["execute_s"] - start_s - worker_work / args.n_jobs
     report = {
         "points": n,
         "n_jobs": args.n_jobs,
-        "batch_size": args.batch_size or "default",
         "overrides": args.overrides,
         "wall_s": par_wall,
         "worker_start_s": start_s,
         "integration_s": integration,
         "integration_per_run_ms": 1e3 * integration / n,
-        "in_worker_other_s": in_worker_other,
-        "run_wall_minus_integration_s": run_wall - float(t1["integration_wall_s"].sum()),
-        "store_write_s": par.get("store_write_s", 0.0),
+        "run_other_s": run_other,
+        "metrics_s": ser.get("metrics_s", 0.0),
+        "store_write_s": ser.get("store_write_s", 0.0),
+        "metrics_keep_s": ser.get("metrics_keep_s", 0.0),
         "store_read_s": reread.get("store_read_s", 0.0),
-        "metrics_s": par.get("metrics_s", 0.0),
-        "metrics_cached_s": reread.get("metrics_s", 0.0),
+        "rows_s": reread.get("rows_s", 0.0),
         "tables_s": par.get("tables_s", 0.0),
-        "dispatch_s": dispatch,
+        "dispatch_idle_s": dispatch,
         "parallel_execute_s": par["execute_s"],
+        "parallel_integration_s": float(t["integration_wall_s"].sum()),
         "serial_wall_s": ser_wall,
         "rerun_wall_s": reread_wall,
         "bytes_per_run": sum(sizes) / max(1, len(sizes)),
-        "share_outside_integration": 1.0 - integration / (args.n_jobs * par_wall),
+        "share_outside_integration": 1.0
+        - float(t["integration_wall_s"].sum()) / (args.n_jobs * par_wall),
         "load_average_start": load_start,
         "load_average_end": os.getloadavg(),
     }

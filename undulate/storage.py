@@ -32,8 +32,9 @@ _FILE_MODE = _file_mode()
 
 
 @contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; on success it is renamed onto ``path``."""
+def atomic_path(path: str | Path, *, fsync: bool = True) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on success it is renamed onto ``path`` (after
+    an fsync unless ``fsync=False``: for caches, whose loss in a crash costs a recomputation)."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -44,8 +45,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
-        with open(tmp_path, "rb") as fh:
-            os.fsync(fh.fileno())
+        if fsync:
+            with open(tmp_path, "rb") as fh:
+                os.fsync(fh.fileno())
         os.chmod(tmp_path, _FILE_MODE)
         os.replace(tmp_path, path)
     except OSError as exc:
@@ -65,16 +67,17 @@ def remove_stale_temporaries(*folders: Path) -> int:
     return removed
 
 
-def write_text(path: str | Path, text: str) -> Path:
+def write_text(path: str | Path, text: str, *, fsync: bool = True) -> Path:
     """Write a text file atomically."""
-    with atomic_path(path) as tmp:
+    with atomic_path(path, fsync=fsync) as tmp:
         tmp.write_text(text)
     return Path(path)
 
 
-def write_json(path: str | Path, data: Any) -> Path:
+def write_json(path: str | Path, data: Any, *, fsync: bool = True) -> Path:
     """Write JSON atomically (sorted keys, NaN written as null)."""
-    return write_text(path, json.dumps(_json_safe(data), indent=2, sort_keys=True) + "\n")
+    text = json.dumps(_json_safe(data), indent=2, sort_keys=True) + "\n"
+    return write_text(path, text, fsync=fsync)
 
 
 def write_yaml(path: str | Path, data: Any, header: str = "") -> Path:

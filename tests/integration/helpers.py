@@ -48,5 +48,5 @@ def start_cli(*args: str) -> subprocess.Popen:
 def wait_for_points(out: Path, n: int, timeout_s: float = 120) -> None:
     """Wait until the sweep writing to ``out`` has stored ``n`` points (or the time is up)."""
     deadline = time.time() + timeout_s
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < n:
+    while time.time() < deadline and len(list((out / "points").glob("*.run"))) < n:
         time.sleep(0.02)

@@ -80,11 +80,11 @@ def test_killed_calibration_resumes_to_the_same_estimates(tmp_path):
     out = tmp_path / "killed"
     proc = start_cli(*args, "--n-jobs", "2", "--out", str(out))
     deadline = time.time() + 180
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 8:
+    while time.time() < deadline and len(list((out / "points").glob("*.run"))) < 8:
         time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    stored = len(list((out / "points").glob("*.json")))
+    stored = len(list((out / "points").glob("*.run")))
     assert stored >= 8 and not (out / "fit.json").exists(), "the kill must land mid-run"
 
     code, output = run_cli(*args, "--n-jobs", "2", "--out", str(out))

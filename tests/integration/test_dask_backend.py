@@ -154,7 +154,7 @@ def test_real_scheduler_and_workers_lose_no_point_when_a_worker_is_killed(tmp_pa
     )
     try:
         wait_for_points(out, 3)
-        stored_before_kill = len(list((out / "points").glob("*.json")))
+        stored_before_kill = len(list((out / "points").glob("*.run")))
         _stop(workers[0])  # mid-sweep: its points go to the other worker
         output, _ = sweep.communicate(timeout=300)
     finally:

@@ -53,7 +53,7 @@ def test_an_interrupt_keeps_finished_points_and_says_how_to_resume(tmp_path, sig
     assert proc.returncode == 130, output
     assert "run the same command again to resume" in output
     _no_noise(output)
-    kept = len(list((out / "points").glob("*.json")))
+    kept = len(list((out / "points").glob("*.run")))
     assert 3 <= kept < 27
     assert f"{kept} of 27 points are stored" in output
     result = CliRunner().invoke(app, [*ARGS, "--n-jobs", "2", "--out", str(out)])
@@ -118,7 +118,7 @@ def test_a_point_that_finishes_during_shutdown_is_stored(tmp_path, monkeypatch):
     result = CliRunner().invoke(app, [*small, "--out", str(out)])
     assert result.exit_code == 130, result.output
     assert "interrupted: 2 of 2 points are stored" in result.output
-    assert len(list((out / "points").glob("*.json"))) == 2
+    assert len(list((out / "points").glob("*.run"))) == 2
 
 
 def test_workers_exit_soon_after_their_parent_is_killed(tmp_path):
@@ -171,7 +171,7 @@ def test_full_disk_at_the_table_write_leaves_no_corrupt_table(tmp_path, monkeypa
     assert result.exit_code == 2 and "No space left on device" in result.output
     assert not (out / "points.parquet").exists()
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
-    assert len(list((out / "points").glob("*.json"))) == 8  # the computed points survive
+    assert len(list((out / "points").glob("*.run"))) == 8  # the computed points survive
     monkeypatch.setattr(storage.os, "replace", real_replace)
     result = CliRunner().invoke(
         app, [*ARGS, "--set", "materials=[1, 5]", "--n-jobs", "1", "--out", str(out)]

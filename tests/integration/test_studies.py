@@ -343,7 +343,7 @@ def test_sensitivity_of_runs_through_the_point_store(tmp_path):
     assert set(indices["parameter"]) == {"substrate.tangential.mu0", "actuation.waveform.beta"}
     samples = pd.read_parquet(tmp_path / "s" / "samples.parquet")
     assert len(samples) == 2 * 3 and samples["status"].notna().all()
-    assert len(list((tmp_path / "s" / "points").glob("*.json"))) == len(set(samples["config_hash"]))
+    assert len(list((tmp_path / "s" / "points").glob("*.run"))) == len(set(samples["config_hash"]))
     code, again = run_cli(*args)  # every run is stored: the same indices again
     assert code == 0, again
     pd.testing.assert_frame_equal(indices, pd.read_parquet(tmp_path / "s" / "indices.parquet"))

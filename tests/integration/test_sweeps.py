@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -205,11 +204,12 @@ def test_killed_sweep_resumes_to_the_same_table(tmp_path):
     wait_for_points(out, 3)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    stored = list((out / "points").glob("*.json"))
+    stored = list((out / "points").glob("*.run"))
     assert 3 <= len(stored) < 27, "the kill must land mid-run"
     assert not (out / "points.parquet").exists()
+    store = sweeps.RunCache(out / "points")
     for f in stored:  # nothing visible is half-written (a write in flight stays a hidden temporary)
-        json.loads(f.read_text())
+        store.read(f.name.removesuffix(".run"), n_links=5)  # BadRun if it were
 
     code, output = run_cli(*sweep, "--out", str(out))
     assert code == 0, output

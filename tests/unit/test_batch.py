@@ -52,3 +52,33 @@ def test_batches_in_a_shared_workers_block_use_one_pool(tmp_path):
     )
     strip = [{k: v for k, v in r.items() if "wall" not in k} for r in [*first, *second]]
     assert strip == [{k: v for k, v in r.items() if "wall" not in k} for r in alone]
+
+
+def test_metric_columns_made_where_the_run_ran_equal_those_read_from_the_store(
+    tmp_path, monkeypatch
+):
+    """The columns a worker computes from its raw window are the ones the cache computes from
+    the stored (decoded) record, to the last bit, and they are kept so a read recomputes none."""
+    exps = [_short(15.7), _short(10.0)]
+    computed = []
+    real = cache.metric_columns
+    monkeypatch.setattr(cache, "metric_columns", lambda *a: computed.append(1) or real(*a))
+    rows = evaluate(exps, ONE, store_dir=tmp_path / "store")
+    assert len(computed) == 2  # once per run, where it ran; not again for the rows
+    cache._MEMO.clear()
+    for path in (tmp_path / "store" / cache.METRICS_FOLDER).rglob("*.json"):
+        path.unlink()
+    again = evaluate(exps, ONE, store_dir=tmp_path / "store")  # from the stored raw windows
+    assert len(computed) == 4
+    assert again == rows
+
+
+def test_columns_of_another_metrics_version_are_not_kept(tmp_path):
+    store = cache.RunCache(tmp_path / "store")
+    rows = evaluate([_short(15.7)], ONE, store_dir=tmp_path / "store")
+    (key,) = store.stored_keys()
+    stored = store.read(key, 5)
+    cache._MEMO.clear()
+    store.keep_metrics(stored, "another version", {"speed_mm_s": -1.0})
+    assert not list((tmp_path / "store" / cache.METRICS_FOLDER / "another version").glob("*"))
+    assert store.rows({key: stored}, {key: _short(15.7)})[key] == rows[0]

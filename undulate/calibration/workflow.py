@@ -51,7 +51,7 @@ from undulate.config.assign import repeated
 from undulate.config.loading import validate
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
-from undulate.sweeps.execution import ExecutionSettings
+from undulate.sweeps.execution import ExecutionSettings, sharing_workers
 
 RESULTS_ROOT = Path("results")
 
@@ -101,6 +101,7 @@ def problem_identity(
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
+@sharing_workers  # one worker pool for every batch of evaluations
 def run_calibration(
     *,
     targets_path: str | Path,

@@ -28,7 +28,7 @@ from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import StorageError
 from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, Manifest, Study, resolve
-from undulate.sweeps.execution import ExecutionSettings
+from undulate.sweeps.execution import ExecutionSettings, sharing_workers
 from undulate.sweeps.progress import stderr_warning
 
 RECORD = "reproduce.json"
@@ -267,6 +267,7 @@ def _earlier_studies(out: Path, overrides: list[str]) -> list[dict[str, Any]]:
     return studies
 
 
+@sharing_workers  # one worker pool for every study
 def run_studies(
     *,
     manifest_path: str | Path = DEFAULT_MANIFEST,

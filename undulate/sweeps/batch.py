@@ -24,6 +24,7 @@ from undulate.sweeps.progress import Progress, stderr_warning
 
 if TYPE_CHECKING:
     from undulate.metrics import RawWindow
+    from undulate.sweeps.execution import Measured
 
 
 @dataclass
@@ -62,12 +63,16 @@ def compute_points(
     todo = [pt for k, pt in by_key.items() if k not in runs]
     bar = Progress(len(todo), label, enabled=settings.progress)
 
-    def keep(key: str, run: dict[str, Any], raw: RawWindow | None) -> None:
+    def keep(
+        key: str, run: dict[str, Any], raw: RawWindow | None, measured: Measured | None
+    ) -> None:
         runs[key] = cache.write(key, run, raw)
+        if measured is not None:
+            cache.keep_metrics(runs[key], *measured)
         bar.advance(run["status"] == "failed")
 
     try:
-        if todo and settings.backend == "local":
+        if todo and settings.backend == "local" and settings.n_jobs > 1:
             warm_up_kernels(todo[0])
         execute(todo, keep, interrupts, settings)
     finally:

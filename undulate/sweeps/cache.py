@@ -5,7 +5,7 @@ Every study (the sweeps, optimize, sensitivity, calibrate, reproduce) keeps its 
 ``points/`` folder of this kind, each written atomically as its run finishes, so an interrupted
 or killed study resumes where it stopped.
 
-- **Key.** A run is ``points/<run key>.run.json``; the run key (:func:`run_key`) is the sha256
+- **Key.** A run is ``points/<run key>.run``; the run key (:func:`run_key`) is the sha256
   of the resolved experiment without its descriptive fields (names, stiffness labels,
   descriptions, provenance tags: :func:`undulate.config.hashing.physics_content`), so the same
   physics has one key whichever command built it. The experiment holds the protocol and the
@@ -14,10 +14,12 @@ or killed study resumes where it stopped.
   (:func:`undulate.physics.source_digest`). A record of another digest is *stale*: it is
   recomputed, or, when the caller asks for it (``--reuse-stale``), used and marked ``stale`` in
   every row and table made from it.
-- **Raw results.** A record holds the run's facts (status, message, integrator, right-hand-side
-  evaluations, timings) and its :class:`~undulate.metrics.RawWindow`: the averaging window's
-  sampled states and servo couple and the centre of mass at every period mark, as byte-shuffled,
-  zlib-compressed float64 arrays. A failed run has no raw results.
+- **Raw results.** A record (format ``undulate-run/3``) is a header line of canonical JSON,
+  with the run's facts (status, message, integrator, right-hand-side evaluations, timings),
+  the layout and sha256 of its raw bytes and its own checksum, followed by its
+  :class:`~undulate.metrics.RawWindow` (the averaging window's sampled states and servo couple
+  and the centre of mass at every period mark) as one zlib stream of per-column bit
+  differences of the float64 arrays (:func:`encode_arrays`). A failed run has no raw results.
 - **Metrics on read.** :meth:`RunCache.rows` computes the metric columns
   (:data:`undulate.metrics.METRIC_SETS`) of each run and keeps them in
   ``points/metrics/<metrics version>/<run key>.json`` with the record's checksum; a new metric
@@ -25,8 +27,10 @@ or killed study resumes where it stopped.
   raises makes a row of status ``metric_error`` (with its message); the stored run is untouched.
 - **Integrity.** A file that does not parse, whose checksum does not match, whose key is not its
   file name or whose content does not fit the record schema is moved to ``quarantine/`` with one
-  warning and its run recomputed. Files of the earlier format ``undulate-point/1`` (named
-  ``<config hash>.json``, no raw results) are moved to ``legacy/`` once, with one warning.
+  warning and its run recomputed. Records of ``undulate-run/2`` (``<run key>.run.json``, one
+  JSON document with base64 arrays) are converted once, with one warning; files of the earlier
+  format ``undulate-point/1`` (named ``<config hash>.json``, no raw results) are moved to
+  ``legacy/`` once, with one warning.
 """
 
 from __future__ import annotations
@@ -601,6 +605,28 @@ class RunCache:
         )
 
     # ---------------------------------------------------------------- rows
+    def keep_metrics(self, stored: StoredRun, version: str, metrics: dict[str, Any]) -> None:
+        """Keep the metric columns of a run computed where it ran (a worker, with the metrics
+        version it had), so :meth:`rows` does not compute them again; columns of another
+        metrics version than this process's are ignored."""
+        from undulate.metrics import metrics_version
+
+        if stored.raw is not None and version == metrics_version():
+            self._cache_metrics(stored, version, metrics)
+
+    def _cache_metrics(self, stored: StoredRun, version: str, metrics: dict[str, Any]) -> None:
+        _MEMO[(version, stored.sha256)] = metrics
+        doc = {
+            "format": METRICS_FORMAT,
+            "metrics_version": version,
+            "record": stored.sha256,
+            "metrics": metrics,
+        }
+        path = self.folder / METRICS_FOLDER / version / f"{stored.key}.json"
+        # a cache: a file lost in a crash is computed again, so it is not worth an fsync
+        with contextlib.suppress(StorageError, OSError):
+            storage.write_json(path, doc, fsync=False)
+
     def rows(
         self,
         runs: Mapping[str, StoredRun],
@@ -619,19 +645,12 @@ class RunCache:
                 metrics = _MEMO.get((version, stored.sha256))
                 if metrics is None:
                     metrics = _read_metrics(folder / f"{key}.json", version, stored.sha256)
-                if metrics is None:
-                    metrics, error = _metrics(stored.raw, experiments[key])
                     if metrics is not None:
-                        doc = {
-                            "format": METRICS_FORMAT,
-                            "metrics_version": version,
-                            "record": stored.sha256,
-                            "metrics": metrics,
-                        }
-                        with contextlib.suppress(StorageError, OSError):  # a cache: harmless
-                            storage.write_json(folder / f"{key}.json", doc)
-                if metrics is not None:
-                    _MEMO[(version, stored.sha256)] = metrics
+                        _MEMO[(version, stored.sha256)] = metrics
+                if metrics is None:
+                    metrics, error = metric_columns(stored.raw, experiments[key])
+                    if metrics is not None:
+                        self._cache_metrics(stored, version, metrics)
             out[key] = _row(stored, metrics, error, experiments[key], self.is_stale(stored))
         return out
 
@@ -658,7 +677,7 @@ def _read_metrics(path: Path, version: str, record: str) -> dict[str, Any] | Non
     return None
 
 
-def _metrics(
+def metric_columns(
     raw: RawWindow, experiment: cfg.Experiment
 ) -> tuple[dict[str, Any] | None, str | None]:
     """The metric columns of one run as JSON gives them back (NaN as None), or None and the

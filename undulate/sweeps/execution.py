@@ -2,20 +2,21 @@
 and the executors (this process, local loky worker processes with a parent watchdog, or a dask
 cluster).
 
-An executor calls ``store(key, run, raw)`` for each point as it finishes; on an interrupt, every
-point that has finished is stored before the KeyboardInterrupt propagates.
+An executor calls ``store(key, run, raw, measured)`` for each point as it finishes; on an
+interrupt, every point that has finished is stored before the KeyboardInterrupt propagates.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import re
 import signal
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 from undulate import config as cfg
 from undulate.errors import IntegrationError, UndulateError
@@ -62,6 +63,28 @@ def run_point(
     return key, run, raw
 
 
+Measured = tuple[str, dict[str, Any]]  # (metrics version, metric columns) of a run
+
+
+def run_and_measure(
+    key: str, experiment_doc: dict[str, Any]
+) -> tuple[str, dict[str, Any], RawWindow | None, Measured | None]:
+    """:func:`run_point`, and the run's metric columns computed here, in the worker that has
+    its raw window, with this process's metrics version (the run cache keeps them, so the
+    parent does not compute them one by one after the workers are done). None when the run
+    failed or a metric raised: the run cache computes and reports that when it is read."""
+    from undulate.metrics import metrics_version
+    from undulate.sweeps.cache import metric_columns
+
+    key, run, raw = run_point(key, experiment_doc)
+    measured = None
+    if raw is not None:
+        columns, _ = metric_columns(raw, cfg.Experiment.model_validate(experiment_doc))
+        if columns is not None:
+            measured = (metrics_version(), columns)
+    return key, run, raw, measured
+
+
 _WARMED: set[tuple[str, str]] = set()  # (integrator, method) whose kernels this process has run
 
 
@@ -89,9 +112,14 @@ def _ensure_warm(exp: cfg.Experiment) -> None:
 
 
 def warm_up_kernels(point: Point) -> None:
-    """Compile (or load from the numba cache) every kernel a point uses, once, in this process,
-    so that worker processes start from a warm cache instead of compiling side by side."""
-    _ensure_warm(cfg.Experiment.model_validate(point.experiment))
+    """Compile every kernel a point uses, once, in this process, when numba's cache does not
+    hold them yet, so that worker processes start from a warm cache instead of compiling side
+    by side. With a warm cache it does nothing: the workers load the kernels themselves, and
+    loading them here as well would only delay the workers' start (about a second)."""
+    from undulate.physics import kernel_cached
+
+    if not kernel_cached():
+        _ensure_warm(cfg.Experiment.model_validate(point.experiment))
 
 
 # --------------------------------------------------------------------------- interrupts
@@ -226,7 +254,8 @@ def _probe_scheduler(address: str, timeout_s: float) -> None:
         )
 
 
-Store = Callable[[str, dict[str, Any], "RawWindow | None"], None]
+# store(key, run, raw, measured): keeps a finished point (see run_and_measure)
+Store = Callable[[str, dict[str, Any], "RawWindow | None", "Measured | None"], None]
 
 
 BACKENDS = ("local", "dask")
@@ -274,15 +303,15 @@ def execute(
     interrupts: Interrupts,
     settings: ExecutionSettings,
 ) -> None:
-    """Run the points and ``store(key, run, raw)`` each as it finishes, on this process, local
-    worker processes or a dask cluster. On an interrupt, every point that has finished is
-    stored before the KeyboardInterrupt propagates."""
+    """Run the points and ``store(key, run, raw, measured)`` each as it finishes, on this
+    process, local worker processes or a dask cluster. On an interrupt, every point that has
+    finished is stored before the KeyboardInterrupt propagates."""
     n_jobs = settings.n_jobs
     if settings.backend == "dask":
         _execute_dask(todo, store, interrupts, n_jobs=n_jobs, scheduler=settings.scheduler)
     elif n_jobs == 1:
         for pt in todo:
-            result = run_point(pt.run_key, pt.experiment)
+            result = run_and_measure(pt.run_key, pt.experiment)
             with interrupts.protected():
                 store(*result)
     else:
@@ -322,7 +351,7 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
 
     def top_up() -> None:
         while len(running) < 2 * n_jobs and (pt := next(pending, None)) is not None:
-            running.add(executor.submit(run_point, pt.run_key, pt.experiment))
+            running.add(executor.submit(run_and_measure, pt.run_key, pt.experiment))
 
     def store_done(done: Iterable[Future], *, interrupted: bool = False) -> None:
         for fut in done:
@@ -337,7 +366,7 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
                     continue
                 interrupts.pending = False
                 raise KeyboardInterrupt
-            if exc is not None:  # run_point never raises: a worker died (killed, memory)
+            if exc is not None:  # run_and_measure never raises: a worker died (killed, memory)
                 raise UndulateError(
                     f"a worker process died ({one_line(exc)}); finished points are "
                     "stored, run the same command again to resume"
@@ -377,6 +406,9 @@ def _signalled_soon(interrupts: Interrupts) -> bool:
     return interrupts.signalled
 
 
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
 # While a shared_workers block is open: {"n_jobs": n} and, once started, {"executor": pool}.
 _SHARED_POOL: dict[str, Any] = {}
 
@@ -400,6 +432,21 @@ def shared_workers(n_jobs: int) -> Iterator[None]:
         _SHARED_POOL.clear()
         if executor is not None:
             executor.shutdown(wait=True, kill_workers=True)
+
+
+def sharing_workers(study: Callable[_P, _R]) -> Callable[_P, _R]:
+    """Run a study function (keyword ``execution``: its :class:`ExecutionSettings`, default
+    two workers) inside a :func:`shared_workers` block, so that all its batches (a
+    calibration's evaluations, a reproduction's studies) start workers and load their kernels
+    once: each pool costs seconds (measured 2.7 s: interpreter, imports, kernel loading)."""
+
+    @functools.wraps(study)
+    def run(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        execution = kwargs.get("execution") or ExecutionSettings()
+        with shared_workers(execution.n_jobs):  # type: ignore[attr-defined]
+            return study(*args, **kwargs)
+
+    return run
 
 
 def _settle(futures: Iterable[Future]) -> None:
@@ -443,7 +490,7 @@ def _execute_dask(
     except (OSError, ValueError) as exc:  # unreachable (OSError) or malformed (ValueError)
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise BackendError(f"cannot reach the dask scheduler {scheduler}: {reason}") from None
-    tasks = (delayed(run_point)(pt.run_key, pt.experiment) for pt in todo)
+    tasks = (delayed(run_and_measure)(pt.run_key, pt.experiment) for pt in todo)
     with client, parallel_config(backend="dask"):
         gen = Parallel(n_jobs=-1, return_as="generator_unordered")(tasks)
         try:
