@@ -82,3 +82,16 @@ def test_columns_of_another_metrics_version_are_not_kept(tmp_path):
     store.keep_metrics(stored, "another version", {"speed_mm_s": -1.0})
     assert not list((tmp_path / "store" / cache.METRICS_FOLDER / "another version").glob("*"))
     assert store.rows({key: stored}, {key: _short(15.7)})[key] == rows[0]
+
+
+def test_a_study_sharing_workers_opens_one_pool_block_for_its_batches():
+    from undulate.sweeps.execution import _SHARED_POOL, sharing_workers
+
+    @sharing_workers
+    def study(*, execution: ExecutionSettings | None = None) -> dict:
+        return dict(_SHARED_POOL)  # what its batches see
+
+    assert study(execution=ExecutionSettings(n_jobs=3)) == {"n_jobs": 3}
+    assert study() == {"n_jobs": 2}  # the default settings
+    assert not _SHARED_POOL  # closed with the study
+    assert study.__wrapped__.__name__ == "study"
