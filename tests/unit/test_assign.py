@@ -18,7 +18,6 @@ from undulate.calibration.problem import SimulationEvaluator, build_problem, che
 from undulate.calibration.reach import body_axes, reach
 from undulate.calibration.targets import Targets
 from undulate.calibration.workflow import parse_fit_option
-from undulate.cli.studies import _checked_design
 from undulate.config.assign import (
     N_LINKS_RANGE,
     apply,
@@ -34,7 +33,7 @@ from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
 from undulate.studies.design import parse_design_variable
 from undulate.studies.fields import field_sweep_config
-from undulate.studies.optimize import decode
+from undulate.studies.optimize import checked_design, decode
 from undulate.sweeps.kinds.fields import field_points
 
 SIMULATE = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
@@ -81,7 +80,7 @@ def _design(values: dict, parse) -> cfg.Experiment:
     """A design of ``values`` as optimize and sensitivity build it: the --vary texts through
     the command's checks, decoded at the unit positions of the values."""
     texts = [_range(p, v) for p, v in values.items()]
-    base, variables = _checked_design(SIMULATE, [], texts, parse)
+    base, variables = checked_design(config_path=SIMULATE, overrides=[], vary=texts, parse=parse)
     wanted = {
         var.path: next(v for p, v in values.items() if _matches(p, var.path)) for var in variables
     }

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -65,43 +64,20 @@ def _out_option(command: str) -> typer.models.OptionInfo:
     )
 
 
-def _checked_design(
-    config: Path, set_: list[str] | None, vary: list[str], parse: Callable[[str], Any]
-) -> tuple[Any, Any]:
-    """The experiment of ``--config``/``--set`` and the ``--vary`` texts (read by ``parse``)
-    expanded over it (``joints.*``), every one checked against it, at its bounds too; a linear
-    variable over an integer field with whole-number bounds becomes an integer one (optimize
-    and sensitivity alike)."""
-    from undulate.studies.design import check_design, expand_all, integer_fields
-    from undulate.studies.optimize import check_bounds, load_base
-
-    base = load_base(user_path(config), set_ or [])
-    variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))
-    check_design(base, variables)
-    variables = integer_fields(base, variables)
-    check_bounds(base, variables)
-    return base, variables
-
-
 def _design_study(
     command: str, config: Path, set_: list[str] | None, vary: list[str], out: Path | None, **parts
 ) -> tuple[Any, Any, Path]:
-    """:func:`_checked_design` with the command's parser, and the study folder (``--out``, or
-    by default one named by the study's hash)."""
+    """:func:`undulate.studies.optimize.checked_design` with the command's parser, and the
+    study folder (``--out``, or by default one named by the study's hash)."""
     from undulate.config.space import parse_variable
     from undulate.studies.design import parse_design_variable
+    from undulate.studies.optimize import checked_design, default_study_dir
 
     parse = parse_design_variable if command == "optimize" else parse_variable
-    base, variables = _checked_design(config, set_, vary, parse)
-    return base, variables, out or _study_dir(command, base, vary=list(vary), **parts)
-
-
-def _study_dir(command: str, base: Any, **parts: object) -> Path:
-    """The default study folder: results/<command>/<the study's hash, 12 digits>."""
-    from undulate.studies.optimize import study_hash
-
-    key = study_hash(experiment=base.model_dump(mode="json"), **parts)
-    return Path("results") / command / key[:12]
+    base, variables = checked_design(
+        config_path=user_path(config), overrides=set_ or [], vary=vary, parse=parse
+    )
+    return base, variables, out or default_study_dir(command, base, vary=list(vary), **parts)
 
 
 SweepOutOption = _out_option("sweep")

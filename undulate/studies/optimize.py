@@ -427,3 +427,31 @@ def _evaluate_designs(
 
 def load_base(config_path: str | Path, overrides: Sequence[str]) -> cfg.Experiment:
     return cfg.load_config(cfg.Experiment, Path(config_path), list(overrides))
+
+
+def checked_design(
+    *,
+    config_path: str | Path,
+    overrides: Sequence[str],
+    vary: Sequence[str],
+    parse: Callable[[str], DesignVariable],
+) -> tuple[cfg.Experiment, list[DesignVariable]]:
+    """The experiment of ``config_path`` with ``overrides``, and the ``--vary`` texts (read by
+    ``parse``) expanded over it (``joints.*``), every one checked against it, at its bounds too;
+    a linear variable over an integer field with whole-number bounds becomes an integer one.
+    Optimize and sensitivity read their design variables through here (CLI and Python API)."""
+    from undulate.studies.design import check_design, expand_all, integer_fields
+
+    base = load_base(config_path, overrides)
+    variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))
+    check_design(base, variables)
+    variables = integer_fields(base, variables)
+    check_bounds(base, variables)
+    return base, variables
+
+
+def default_study_dir(command: str, base: cfg.Experiment, **parts: object) -> Path:
+    """The default study folder: results/<command>/<the study's hash, 12 digits>, so that the
+    same study lands in the same folder and resumes."""
+    key = study_hash(experiment=base.model_dump(mode="json"), **parts)
+    return Path("results") / command / key[:12]
