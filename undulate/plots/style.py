@@ -22,10 +22,15 @@ STYLE = {
 
 
 def pyplot() -> Any:
-    """matplotlib.pyplot on the Agg backend with the house style."""
+    """matplotlib.pyplot on the Agg backend with the house style; in a Jupyter kernel (which
+    asks for its inline backend through ``MPLBACKEND``) the inline backend, also Agg-based,
+    stays, so that the figure functions show their figures in a notebook."""
+    import os
+
     import matplotlib
 
-    matplotlib.use("Agg")
+    if "inline" not in os.environ.get("MPLBACKEND", ""):
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     plt.rcParams.update(STYLE)
