@@ -82,10 +82,11 @@ def test_simulate_gives_the_metrics_of_undulate_simulate(tmp_path):
     assert len(metrics) == 1
     assert metrics["speed_mm_s"].iloc[0] == in_memory.metrics.speed_mm_s
     assert in_memory.summary()["speed_mm_s"] == in_memory.metrics.speed_mm_s
-    n = len(in_memory.experiment.joints) + 2  # the links: passive joints + head + servo link
-    assert {"time_s", "x_com_m", "y_com_m", "tau_N_m", f"theta{n - 1}_rad"} <= set(
+    n_links = in_memory.experiment.body.n_links
+    assert {"time_s", "x_com_m", "y_com_m", "tau_N_m", f"theta{n_links}_rad"} <= set(
         in_memory.trajectory
     )
+    assert f"theta{n_links + 1}_rad" not in in_memory.trajectory
     assert len(in_memory.trajectory) == 4 * 25 + 1
 
 
