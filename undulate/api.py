@@ -7,7 +7,9 @@ Each function is a thin wrapper over the keyword-only library function its comma
 :func:`undulate.calibration.run_calibration`), so a call gives what the command gives: the same
 config rules, the same folders, the same run cache and the same errors (the exceptions of
 :mod:`undulate.errors`; a bad value is a :class:`~undulate.errors.ConfigError` naming the field,
-the value and the allowed range). docs/api.md shows each function with an example.
+the value and the allowed range). A call that ends with an error (or Ctrl-C) leaves the folder
+it claimed marked ``failed`` (``interrupted``), as the command does; calling again resumes.
+docs/api.md shows each function with an example.
 
 Overrides are ``--set`` assignments: a mapping ``{"actuation.omega_rad_s": 12.0}`` or a list of
 texts ``["actuation.omega_rad_s=12"]`` (the path grammar of :mod:`undulate.config.assign`).
@@ -26,6 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from undulate.errors import ConfigError, StorageError
+from undulate.storage import claims_settled
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -155,6 +158,7 @@ class Simulation:
         return pd.Series(self.metrics.flat(), name="value")
 
 
+@claims_settled()
 def simulate(
     config: ConfigSource | Experiment = None,
     *,
@@ -318,6 +322,7 @@ _SWEEP_PARAMETERS = """
 """
 
 
+@claims_settled()
 def sweep_stiffness(
     config: ConfigSource = None,
     *,
@@ -361,6 +366,7 @@ def sweep_stiffness(
     )
 
 
+@claims_settled()
 def sweep_frequency(
     config: ConfigSource = None,
     *,
@@ -425,6 +431,7 @@ def _kind_sweep(
     )
 
 
+@claims_settled()
 def sweep(
     grid: Sequence[str],
     config: ConfigSource = None,
@@ -478,6 +485,7 @@ for _function in (sweep_stiffness, sweep_frequency, sweep):
     _function.__doc__ = (_function.__doc__ or "") + _SWEEP_PARAMETERS
 
 
+@claims_settled()
 def optimize(
     vary: Sequence[str],
     config: ConfigSource = None,
@@ -603,6 +611,7 @@ def optimize(
     )
 
 
+@claims_settled()
 def calibrate(
     targets: str | Path,
     config: ConfigSource = None,

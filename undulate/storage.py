@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-from undulate.errors import StorageError
+from undulate.errors import StorageError, UndulateError
 
 
 def _file_mode() -> int:
@@ -740,6 +740,25 @@ def settle_claims(status: str, message: str = "") -> None:
     ``failed`` (the command line calls this when a command ends with an error)."""
     for claim in list(_OPEN_CLAIMS.values()):
         claim.stop(status, message)
+
+
+@contextmanager
+def claims_settled() -> Iterator[None]:
+    """Settle the open claims when the block ends with an error, then let it propagate: an
+    interrupt (Ctrl-C, or an error with exit status 130) leaves them ``interrupted``, any
+    other error ``failed`` with its message. Round every command (the CLI) and every API
+    call that writes a folder, so that no folder says ``running`` once nothing runs."""
+    try:
+        yield
+    except UndulateError as exc:
+        settle_claims("interrupted" if exc.exit_code == 130 else "failed", str(exc))
+        raise
+    except KeyboardInterrupt:
+        settle_claims("interrupted")
+        raise
+    except Exception:  # a bug: the traceback follows, the folder says failed
+        settle_claims("failed")
+        raise
 
 
 def add_to_manifest(

@@ -217,3 +217,23 @@ def test_read_results_refuses_what_it_cannot_read(tmp_path):
     (run / "trajectory.parquet").write_bytes(b"not parquet")
     with pytest.raises(StorageError, match="cannot be read as a table"):
         undulate.read_results(run)
+
+
+def test_a_failed_call_leaves_its_folder_marked_failed(tmp_path, monkeypatch):
+    import undulate.runs
+    from undulate import storage
+    from undulate.errors import IntegrationError
+
+    def fail(experiment):
+        raise IntegrationError("the solver gave up at t = 0.1 s")
+
+    monkeypatch.setattr(undulate.runs, "simulate", fail)
+    with pytest.raises(IntegrationError, match="gave up"):
+        undulate.simulate(overrides=SHORT, out_dir=tmp_path / "run")
+    manifest = storage.read_manifest(tmp_path / "run")
+    assert manifest.status == "failed" and "gave up" in manifest.message
+    with pytest.raises(StorageError, match=r"not finished \(failed\)"):
+        undulate.read_results(tmp_path / "run")
+    monkeypatch.undo()  # the same call again replaces the failed run
+    run = undulate.simulate(overrides=SHORT, out_dir=tmp_path / "run", overwrite=True)
+    assert undulate.read_results(run.run_dir).kind == "simulate"

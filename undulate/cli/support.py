@@ -50,21 +50,17 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         from undulate.paths import printable
-        from undulate.storage import settle_claims
+        from undulate.storage import claims_settled
 
-        try:
-            return func(*args, **kwargs)
-        except UndulateError as exc:  # a folder the command claimed says how it ended
-            settle_claims("interrupted" if exc.exit_code == INTERRUPTED else "failed", str(exc))
+        try:  # a folder the command claimed says how it ended
+            with claims_settled():
+                return func(*args, **kwargs)
+        except UndulateError as exc:
             typer.echo(f"error: {printable(str(exc))}", err=True)
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt:
-            settle_claims("interrupted")
             typer.echo("error: interrupted", err=True)
             raise typer.Exit(INTERRUPTED) from None
-        except Exception:  # a bug: the traceback follows, the folder says failed
-            settle_claims("failed")
-            raise
 
     return wrapper
 
