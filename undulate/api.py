@@ -73,8 +73,10 @@ def _override_texts(overrides: Overrides) -> list[str]:
         return []
     if isinstance(overrides, Mapping):
         for path in overrides:
-            if not isinstance(path, str):
-                raise ConfigError(f"overrides: a config path is text, got {path!r}")
+            if not isinstance(path, str) or "=" in path:
+                raise ConfigError(
+                    f"overrides: a key is a config path such as joints.0, got {path!r}"
+                )
         return [f"{path}={value_text(value)}" for path, value in overrides.items()]
     if isinstance(overrides, str) or not all(isinstance(t, str) for t in overrides):
         raise ConfigError(
@@ -683,7 +685,7 @@ profile_se, grid_rounds
         profiles=profiles,
         profile_points=profile_points,
         profile_max_nfev=profile_max_nfev,
-        profile_se_multiples=tuple(float(k) for k in profile_se),
+        profile_se_multiples=tuple(profile_se),
         grid_rounds=grid_rounds,
     )
     return run_calibration(
