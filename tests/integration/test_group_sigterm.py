@@ -71,3 +71,42 @@ def test_sigterm_to_the_process_group_exits_130_and_resumes(tmp_path, moment):
         sweeps.comparable(pd.read_parquet(out / "points.parquet")),
         sweeps.comparable(pd.read_parquet(tmp_path / "whole" / "points.parquet")),
     )
+
+
+def _catches(pid: int, signum: int) -> bool:
+    """Whether process ``pid`` has a handler for ``signum`` (its SigCgt mask in /proc)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    caught = next(line for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(caught.split()[1], 16) >> (signum - 1) & 1)
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads handlers from /proc")
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_as_the_program_starts_exits_130(tmp_path, signum):
+    """The signal is sent the moment the program has a handler for SIGTERM, which must be while
+    it still imports its commands, long before the sweep makes its folder (undulate used to
+    catch SIGTERM only once the sweep ran: a signal in that first second gave exit -15, and
+    Ctrl-C a traceback)."""
+    out = tmp_path / "early"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "undulate.cli", *ARGS, "--out", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.time() + 60
+    while not _catches(proc.pid, signal.SIGTERM) and proc.poll() is None:
+        assert time.time() < deadline, "the program never caught SIGTERM"
+        time.sleep(0.001)
+    folder_made = out.exists()
+    os.killpg(proc.pid, signum)
+    output, _ = proc.communicate(timeout=60)
+    assert not folder_made, "SIGTERM was caught only once the sweep had started"
+    assert proc.returncode == 130, output
+    assert output.startswith("error: interrupted"), output
+    assert "Traceback" not in output, output

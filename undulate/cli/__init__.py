@@ -13,6 +13,12 @@ click text (``rich_markup_mode=None``), so units in square brackets such as ``[m
 
 from __future__ import annotations
 
+# first of all: Ctrl-C and SIGTERM are held while the commands import (see cli.signals)
+from undulate.cli import signals
+
+if signals.is_the_program():
+    signals.hold()
+
 import typer
 
 from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track
@@ -61,4 +67,5 @@ app.add_typer(characterize_app, name="characterize")
 
 def main() -> None:
     """Console-script entry point."""
+    signals.hold()  # until the command starts (held already when started as `undulate`)
     app()

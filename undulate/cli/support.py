@@ -43,21 +43,28 @@ def echo(text: str = "") -> None:
 def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     """Turn an UndulateError into ``error: <message>`` on stderr and its exit code, no traceback.
 
-    Ctrl-C outside the places that handle it themselves (a sweep stores its points and says how
-    to resume) becomes ``error: interrupted`` and exit status 130.
+    Ctrl-C or SIGTERM outside the places that handle it themselves (a sweep stores its points
+    and says how to resume) becomes ``error: interrupted`` and exit status 130; one that arrived
+    while the program started (held by :mod:`undulate.cli.signals`) ends it here, before the
+    command does anything.
     """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from undulate.cli import signals
         from undulate.paths import printable
         from undulate.storage import settle_claims
 
         try:
+            signals.start_command()
             return func(*args, **kwargs)
         except UndulateError as exc:  # a folder the command claimed says how it ended
             settle_claims("interrupted" if exc.exit_code == INTERRUPTED else "failed", str(exc))
             typer.echo(f"error: {printable(str(exc))}", err=True)
             raise typer.Exit(exc.exit_code) from None
+        except signals.HeldInterrupt:  # before the command did anything
+            typer.echo("error: interrupted as it started; nothing was done", err=True)
+            raise typer.Exit(INTERRUPTED) from None
         except KeyboardInterrupt:
             settle_claims("interrupted")
             typer.echo("error: interrupted", err=True)
