@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import time
 from pathlib import Path
@@ -339,6 +340,15 @@ def test_sensitivity_of_runs_through_the_point_store(tmp_path):
     code, output = run_cli(*args)
     assert code == 0, output
     assert "ranking by mu_star" in output
+    # progress: each phase, and the runs done of those to compute with an ETA
+    for line in (
+        "sensitivity: running 6 samples (2 trajectories of 3 runs; stored runs are reused)",
+        "sensitivity: 6 samples run;",
+        "sensitivity: analysing speed_mm_s (1000 bootstrap resamples);",
+        "sensitivity: writing the tables and the bar chart;",
+    ):
+        assert line in output, output
+    assert re.search(r"6/6 points, 0 failed, \d+ s elapsed, ETA 0 s", output), output
     indices = pd.read_parquet(tmp_path / "s" / "indices.parquet")
     assert set(indices["parameter"]) == {"substrate.tangential.mu0", "actuation.waveform.beta"}
     samples = pd.read_parquet(tmp_path / "s" / "samples.parquet")

@@ -54,6 +54,18 @@ def test_ranks_follow_the_speed_surface():
     assert "optimum" in result.lines[1] and "1 of 4" in result.lines[1]
 
 
+def test_progress_names_each_ordering_as_it_is_done():
+    lines: list[str] = []
+    result = reach(table([1.0, 2.0, 3.0, 4.0]), TARGETS, log=lines.append)
+    # (4,4,4) beats (3,3,3) and (5,5,5) at a = 2, 3, 4 (at a = 1: 20 against 21 mm/s)
+    assert lines == [
+        "reach: ranking 2 orderings at 4 parameter points (500 of the sweep's 500 runs used)",
+        "  ordering 1/2 (optimum): holds at 1 of 4 parameter points",
+        "  ordering 2/2 (uniform): holds at 3 of 4 parameter points",
+    ]
+    assert result.table.groupby("observation", sort=False)["holds"].sum().tolist() == [1, 3]
+
+
 def test_a_missing_body_never_holds():
     t = table([3.0])
     result = reach(t[t["joints.0"] != 1], TARGETS)
@@ -75,5 +87,10 @@ def test_the_cli_writes_the_table_and_the_figure(tmp_path):
     assert out.exit_code == 0, out.output
     assert (tmp_path / "reach.png").stat().st_size > 10_000
     assert len(pd.read_parquet(tmp_path / "reach.parquet")) == 2
+    # progress on stderr: what is ranked, then each ordering as it is done
+    assert "reach: ranking 1 orderings at 2 parameter points (250 of the sweep's 250 runs" in (
+        out.stderr
+    )
+    assert "ordering 1/1 (" in out.stderr and "holds at 1 of 2 parameter points" in out.stderr
     bad = CliRunner().invoke(app, ["reach", str(tmp_path / "none"), "-t", str(tmp_path / "t.yaml")])
     assert bad.exit_code == 2 and "points.parquet" in bad.output

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -63,9 +63,17 @@ def short_path(path: str) -> str:
     return ".".join(path.split(".")[-2:])
 
 
-def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = False) -> ReachResult:
+def reach(
+    table: pd.DataFrame,
+    targets: Targets,
+    include_unconverged: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> ReachResult:
     """The rank table of every ``order`` observation of ``targets`` over the points table of
-    a field sweep (columns ``joints.<i>`` and the parameter axes, named by config path)."""
+    a field sweep (columns ``joints.<i>`` and the parameter axes, named by config path).
+
+    ``log`` receives a progress line before the orderings are ranked and one as each is done
+    (orderings done of all, how many parameter points it holds at)."""
     from undulate.sweeps.tables import used_statuses
 
     joints, params = body_axes(list(table.columns))
@@ -87,8 +95,14 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
         )
     used = table[table["status"].isin(used_statuses(include_unconverged))].copy()
     used["body"] = [body_key(b) for b in used[joints].itertuples(index=False)]
+    if log is not None:
+        n_at = len(used.groupby(params)) if params else 1
+        log(
+            f"reach: ranking {len(orders)} orderings at {n_at} parameter points "
+            f"({len(used)} of the sweep's {len(table)} runs used)"
+        )
     records = []
-    for n, obs in orders:
+    for k, (n, obs) in enumerate(orders, 1):
         if len(obs.faster) != len(joints):
             raise ConfigError(
                 f"observation {n + 1}: a body of {len(obs.faster)} joints; the sweep has "
@@ -100,6 +114,7 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
         wanted = {faster, *(body_key(b) for b in obs.others())}
         sub = sub[sub["body"].isin(wanted)]
         groups = sub.groupby(params, sort=True) if params else [((), sub)]
+        first = len(records)
         for raw_key, group in groups:
             key = raw_key if isinstance(raw_key, tuple) else (raw_key,)
             g = group.sort_values(["speed_mm_s", "point"], ascending=[False, True])
@@ -122,6 +137,12 @@ def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = Fal
                     "faster_speed_mm_s": own,
                     "gap_mm_s": speeds[0] - own,
                 }
+            )
+        if log is not None:
+            mine = records[first:]
+            log(
+                f"  ordering {k}/{len(orders)} ({label}): holds at "
+                f"{sum(bool(r['holds']) for r in mine)} of {len(mine)} parameter points"
             )
     frame = pd.DataFrame.from_records(records)
     return ReachResult(frame, params, _lines(frame, params))
@@ -162,10 +183,13 @@ def _lines(frame: pd.DataFrame, params: list[str]) -> list[str]:
 
 
 def run_reach(
-    sweep_dir: str | Path, targets_path: str | Path, include_unconverged: bool = False
+    sweep_dir: str | Path,
+    targets_path: str | Path,
+    include_unconverged: bool = False,
+    log: Callable[[str], None] | None = None,
 ) -> tuple[ReachResult, list[Path]]:
     """Read ``sweep_dir/points.parquet``, write ``reach.parquet``, ``reach.png`` and
-    ``reach.txt`` beside it; return the result and the files."""
+    ``reach.txt`` beside it; return the result and the files. ``log``: see :func:`reach`."""
     from undulate import storage
     from undulate.calibration.targets import load_targets
 
@@ -183,7 +207,7 @@ def run_reach(
             f"{table_path}: not a readable points table ({type(exc).__name__}); "
             "run undulate sweep into the folder again"
         ) from None
-    result = reach(table, targets, include_unconverged)
+    result = reach(table, targets, include_unconverged, log)
     meta = {
         "units": {"gap_mm_s": "mm/s", "fastest_speed_mm_s": "mm/s", "faster_speed_mm_s": "mm/s"},
         "targets_file": str(targets_path),

@@ -173,7 +173,12 @@ def reach(
     the rank of each ordering's faster body among its bodies, and the fastest body."""
     from undulate.calibration.reach import run_reach
 
-    result, written = run_reach(user_path(sweep_dir), user_path(targets), include_unconverged)
+    result, written = run_reach(
+        user_path(sweep_dir),
+        user_path(targets),
+        include_unconverged,
+        log=lambda line: typer.echo(line, err=True),
+    )
     echo("\n".join(result.lines))
     echo("files: " + ", ".join(str(p) for p in written))
 

@@ -294,6 +294,7 @@ def sensitivity(
         seed=seed,
         out_dir=out,
         meta={"experiment_hash": cfg.config_hash(base)},
+        log=lambda line: typer.echo(line, err=True),
     )
     echo(result.report())
 

@@ -15,6 +15,7 @@ analytic function through the same code path.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,9 +146,14 @@ def sensitivity(
     out_dir: Path,
     figures: bool = True,
     meta: dict[str, Any] | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> SensitivityResult:
     """Sample, run the samples through ``model``, analyse every output; write
     ``indices.parquet``, ``samples.parquet``, ``sensitivity.json`` and the bar chart.
+
+    ``log`` receives a progress line as each phase starts (the runs, each output's analysis,
+    the files) and when it ends, with the time it took; the runs' own progress (runs done of
+    those to compute, ETA) is the model's (the run cache's progress bar or lines).
 
     An output with a missing value (a failed run, no cost of transport at a speed <= 0) in any
     sample is left out of the analysis with a note: the methods need every sample.
@@ -168,9 +174,17 @@ def sensitivity(
         inputs=[storage.hash_input("experiment", experiment)] if experiment else [],
     )
     out_dir = claim.folder
+    tell = _phases(log)
     unit = sample_unit(variables, method=method, samples=samples, seed=seed)
     values = [{v.path: v.from_unit(float(u)) for v, u in zip(variables, row)} for row in unit]
+    design = (
+        f"{samples} trajectories of {len(variables) + 1} runs"
+        if method == "morris"
+        else f"{samples} base samples x {len(variables) + 2} runs"
+    )
+    tell(f"running {len(values)} samples ({design}; stored runs are reused)")
     results = model(values)
+    tell(f"{len(values)} samples run")
     if len(results) != len(values):
         raise ValueError(f"the model returned {len(results)} results for {len(values)} samples")
     frame = pd.DataFrame([{"sample": i, **v} for i, v in enumerate(values)])
@@ -191,6 +205,7 @@ def sensitivity(
                 "computed"
             )
             continue
+        tell(f"analysing {output} ({RESAMPLES} bootstrap resamples)")
         idx = analyse(variables, unit, y, method=method, seed=seed)
         key = "mu_star" if method == "morris" else "ST"
         order = np.argsort(-idx[key], kind="stable")
@@ -215,6 +230,7 @@ def sensitivity(
         if n_nc:
             notes.append(f"{n_nc} samples had not converged; their values are used")
     indices = pd.DataFrame(rows)
+    tell("writing the tables" + (" and the bar chart" if figures and len(indices) else ""))
     storage.write_parquet(
         out_dir / "samples.parquet",
         samples_frame,
@@ -249,6 +265,18 @@ def sensitivity(
     owned = ["samples.parquet", "indices.parquet", "sensitivity.json", "points"]
     claim.finish([*owned, *figs])  # the last file
     return SensitivityResult(out_dir, method, indices, samples_frame, notes, figs)
+
+
+def _phases(log: Callable[[str], None] | None) -> Callable[[str], None]:
+    """Sensitivity's progress lines: ``sensitivity: <phase>; <s> s`` (elapsed since the
+    start), or nothing without ``log``."""
+    t0 = time.perf_counter()
+
+    def tell(phase: str) -> None:
+        if log is not None:
+            log(f"sensitivity: {phase}; {time.perf_counter() - t0:.0f} s")
+
+    return tell
 
 
 def experiment_model(
