@@ -69,17 +69,22 @@ freq: $(STAMP)
 freq-bodies: $(STAMP)  # the non-uniform bodies (3,5,4) and (5,1,5) of the README's frequency claim
 	$(BIN)/undulate sweep-frequency --config configs/experiments/sweep_frequency_fig13.yaml --out results/make/sweep-frequency-bodies
 
-# Every study of the paper (configs/experiments/paper/) into results/paper/, then the report
-# (results/report/) and the README's generated tables; fails when a claim of expected.json changed.
+# Every study of the paper (configs/experiments/paper/) into results/paper/ with the shipped
+# parameters (paper-estimate), then again with paper-calibrated into results/paper-calibrated/
+# (runs whose physics both sets share are reused), then the report (results/report/: one column
+# of verdicts per set) and the README's generated tables; fails when a claim of expected.json
+# (the paper-estimate claims) changed.
 reproduce: $(STAMP)
 	$(BIN)/undulate reproduce --out results/paper
+	$(BIN)/undulate reproduce --out results/paper-calibrated --set parameter_set=paper-calibrated \
+		--share-with results/paper
 	$(BIN)/undulate report --studies results/paper --out results/report --update-readme README.md \
-		--check configs/experiments/paper/expected.json
+		--compare results/paper-calibrated --check configs/experiments/paper/expected.json
 
 # Store the claims of the last make reproduce as the expected ones (review the report first).
 expected: $(STAMP)
 	$(BIN)/undulate report --studies results/paper --out results/report --update-readme README.md \
-		--write-expected configs/experiments/paper/expected.json
+		--compare results/paper-calibrated --write-expected configs/experiments/paper/expected.json
 
 # make freq with each servo model (docs/model.md §3.1): the ideal servo (the same folder as make
 # freq, so either resumes the other), the rate-limited and the motor servo of

@@ -291,3 +291,51 @@ def test_compare_shows_another_reproduced_folder_beside_each_claim(paper, tmp_pa
     # each set's claims counted by basis, side by side
     assert md.count("independent predictions") >= 3  # the header, this report, the other
     assert "- this report (`" in md
+
+
+def test_share_with_reuses_the_runs_of_another_folder_where_the_physics_agree(paper, tmp_path):
+    from undulate.sweeps.tables import comparable
+
+    studies = paper["root"] / "studies"
+    one = ExecutionSettings(n_jobs=1)
+    same = run_studies(
+        manifest_path=paper["manifest"],
+        out_dir=tmp_path / "same",
+        only=["fig08"],
+        execution=one,
+        share_with=[studies],
+    )
+    (run,) = same.runs
+    assert run.n_computed == 0 and run.n_linked == run.n_points > 0
+    pd.testing.assert_frame_equal(
+        comparable(pd.read_parquet(tmp_path / "same" / "fig08" / "points.parquet")),
+        comparable(pd.read_parquet(studies / "fig08" / "points.parquet")),
+    )
+    # the other parameter set changes every material and substrate: nothing is shared
+    other = run_studies(
+        manifest_path=paper["manifest"],
+        out_dir=tmp_path / "calibrated",
+        overrides=["parameter_set=paper-calibrated"],
+        only=["fig08"],
+        execution=one,
+        share_with=[studies],
+    )
+    (run,) = other.runs
+    assert run.n_linked == 0 and run.n_computed == run.n_points
+    # side by side, each column named by its parameter set
+    build_report(studies_dir=studies, out_dir=tmp_path / "r", compare=[tmp_path / "calibrated"])
+    md = (tmp_path / "r" / "report.md").read_text()
+    head = "| claim | this report (paper-estimate) | calibrated (parameter_set=paper-calibrated) |"
+    assert head in md, md
+    doc = json.loads((tmp_path / "r" / "claims.json").read_text())
+    assert doc["parameter_set"]["name"] == "paper-estimate"
+    assert doc["compared"][0]["parameter_set"]["name"] == "paper-calibrated"
+
+
+def test_share_with_refuses_a_folder_that_is_not_a_reproduction(paper, tmp_path):
+    (tmp_path / "x").mkdir()
+    args = ["reproduce", "--studies", str(paper["manifest"]), "--only", "fig08"]
+    code, output = invoke(*args, "--out", str(tmp_path / "o"), "--share-with", str(tmp_path / "x"))
+    assert code == 2, output
+    assert output.startswith("error: --share-with ") and "undulate reproduce" in output, output
+    assert not (tmp_path / "o" / "fig08").exists()

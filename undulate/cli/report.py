@@ -38,6 +38,13 @@ def reproduce(
     backend: str = BackendOption,
     scheduler: str | None = SchedulerOption,
     reuse_stale: bool = ReuseStaleOption,
+    share_with: list[Path] | None = typer.Option(
+        None,
+        "--share-with",
+        metavar="DIR",
+        help="Another undulate reproduce folder (another parameter set's, say) whose stored "
+        "runs are reused wherever a point's physics is the same (repeatable).",
+    ),
 ) -> None:
     """Run every study of the paper (one per figure and table), reusing stored points."""
     from undulate.report.reproduce import run_studies
@@ -57,6 +64,7 @@ def reproduce(
         only=only,
         execution=execution,
         command=sys.argv,
+        share_with=[user_path(p) for p in share_with or []],
     )
     echo(result.report())
 

@@ -19,6 +19,7 @@ with exit status 4 when one changed; ``--write-expected FILE`` stores this evalu
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -137,9 +138,13 @@ def read_tables(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     return tables
 
 
-def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
+def parameter_set(
+    studies_dir: Path, manifest: Manifest, overrides: Sequence[str] = ()
+) -> dict[str, Any]:
     """Which parameter set the studies used: every value's provenance tag, counted, and the
-    values tagged estimated or fitted (a calibrated set has fitted values)."""
+    values tagged estimated or fitted (a calibrated set has fitted values). Its name is the one
+    a ``--set parameter_set=NAME`` of ``overrides`` (the reproduce record's) gave, else told
+    from the tags."""
     from undulate.sweeps.kinds import get_kind
 
     for study in manifest.studies:
@@ -163,8 +168,13 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
             name, kind = "paper-estimate", "estimated (the shipped defaults)"
         else:
             name, kind = "custom", "user values (see the tags)"
+        named = [
+            o.partition("=")[2].strip().strip("'\"")
+            for o in overrides
+            if _set_field(o) == "parameter_set"
+        ]
         return {
-            "name": name,
+            "name": named[-1] if named else name,
             "kind": kind,
             "counts": counts,
             "values": rows,
@@ -172,6 +182,11 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
             "from_study": study.id,
         }
     return {"name": "unknown", "kind": "unknown", "counts": {}, "values": [], "notes": []}
+
+
+def _set_field(override: str) -> str:
+    """The field a ``--set FIELD=VALUE`` override names."""
+    return override.partition("=")[0].strip()
 
 
 # ------------------------------------------------------------------------------------ html
@@ -259,7 +274,7 @@ def build_report(
     for old in figures_dir.glob("*"):  # figures of an earlier report that this one has not
         if old.is_file() and old.suffix in MIME and old.name not in kept:
             old.unlink()
-    params = parameter_set(studies_dir, manifest)
+    params = parameter_set(studies_dir, manifest, record.get("overrides", []))
     run = {
         "n_points": sum(s["n_points"] for s in record["studies"]),
         "n_computed": sum(s["n_computed"] for s in record["studies"]),
@@ -357,7 +372,7 @@ def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[s
     tables = read_tables(studies_dir, manifest)
     overrides = list(record.get("overrides", []))
     label = studies_dir.name + (f" ({', '.join(overrides)})" if overrides else "")
-    params = parameter_set(studies_dir, manifest)
+    params = parameter_set(studies_dir, manifest, overrides)
     return {
         "label": label,
         "studies": str(studies_dir.resolve()),

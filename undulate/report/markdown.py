@@ -180,7 +180,8 @@ def report_md(
             for c in compared
         ]
         lines += [""]
-        head = ["claim", "this report", *(_md_cell(c["label"]) for c in compared)]
+        mine = f"this report ({params['name']})"
+        head = ["claim", _md_cell(mine), *(_md_cell(c["label"]) for c in compared)]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for sec in sections:
             for r in sec.claims:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -82,11 +82,29 @@ class Reproduced:
         return "\n".join(lines)
 
 
-def _other_caches(out_dir: Path, but: Path) -> list[Any]:
-    """The run caches of the folder's studies other than ``but``, in name order."""
+def _other_caches(out_dir: Path, but: Path, share_with: Sequence[Path] = ()) -> list[Any]:
+    """The run caches of the folder's studies other than ``but``, in name order, then those of
+    the studies of the ``share_with`` folders."""
     from undulate.sweeps.cache import RunCache
 
-    return [RunCache(d / "points") for d in sorted(out_dir.iterdir()) if d.is_dir() and d != but]
+    mine = [d for d in sorted(out_dir.iterdir()) if d.is_dir() and d != but]
+    theirs = [d for folder in share_with for d in sorted(folder.iterdir()) if d.is_dir()]
+    return [RunCache(d / "points") for d in [*mine, *theirs]]
+
+
+def _shared_folders(share_with: Sequence[str | Path], out_dir: Path) -> list[Path]:
+    """The ``--share-with`` folders, each checked to be another reproduce folder (a
+    StorageError otherwise): their runs are only read, and linked in by run key, which names
+    a run's physics, so a shared run is the run this folder would compute."""
+    folders = []
+    for given in share_with:
+        folder = Path(given)
+        if not folder.is_dir() or storage.folder_kind(folder) != "reproduce":
+            raise StorageError(f"--share-with {folder}: not a folder written by undulate reproduce")
+        if out_dir.exists() and folder.resolve() == out_dir.resolve():
+            raise StorageError(f"--share-with {folder}: that is the --out folder itself")
+        folders.append(folder)
+    return folders
 
 
 def _run_sweep_study(
@@ -95,6 +113,7 @@ def _run_sweep_study(
     out_dir: Path,
     overrides: list[str],
     run_options: dict[str, Any],
+    share_with: Sequence[Path] = (),
 ) -> tuple[StudyRun, Any, Any]:
     from undulate.sweeps import run_sweep, status_counts
     from undulate.sweeps.cache import RunCache
@@ -105,7 +124,7 @@ def _run_sweep_study(
     points = kind.points(sweep)
     study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
     cache = RunCache(study_dir / "points")
-    linked = cache.adopt([p.run_key for p in points], _other_caches(out_dir, study_dir))
+    linked = cache.adopt([p.run_key for p in points], _other_caches(out_dir, study_dir, share_with))
     result = run_sweep(
         kind=study.kind,
         sweep=sweep,
@@ -276,9 +295,12 @@ def run_studies(
     execution: ExecutionSettings | None = None,
     command: list[str] | None = None,
     warn: Callable[[str], None] = stderr_warning,
+    share_with: Sequence[str | Path] = (),
 ) -> Reproduced:
     """Run the manifest's studies in order into ``out_dir`` (``only``: these ids, and the
-    studies their optima runs need); ``overrides`` apply to every study's config."""
+    studies their optima runs need); ``overrides`` apply to every study's config.
+    ``share_with``: other reproduce folders (another parameter set's, say) whose stored runs
+    are linked into a study's store wherever a point's physics is the same as theirs."""
     from undulate.provenance import now_iso
 
     execution = execution or ExecutionSettings(progress=True)
@@ -304,6 +326,7 @@ def run_studies(
         inputs=[storage.file_input("manifest", manifest_path)],
     )
     earlier = _earlier_studies(check.folder, list(overrides or []))
+    shared = _shared_folders(share_with, Path(out_dir))
     claim = check.start()
     out = claim.folder
     options = {
@@ -330,7 +353,7 @@ def run_studies(
             )
         else:
             run, results[study.id], sweeps[study.id] = _run_sweep_study(
-                study, config_path, out, list(overrides or []), options
+                study, config_path, out, list(overrides or []), options, shared
             )
         runs.append(run)
     wall = time.perf_counter() - t0
