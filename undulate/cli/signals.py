@@ -34,13 +34,23 @@ def _interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def is_the_program() -> bool:
-    """Whether this process is the ``undulate`` program (and not one that imports it)."""
-    if Path(sys.argv[0]).stem == "undulate":  # the console script
-        return True
-    # python -m undulate.cli: while the package is imported argv[0] is "-m"
-    argv = getattr(sys, "orig_argv", [])
-    return sys.argv[:1] == ["-m"] and "undulate.cli" in argv
+def is_the_program(argv: list[str] | None = None) -> bool:
+    """Whether this process was started as the ``undulate`` program: its interpreter's own
+    command line (``sys.orig_argv``, or ``argv``) runs the console script or ``-m
+    undulate.cli``. Not a process that imports :mod:`undulate.cli` (pytest, a notebook), nor a
+    worker process started by multiprocessing, loky or dask (their command line is their own,
+    though ``sys.argv`` may be copied from the parent)."""
+    args = iter((sys.orig_argv if argv is None else argv)[1:])
+    for arg in args:
+        if arg == "-m":
+            return next(args, "") == "undulate.cli"
+        if arg == "-c":
+            return False
+        if arg in ("-X", "-W", "--check-hash-based-pycs"):  # an option with a value
+            next(args, None)
+        elif not arg.startswith("-"):  # the script
+            return Path(arg).stem == "undulate"
+    return False
 
 
 def hold() -> None:
