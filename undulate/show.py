@@ -1,8 +1,8 @@
 """``undulate show RUN_DIR``: what a folder is, from its ``manifest.json``.
 
 Every kind of folder undulate writes is described (simulate, each sweep kind, characterize,
-calibrate, optimize, sensitivity, reproduce, report, trial, compare, and what reach and animate
-added): the
+calibrate, optimize, sensitivity, robustness, reproduce, report, trial, compare, and what reach
+and animate added): the
 manifest says the kind, the command, the versions, the physics digest, the status and the
 inputs; the kind's own files give its result. A folder written before manifests is recognised
 by its files (:func:`undulate.storage.legacy_kind`). A finished folder is described as
@@ -271,6 +271,32 @@ def _body_sensitivity(run: Path, finished: bool | None, include_unconverged: boo
     return lines
 
 
+def _body_robustness(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+    doc = _result(run, "robustness.json", finished)
+    if doc is None:
+        return _not_yet("robustness.json")
+    try:
+        lines = [
+            f"robustness   {doc['n_samples']} samples ({doc['design']}, seed {doc['seed']}; "
+            f"{doc['n_frequency_samples']} for the frequency studies), {doc['n_runs']} runs, "
+            f"{len(doc['dimensions'])} parameters and choices",
+            f"priors       {doc['priors']}",
+        ]
+        for c in doc["claims"]:
+            lines.append(
+                f"claim        {c['claim']}: holds in {100 * c['share_holds']:.0f} % "
+                f"[{100 * c['share_low']:.0f}, {100 * c['share_high']:.0f}] of "
+                f"{c['n_samples']}; decided by {c['decided_by'] or '-'}"
+            )
+        lines += [f"note         {n}" for n in doc["notes"]]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise StorageError(
+            f"{display_path(run / 'robustness.json')} is not a robustness result "
+            f"(bad or missing {exc})"
+        ) from None
+    return lines
+
+
 def _body_reproduce(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
     from undulate.report.reproduce import RECORD
 
@@ -375,6 +401,7 @@ _BODIES = {
     "calibrate": _body_calibrate,
     "optimize": _body_optimize,
     "sensitivity": _body_sensitivity,
+    "robustness": _body_robustness,
     "reproduce": _body_reproduce,
     "report": _body_report,
     "trial": _body_trial,

@@ -289,6 +289,7 @@ FOLDER_KINDS = (
     "calibrate",
     "optimize",
     "sensitivity",
+    "robustness",
     "reproduce",
     "report",
     "trial",
@@ -519,6 +520,7 @@ STORE_KINDS = (
     "calibrate",
     "optimize",
     "sensitivity",
+    "robustness",
 )
 
 

@@ -14,7 +14,7 @@ def show(
     run_dir: Path = typer.Argument(
         ...,
         help="A folder written by undulate (simulate, a sweep, characterize, calibrate, "
-        "optimize, sensitivity, reproduce, report).",
+        "optimize, sensitivity, robustness, reproduce, report).",
         show_default=False,
     ),
     include_unconverged: bool = UnconvergedOption,

@@ -1,5 +1,5 @@
-"""``undulate sweep``, ``undulate optimize`` and ``undulate sensitivity``: thin commands over
-:mod:`undulate.studies`."""
+"""``undulate sweep``, ``undulate optimize``, ``undulate sensitivity`` and ``undulate
+robustness``: thin commands over :mod:`undulate.studies`."""
 
 from __future__ import annotations
 
@@ -298,7 +298,77 @@ def sensitivity(
     echo(result.report())
 
 
+@reports_errors
+def robustness(
+    priors: Path | None = typer.Option(
+        None,
+        "--priors",
+        help="Priors YAML (default: the shipped configs/priors/paper.yaml).",
+    ),
+    studies: Path | None = typer.Option(
+        None,
+        "--studies",
+        help="Study manifest YAML whose claims are judged (default: the shipped "
+        "configs/experiments/paper/studies.yaml).",
+    ),
+    set_: list[str] | None = SetOption,
+    samples: int = typer.Option(
+        128, "--samples", "-n", help="Parameter vectors drawn (Sobol: a power of 2)."
+    ),
+    frequency_samples: int = typer.Option(
+        16,
+        "--frequency-samples",
+        help="Of them, the first this many also run the studies with a frequency grid "
+        "(figures 12 and 13: about 1,200 runs each); 0 leaves those claims out.",
+    ),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the scrambled design."),
+    design: str = typer.Option("sobol", "--design", metavar="sobol|lhs"),
+    n_jobs: int = JobsOption,
+    out: Path = typer.Option(
+        Path("results") / "robustness", "--out", "-o", help="Study folder (re-running resumes)."
+    ),
+    progress: bool = typer.Option(True, "--progress/--quiet", help="Progress on stderr."),
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+    reuse_stale: bool = ReuseStaleOption,
+) -> None:
+    """Which of the report's claims hold over the priors of the estimated values: the share
+    of the samples in which each holds (Wilson 95 % interval) and the parameters deciding it."""
+    import sys
+
+    from undulate.studies.robustness import DEFAULT_PRIORS
+    from undulate.studies.robustness import robustness as run_robustness
+
+    execution = execution_settings(
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        progress=progress,
+        reuse_stale=reuse_stale,
+    )
+
+    def line(text: str) -> None:
+        sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+
+    result = run_robustness(
+        priors_path=user_path(priors) if priors else DEFAULT_PRIORS,
+        manifest_path=user_path(studies) if studies else None,
+        out_dir=out,
+        n_samples=samples,
+        n_frequency_samples=frequency_samples,
+        seed=seed,
+        design=design,
+        overrides=set_ or [],
+        execution=execution,
+        command=sys.argv,
+        on_sample=line if progress else None,
+    )
+    echo(result.report())
+
+
 def register(app: typer.Typer) -> None:
     app.command("sweep")(sweep)
     app.command("optimize")(optimize)
     app.command("sensitivity")(sensitivity)
+    app.command("robustness")(robustness)

@@ -32,6 +32,7 @@ MAX_STUDY_RUNS = 1_000_000  # runs one study may ask for: the grid bound of ever
 MAX_GRID_AXIS_VALUES = 10_000  # values of one --grid axis (counted before they are built)
 MIN_MAGNITUDE = 1e-300  # a nonzero grid value smaller than this is subnormal: ratios overflow
 MAX_POPSIZE = 10_000  # optimize: designs per generation (CMA-ES costs popsize x d^2 per step)
+MAX_ROBUSTNESS_SAMPLES = 65_536  # robustness --samples: each sample runs every claim's studies
 MAX_SEED = 2**32 - 2  # seeds: numpy's legacy generator (cma) takes 0 .. 2^32 - 1; cma adds 1
 MAX_FIT_STARTS = 1_000  # calibrate --n-starts: each start is a whole local fit
 MAX_PROFILE_POINTS = 1_000  # calibrate --profile-points per parameter: each point is a fit

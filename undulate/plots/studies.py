@@ -194,3 +194,22 @@ def plot_indices(indices: pd.DataFrame, path: Path) -> Path:
     order = f"; sorted by {pairs[-1][2]} of {outputs[0]}"
     fig.suptitle(f"{method} indices with confidence intervals{unit}{order}", fontsize=10)
     return save(fig, path)
+
+
+def plot_shares(shares: pd.DataFrame, path: Path) -> Path:
+    """The share of the prior in which each claim holds, with its 95 % interval (robustness)."""
+    plt = pyplot()
+    n = len(shares)
+    fig, ax = plt.subplots(figsize=(8, 1.2 + 0.24 * n))
+    y = np.arange(n)[::-1]
+    share = 100 * shares["share_holds"].to_numpy(float)
+    low = 100 * shares["share_low"].to_numpy(float)
+    high = 100 * shares["share_high"].to_numpy(float)
+    ax.barh(y, share, color="C0", alpha=0.6, height=0.7)
+    ax.errorbar(share, y, xerr=[share - low, high - share], fmt="none", ecolor="k", lw=1)
+    ax.set_yticks(y, [f"{c} (n={k})" for c, k in zip(shares["claim"], shares["n_samples"])])
+    ax.tick_params(axis="y", labelsize=7)
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("holds in this share of the prior [%] (bars: 95 % Wilson interval)")
+    ax.set_title("Which claims survive the unknowns", fontsize=10)
+    return save(fig, path)
