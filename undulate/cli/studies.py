@@ -315,11 +315,12 @@ def robustness(
     samples: int = typer.Option(
         128, "--samples", "-n", help="Parameter vectors drawn (Sobol: a power of 2)."
     ),
-    frequency_samples: int = typer.Option(
-        16,
+    frequency_samples: int | None = typer.Option(
+        None,
         "--frequency-samples",
         help="Of them, the first this many also run the studies with a frequency grid "
-        "(figures 12 and 13: about 1,200 runs each); 0 leaves those claims out.",
+        "(figures 12 and 13: about 1,200 runs each; default 16, or all if fewer); 0 leaves "
+        "those claims out.",
     ),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of the scrambled design."),
     design: str = typer.Option("sobol", "--design", metavar="sobol|lhs"),

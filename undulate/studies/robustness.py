@@ -53,6 +53,7 @@ if TYPE_CHECKING:
 
 DEFAULT_PRIORS = cfg.CONFIG_ROOT / "priors" / "paper.yaml"
 DESIGNS = ("sobol", "lhs")
+DEFAULT_FREQUENCY_SAMPLES = 16
 Z95 = 1.959963984540054  # the two-sided 95 % normal quantile
 RESULT = "robustness.json"
 FILES = ("robustness.json", "shares.parquet", "verdicts.parquet", "samples.parquet")
@@ -67,7 +68,10 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     p = k / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # at k = 0 (k = n) the bound is 0 (1) exactly; rounding would leave it a hair inside
+    low = 0.0 if k == 0 else max(0.0, centre - half)
+    high = 1.0 if k == n else min(1.0, centre + half)
+    return low, high
 
 
 def rank_correlation(x: np.ndarray, y: np.ndarray) -> float:
@@ -232,7 +236,7 @@ def check_priors(priors: Priors, studies: Sequence[ClaimStudy]) -> None:
             firsts.setdefault((s.id, p.substrate), p)
     d = len(priors.dimensions)
     n_par = len(priors.parameters)
-    for end in (0.0, 1.0 - 1e-12):
+    for end in (0.0, 1.0):
         for c, choice in enumerate(priors.choices):
             total = sum(o.weight for o in choice.options)
             edge = 0.0
@@ -326,7 +330,7 @@ def robustness(
     manifest_path: str | Path | None = None,
     out_dir: str | Path,
     n_samples: int = 128,
-    n_frequency_samples: int = 16,
+    n_frequency_samples: int | None = None,
     seed: int = 0,
     design: str = "sobol",
     overrides: Sequence[str] = (),
@@ -361,8 +365,12 @@ def robustness(
     priors: Priors = cfg.load_config(Priors, priors_path)
     claims = load_claims(manifest_path).claims
     studies = claim_studies(manifest_path, claims, overrides)
+    if n_frequency_samples is None:  # the default: 16, or every sample when there are fewer
+        n_frequency_samples = min(DEFAULT_FREQUENCY_SAMPLES, n_samples)
     n_grid_runs, n_freq_runs = check_size(n_samples, n_frequency_samples, studies)
     frequency_ids = {s.id for s in studies if s.frequency}
+    if design == "sobol" and n_samples & (n_samples - 1):
+        raise ConfigError(f"--samples: {n_samples}; a Sobol design needs a power of 2")
     if (
         design == "sobol"
         and n_frequency_samples

@@ -95,8 +95,10 @@ class Parameter(Model):
 
     def value(self, u: float) -> float:
         """The value at the quantile ``u`` in [0, 1) of the distribution."""
-        if self.low == self.high:
+        if self.low == self.high or u <= 0.0:
             return self.low
+        if u >= 1.0:
+            return self.high
         if self.distribution == "log-uniform":
             return float(self.low * (self.high / self.low) ** u)
         return float(self.low + u * (self.high - self.low))
