@@ -14,6 +14,7 @@ from tests.integration.paper_study import PROTOCOL, write_reduced_studies
 from undulate.report.claims import evaluate_claims
 from undulate.report.spec import PAPER_DIR, load_claims
 from undulate.studies.robustness import robustness
+from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings
 
 CLAIM_STUDIES = ["fig08", "fig10", "fig12", "fig13", "table1", "false_law"]
@@ -53,6 +54,7 @@ def _small_manifest(folder: Path) -> Path:
     return folder / "studies.yaml"
 
 
+ONE = ExecutionSettings(n_jobs=1)  # in this process: tiny runs, no worker start-up
 WIDE = [
     _parameter("beta", "actuation.waveform.beta", 1.5, 6.0, distribution="log-uniform"),
     _parameter("mu_n_inf", "substrate.normal.mu_inf", 0.6, 1.0, substrate="cardboard"),
@@ -68,6 +70,10 @@ def test_a_prior_of_zero_width_gives_the_reports_verdict_on_every_claim(tmp_path
     from undulate.report.reproduce import run_studies
 
     manifest = write_reduced_studies(tmp_path / "studies")
+    doc = yaml.safe_load(manifest.read_text())
+    for study in doc["studies"]:
+        study["figures"] = False  # the sweeps' own figures: most of this test's time
+    manifest.write_text(yaml.safe_dump(doc, sort_keys=False))
     reproduced = run_studies(
         manifest_path=manifest,
         out_dir=tmp_path / "paper",
@@ -94,9 +100,20 @@ def test_a_prior_of_zero_width_gives_the_reports_verdict_on_every_claim(tmp_path
             }
         ],
     )
+    # the reproduced runs, offered to the study's run cache: it computes none of its own only
+    # if every experiment of a zero-width sample is the report's, config hash for hash
+    sources = [RunCache(r.out_dir / "points") for r in reproduced.runs]
+    keys = [k for c in sources for k in c.stored_keys()]
+    RunCache(tmp_path / "rob" / "points").adopt(keys, sources)
     result = robustness(
-        priors_path=priors, manifest_path=manifest, out_dir=tmp_path / "rob", n_samples=2
+        priors_path=priors,
+        manifest_path=manifest,
+        out_dir=tmp_path / "rob",
+        n_samples=2,
+        execution=ONE,
+        figures=False,
     )
+    assert result.n_computed == 0
     shares = result.shares.set_index("claim")
     assert set(shares.index) == set(report)
     for cid, rec in report.items():
@@ -111,8 +128,9 @@ def test_a_prior_of_zero_width_gives_the_reports_verdict_on_every_claim(tmp_path
 def test_the_shares_at_n_and_2n_agree_within_their_intervals(small, tmp_path):
     priors = _priors(tmp_path / "wide.yaml", WIDE)
     out = tmp_path / "rob"
-    half = robustness(priors_path=priors, manifest_path=small, out_dir=out, n_samples=4)
-    full = robustness(priors_path=priors, manifest_path=small, out_dir=out, n_samples=8)
+    options = {"priors_path": priors, "manifest_path": small, "out_dir": out, "figures": False}
+    half = robustness(n_samples=4, execution=ONE, **options)
+    full = robustness(n_samples=8, execution=ONE, **options)
     # the first four Sobol points are the same: their runs are reused, their verdicts equal
     assert full.n_computed <= 4 * 8
     first = full.verdicts[full.verdicts["sample"] < 4].reset_index(drop=True)
@@ -128,24 +146,18 @@ def test_the_shares_at_n_and_2n_agree_within_their_intervals(small, tmp_path):
 
 def test_resuming_after_an_interrupt_gives_the_same_tables(small, tmp_path):
     priors = _priors(tmp_path / "wide.yaml", WIDE)
-    fresh = robustness(priors_path=priors, manifest_path=small, out_dir=tmp_path / "a", n_samples=4)
+    options = {"priors_path": priors, "manifest_path": small, "n_samples": 4}
+    # two worker processes here, this process alone below: the tables must not differ
+    fresh = robustness(out_dir=tmp_path / "a", figures=False, **options)
 
     def stop_after_two(line: str) -> None:
         if line.startswith("samples 2/"):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        robustness(
-            priors_path=priors,
-            manifest_path=small,
-            out_dir=tmp_path / "b",
-            n_samples=4,
-            on_sample=stop_after_two,
-        )
+        robustness(out_dir=tmp_path / "b", execution=ONE, on_sample=stop_after_two, **options)
     assert not (tmp_path / "b" / "shares.parquet").exists()
-    resumed = robustness(
-        priors_path=priors, manifest_path=small, out_dir=tmp_path / "b", n_samples=4
-    )
+    resumed = robustness(out_dir=tmp_path / "b", execution=ONE, **options)
     assert resumed.n_computed < fresh.n_computed  # the first two samples' runs were kept
     for name in ("verdicts.parquet", "shares.parquet", "samples.parquet"):
         pd.testing.assert_frame_equal(

@@ -349,11 +349,8 @@ def robustness(
     import pandas as pd
 
     from undulate.config.errors import not_one_of
-    from undulate.report.claims import evaluate_claims
     from undulate.report.spec import DEFAULT_MANIFEST, load_claims
-    from undulate.sweeps.batch import evaluate, point_of
-    from undulate.sweeps.execution import ExecutionSettings
-    from undulate.sweeps.tables import build_table
+    from undulate.sweeps.execution import ExecutionSettings, shared_workers
 
     t0 = time.perf_counter()
     if design not in DESIGNS:
@@ -405,42 +402,22 @@ def robustness(
     out = claim.folder
     records: list[dict[str, Any]] = []
     n_computed = 0
-    for sample in samples:
-        with_freq = sample.index < n_frequency_samples
-        run = [s for s in studies if with_freq or not s.frequency]
-        experiments = [experiment_of(priors, sample, p) for s in run for p in s.points]
-        before = len(list((out / "points").glob("*.json"))) if (out / "points").is_dir() else 0
-        rows = evaluate(
-            experiments,
-            execution,
-            store_dir=out / "points",
-            label=f"sample {sample.index + 1}/{n_samples}",
-            warn=warn,
-        )
-        n_computed += len(list((out / "points").glob("*.json"))) - before
-        tables, i = {}, 0
-        for s in run:
-            pts = [
-                point_of(p.index, e) for p, e in zip(s.points, experiments[i : i + len(s.points)])
-            ]
-            by_key = {pt.run_key: r for pt, r in zip(pts, rows[i : i + len(s.points)])}
-            tables[s.id] = build_table(pts, by_key, s.sweep_hash)
-            i += len(s.points)
-        decided = [c for c in claims if with_freq or c.study not in frequency_ids]
-        for rec in evaluate_claims(claims=decided, tables=tables):
-            records.append(
-                {
-                    "sample": sample.index,
-                    "claim": rec["id"],
-                    "study": rec["study"],
-                    "verdict": rec["verdict"],
-                    "holds": rec["holds"] is True,
-                    "our_value": rec["our_value"],
-                    "ours": rec["ours"],
-                }
+    with shared_workers(execution.n_jobs):  # one pool for all samples, not one per sample
+        for sample in samples:
+            n_computed += _run_sample(
+                sample,
+                priors,
+                studies,
+                claims,
+                n_frequency_samples,
+                out,
+                execution,
+                warn,
+                records,
+                n_samples,
             )
-        if on_sample is not None:
-            on_sample(_running_line(sample.index + 1, n_samples, records))
+            if on_sample is not None:
+                on_sample(_running_line(sample.index + 1, n_samples, records))
     verdicts = pd.DataFrame.from_records(records)
     verdicts["our_value"] = pd.to_numeric(verdicts["our_value"]).astype(float)
     samples_frame = _samples_frame(priors, samples, n_frequency_samples)
@@ -496,6 +473,61 @@ def robustness(
         owned.append(plot_shares(shares, out / FIGURE).name)
     claim.finish(owned)
     return result
+
+
+def _run_sample(
+    sample: Sample,
+    priors: Priors,
+    studies: Sequence[ClaimStudy],
+    claims: Sequence[Claim],
+    n_frequency_samples: int,
+    out: Path,
+    execution: ExecutionSettings,
+    warn: Callable[[str], None],
+    records: list[dict[str, Any]],
+    n_samples: int,
+) -> int:
+    """Run one sample's studies through the Evaluator, build their tables, decide the claims
+    (appended to ``records``); the number of runs it computed."""
+    from undulate.report.claims import evaluate_claims
+    from undulate.sweeps.batch import evaluate, point_of
+    from undulate.sweeps.cache import RunCache
+    from undulate.sweeps.tables import build_table
+
+    with_freq = sample.index < n_frequency_samples
+    run = [s for s in studies if with_freq or not s.frequency]
+    experiments = [experiment_of(priors, sample, p) for s in run for p in s.points]
+    store = out / "points"
+    before = RunCache(store).count()
+    rows = evaluate(
+        experiments,
+        execution,
+        store_dir=store,
+        label=f"sample {sample.index + 1}/{n_samples}",
+        warn=warn,
+    )
+    tables, i = {}, 0
+    for s in run:
+        chunk = experiments[i : i + len(s.points)]
+        pts = [point_of(p.index, e) for p, e in zip(s.points, chunk)]
+        by_key = {pt.run_key: r for pt, r in zip(pts, rows[i : i + len(s.points)])}
+        tables[s.id] = build_table(pts, by_key, s.sweep_hash)
+        i += len(s.points)
+    frequency_ids = {s.id for s in studies if s.frequency}
+    decided = [c for c in claims if with_freq or c.study not in frequency_ids]
+    for rec in evaluate_claims(claims=decided, tables=tables):
+        records.append(
+            {
+                "sample": sample.index,
+                "claim": rec["id"],
+                "study": rec["study"],
+                "verdict": rec["verdict"],
+                "holds": rec["holds"] is True,
+                "our_value": rec["our_value"],
+                "ours": rec["ours"],
+            }
+        )
+    return RunCache(store).count() - before
 
 
 def _running_line(done: int, total: int, records: list[dict[str, Any]]) -> str:
