@@ -23,7 +23,7 @@ parameters:
     low: 0.55
     high: 1.0
     reason: "normal plateau, estimated 0.85; below 1 (published), and sets the head-side and tail-side preferences (docs/parameters.md §8)"
-  - name: v_c_n.cardboard
+  - name: v_c_n_m_s.cardboard
     paths: [substrate.normal.v_c_m_s]
     substrate: cardboard
     distribution: log-uniform
@@ -36,15 +36,15 @@ parameters:
     distribution: log-uniform
     low: 0.021
     high: 0.039
-    reason: "tangential coefficient at rest, estimated 0.03; 30 % either side, the spread that keeps optimal speeds in the paper's 20-35 mm/s"
+    reason: "tangential coefficient at rest, estimated 0.03; known to about 30 %: chosen to put speeds in the paper's 20-35 mm/s, and speed scales as mu_t^-1.1 (docs/parameters.md §8)"
   - name: mu_t_inf.cardboard
     paths: [substrate.tangential.mu_inf]
     substrate: cardboard
     distribution: log-uniform
     low: 0.042
     high: 0.078
-    reason: "tangential plateau, estimated 0.06; speed scales as mu_t^-1.1, so 30 % keeps the paper's speed range; above the rest value (a rising law)"
-  - name: v_c_t.cardboard
+    reason: "tangential plateau, estimated 0.06; known to about 30 % for the same reason as mu_t0, and kept at or above the rest value's range (a rising law)"
+  - name: v_c_t_m_s.cardboard
     paths: [substrate.tangential.v_c_m_s]
     substrate: cardboard
     distribution: log-uniform
@@ -64,7 +64,7 @@ parameters:
     low: 0.55
     high: 1.0
     reason: "normal plateau, estimated 0.9; below 1 (published), and sets the head-side and tail-side preferences (docs/parameters.md §8)"
-  - name: v_c_n.cloth
+  - name: v_c_n_m_s.cloth
     paths: [substrate.normal.v_c_m_s]
     substrate: cloth
     distribution: log-uniform
@@ -75,17 +75,17 @@ parameters:
     paths: [substrate.tangential.mu0]
     substrate: cloth
     distribution: log-uniform
-    low: 0.0245
-    high: 0.0455
-    reason: "tangential coefficient at rest, estimated 0.035; 30 % either side, the spread that keeps optimal speeds in the paper's 20-35 mm/s"
+    low: 0.025
+    high: 0.04
+    reason: "tangential coefficient at rest, estimated 0.035; known to about 30 %: chosen to put speeds in the paper's 20-35 mm/s, and speed scales as mu_t^-1.1 (docs/parameters.md §8)"
   - name: mu_t_inf.cloth
     paths: [substrate.tangential.mu_inf]
     substrate: cloth
     distribution: log-uniform
-    low: 0.0455
-    high: 0.0585
-    reason: "tangential plateau, estimated 0.045; speed scales as mu_t^-1.1, so 30 % keeps the paper's speed range; above the rest value (a rising law)"
-  - name: v_c_t.cloth
+    low: 0.04
+    high: 0.06
+    reason: "tangential plateau, estimated 0.045; known to about 30 % for the same reason as mu_t0, and kept at or above the rest value's range (a rising law)"
+  - name: v_c_t_m_s.cloth
     paths: [substrate.tangential.v_c_m_s]
     substrate: cloth
     distribution: log-uniform
@@ -105,7 +105,7 @@ parameters:
     low: 1.0
     high: 1.4
     reason: "normal plateau, estimated 1.1; at or above 1 (published), and sets the head-side and tail-side preferences (docs/parameters.md §8)"
-  - name: v_c_n.panel
+  - name: v_c_n_m_s.panel
     paths: [substrate.normal.v_c_m_s]
     substrate: panel
     distribution: log-uniform
@@ -118,15 +118,15 @@ parameters:
     distribution: log-uniform
     low: 0.0245
     high: 0.0455
-    reason: "tangential coefficient at rest, estimated 0.035; 30 % either side, the spread that keeps optimal speeds in the paper's 20-35 mm/s"
+    reason: "tangential coefficient at rest, estimated 0.035; known to about 30 %: chosen to put speeds in the paper's 20-35 mm/s, and speed scales as mu_t^-1.1 (docs/parameters.md §8)"
   - name: mu_t_inf.panel
     paths: [substrate.tangential.mu_inf]
     substrate: panel
     distribution: log-uniform
     low: 0.049
     high: 0.091
-    reason: "tangential plateau, estimated 0.07; speed scales as mu_t^-1.1, so 30 % keeps the paper's speed range; above the rest value (a rising law)"
-  - name: v_c_t.panel
+    reason: "tangential plateau, estimated 0.07; known to about 30 % for the same reason as mu_t0, and kept at or above the rest value's range (a rising law)"
+  - name: v_c_t_m_s.panel
     paths: [substrate.tangential.v_c_m_s]
     substrate: panel
     distribution: log-uniform
@@ -146,7 +146,7 @@ parameters:
     low: 1.0
     high: 1.4
     reason: "normal plateau, estimated 1.2; at or above 1 (published), and sets the head-side and tail-side preferences (docs/parameters.md §8)"
-  - name: v_c_n.pomc
+  - name: v_c_n_m_s.pomc
     paths: [substrate.normal.v_c_m_s]
     substrate: pomc
     distribution: log-uniform
@@ -159,15 +159,15 @@ parameters:
     distribution: log-uniform
     low: 0.0245
     high: 0.0455
-    reason: "tangential coefficient at rest, estimated 0.035; 30 % either side, the spread that keeps optimal speeds in the paper's 20-35 mm/s"
+    reason: "tangential coefficient at rest, estimated 0.035; known to about 30 %: chosen to put speeds in the paper's 20-35 mm/s, and speed scales as mu_t^-1.1 (docs/parameters.md §8)"
   - name: mu_t_inf.pomc
     paths: [substrate.tangential.mu_inf]
     substrate: pomc
     distribution: log-uniform
     low: 0.049
     high: 0.091
-    reason: "tangential plateau, estimated 0.07; speed scales as mu_t^-1.1, so 30 % keeps the paper's speed range; above the rest value (a rising law)"
-  - name: v_c_t.pomc
+    reason: "tangential plateau, estimated 0.07; known to about 30 % for the same reason as mu_t0, and kept at or above the rest value's range (a rising law)"
+  - name: v_c_t_m_s.pomc
     paths: [substrate.tangential.v_c_m_s]
     substrate: pomc
     distribution: log-uniform
@@ -175,7 +175,7 @@ parameters:
     high: 0.1
     reason: "long: the tangential law still rises at the tested speeds (published); estimated 50 mm/s, known to a factor of 2 at best"
   # --- every substrate
-  - name: eps
+  - name: eps_m2_s2
     paths: [substrate.eps_m2_s2]
     distribution: log-uniform
     low: 3.0e-4
@@ -188,7 +188,7 @@ parameters:
     low: 0.03
     high: 0.3
     reason: "assumed 0.1 without free-decay data; a factor of about 3 either side, from a lightly to a strongly damped elastomer"
-  - name: damping_inertia
+  - name: damping_inertia_kg_m2
     rule: damping_inertia
     distribution: log-uniform
     low: 6.0e-7

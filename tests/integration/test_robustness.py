@@ -225,3 +225,28 @@ def test_the_shipped_priors_load_and_every_value_at_its_ends_makes_an_experiment
     claims = [c for c in load_claims(manifest).claims if c.study == "fig08"]
     check_priors(priors, claim_studies(manifest, claims, []))  # raises on a refused value
     assert all(p.reason for p in priors.parameters) and all(c.reason for c in priors.choices)
+
+
+def test_every_shipped_range_contains_paper_estimates_value():
+    """A prior is a range around what the shipped set estimates, never beside it."""
+    from undulate import config as cfg
+    from undulate.config.assign import number_at
+    from undulate.config.loading import experiment_at
+    from undulate.config.schema.priors import DAMPING_DEFAULTS, Priors
+    from undulate.studies.robustness import DEFAULT_PRIORS
+
+    priors = cfg.load_config(Priors, DEFAULT_PRIORS)
+    base = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
+    shipped = {
+        "damping_ratio": DAMPING_DEFAULTS["damping_ratio"],
+        "damping_inertia": DAMPING_DEFAULTS["damping_inertia"],
+        "head_mass_share": 1 / base.body.n_links,
+    }
+    for par in priors.parameters:
+        if par.rule != "paths":
+            value = shipped[par.rule]
+        else:
+            sets = {**priors.set, "substrate": par.substrate or base.substrate.name}
+            doc = experiment_at(base, sets).model_dump(mode="json")
+            value = number_at(doc, par.paths[0]) / (par.factors[0] if par.factors else 1.0)
+        assert par.low <= value <= par.high, (par.name, value)

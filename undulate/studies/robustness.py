@@ -246,15 +246,15 @@ def check_priors(priors: Priors, studies: Sequence[ClaimStudy]) -> None:
                 edge += option.weight
                 sample = samples_of(priors, row[None, :])[0]
                 for point in firsts.values():
-                    _checked(priors, sample, point, f"option {choice.name}={option.name}, ")
+                    _checked(priors, sample, point, f"option {choice.name}={option.name}, ", end)
         if not priors.choices:
             sample = samples_of(priors, np.full((1, d), end))[0]
             for point in firsts.values():
-                _checked(priors, sample, point, "")
+                _checked(priors, sample, point, "", end)
 
 
-def _checked(priors: Priors, sample: Sample, point: Point, what: str) -> None:
-    ends = "low" if sample.unit and sample.unit[0] == 0.0 else "high"
+def _checked(priors: Priors, sample: Sample, point: Point, what: str, end: float) -> None:
+    ends = "low" if end == 0.0 else "high"
     try:
         experiment_of(priors, sample, point)
     except ConfigError as exc:
@@ -430,10 +430,13 @@ def robustness(
         if frequency_ids and n_frequency_samples < n_samples
         else []
     )
-    meta = {"seed": seed, "design": design, "units": {}}
-    storage.write_parquet(out / "verdicts.parquet", verdicts, meta)
-    storage.write_parquet(out / "samples.parquet", samples_frame, meta)
-    storage.write_parquet(out / "shares.parquet", shares, meta)
+    for name, frame in (
+        ("verdicts.parquet", verdicts),
+        ("samples.parquet", samples_frame),
+        ("shares.parquet", shares),
+    ):
+        meta = {"seed": seed, "design": design, "units": storage.column_units(list(frame))}
+        storage.write_parquet(out / name, frame, meta)
     wall = time.perf_counter() - t0
     result = RobustnessResult(
         out, shares, verdicts, samples_frame, n_grid_runs + n_freq_runs, n_computed, wall, notes
