@@ -61,3 +61,40 @@ def test_values_follow_their_distribution_and_options_their_weights():
     priors = Priors(parameters=[log], choices=[choice])
     s = samples_of(priors, np.array([[0.5, 0.9]]))[0]
     assert s.values == {"b": pytest.approx(10.0)} and s.options == {"m": "b"}
+
+
+def test_the_rules_set_every_damping_from_one_ratio_and_the_head_share_of_the_mass():
+    from undulate import config as cfg
+    from undulate.studies.robustness import experiment_of
+    from undulate.sweeps.batch import point_of
+
+    base = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
+    priors = Priors.model_validate(
+        {
+            "set": {"body": "wheels"},
+            "parameters": [
+                {"name": "z", "rule": "damping_ratio", "low": 0.2, "high": 0.2, "reason": "r"},
+                {"name": "i", "rule": "damping_inertia", "low": 1e-6, "high": 1e-6, "reason": "r"},
+                {"name": "h", "rule": "head_mass_share", "low": 0.4, "high": 0.4, "reason": "r"},
+                {
+                    "name": "w",
+                    "paths": ["body.contacts.0.across_m", "body.contacts.1.across_m"],
+                    "factors": [0.5, -0.5],
+                    "low": 0.03,
+                    "high": 0.03,
+                    "reason": "r",
+                },
+            ],
+        }
+    )
+    sample = samples_of(priors, np.zeros((1, 4)))[0]
+    exp = experiment_of(priors, sample, point_of(0, base))
+    for joint in exp.joints:
+        assert joint.damping_N_m_s_per_rad == pytest.approx(
+            2 * 0.2 * math.sqrt(joint.stiffness_N_m_per_rad * 1e-6), rel=1e-12
+        )
+    masses = exp.body.masses_kg()
+    assert sum(masses) == pytest.approx(base.body.total_mass_kg, rel=1e-12)
+    assert masses[-1] == pytest.approx(0.4 * sum(masses), rel=1e-12)  # the head: the last link
+    assert len(set(masses[:-1])) == 1
+    assert [c.across_m for c in exp.body.contacts] == [0.015, -0.015]

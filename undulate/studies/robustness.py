@@ -312,8 +312,11 @@ def check_size(
         raise ConfigError(
             f"--frequency-samples: {n_frequency_samples}; allowed: 0 to --samples ({n_samples})"
         )
-    grid = sum(len(s.points) for s in studies if not s.frequency)
-    freq = sum(len(s.points) for s in studies if s.frequency)
+    # distinct runs: points shared by studies (figure 8 and table 1 are points of figure 10)
+    # stay shared at every sample, since every point of a sample gets the same values
+    grid_keys = {p.run_key for s in studies if not s.frequency for p in s.points}
+    grid = len(grid_keys)
+    freq = len({p.run_key for s in studies if s.frequency for p in s.points} - grid_keys)
     runs = n_samples * grid + n_frequency_samples * freq
     if runs > MAX_STUDY_RUNS:
         raise ConfigError(
