@@ -78,7 +78,7 @@ def test_a_prior_of_zero_width_gives_the_reports_verdict_on_every_claim(tmp_path
         manifest_path=manifest,
         out_dir=tmp_path / "paper",
         only=CLAIM_STUDIES,
-        execution=ExecutionSettings(n_jobs=2),
+        execution=ONE,
     )
     tables = {r.study.id: pd.read_parquet(r.out_dir / "points.parquet") for r in reproduced.runs}
     report = {
