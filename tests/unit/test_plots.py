@@ -395,3 +395,25 @@ def test_an_unlabelled_observation_is_named_by_its_substrate_and_body():
         ]}
     )  # fmt: skip
     assert [observation_label(o) for o in t.observations] == ["panel (3,5,4) speed", "mine"]
+
+
+def test_robustness_bars_keep_the_claims_order_and_draw_each_interval(monkeypatch, tmp_path):
+    from undulate.plots import studies
+
+    figs = _captured(monkeypatch, studies)
+    shares = pd.DataFrame(
+        {
+            "claim": ["a", "b"],
+            "n_samples": [8, 4],
+            "share_holds": [0.25, 1.0],
+            "share_low": [0.07, 0.51],
+            "share_high": [0.59, 1.0],
+        }
+    )
+    studies.plot_shares(shares, tmp_path / "s.png")
+    ax = figs[0].axes[0]
+    at = dict(zip((t.get_text() for t in ax.get_yticklabels()), ax.get_yticks()))
+    assert at["a (n=8)"] > at["b (n=4)"]  # the first claim on top
+    assert sorted(p.get_width() for p in ax.patches) == [25.0, 100.0]
+    segments = ax.collections[0].get_segments()  # one interval line per claim, in %
+    assert sorted((s[0][0], s[1][0]) for s in segments) == [(7.0, 59.0), (51.0, 100.0)]

@@ -210,6 +210,6 @@ def plot_shares(shares: pd.DataFrame, path: Path) -> Path:
     ax.set_yticks(y, [f"{c} (n={k})" for c, k in zip(shares["claim"], shares["n_samples"])])
     ax.tick_params(axis="y", labelsize=7)
     ax.set_xlim(0, 100)
-    ax.set_xlabel("holds in this share of the prior [%] (bars: 95 % Wilson interval)")
+    ax.set_xlabel("holds in this share of the prior [%] (lines: 95 % Wilson interval)")
     ax.set_title("Which claims survive the unknowns", fontsize=10)
     return save(fig, path)
