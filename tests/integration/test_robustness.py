@@ -11,6 +11,7 @@ import yaml
 
 from tests.integration.helpers import run_cli
 from tests.integration.paper_study import PROTOCOL, write_reduced_studies
+from undulate.errors import StorageError
 from undulate.report.claims import evaluate_claims
 from undulate.report.spec import PAPER_DIR, load_claims
 from undulate.studies.robustness import robustness
@@ -142,6 +143,9 @@ def test_the_shares_at_n_and_2n_agree_within_their_intervals(small, tmp_path):
     assert (full.shares["n_samples"] == 8).all()
     # the optimum's rank follows the samples: some claim's outcome varies over the prior
     assert full.verdicts.groupby("claim")["our_value"].nunique().max() > 1
+    # more samples may join a folder; another design may not
+    with pytest.raises(StorageError, match="other priors, studies, seed or design"):
+        robustness(n_samples=4, seed=1, execution=ONE, **options)
 
 
 def test_resuming_after_an_interrupt_gives_the_same_tables(small, tmp_path):
