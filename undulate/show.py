@@ -283,6 +283,9 @@ def _body_robustness(run: Path, finished: bool | None, include_unconverged: bool
             f"priors       {doc['priors']}",
         ]
         for c in doc["claims"]:
+            if not c["n_samples"]:
+                lines.append(f"claim        {c['claim']}: not judged (no sample ran its study)")
+                continue
             lines.append(
                 f"claim        {c['claim']}: holds in {100 * c['share_holds']:.0f} % "
                 f"[{100 * c['share_low']:.0f}, {100 * c['share_high']:.0f}] of "

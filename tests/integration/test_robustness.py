@@ -148,6 +148,33 @@ def test_the_shares_at_n_and_2n_agree_within_their_intervals(small, tmp_path):
         robustness(n_samples=4, seed=1, execution=ONE, **options)
 
 
+def test_without_frequency_samples_those_claims_are_listed_as_not_judged(tmp_path):
+    manifest = write_reduced_studies(tmp_path / "studies")
+    doc = yaml.safe_load(manifest.read_text())
+    doc["studies"] = [s for s in doc["studies"] if s["id"] in ("fig08", "fig12")]
+    manifest.write_text(yaml.safe_dump(doc, sort_keys=False))
+    claims = yaml.safe_load((manifest.parent / "claims.yaml").read_text())
+    claims["claims"] = [c for c in claims["claims"] if c["study"] in ("fig08", "fig12")]
+    (manifest.parent / "claims.yaml").write_text(yaml.safe_dump(claims, sort_keys=False))
+    result = robustness(
+        priors_path=_priors(tmp_path / "p.yaml", WIDE),
+        manifest_path=manifest,
+        out_dir=tmp_path / "rob",
+        n_samples=2,
+        n_frequency_samples=0,
+        execution=ONE,
+    )
+    shares = result.shares.set_index("claim")
+    assert set(result.verdicts["study"]) == {"fig08"}  # no frequency run at all
+    assert (shares.loc[shares["study"] == "fig12", "n_samples"] == 0).all()
+    assert (shares.loc[shares["study"] == "fig08", "n_samples"] == 2).all()
+    assert "fig12.frequency-vs-substrate                 not judged" in result.report()
+    assert (tmp_path / "rob" / "shares.png").is_file()
+    code, out = run_cli("show", str(tmp_path / "rob"))
+    assert code == 0 and "fig12.frequency-vs-stiffness: not judged" in out, out
+    assert "are not judged (--frequency-samples 0)" in out
+
+
 def test_resuming_after_an_interrupt_gives_the_same_tables(small, tmp_path):
     priors = _priors(tmp_path / "wide.yaml", WIDE)
     options = {"priors_path": priors, "manifest_path": small, "n_samples": 4}

@@ -285,6 +285,9 @@ class RobustnessResult:
             f"{'claim':<44} {'holds in':>9} {'95 % interval':>15}  n  decided by",
         ]
         for _, r in self.shares.iterrows():
+            if not r["n_samples"]:
+                lines.append(f"{r['claim']:<44} not judged (no sample ran its study)")
+                continue
             lines.append(
                 f"{r['claim']:<44} {100 * r['share_holds']:8.1f}% "
                 f"[{100 * r['share_low']:5.1f}, {100 * r['share_high']:5.1f}] "
@@ -425,14 +428,16 @@ def robustness(
     verdicts["our_value"] = pd.to_numeric(verdicts["our_value"]).astype(float)
     samples_frame = _samples_frame(priors, samples, n_frequency_samples)
     shares, deciders = _shares(claims, priors, verdicts, samples_frame)
-    notes = (
-        [
-            f"claims on {', '.join(sorted(frequency_ids))} (several drive frequencies) are judged "
-            f"on the first {n_frequency_samples} of the {n_samples} samples"
-        ]
-        if frequency_ids and n_frequency_samples < n_samples
-        else []
-    )
+    notes = []
+    if frequency_ids and n_frequency_samples < n_samples:
+        shown = ", ".join(sorted(frequency_ids))
+        notes.append(
+            f"claims on {shown} (several drive frequencies) are judged on the first "
+            f"{n_frequency_samples} of the {n_samples} samples"
+            if n_frequency_samples
+            else f"claims on {shown} (several drive frequencies) are not judged "
+            "(--frequency-samples 0)"
+        )
     for name, frame in (
         ("verdicts.parquet", verdicts),
         ("samples.parquet", samples_frame),
