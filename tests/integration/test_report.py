@@ -339,3 +339,168 @@ def test_share_with_refuses_a_folder_that_is_not_a_reproduction(paper, tmp_path)
     assert code == 2, output
     assert output.startswith("error: --share-with ") and "undulate reproduce" in output, output
     assert not (tmp_path / "o" / "fig08").exists()
+
+
+# ------------------------------------------------------------------- report --robustness
+@pytest.fixture(scope="module")
+def robust(tmp_path_factory):
+    """A finished undulate robustness folder on figure 10's cardboard claims (8 points, 4
+    samples of two priors: the claims of the report's claims file it judges)."""
+    from tests.integration.test_robustness import WIDE, _priors, _small_manifest
+    from undulate.studies.robustness import robustness
+
+    root = tmp_path_factory.mktemp("robust")
+    result = robustness(
+        priors_path=_priors(root / "wide.yaml", WIDE),
+        manifest_path=_small_manifest(root / "configs"),
+        out_dir=root / "rob",
+        n_samples=4,
+        execution=ExecutionSettings(n_jobs=1),
+        figures=False,
+    )
+    return result.out_dir
+
+
+def test_robustness_adds_the_share_of_each_judged_claim_beside_it(paper, robust, tmp_path):
+    from undulate.report.build import readme_block, readme_block_of
+    from undulate.report.markdown import README_BEGIN, README_END
+    from undulate.report.robustness import COLUMN, RESULT, share_text
+    from undulate.studies import robustness as study
+
+    assert RESULT == study.RESULT  # the report reads the file the study writes
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{README_BEGIN}\nstale\n{README_END}\n")
+    out = tmp_path / "r"
+    code, output = invoke(
+        "report",
+        "--studies",
+        str(paper["root"] / "studies"),
+        "--out",
+        str(out),
+        "--robustness",
+        str(robust),
+        "--update-readme",
+        str(readme),
+    )
+    assert code == 0, output
+    shares = pd.read_parquet(robust / "shares.parquet").set_index("claim")
+    assert len(shares) >= 2 and (shares["n_samples"] == 4).all()
+    doc = json.loads((out / "claims.json").read_text())
+    header = doc["robustness"]
+    assert (header["n_samples"], header["seed"], header["design"]) == (4, 0, "sobol")
+    assert header["priors"].endswith("wide.yaml")
+    md = (out / "report.md").read_text()
+    html = (out / "index.html").read_text()
+    block = readme_block_of(readme.read_text())
+    assert block == readme_block(doc["claims"], header)  # the README from claims.json alone
+    judged = [c for c in doc["claims"] if c["id"] in shares.index]
+    assert {c["id"] for c in judged} == set(shares.index)
+    for c in doc["claims"]:
+        if c["id"] not in shares.index:
+            assert c["robustness"] is None, c["id"]
+            continue
+        row = shares.loc[c["id"]]
+        mine = c["robustness"]
+        assert mine["n_samples"] == row["n_samples"] and mine["n_holds"] == row["n_holds"]
+        assert mine["share_holds"] == pytest.approx(row["share_holds"], abs=1e-12)
+        assert (mine["share_low"], mine["share_high"]) == (row["share_low"], row["share_high"])
+        cell = share_text(mine)
+        assert cell == (
+            f"{100 * row['share_holds']:.0f} % [{100 * row['share_low']:.0f}, "
+            f"{100 * row['share_high']:.0f}] (4 samples)"
+        )
+        assert cell in md and cell in html and cell in block, c["id"]
+    for text in (md, block):  # the column, the header naming priors, N and seed, the others
+        assert f"| {COLUMN} | verdict |" in text
+        assert "the share of 4 parameter vectors drawn from the priors" in text
+        assert "(sobol design, seed 0)" in text and "wide.yaml" in text
+        assert "| not judged | " in text
+    assert f"<th>{COLUMN}</th><th>verdict</th>" in html and 'id="robustness"' in html
+    frame = pd.read_parquet(out / "claims.parquet").set_index("claim")
+    for cid in shares.index:
+        assert frame.loc[cid, "robustness_share_holds"] == pytest.approx(
+            shares.loc[cid, "share_holds"], abs=1e-12
+        )
+        assert frame.loc[cid, "robustness_n_samples"] == 4
+    assert frame["robustness_n_samples"].isna().sum() == len(frame) - len(shares)
+
+
+def test_a_report_without_robustness_has_no_robustness_column(paper):
+    from undulate.report.robustness import COLUMN, NOT_JUDGED
+
+    out = paper["report"].out_dir
+    doc = json.loads((out / "claims.json").read_text())
+    assert "robustness" not in doc and all("robustness" not in c for c in doc["claims"])
+    md = (out / "report.md").read_text()
+    assert COLUMN not in md and NOT_JUDGED not in md
+    assert "| claim | source | paper | undulate | tolerance | basis | verdict |" in md
+    assert COLUMN not in (out / "index.html").read_text()
+    frame = pd.read_parquet(out / "claims.parquet")
+    assert not [c for c in frame.columns if c.startswith("robustness")]
+
+
+def _damaged(robust: Path, tmp_path: Path, how: str) -> Path:
+    import shutil
+
+    folder = tmp_path / "rob"
+    shutil.copytree(robust, folder)
+    result, manifest = folder / "robustness.json", folder / "manifest.json"
+    doc, meta = json.loads(result.read_text()), json.loads(manifest.read_text())
+    if how == "running":
+        meta["status"] = "running"
+    elif how == "another kind":
+        meta["kind"] = "sensitivity"
+    elif how == "unknown claim":
+        doc["claims"][0]["claim"] = "fig10.no-such-claim"
+    elif how == "another test":
+        doc["claims"][0]["test"] = "speed" if doc["claims"][0]["test"] != "speed" else "optimum"
+    elif how == "more holds than samples":
+        doc["claims"][0]["n_holds"] = doc["claims"][0]["n_samples"] + 1
+    elif how == "interval beside its share":
+        doc["claims"][0].update(n_holds=4, share_low=0.0, share_high=0.5)
+    elif how == "not json":
+        result.write_text('{"claims": [')
+        return folder
+    elif how == "no result":
+        result.unlink()
+        return folder
+    result.write_text(json.dumps(doc))
+    manifest.write_text(json.dumps(meta))
+    return folder
+
+
+@pytest.mark.parametrize(
+    ("how", "says"),
+    [
+        ("running", "is not finished (its manifest says running)"),
+        ("another kind", "is a sensitivity folder, not a folder written by undulate robustness"),
+        ("unknown claim", "claim fig10.no-such-claim is not a claim of this report"),
+        ("another test", "in this report's claims file"),
+        ("more holds than samples", "is above n_samples 4"),
+        ("interval beside its share", "does not hold its share 4/4"),
+        ("not json", "robustness.json is not a robustness result"),
+        ("no result", "robustness.json is missing"),
+    ],
+)
+def test_report_refuses_a_damaged_robustness_folder_in_one_line(paper, robust, tmp_path, how, says):
+    folder = _damaged(robust, tmp_path, how)
+    out = tmp_path / "r"
+    code, output = invoke(
+        "report", "--studies", str(paper["root"] / "studies"), "--out", str(out),
+        "--robustness", str(folder),
+    )  # fmt: skip
+    assert code == 2, output
+    assert output.startswith("error: --robustness ") and len(output.strip().splitlines()) == 1
+    assert says in output, output
+    assert not out.exists()  # refused before the report folder is made
+
+
+def test_report_refuses_a_reproduce_folder_as_robustness(paper, tmp_path):
+    studies = str(paper["root"] / "studies")
+    code, output = invoke(
+        "report", "--studies", studies, "--out", str(tmp_path / "r"), "--robustness", studies
+    )
+    assert code == 2 and "is a reproduce folder, not a folder written by undulate robustness" in (
+        output
+    ), output
+    assert len(output.strip().splitlines()) == 1

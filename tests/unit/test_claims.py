@@ -406,7 +406,8 @@ def test_the_readme_shows_the_tables_of_the_shipped_expected_claims():
     last full `make reproduce` (both are written by it)."""
     expected = json.loads((PAPER_DIR / "expected.json").read_text())
     text = (ROOT / "README.md").read_text()
-    assert build.readme_block_of(text) == build.readme_block(expected["claims"])
+    block = build.readme_block(expected["claims"], expected.get("robustness"))
+    assert build.readme_block_of(text) == block
 
 
 # ---------------------------------------------------------------------- the shipped studies

@@ -93,6 +93,13 @@ def report(
         metavar="DIR",
         help="Another undulate reproduce folder to show beside (repeatable).",
     ),
+    robustness: Path | None = typer.Option(
+        None,
+        "--robustness",
+        metavar="DIR",
+        help="A finished undulate robustness folder: beside each claim it judged, the share of "
+        "the plausible parameters in which the claim holds.",
+    ),
 ) -> None:
     """Compare the reproduced studies with the paper: index.html, report.md, claims.json."""
     from undulate.report.build import ClaimsChanged, build_report
@@ -104,6 +111,7 @@ def report(
         update_readme_path=update_readme,
         write_expected=write_expected,
         compare=[user_path(p) for p in compare or []],
+        robustness=user_path(robustness) if robustness else None,
     )
     echo(result.report())
     if result.problems:

@@ -10,6 +10,9 @@ Writes into the report folder (default ``results/report/``):
   script, no font or style sheet from elsewhere), from the Jinja2 template
   ``undulate/report/templates/report.html.j2``.
 
+``--robustness DIR`` adds beside each claim the share of the plausible parameters in which it
+holds, from a folder of ``undulate robustness`` (:mod:`undulate.report.robustness`).
+
 ``--update-readme FILE`` rewrites the block between :data:`README_BEGIN` and :data:`README_END`
 with :func:`readme_block` of the claims (nothing else of the file changes); ``--check
 EXPECTED.json`` compares the claims with a stored evaluation (:func:`check_claims`) and fails
@@ -30,6 +33,7 @@ from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
+from undulate.report import robustness as robustness_mod
 from undulate.report import why as why_mod
 from undulate.report.figures import MIME, Drawn, Figure, section_figures
 from undulate.report.markdown import (
@@ -213,11 +217,14 @@ def build_report(
     write_expected: str | Path | None = None,
     compare: list[str | Path] | None = None,
     evidence: why_mod.Evidence | None = None,
+    robustness: str | Path | None = None,
 ) -> ReportResult:
     """Evaluate the claims on a reproduced folder and write the report; see the module doc.
 
     ``compare``: other reproduced folders (another parameter set, say), whose verdicts are shown
     beside each claim's; the claims, the check and the README use ``studies_dir`` only.
+    ``robustness``: a finished folder of ``undulate robustness`` whose shares are shown beside
+    each claim it judged (``not judged`` beside the others), checked before anything is written.
     ``evidence``: what the calibration and reach studies found, shown beside each failing claim
     (default: :func:`undulate.report.why.load_evidence` from their usual folders).
 
@@ -235,6 +242,12 @@ def build_report(
     manifest_path = Path(record["manifest"])
     manifest: Manifest = cfg.load_config(Manifest, manifest_path)
     spec: ClaimsFile = cfg.load_config(ClaimsFile, resolve(manifest_path, manifest.claims))
+    robust = (
+        robustness_mod.read_robustness(Path(robustness), spec.claims)
+        if robustness is not None
+        else None
+    )
+    robust_header = robust["header"] if robust is not None else None
     claim = storage.claim_folder(  # never into a folder of other files: it prunes figures/
         out_dir,
         kind="report",
@@ -251,6 +264,8 @@ def build_report(
     for r, c in zip(records, spec.claims):
         r["study_title"] = titles[c.study]
         r["substrate"] = c.substrate
+        if robust is not None:  # None: a claim the study did not judge
+            r["robustness"] = robust["shares"].get(c.id)
     evidence = evidence if evidence is not None else why_mod.load_evidence()
     for r, c in zip(records, spec.claims):
         r["_why"] = why_mod.explain(r, c.body, evidence)
@@ -288,6 +303,8 @@ def build_report(
         "summary": claims_mod.summary(plain),
         "claims": plain,
     }
+    if robust is not None:
+        doc["robustness"] = robust["header"]
     expected_doc = dict(doc)  # --write-expected: the claims, not what this machine's studies say
     doc["why"] = {r["id"]: r["_why"] for r in records if r["_why"]}
     doc["evidence"] = {
@@ -320,10 +337,15 @@ def build_report(
         },
     )
     storage.write_text(
-        out / "report.md", report_md(manifest.paper, params, run, sections, compared)
+        out / "report.md",
+        report_md(manifest.paper, params, run, sections, compared, robust_header),
     )
     context = {
         "compared": compared,
+        "robustness": robust_header,
+        "robustness_column": robustness_mod.COLUMN,
+        "robustness_text": robustness_mod.header_text(robust_header) if robust_header else "",
+        "share_text": robustness_mod.share_text,
         "paper": manifest.paper,
         "params": params,
         "run": run,
@@ -352,7 +374,7 @@ def build_report(
     result = ReportResult(out_dir=out, records=plain)
     if update_readme_path is not None:
         path = Path(update_readme_path)
-        update_readme(path, readme_block(plain))
+        update_readme(path, readme_block(plain, robust_header))
         result.readme = path
     if write_expected is not None:
         storage.write_json(Path(write_expected), {**expected_doc, **_compared_of(doc)})

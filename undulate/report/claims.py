@@ -149,7 +149,8 @@ def evaluate_claims(
 
 def claims_frame(records: list[dict[str, Any]]) -> pd.DataFrame:
     """The claims as a table (``claims.parquet``): one row per claim; ``rows`` lists the
-    ``study/point`` rows it was computed from, ``config_hashes`` their point hashes."""
+    ``study/point`` rows it was computed from, ``config_hashes`` their point hashes; with
+    ``report --robustness`` the ``robustness_*`` columns hold each claim's share."""
     import pandas as pd
 
     frame = pd.DataFrame.from_records(records)
@@ -157,6 +158,13 @@ def claims_frame(records: list[dict[str, Any]]) -> pd.DataFrame:
     frame["holds"] = frame["holds"].astype("boolean")
     for col in ("paper_value", "our_value", "tolerance", "check_tolerance"):
         frame[col] = pd.to_numeric(frame[col], errors="coerce").astype(float)
+    if "robustness" in frame:  # report --robustness: one column per number, NaN: not judged
+        shares = frame.pop("robustness")
+        for key in ("share_holds", "share_low", "share_high"):
+            frame[f"robustness_{key}"] = [float(s[key]) if s else math.nan for s in shares]
+        frame["robustness_n_samples"] = pd.array(
+            [s["n_samples"] if s else None for s in shares], dtype="Int64"
+        )
     return frame
 
 

@@ -12,6 +12,7 @@ from undulate import __version__, storage
 from undulate.errors import StorageError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
+from undulate.report import robustness as robustness_mod
 
 if TYPE_CHECKING:
     from undulate.report.build import Section
@@ -50,13 +51,12 @@ def basis_text(record: dict[str, Any]) -> str:
 
 def claims_table_md(records: list[dict[str, Any]], *, details: bool = True) -> list[str]:
     """A Markdown table of claims: claim, (source,) paper, ours (with the detail), tolerance,
-    basis, verdict."""
-    if details:
-        head = "| claim | source | paper | undulate | tolerance | basis | verdict |"
-        lines = [head, "|---|---|---|---|---|---|---|"]
-    else:
-        head = "| claim | paper | undulate | tolerance | basis | verdict |"
-        lines = [head, "|---|---|---|---|---|---|"]
+    basis, (the robustness share, when the records have one: ``report --robustness``,) verdict."""
+    robust = any("robustness" in r for r in records)
+    names = ["claim", *(["source"] if details else []), "paper", "undulate", "tolerance", "basis"]
+    names += [robustness_mod.COLUMN] if robust else []
+    names.append("verdict")
+    lines = ["| " + " | ".join(names) + " |", "|" + "---|" * len(names)]
     for r in records:
         ours = r["ours"] + (f" ({r['detail']})" if details and r.get("detail") else "")
         verdict = f"**{r['verdict']}**"
@@ -68,6 +68,7 @@ def claims_table_md(records: list[dict[str, Any]], *, details: bool = True) -> l
             ours,
             r["tolerance_text"],
             basis_text(r),
+            *([robustness_mod.share_text(r.get("robustness"))] if robust else []),
             verdict,
         ]
         lines.append("| " + " | ".join(_md_cell(c) for c in cells) + " |")
@@ -89,9 +90,10 @@ def _sections_of(records: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]
     return out
 
 
-def readme_block(records: list[dict[str, Any]]) -> str:
+def readme_block(records: list[dict[str, Any]], robustness: dict[str, Any] | None = None) -> str:
     """The README's generated block: the claims, by figure and table. A function of the claim
-    records alone, so the README can be checked against a stored ``claims.json``."""
+    records and the robustness header (``report --robustness``; ``robustness`` of a stored
+    ``claims.json``) alone, so the README can be checked against a stored ``claims.json``."""
     lines = [
         README_BEGIN,
         "",
@@ -100,6 +102,8 @@ def readme_block(records: list[dict[str, Any]]) -> str:
         BASIS_LEGEND + " Verdicts with the shipped parameters (`make reproduce`); each claim's "
         "details, and why each failing one fails, in `results/report/report.md`.",
     ]
+    if robustness is not None:
+        lines += ["", _md_text(robustness_mod.header_text(robustness))]
     for title, recs in _sections_of(records).items():
         lines += ["", f"**{title}**", "", *claims_table_md(recs, details=False)]
     lines += ["", README_END]
@@ -143,6 +147,7 @@ def report_md(
     run: dict[str, Any],
     sections: list[Section],
     compared: list[dict[str, Any]],
+    robustness: dict[str, Any] | None = None,
 ) -> str:
     every = [r for sec in sections for r in sec.claims]
     lines = [
@@ -155,6 +160,7 @@ def report_md(
         f"Made by undulate {__version__} from `undulate reproduce` ({run.get('n_points', 0)} "
         f"runs, {run.get('n_computed', 0)} computed in this run).",
         "",
+        *([_md_text(robustness_mod.header_text(robustness)), ""] if robustness else []),
         "## Parameter set",
         "",
         f"`{_md_text(params['name'])}`: {_md_text(params['kind'])}. Values by provenance tag: "
