@@ -138,6 +138,11 @@ def _probe(report: Path, tmp_path: Path):
         verdicts: [...document.querySelectorAll('table#claims td:last-child')]
             .map(t => t.textContent),
         title: document.title,
+        robustness: [...document.querySelectorAll('table#claims td.robustness')]
+            .map(t => t.textContent),
+        claims_wider: document.querySelector('table#claims').scrollWidth
+            - document.querySelector('table#claims').clientWidth,
+        page_wider: document.documentElement.scrollWidth - window.innerWidth,
         figures: [...document.images].map(img => {
             const shown = img.getBoundingClientRect().width;
             const label = img.closest('label');
@@ -159,15 +164,30 @@ def _probe(report: Path, tmp_path: Path):
     return open_page(report.as_uri(), expression, tmp_path / "chromium-profile")
 
 
-def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(paper, tmp_path):
+@pytest.mark.parametrize("with_robustness", [False, True], ids=["plain", "robustness"])
+def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(
+    paper, tmp_path, request, with_robustness
+):
     if chromium() is None:
         pytest.skip(
             "chromium is not installed (Debian: apt-get install chromium); .ci/run installs it"
         )
-    index = paper["report"].out_dir / "index.html"
+    report_dir = paper["report"].out_dir
+    if with_robustness:  # the same page with its robustness column
+        robust = request.getfixturevalue("robust")
+        report_dir = build_report(
+            studies_dir=paper["root"] / "studies", out_dir=tmp_path / "r", robustness=robust
+        ).out_dir
+    index = report_dir / "index.html"
     page = _probe(index, tmp_path)
     value = json.loads(page.value)
-    figures = paper["report"].out_dir / "figures"
+    if with_robustness:  # a cell per claim, each a share or "not judged", none cut off
+        assert len(value["robustness"]) == 35 and "not judged" in value["robustness"]
+        assert any(t.endswith("(4 samples)") for t in value["robustness"]), value["robustness"]
+    else:
+        assert value["robustness"] == []
+    assert value["claims_wider"] <= 0 and value["page_wider"] <= 0, value
+    figures = report_dir / "figures"
     n_figures = len([p for p in figures.iterdir() if p.suffix in (".png", ".gif")])
     assert len(value["images"]) == n_figures >= 5
     assert all(i["done"] and i["w"] > 0 for i in value["images"]), value["images"]
