@@ -73,18 +73,23 @@ freq-bodies: $(STAMP)  # the non-uniform bodies (3,5,4) and (5,1,5) of the READM
 # parameters (paper-estimate), then again with paper-calibrated into results/paper-calibrated/
 # (runs whose physics both sets share are reused), then the report (results/report/: one column
 # of verdicts per set) and the README's generated tables; fails when a claim of expected.json
-# (the paper-estimate claims) changed.
+# (the paper-estimate claims) changed. Once make robustness has finished, the report and the
+# README's tables also show how robust each claim is (the share of the priors where it holds).
+ROBUSTNESS_DIR := results/make/robustness
+REPORT_ROBUSTNESS = $(if $(wildcard $(ROBUSTNESS_DIR)/robustness.json),--robustness $(ROBUSTNESS_DIR))
 reproduce: $(STAMP)
 	$(BIN)/undulate reproduce --out results/paper
 	$(BIN)/undulate reproduce --out results/paper-calibrated --set parameter_set=paper-calibrated \
 		--share-with results/paper
 	$(BIN)/undulate report --studies results/paper --out results/report --update-readme README.md \
-		--compare results/paper-calibrated --check configs/experiments/paper/expected.json
+		--compare results/paper-calibrated --check configs/experiments/paper/expected.json \
+		$(REPORT_ROBUSTNESS)
 
 # Store the claims of the last make reproduce as the expected ones (review the report first).
 expected: $(STAMP)
 	$(BIN)/undulate report --studies results/paper --out results/report --update-readme README.md \
-		--compare results/paper-calibrated --write-expected configs/experiments/paper/expected.json
+		--compare results/paper-calibrated --write-expected configs/experiments/paper/expected.json \
+		$(REPORT_ROBUSTNESS)
 
 # make freq with each servo model (docs/model.md §3.1): the ideal servo (the same folder as make
 # freq, so either resumes the other), the rate-limited and the motor servo of
@@ -151,7 +156,7 @@ sensitivity: $(STAMP)
 # from results/make/robustness/points; a run with more samples reuses every earlier one.
 ROBUSTNESS_FLAGS ?= --samples 128 --frequency-samples 16 --seed 0
 robustness: $(STAMP)
-	$(BIN)/undulate robustness $(ROBUSTNESS_FLAGS) --n-jobs $(N_JOBS) --out results/make/robustness
+	$(BIN)/undulate robustness $(ROBUSTNESS_FLAGS) --n-jobs $(N_JOBS) --out $(ROBUSTNESS_DIR)
 
 # the optimal stiffness profile for 5, 7 and 9 links of the same total length and mass, from two
 # seeds each (CMA-ES is a local search: two starts show whether the profile is reproducible);
