@@ -362,6 +362,9 @@ def test_share_with_refuses_a_folder_that_is_not_a_reproduction(paper, tmp_path)
 
 
 # ------------------------------------------------------------------- report --robustness
+HOSTILE_TEXT = '<script>alert("x")</script><img src=x onerror=alert(1)>'
+
+
 @pytest.fixture(scope="module")
 def robust(tmp_path_factory):
     """A finished undulate robustness folder on figure 10's cardboard claims (8 points, 4
@@ -404,6 +407,7 @@ def test_robustness_adds_the_share_of_each_judged_claim_beside_it(paper, robust,
     )
     assert code == 0, output
     shares = pd.read_parquet(robust / "shares.parquet").set_index("claim")
+    assert f"{len(shares)} of 35 claims judged (4 samples)" in output
     assert len(shares) >= 2 and (shares["n_samples"] == 4).all()
     doc = json.loads((out / "claims.json").read_text())
     header = doc["robustness"]
@@ -478,6 +482,8 @@ def _damaged(robust: Path, tmp_path: Path, how: str) -> Path:
         doc["claims"][0]["n_holds"] = doc["claims"][0]["n_samples"] + 1
     elif how == "interval beside its share":
         doc["claims"][0].update(n_holds=4, share_low=0.0, share_high=0.5)
+    elif how == "a long priors text":
+        doc["priors"] = "x" * 5000
     elif how == "not json":
         result.write_text('{"claims": [')
         return folder
@@ -498,6 +504,7 @@ def _damaged(robust: Path, tmp_path: Path, how: str) -> Path:
         ("another test", "in this report's claims file"),
         ("more holds than samples", "is above n_samples 4"),
         ("interval beside its share", "does not hold its share 4/4"),
+        ("a long priors text", "priors must be text of at most 4096 characters"),
         ("not json", "robustness.json is not a robustness result"),
         ("no result", "robustness.json is missing"),
     ],
@@ -524,3 +531,19 @@ def test_report_refuses_a_reproduce_folder_as_robustness(paper, tmp_path):
         output
     ), output
     assert len(output.strip().splitlines()) == 1
+
+
+def test_robustness_text_from_the_folder_is_escaped_in_the_report(paper, robust, tmp_path):
+    import shutil
+
+    folder = tmp_path / "rob"
+    shutil.copytree(robust, folder)
+    doc = json.loads((folder / "robustness.json").read_text())
+    doc["design"] = HOSTILE_TEXT
+    (folder / "robustness.json").write_text(json.dumps(doc))
+    out = tmp_path / "r"
+    build_report(studies_dir=paper["root"] / "studies", out_dir=out, robustness=folder)
+    for name in ("report.md", "index.html"):
+        text = (out / name).read_text()
+        assert "<script>" not in text and "<img src=x" not in text, name
+    assert "&lt;script>" in (out / "report.md").read_text()

@@ -80,6 +80,7 @@ class ReportResult:
     notes: list[str] = field(default_factory=list)
     checked_against: Path | None = None
     readme: Path | None = None
+    robustness: dict[str, Any] | None = None  # the header of report --robustness
 
     def report(self) -> str:
         s = claims_mod.summary(self.records)
@@ -91,6 +92,12 @@ class ReportResult:
             lines.append(
                 f"  {r['id']:<{width}}  {r['verdict']:<12}  {basis_text(r):<18}  "
                 f"paper {r['paper']}; ours {r['ours']}"
+            )
+        if self.robustness is not None:
+            judged = sum(r.get("robustness") is not None for r in self.records)
+            lines.append(
+                f"robustness column from {self.robustness['folder']}: {judged} of "
+                f"{len(self.records)} claims judged ({self.robustness['n_samples']} samples)"
             )
         if self.readme is not None:
             lines.append(f"updated the generated block of {display_path(self.readme)}")
@@ -371,7 +378,7 @@ def build_report(
     )
     owned = ["claims.json", "claims.parquet", "report.md", "index.html", "provenance.json"]
     claim.finish([*owned, *(figures_dir / name for name in sorted(kept))])  # the last file
-    result = ReportResult(out_dir=out, records=plain)
+    result = ReportResult(out_dir=out, records=plain, robustness=robust_header)
     if update_readme_path is not None:
         path = Path(update_readme_path)
         update_readme(path, readme_block(plain, robust_header))

@@ -26,6 +26,7 @@ RESULT = "robustness.json"  # the result file of undulate robustness (studies.ro
 MAX_RESULT_BYTES = 16 * 1024 * 1024  # a robustness.json is ~100 KB (claims x parameters)
 COLUMN = "holds in X % of the plausible parameters [95 % interval] (n samples)"
 NOT_JUDGED = "not judged"
+MAX_TEXT = 4096  # a path or a design name, shown in the report's header
 
 
 def read_robustness(folder: str | Path, claims: Sequence[Any]) -> dict[str, Any]:
@@ -77,15 +78,18 @@ def _count(doc: dict[str, Any], key: str, low: int = 0) -> int:
 
 def _text(doc: dict[str, Any], key: str) -> str:
     value = doc.get(key)
-    if not isinstance(value, str):
-        raise ValueError(f"{key} must be text (got {value!r})")
+    if not isinstance(value, str) or len(value) > MAX_TEXT:
+        shown = repr(value) if not isinstance(value, str) else f"{len(value)} characters"
+        raise ValueError(f"{key} must be text of at most {MAX_TEXT} characters (got {shown})")
     return value
 
 
 def _header(doc: dict[str, Any], folder: Path) -> dict[str, Any]:
     notes = doc.get("notes", [])
-    if not isinstance(notes, list) or not all(isinstance(n, str) for n in notes):
-        raise ValueError("notes must be a list of text")
+    if not isinstance(notes, list) or not all(
+        isinstance(n, str) and len(n) <= MAX_TEXT for n in notes
+    ):
+        raise ValueError(f"notes must be a list of texts of at most {MAX_TEXT} characters")
     n_samples = _count(doc, "n_samples", 1)
     n_frequency = _count(doc, "n_frequency_samples")
     if n_frequency > n_samples:
