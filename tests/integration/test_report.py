@@ -547,3 +547,21 @@ def test_robustness_text_from_the_folder_is_escaped_in_the_report(paper, robust,
         text = (out / name).read_text()
         assert "<script>" not in text and "<img src=x" not in text, name
     assert "&lt;script>" in (out / "report.md").read_text()
+
+
+def test_a_claim_that_no_sample_ran_is_not_judged(paper, robust, tmp_path):
+    """As with --frequency-samples 0: the study lists the claim with no samples."""
+    import shutil
+
+    folder = tmp_path / "rob"
+    shutil.copytree(robust, folder)
+    doc = json.loads((folder / "robustness.json").read_text())
+    first = doc["claims"][0]
+    first.update(n_samples=0, n_holds=0, share_holds=None, share_low=None, share_high=None)
+    (folder / "robustness.json").write_text(json.dumps(doc))
+    out = tmp_path / "r"
+    build_report(studies_dir=paper["root"] / "studies", out_dir=out, robustness=folder)
+    claims = {c["id"]: c for c in json.loads((out / "claims.json").read_text())["claims"]}
+    assert claims[first["claim"]]["robustness"] is None
+    others = [c["claim"] for c in doc["claims"][1:]]
+    assert others and all(claims[cid]["robustness"]["n_samples"] == 4 for cid in others)
