@@ -18,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from undulate.digest import physics_digest
 from undulate.errors import StorageError
 
 
@@ -405,13 +406,6 @@ def _inside(name: str) -> bool:
     """Whether ``name`` is a relative path that stays inside its folder."""
     parts = Path(name).parts
     return bool(parts) and not Path(name).is_absolute() and ".." not in parts and "\\" not in name
-
-
-def physics_digest() -> str:
-    """The digest of the physics kernel's source (the one its numba cache is named by)."""
-    from undulate.physics import source_digest
-
-    return source_digest()
 
 
 def file_input(role: str, path: str | Path | None) -> dict[str, Any] | None:

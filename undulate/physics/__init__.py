@@ -12,22 +12,18 @@ edit to the physics starts a fresh cache.
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
+
+from undulate.digest import folder_digest
 
 
 def source_digest() -> str:
     """A hash (16 hex digits) of every source and data file of this package: the identity of
-    the physics. It names the numba cache folder, and the run cache
+    the physics (:mod:`undulate.digest`). It names the numba cache folder, and the run cache
     (:mod:`undulate.sweeps.cache`) records it with every stored run, so a result made by other
     physics is never used silently."""
-    digest = hashlib.sha256()
-    here = Path(__file__).parent
-    for path in sorted([*here.glob("*.py"), *here.glob("*.json")]):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+    return folder_digest(Path(__file__).parent)
 
 
 def _cache_dir() -> Path:
