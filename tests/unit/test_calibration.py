@@ -10,6 +10,7 @@ import pytest
 
 from undulate.calibration import FAILED_RESIDUAL, FitSettings, Targets, build_problem, fit
 from undulate.calibration.fit import IDENTIFIABLE, PRACTICAL, STRUCTURAL, label_profile
+from undulate.calibration.outputs import shown_terms
 from undulate.calibration.problem import Term, term_prediction, term_residual
 from undulate.errors import ConfigError
 
@@ -144,7 +145,7 @@ def test_the_observed_predicted_figure_puts_each_unit_on_its_own_axis():
     )  # fmt: skip
     problem = build_problem(t, parameters=[])
     result = SimpleNamespace(problem=problem, predictions=np.array([19.0, -0.1, 0.3]))
-    fig = figure_observed_predicted(result)
+    fig = figure_observed_predicted(result, shown_terms(result))
     labels = [ax.get_xlabel() for ax in fig.axes]
     assert labels[0] == "speed [mm/s]" and len(labels) == 3
     assert "[mm/s]" in labels[1] and "%" in labels[2]

@@ -195,7 +195,8 @@ def run_reach(
     if len(result.table) and len(result.parameters) >= 1:
         from undulate.plots.calibration import plot_reach
 
-        written.append(plot_reach(result, folder / "reach.png"))
+        labels = {p: short_path(p) for p in result.parameters}
+        written.append(plot_reach(result, folder / "reach.png", labels))
     storage.add_to_manifest(  # the sweep's manifest lists what reach added
         folder,
         addition="reach",

@@ -31,11 +31,13 @@ from undulate.calibration.fit import (
     lower_profile_point,
     refit_from,
 )
+from undulate.calibration.identifiability import PROFILE_THRESHOLD
 from undulate.calibration.outputs import (
     check_calibrated_files,
     choice_label,
     format_summary,
     profiles_below_fit,
+    shown_terms,
     write_calibrated_configs,
 )
 from undulate.calibration.problem import (
@@ -244,7 +246,14 @@ def run_calibration(
     if figures:
         from undulate.plots.calibration import plot_calibration
 
-        figs = plot_calibration(run_dir, fits[best][1], title=choice_label(fits[best][0]))
+        result = fits[best][1]
+        figs = plot_calibration(
+            run_dir,
+            result,
+            shown=shown_terms(result),
+            profile_threshold=PROFILE_THRESHOLD,
+            title=choice_label(fits[best][0]),
+        )
     summary = format_summary(
         fits,
         best,

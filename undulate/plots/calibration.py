@@ -27,16 +27,14 @@ def _panel_of(term: Any) -> str:
     return f"order {term.unit}" if term.kind == "order" else term.kind
 
 
-def figure_observed_predicted(result: Any, title: str = "") -> Any:
+def figure_observed_predicted(result: Any, shown: list[tuple[int, str]], title: str = "") -> Any:
     """Each residual term: the observation (with its sigma) and the model's value, one panel
     per kind of quantity (speeds, absolute or relative speed differences, ratios, metrics), so
     that each is drawn on its own scale. An order's observation is its margin (the bar: one
     sigma); an ordering against many bodies (``than: grid``) is shown by its closest
-    challenger only."""
-    from undulate.calibration.outputs import shown_terms
-
+    challenger only: ``shown`` lists the terms drawn with their labels, as
+    :func:`undulate.calibration.outputs.shown_terms` gives them."""
     plt = pyplot()
-    shown = shown_terms(result)
     groups = []
     for key, xlabel, factor, zero in _PANELS:
         items = [(i, lab) for i, lab in shown if _panel_of(result.problem.terms[i]) == key]
@@ -69,11 +67,10 @@ def figure_observed_predicted(result: Any, title: str = "") -> Any:
     return fig
 
 
-def figure_profiles(result: Any) -> Any:
-    """Profile chi^2 of each parameter (others re-fitted), with the 95 % threshold (dashed);
-    values above five times the threshold are drawn at that height as triangles."""
-    from undulate.calibration.identifiability import PROFILE_THRESHOLD
-
+def figure_profiles(result: Any, threshold: float) -> Any:
+    """Profile chi^2 of each parameter (others re-fitted), with the 95 % ``threshold`` of
+    Δχ² (dashed); values above five times the threshold are drawn at that height as
+    triangles."""
     plt = pyplot()
     profiles = result.profiles
     n = max(len(profiles), 1)
@@ -81,14 +78,14 @@ def figure_profiles(result: Any) -> Any:
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
     floor = min([result.chi2] + [min(p.chi2) for p in profiles]) if profiles else 0.0
-    top = 5 * PROFILE_THRESHOLD  # the interval's neighbourhood; higher points are clipped
+    top = 5 * threshold  # the interval's neighbourhood; higher points are clipped
     for ax, prof, par, val in zip(axes.flat, profiles, result.problem.parameters, result.values):
         delta = np.array(prof.chi2) - floor
         ax.plot(prof.values, np.minimum(delta, top), "o-", ms=3)
         clipped = delta > top
         if clipped.any():
             ax.plot(np.array(prof.values)[clipped], np.full(clipped.sum(), top), "^", color="C0")
-        ax.axhline(PROFILE_THRESHOLD, color="C3", lw=0.8, ls="--")
+        ax.axhline(threshold, color="C3", lw=0.8, ls="--")
         ax.axvline(val, color="0.5", lw=0.8)
         ax.set_ylim(-0.05 * top, 1.08 * top)
         _bounds_axis(ax, par.low, par.high, par.scale == "log")
@@ -137,23 +134,31 @@ def figure_correlations(result: Any) -> Any:
     return fig
 
 
-def plot_calibration(run_dir: Path, result: Any, title: str = "") -> list[Path]:
-    """Save the three figures into ``run_dir``."""
-    out = [save(figure_observed_predicted(result, title), run_dir / "observed_predicted.png")]
+def plot_calibration(
+    run_dir: Path,
+    result: Any,
+    *,
+    shown: list[tuple[int, str]],
+    profile_threshold: float,
+    title: str = "",
+) -> list[Path]:
+    """Save the three figures into ``run_dir`` (``shown``: see
+    :func:`figure_observed_predicted`; ``profile_threshold``: see :func:`figure_profiles`)."""
+    observed = figure_observed_predicted(result, shown, title)
+    out = [save(observed, run_dir / "observed_predicted.png")]
     if result.profiles:
-        out.append(save(figure_profiles(result), run_dir / "profiles.png"))
+        out.append(save(figure_profiles(result, profile_threshold), run_dir / "profiles.png"))
     if len(result.problem.parameters) > 1:  # one parameter has no correlations to draw
         out.append(save(figure_correlations(result), run_dir / "correlations.png"))
     return out
 
 
-def plot_reach(result: Any, path: Path) -> Path:
+def plot_reach(result: Any, path: Path, axis_labels: dict[str, str]) -> Path:
     """One panel per ordering: over the scan's first two parameters (the best over any
     further ones), the rank of the ordering's faster body among its bodies (colour; 1 =
-    the ordering holds, outlined) and the fastest body there (text)."""
+    the ordering holds, outlined) and the fastest body there (text). ``axis_labels`` names
+    each parameter's axis."""
     from matplotlib.colors import LogNorm
-
-    from undulate.calibration.reach import short_path
 
     plt = pyplot()
     frame, params = result.table, result.parameters
@@ -196,9 +201,9 @@ def plot_reach(result: Any, path: Path) -> Path:
                 )  # fmt: skip
         ax.set_xticks(range(len(xs)), [f"{x:.3g}" for x in xs], fontsize=6)
         ax.set_yticks(range(len(ys)), [f"{y:.3g}" for y in ys] if py else [""], fontsize=6)
-        ax.set_xlabel(short_path(px), fontsize=7)
+        ax.set_xlabel(axis_labels[px], fontsize=7)
         if py:
-            ax.set_ylabel(short_path(py), fontsize=7)
+            ax.set_ylabel(axis_labels[py], fontsize=7)
         ax.grid(False)
         n = int(g["n_bodies"].iloc[0])
         ax.set_title(f"{label}\n{g['faster'].iloc[0]} among {n} bodies", fontsize=7.5)
