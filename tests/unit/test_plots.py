@@ -17,6 +17,7 @@ from undulate import config as cfg
 from undulate.plots import run as run_plots
 from undulate.plots import sweep as sweep_plots
 from undulate.plots.style import legend_entries, nice_factor
+from undulate.sweeps.kinds.frequency import shipped_default_omega
 
 LABELS = {1: 0.0064, 2: 0.017, 3: 0.02, 4: 0.05, 5: 0.2}
 
@@ -117,9 +118,12 @@ def test_frequency_draws_curves_without_maxima():
 
 def test_frequency_default_marker_comes_from_the_shipped_actuation():
     table = _frequency_table()
-    _, info = sweep_plots.figure_frequency(table, _peaks(table))
     omega = cfg.resolve_reference("actuation", "default", None)["omega_rad_s"]
+    assert shipped_default_omega() == omega  # what the frequency kind's figure marks
+    _, info = sweep_plots.figure_frequency(table, _peaks(table), shipped_default_omega())
     assert f"default drive {omega:g} rad/s" in info.legend
+    _, info = sweep_plots.figure_frequency(table, _peaks(table))
+    assert not any("default drive" in entry for entry in info.legend)
 
 
 def test_frequency_without_outliers_clips_nothing():

@@ -42,7 +42,6 @@ from undulate.config.overrides import REFERENCE_KINDS, apply_overrides, parse_ov
 from undulate.config.resolution import (
     CONFIG_ROOT,
     SHIPPED_KINDS,
-    body_label,
     resolve_material,
     resolve_reference,
     shipped_names,
@@ -95,6 +94,7 @@ from undulate.config.schema.sweeps import (
     StiffnessSweep,
 )
 from undulate.errors import ConfigError
+from undulate.labels import body_label  # the one spelling of a body, re-exported
 
 __all__ = [
     "CONFIG_ROOT",

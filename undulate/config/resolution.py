@@ -12,9 +12,7 @@ from __future__ import annotations
 import csv
 import functools
 import io
-import numbers
 import os
-from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -128,15 +126,6 @@ def _materials_by_label(root: Path = CONFIG_ROOT) -> dict[int, str]:
 def stiffness_labels() -> list[int]:
     """The stiffness labels of the shipped materials, in order (``1`` .. ``5``)."""
     return sorted(_materials_by_label())
-
-
-def body_label(parts: Iterable[Any]) -> str:
-    """A body as its joints' stiffness labels (or material names), tail to head: ``(3,5,4)``.
-
-    The one spelling of a body in tables, figures, summaries and error messages; integers (numpy
-    ones too) are written as integers."""
-    shown = (str(int(p)) if isinstance(p, numbers.Integral) else str(p) for p in parts)
-    return "(" + ",".join(shown) + ")"
 
 
 def resolve_material(value: Any, info: ValidationInfo | None) -> Any:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from undulate import config as cfg
+from undulate.labels import body_label
 from undulate.plots.style import FigureInfo, joint_name, legend_entries, nice_factor, pyplot, save
 
 
@@ -65,7 +65,7 @@ def _lateral_axis(frame: pd.DataFrame, rows: slice) -> np.ndarray:
 
 def run_title(substrate: str, joints: Sequence[tuple[int | None, str]], speed_mm_s: float) -> str:
     """``cardboard, joints (3,5,4) = pdms-flexible_80a-elastic_50a: 23.4 mm/s``."""
-    labels = cfg.body_label(lab if lab is not None else name for lab, name in joints)
+    labels = body_label(lab if lab is not None else name for lab, name in joints)
     names = "-".join(name for _, name in joints)
     return f"{substrate}, joints {labels} = {names}: {speed_mm_s:.1f} mm/s"
 

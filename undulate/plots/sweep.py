@@ -279,16 +279,6 @@ def plot_uniform(table: pd.DataFrame, path: Path) -> Path:
     return save(fig, path)
 
 
-def _default_omega() -> float | None:
-    """The drive frequency of the shipped default actuation (``configs/actuation/default``)."""
-    from undulate import config as cfg
-
-    try:
-        return float(cfg.resolve_reference("actuation", "default", None)["omega_rad_s"])
-    except Exception:  # no shipped configs (a custom UNDULATE_CONFIG_DIR): draw no marker
-        return None
-
-
 OUTLIER_FACTOR = 3.0
 """A curve whose converged maximum exceeds this many times the median of the curves' maxima
 is drawn clipped, so the others stay readable."""
@@ -335,11 +325,9 @@ def figure_frequency(
     """Speed against drive frequency, a curve per stiffness distribution, a panel per substrate
     (the paper's figures 12 and 13). Converged points solid, non-converged dashed and hollow;
     forward-speed maxima (upward triangles) at converged points; the default drive frequency
-    marked (``default_omega_rad_s``, the shipped default actuation's if None); y-limits from the
-    converged data (:func:`speed_limits`), with a note in the figure for what they leave out."""
+    marked at ``default_omega_rad_s`` (no marker if None); y-limits from the converged data
+    (:func:`speed_limits`), with a note in the figure for what they leave out."""
     plt = pyplot()
-    if default_omega_rad_s is None:
-        default_omega_rad_s = _default_omega()
     substrates = list(dict.fromkeys(table["substrate"]))
     fig, axes = plt.subplots(
         1, len(substrates), figsize=(6.2 * len(substrates), 4.6), squeeze=False, sharey=True

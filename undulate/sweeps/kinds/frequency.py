@@ -39,7 +39,8 @@ class FrequencyKind(SweepKind):
         """Speed against omega, one curve per substrate and body, peaks marked."""
         from undulate.plots import sweep as plots
 
-        return [plots.plot_frequency(table, summary, out_dir / "speed_vs_omega.png")]
+        path = out_dir / "speed_vs_omega.png"
+        return [plots.plot_frequency(table, summary, path, shipped_default_omega())]
 
     def report_lines(self, table: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
         """Per curve (every substrate and body of the table), its highest forward-speed peak,
@@ -121,3 +122,15 @@ def frequency_peaks(table: pd.DataFrame, include_unconverged: bool = False) -> p
                 }
             )
     return pd.DataFrame(out, columns=PEAK_COLUMNS)
+
+
+def shipped_default_omega() -> float | None:
+    """The drive frequency of the shipped default actuation (``configs/actuation/default``),
+    which the frequency figure marks; None without shipped configs (a custom
+    ``UNDULATE_CONFIG_DIR``): the figure then marks none."""
+    from undulate import config as cfg
+
+    try:
+        return float(cfg.resolve_reference("actuation", "default", None)["omega_rad_s"])
+    except Exception:
+        return None
