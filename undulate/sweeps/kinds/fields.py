@@ -75,7 +75,7 @@ def field_points(sweep: cfg.FieldSweep) -> list[Point]:
     import math
     from dataclasses import replace
 
-    from undulate.studies.design import experiment_at
+    from undulate.config.loading import experiment_at
     from undulate.sweeps.batch import point_of
     from undulate.sweeps.grid import check_grid_memory
 
