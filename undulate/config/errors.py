@@ -17,6 +17,7 @@ from undulate.config.loader import short_repr
 from undulate.config.schema.actuation import Waveform
 from undulate.config.schema.base import model_classes, variant_tags, walk_types
 from undulate.config.schema.friction import FrictionLaw
+from undulate.errors import did_you_mean
 
 # pydantic puts the tag of a union member in an error's location ('exp_plateau', 'trapezoid');
 # the field path a user reads leaves it out
@@ -47,16 +48,6 @@ def _walk(root: type[BaseModel], loc: tuple[Any, ...]) -> tuple[list[Any], Any]:
         info = owner[0].model_fields[part]
         classes = model_classes(info.annotation)
     return classes, info
-
-
-def did_you_mean(name: str, known: list[str]) -> list[str]:
-    """The known names that ``name`` most likely meant: those it begins (a field without its
-    unit: ``omega`` -> ``omega_rad_s``), then the closest spellings."""
-    import difflib
-
-    starts = [k for k in known if name and k.startswith(f"{name}_")]
-    close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
-    return list(dict.fromkeys([*starts, *close]))[:3]
 
 
 def not_one_of(option: str, value: str, allowed: list[str] | tuple[str, ...]) -> str:

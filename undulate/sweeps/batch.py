@@ -10,20 +10,41 @@ experiments in, their rows out in the same order, each run computed at most once
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import contextlib
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
 from undulate import storage
-from undulate.sweeps.cache import RunCache, StoredRun
+from undulate.errors import UndulateError
+from undulate.sweeps.cache import RunCache, StoredRun, folder_lock
 from undulate.sweeps.execution import ExecutionSettings, Interrupts, execute, warm_up_kernels
 from undulate.sweeps.grid import Point
 from undulate.sweeps.progress import Progress, stderr_warning
 
 if TYPE_CHECKING:
     from undulate.metrics import RawWindow
+
+
+class SweepInterrupted(UndulateError):
+    """Ctrl-C or SIGTERM: finished points are kept; re-running resumes."""
+
+    exit_code = 130
+
+
+@contextlib.contextmanager
+def resumable(folder: Path, interrupted: Callable[[], str]) -> Iterator[Interrupts]:
+    """Hold ``folder``'s exclusive lock with SIGINT and SIGTERM as KeyboardInterrupt (see
+    :class:`Interrupts`); an interrupt at any moment ends the block as
+    :class:`SweepInterrupted` with the message ``interrupted()``: what is stored stays."""
+    interrupts = Interrupts()
+    with folder_lock(folder), interrupts.installed():
+        try:
+            yield interrupts
+        except KeyboardInterrupt:
+            raise SweepInterrupted(interrupted()) from None
 
 
 @dataclass
@@ -106,10 +127,8 @@ def evaluate(
 
     Runs are kept in the run cache at ``store_dir`` under an exclusive lock; a Ctrl-C or
     SIGTERM keeps every finished run and raises
-    :class:`~undulate.sweeps.runner.SweepInterrupted`.
+    :class:`SweepInterrupted`.
     """
-    from undulate.sweeps.runner import resumable
-
     points = [point_of(i, exp) for i, exp in enumerate(experiments)]
     store_dir = storage.ensure_writable_dir(Path(store_dir))
     cache = RunCache(store_dir)

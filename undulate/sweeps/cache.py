@@ -464,7 +464,7 @@ def _metrics(
     try:
         return json.loads(storage.canonical_json(metric_row(raw, experiment))), None
     except Exception as exc:  # any bug in a metric: a row of its own, never a failed run
-        from undulate.sweeps.execution import one_line
+        from undulate.errors import one_line
 
         return None, one_line(exc)
 

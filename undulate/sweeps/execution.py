@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from undulate import config as cfg
-from undulate.errors import IntegrationError, UndulateError
+from undulate.errors import IntegrationError, UndulateError, one_line
 
 if TYPE_CHECKING:
     from concurrent.futures import Future
@@ -452,9 +452,3 @@ def _execute_dask(
                     store(*result)
         finally:
             gen.close()
-
-
-def one_line(exc: BaseException) -> str:
-    """An exception in one short line: its type and the first line of its message."""
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ")

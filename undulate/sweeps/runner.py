@@ -8,10 +8,9 @@ stored rewrites nothing.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,33 +19,14 @@ import pandas as pd
 
 from undulate import __version__, storage
 from undulate import config as cfg
-from undulate.errors import UndulateError
-from undulate.sweeps.batch import compute_points
-from undulate.sweeps.cache import STATUSES, RunCache, folder_lock
-from undulate.sweeps.execution import ExecutionSettings, Interrupts, one_line
+from undulate.errors import UndulateError, one_line
+from undulate.sweeps.batch import compute_points, resumable
+from undulate.sweeps.cache import STATUSES, RunCache
+from undulate.sweeps.execution import ExecutionSettings
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
 from undulate.sweeps.tables import NOT_CONVERGED_WHY, build_table, shared_names_note
-
-
-class SweepInterrupted(UndulateError):
-    """Ctrl-C or SIGTERM: finished points are kept; re-running resumes."""
-
-    exit_code = 130
-
-
-@contextlib.contextmanager
-def resumable(folder: Path, interrupted: Callable[[], str]) -> Iterator[Interrupts]:
-    """Hold ``folder``'s exclusive lock with SIGINT and SIGTERM as KeyboardInterrupt (see
-    :class:`Interrupts`); an interrupt at any moment ends the block as
-    :class:`SweepInterrupted` with the message ``interrupted()``: what is stored stays."""
-    interrupts = Interrupts()
-    with folder_lock(folder), interrupts.installed():
-        try:
-            yield interrupts
-        except KeyboardInterrupt:
-            raise SweepInterrupted(interrupted()) from None
 
 
 class PointsFailed(UndulateError):

@@ -88,8 +88,8 @@ def _unique_substrates(substrates: list[Substrate]) -> list[Substrate]:
 def _substrate_hint(name: str, here: list[str]) -> str:
     """How to sweep a substrate the sweep does not list: add it to its ``substrates`` (a
     shipped one by name, another by its file), or the closest names when it is a typo."""
-    from undulate.config.errors import did_you_mean
     from undulate.config.resolution import shipped_names
+    from undulate.errors import did_you_mean
 
     shipped = shipped_names("substrates")
     listed = ",".join([*here, name])
