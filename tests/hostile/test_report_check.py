@@ -110,7 +110,7 @@ def test_a_corrupt_reproduce_record_is_one_line(tmp_path):
 
 
 def test_report_md_escapes_html_from_the_claims_and_the_manifest(current):
-    from undulate.report.build import Section
+    from undulate.report.figures import Section
     from undulate.report.markdown import report_md
 
     record = {**current[0], "statement": HOSTILE, "note": HOSTILE, "id": HOSTILE, "ours": HOSTILE}

@@ -30,7 +30,7 @@ from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
 from undulate.report import why as why_mod
-from undulate.report.figures import MIME, Drawn, Figure, section_figures
+from undulate.report.figures import MIME, Drawn, Section, section_figures
 from undulate.report.markdown import (
     BASIS_LEGEND,
     basis_text,
@@ -56,15 +56,6 @@ class ClaimsChanged(UndulateError):
     """``--check``: a claim that held fails now, or one of our numbers moved."""
 
     exit_code = 4
-
-
-@dataclass
-class Section:
-    id: str
-    title: str
-    about: str
-    figures: list[Figure] = field(default_factory=list)
-    claims: list[dict[str, Any]] = field(default_factory=list)
 
 
 @dataclass

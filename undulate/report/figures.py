@@ -8,7 +8,7 @@ from __future__ import annotations
 import base64
 import json
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +48,17 @@ class Figure:
     def data_uri(self) -> str:
         data = base64.b64encode(self.path.read_bytes()).decode("ascii")
         return f"data:{MIME[self.path.suffix]};base64,{data}"
+
+
+@dataclass
+class Section:
+    """One section of the report: a study's title, what it is about, its figures and claims."""
+
+    id: str
+    title: str
+    about: str
+    figures: list[Figure] = field(default_factory=list)
+    claims: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _copy(src: Path, figures_dir: Path, name: str) -> Path:
