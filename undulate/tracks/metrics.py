@@ -390,6 +390,21 @@ def substrate_mu_n_max(substrate: Any, markers: MarkerSet) -> float:
     return friction_laws.mu_max(substrate.normal, float(np.hypot(v[..., 0], v[..., 1]).max()))
 
 
+def has_every_centre(keys: tuple[str, ...] | list[str], n_links: int) -> bool:
+    return {f"c{i}" for i in range(1, n_links + 1)} <= set(keys)
+
+
+def com_from_markers(xy: np.ndarray, keys: tuple[str, ...], masses: list[float]) -> np.ndarray:
+    """The centre of mass when every link carries a centre marker (mass-weighted mean of the
+    centres, exactly the model's), otherwise the plain mean of the markers (an estimate)."""
+    n = len(masses)
+    if has_every_centre(keys, n):
+        idx = [keys.index(f"c{i}") for i in range(1, n + 1)]
+        w = np.asarray(masses) / float(np.sum(masses))
+        return np.einsum("fkd,k->fd", xy[:, idx], w)
+    return xy.mean(axis=1)
+
+
 def marker_set_from_frame(
     frame: Any,
     keys: tuple[str, ...],
@@ -398,7 +413,6 @@ def marker_set_from_frame(
     body_length_m: float,
 ) -> MarkerSet:
     """The markers ``keys`` (``c{i}``, ``p{j}``) of a trajectory table (a trial's or a run's)."""
-    from undulate.tracks.trial import com_from_markers
 
     missing = [k for k in keys if f"x_{k}_m" not in frame.columns]
     if missing:

@@ -33,6 +33,7 @@ from undulate.config.loading import load_config
 from undulate.errors import DataError
 from undulate.paths import display_path
 from undulate.provenance import describe, now_iso
+from undulate.tracks.metrics import com_from_markers, has_every_centre, measure_trial
 from undulate.tracks.readers import MAX_ROWS, RawTracks, read_tracks
 from undulate.tracks.schema import TrackSpec, key_arc_length_m, marker_key
 
@@ -240,21 +241,6 @@ def clean(raw: RawTracks, spec: TrackSpec, path: Path) -> CleanTrial:
     )
 
 
-def has_every_centre(keys: tuple[str, ...] | list[str], n_links: int) -> bool:
-    return {f"c{i}" for i in range(1, n_links + 1)} <= set(keys)
-
-
-def com_from_markers(xy: np.ndarray, keys: tuple[str, ...], masses: list[float]) -> np.ndarray:
-    """The centre of mass when every link carries a centre marker (mass-weighted mean of the
-    centres, exactly the model's), otherwise the plain mean of the markers (an estimate)."""
-    n = len(masses)
-    if has_every_centre(keys, n):
-        idx = [keys.index(f"c{i}") for i in range(1, n + 1)]
-        w = np.asarray(masses) / float(np.sum(masses))
-        return np.einsum("fkd,k->fd", xy[:, idx], w)
-    return xy.mean(axis=1)
-
-
 @dataclass(frozen=True)
 class ImportResult:
     trial_dir: Path
@@ -298,7 +284,6 @@ def import_trial(
     only once everything is read, cleaned and measured, so a bad file writes nothing; its
     ``manifest.json`` is written last.
     """
-    from undulate.tracks.metrics import measure_trial
 
     started = now_iso()
     tracks_path, spec_path = Path(tracks_path), Path(spec_path)
