@@ -44,6 +44,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports --no-cache --no-logo
 	$(BIN)/python -m pytest -q
 
 # The unit tests only (tests/unit, not the slow ones): under a minute on 2 quiet cores, for the
