@@ -4,13 +4,18 @@ and ``simulate --animate``."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
+from undulate import storage
 from undulate.config.limits import MAX_ANIMATION_FRAMES, MAX_ANIMATION_PX
 from undulate.config.loader import read_text
 from undulate.errors import ConfigError, StorageError
 from undulate.paths import display_path
+from undulate.plots.animation import animate_trajectory
 
 ANIMATION = "animation.gif"
 MAX_SUMMARY_BYTES = 16 * 1024 * 1024  # a summary.json is a few KB
@@ -19,8 +24,6 @@ MAX_SUMMARY_BYTES = 16 * 1024 * 1024  # a summary.json is a few KB
 def _check_trajectory(frame: Any, shown: str) -> None:
     """The columns the animation draws are there, numeric and of some rows (a StorageError
     naming the first one missing otherwise): time, centre of mass and every link end."""
-    import re
-
     n = sum(1 for c in frame.columns if re.fullmatch(r"x_c\d+_m", str(c)))
     needed = ["time_s", "x_com_m", "y_com_m"]
     needed += [f"{a}_p{j}_m" for j in range(n + 1) for a in ("x", "y")]
@@ -45,10 +48,6 @@ def animate_run(
 ) -> Path:
     """Write the GIF of a simulate run folder (default ``RUN_DIR/animation.gif``): frames evenly
     spaced from the start over the first ``n_periods`` drive periods (default: the whole run)."""
-    import pandas as pd
-
-    from undulate.plots.animation import animate_trajectory
-
     run = Path(run_dir)
     shown = display_path(run)
     if not run.is_dir():
@@ -71,7 +70,6 @@ def animate_run(
         )
     if n_periods is not None and n_periods <= 0:
         raise StorageError(f"animation: the number of periods must be positive (got {n_periods})")
-    from undulate import storage
 
     target = Path(out) if out else run / ANIMATION
     if target.suffix.lower() != ".gif":  # animate owns GIFs only, never a run's other files

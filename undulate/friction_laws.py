@@ -40,7 +40,28 @@ Bounds = tuple[list[float], list[float], list[list[float]]]  # lower, upper, sta
 
 @dataclass(frozen=True)
 class FrictionLawDef:
-    """The definition of one friction law (see the module docstring)."""
+    """The definition of one friction law (see the module docstring).
+
+    The contract of a law, which every entry of :data:`FRICTION_LAWS` keeps and
+    ``tests/unit/test_friction_laws.py`` checks for every entry:
+
+    1. ``law`` is its tag: the key of its entry, the ``law`` literal of ``model`` and a key of
+       ``physics/layout.LAW_CODES`` (one code per law), and ``model`` is a member of the
+       ``FrictionLaw`` union of ``config/schema/friction.py``.
+    2. ``model`` is a pydantic model of :mod:`undulate.config.schema.friction` whose fields
+       carry their units and bounds; the law itself imports no config into the kernel.
+    3. ``fields(law)`` gives the ``FRICTION`` block's fields for the kernel, as float64 values
+       or arrays; ``code`` is added by :func:`kernel_fields`.
+    4. The kernel branch of ``code`` (``kernel``) and :func:`mu` agree at every speed
+       ``v >= 0`` (``rtol`` 1e-12): ``mu`` is ``formula`` held at or above zero, or, without a
+       formula, the law's own numpy evaluation.
+    5. ``maximum(law, v_max)`` bounds ``mu`` over ``0 <= v <= v_max`` and is reached where
+       the law reaches its maximum (the Froude number's ``mu_n,max``).
+    6. A fitted law names its ``fitted_parameters`` (fields of ``model``) and gives
+       ``fit_starts(v, mu)``: bounds and starts that validate as a config; a law without them
+       is not fitted by ``undulate characterize``.
+    7. The law has examples in ``tests/unit/test_friction_laws.py`` (``EXAMPLES``).
+    """
 
     law: str
     model: type[cfg.Model]
@@ -108,7 +129,7 @@ def _exp_starts(v: np.ndarray, mu: np.ndarray) -> Bounds:
 
 # ------------------------------------------------------------------ table
 def _table_interpolator(law: Any) -> Any:
-    from scipy.interpolate import PchipInterpolator
+    from scipy.interpolate import PchipInterpolator  # lazy: scipy, slow to import
 
     return PchipInterpolator(
         np.asarray(law.speed_m_s, dtype=float), np.asarray(law.mu, dtype=float)

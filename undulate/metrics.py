@@ -27,9 +27,10 @@ centre-of-mass displacement; ``amplitude_link{i}_mm`` is the same at the link ce
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import ClassVar
 
 import numpy as np
@@ -120,8 +121,6 @@ class Metrics:
 
 def flat_columns(n_links: int) -> list[str]:
     """The names of :meth:`Metrics.flat` for a body of ``n_links`` links, in order."""
-    from dataclasses import fields
-
     counts = {
         "link_amplitudes_mm": n_links,
         "point_amplitudes_mm": n_links + 1,
@@ -469,8 +468,6 @@ METRIC_SETS: dict[str, MetricSet] = {
 
 def metrics_version() -> str:
     """The identity of :data:`METRIC_SETS` (their names and versions), 16 hex digits."""
-    import hashlib
-
     text = ";".join(f"{name}={m.version}" for name, m in METRIC_SETS.items())
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

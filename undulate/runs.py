@@ -16,9 +16,11 @@ from undulate import config as cfg
 from undulate.errors import StorageError
 from undulate.metrics import Metrics, compute_metrics
 from undulate.paths import display_path
+from undulate.physics import kernel_cached
 from undulate.physics.kinematics import centre_of_mass, centres, joint_points
+from undulate.plots.run import plot_run_figures, run_title
 from undulate.provenance import describe, now_iso
-from undulate.simulation import Trajectory, simulate
+from undulate.simulation import Trajectory, simulate, warm_up
 
 RESULTS_ROOT = Path("results")
 COMPILE_MESSAGE = "compiling the kernel once, ~30 s (numba; later runs load it from the cache)"
@@ -187,9 +189,6 @@ def run_simulation(
 
     kernel_load_s, compiled = 0.0, False
     if experiment.solver.integrator == "compiled":
-        from undulate.physics import kernel_cached
-        from undulate.simulation import warm_up
-
         compiled = not kernel_cached()
         if notify is not None and compiled:
             notify(COMPILE_MESSAGE)
@@ -224,8 +223,6 @@ def run_simulation(
     }
     storage.write_json(run_dir / "summary.json", summary)
     if figures:
-        from undulate.plots.run import plot_run_figures, run_title
-
         title = run_title(
             experiment.substrate.name,
             [(j.label, j.name) for j in experiment.joints],

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from undulate.plots.style import pyplot, save
+from undulate.storage import atomic_path
 from undulate.sweeps.tables import USED_DEFAULT
 
 
@@ -68,8 +70,6 @@ def peak_table(points: pd.DataFrame) -> pd.DataFrame:
 def figure_servo_frequency(points: pd.DataFrame) -> tuple[Any, dict[str, Any]]:
     """Speed against omega per substrate (rows) and servo model (columns), converged points
     only, one line per body; the last row the achieved servo amplitude [deg]."""
-    from undulate.plots.style import pyplot
-
     plt = pyplot()
     servos = list(dict.fromkeys(points["servo"]))
     substrates = list(dict.fromkeys(points["substrate"]))
@@ -128,9 +128,6 @@ def figure_servo_frequency(points: pd.DataFrame) -> tuple[Any, dict[str, Any]]:
 
 def write_comparison(folders: Mapping[str, Path], out: Path) -> pd.DataFrame:
     """The figure and the peak table of the given sweeps under ``out``; returns the table."""
-    from undulate.plots.style import save
-    from undulate.storage import atomic_path
-
     out.mkdir(parents=True, exist_ok=True)
     points = load_sweeps(folders)
     peaks = peak_table(points)

@@ -28,6 +28,10 @@ from typing import Any
 import numpy as np
 
 from undulate import config as cfg
+from undulate import waveforms
+from undulate.plots.style import pyplot, save
+from undulate.simulation import simulate
+from undulate.storage import write_json
 
 SIMULATE = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
 N_PERIODS = 6  # the servo angle settles within two periods; the body's gait within a few more
@@ -71,8 +75,6 @@ def _servo_yaml(model: str, values: dict[str, float]) -> str:
 
 
 def _run(model: str, values: dict[str, float], overrides: Sequence[str]) -> tuple[Any, Any]:
-    from undulate.simulation import simulate
-
     exp = cfg.load_config(
         cfg.Experiment,
         SIMULATE,
@@ -95,8 +97,6 @@ def _last_period(exp: Any, traj: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def _target(exp: Any, t: np.ndarray) -> np.ndarray:
     """The shipped trapezoid ``A tanh(3 sin wt) / tanh 3`` at times ``t``."""
-    from undulate import waveforms
-
     wave = cfg.TrapezoidWave(shape="trapezoid", beta=3.0)
     a, omega = exp.actuation.amplitude_rad, exp.actuation.omega_rad_s
     return a * waveforms.evaluate(wave, omega * t)[0]
@@ -109,7 +109,7 @@ def fit_model(
     overrides: Sequence[str] = (),
 ) -> ServoFit:
     """Least-squares fit of ``model``'s ``start`` parameters (and a lag) to the trapezoid."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: scipy, slow to import
 
     fixed = dict(fixed or {})
     names = list(start)
@@ -165,8 +165,6 @@ def fit_servos() -> list[ServoFit]:
 
 def plot_fit(fits: Sequence[ServoFit], path: Path) -> Path:
     """The trapezoid, the square command and each fitted servo's achieved angle (one period)."""
-    from undulate.plots.style import pyplot, save
-
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     first = fits[0]
@@ -174,7 +172,6 @@ def plot_fit(fits: Sequence[ServoFit], path: Path) -> Path:
     t_rel = t - t[0]
     exp = cfg.load_config(cfg.Experiment, SIMULATE)
     a, omega = exp.actuation.amplitude_rad, exp.actuation.omega_rad_s
-    from undulate import waveforms
 
     square = cfg.SquareWave(shape="square", beta=SQUARE_BETA)
     ax.plot(
@@ -209,8 +206,6 @@ def plot_fit(fits: Sequence[ServoFit], path: Path) -> Path:
 
 def write_fit(out: Path) -> list[ServoFit]:
     """Fit both models; write ``fit.json`` and ``servo_fit.png`` under ``out``."""
-    from undulate.storage import write_json
-
     out.mkdir(parents=True, exist_ok=True)
     fits = fit_servos()
     summary = [

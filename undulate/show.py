@@ -17,11 +17,20 @@ import json
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+import yaml
+
 from undulate import storage
+from undulate.characterize import BENCH_TESTS
 from undulate.characterize.workflow import show_number as _num
 from undulate.characterize.workflow import show_pm as _pm
+from undulate.config.limits import MAX_DOCUMENT_BYTES
+from undulate.config.loader import parse_yaml, read_text
 from undulate.errors import StorageError
 from undulate.paths import display_path
+from undulate.report.reproduce import RECORD
+from undulate.sweeps.cache import RunCache
+from undulate.sweeps.tables import NOT_CONVERGED_WHY, used_statuses
 
 MAX_RUN_FILE = 64 * 1024 * 1024  # a summary or fit.json is KBs; the largest provenance some MB
 SIMULATE_FILES = ("summary.json", "config.resolved.yaml", "trajectory.parquet")
@@ -272,8 +281,6 @@ def _body_sensitivity(run: Path, finished: bool | None, include_unconverged: boo
 
 
 def _body_reproduce(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
-    from undulate.report.reproduce import RECORD
-
     doc = _result(run, RECORD, finished)
     if doc is None:
         return _not_yet(RECORD)
@@ -421,8 +428,6 @@ def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) 
 def _run_text(path: Path, what: str, max_bytes: int) -> str:
     """A run folder's text file through the shared reader (a regular file, bounded, UTF-8);
     anything else is ``<file> is corrupt (<why>)``."""
-    from undulate.config.loader import read_text
-
     try:
         return read_text(path, what, max_bytes=max_bytes, error=StorageError)
     except StorageError as exc:
@@ -469,10 +474,6 @@ def _describe_simulation(run: Path, prov: dict[str, Any]) -> list[str]:
 
 
 def _describe_experiment(cfg_path: Path) -> str:
-    import yaml
-
-    from undulate.config.limits import MAX_DOCUMENT_BYTES
-    from undulate.config.loader import parse_yaml
 
     shown = display_path(cfg_path)
     try:
@@ -511,7 +512,6 @@ def _describe_fit(run: Path) -> list[str]:
         f"made         {fit.get('created')}  undulate "
         f"{(fit.get('versions') or {}).get('undulate')}  git {fit.get('git_commit') or 'unknown'}",
     ]
-    from undulate.characterize import BENCH_TESTS
 
     test = BENCH_TESTS.get(kind) if isinstance(kind, str) else None
     if test is None:
@@ -523,9 +523,6 @@ def _describe_fit(run: Path) -> list[str]:
 
 
 def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
-    import pandas as pd
-
-    from undulate.sweeps.tables import NOT_CONVERGED_WHY, used_statuses
 
     out = []
     if (run / "points.parquet").is_file():
@@ -557,8 +554,6 @@ def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
                 f"{row['message']}"
             )
     else:
-        from undulate.sweeps.cache import RunCache
-
         n = RunCache(run / "points").count()
         out.append(f"sweep        unfinished: {n} points stored; re-run its command to resume")
     return out

@@ -8,8 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from undulate.assemble import pack_parameters
 from undulate.config import Experiment, Solver
 from undulate.errors import IntegrationError
+from undulate.physics import layout
+from undulate.physics.integrator import integrate_compiled
+from undulate.physics.rhs import rhs, sample_outputs, servo_samples
 
 
 @dataclass(frozen=True)
@@ -70,10 +74,7 @@ def integrate(
 
     Raises :class:`IntegrationError` on solver failure, non-finite states or the time limit.
     """
-    if solver.integrator == "compiled":
-        from undulate.physics.integrator import integrate_compiled as integrate
-    else:
-        integrate = integrate_solve_ivp
+    integrate = integrate_compiled if solver.integrator == "compiled" else integrate_solve_ivp
     ys, nfev = integrate(
         p,
         y0,
@@ -97,9 +98,7 @@ def integrate_solve_ivp(
     max_wall_s: float,
 ) -> tuple[np.ndarray, int]:
     """solve_ivp around the jitted kernel (the reference path)."""
-    from scipy.integrate import solve_ivp
-
-    from undulate.physics.rhs import rhs
+    from scipy.integrate import solve_ivp  # lazy: scipy, slow to import
 
     deadline = time.perf_counter() + max_wall_s
     calls = [0]
@@ -134,9 +133,6 @@ def integrate_solve_ivp(
 
 def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Kernel parameters ``p``, the initial state and the output times of one experiment."""
-    from undulate.assemble import pack_parameters
-    from undulate.physics import layout
-
     p = pack_parameters(
         body=experiment.body,
         joints=list(experiment.joints),
@@ -164,8 +160,6 @@ def trajectory(
 ) -> Trajectory:
     """The Trajectory of sampled states: full coordinates, accelerations, servo couple and, for
     a physical servo, its command, achieved angle and saturation."""
-    from undulate.physics.rhs import sample_outputs, servo_samples
-
     ys = np.ascontiguousarray(ys)
     q, dq, ddq, tau = sample_outputs(t_eval, ys, p)
     servo: dict[str, np.ndarray] = {}

@@ -7,19 +7,30 @@ half-written file, whatever happens to the writing process.
 from __future__ import annotations
 
 import contextlib
+import datetime as dt
+import errno
 import functools
+import hashlib
 import json
 import os
+import stat
+import sys
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
+import pyarrow as pa
+import pyarrow.parquet as pq
 import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from undulate import __version__
 from undulate.digest import physics_digest
 from undulate.errors import StorageError
+from undulate.paths import display_path, printable
+from undulate.provenance import now_iso
 
 
 def _file_mode() -> int:
@@ -99,9 +110,6 @@ def _json_safe(value: Any) -> Any:
 def write_parquet(path: str | Path, frame: Any, metadata: dict[str, Any] | None = None) -> Path:
     """Write a DataFrame as Parquet atomically; ``metadata`` goes into the file's key-value
     metadata under ``undulate`` (JSON), next to pandas' own."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     table = pa.Table.from_pandas(frame, preserve_index=False)
     if metadata:
         meta = dict(table.schema.metadata or {})
@@ -114,8 +122,6 @@ def write_parquet(path: str | Path, frame: Any, metadata: dict[str, Any] | None 
 
 def read_parquet_metadata(path: str | Path) -> dict[str, Any]:
     """The ``undulate`` metadata block of a Parquet file ({} if absent)."""
-    import pyarrow.parquet as pq
-
     meta = pq.read_schema(path).metadata or {}
     raw = meta.get(b"undulate")
     return json.loads(raw) if raw else {}
@@ -123,8 +129,6 @@ def read_parquet_metadata(path: str | Path) -> dict[str, Any]:
 
 def new_run_dir(root: str | Path, kind: str, config_hash: str) -> Path:
     """A fresh folder ``root/kind/<UTC time>-<hash8>`` (never an existing one)."""
-    import datetime as dt
-
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%d-%H%M%S")
     base = Path(root) / kind / f"{stamp}-{config_hash[:8]}"
     path, n = base, 1
@@ -198,11 +202,6 @@ def check_output_dir(path: str | Path, what: str = "output folder") -> Path:
     the way, a symlink loop or a broken symlink, or no permission to write. The folder need not
     exist yet: then its nearest existing parent must be a writable folder.
     """
-    import errno
-    import stat
-
-    from undulate.paths import display_path, printable
-
     path = Path(path)
     shown = f"{what} {display_path(path)}"
     absolute = Path(os.path.abspath(path))
@@ -251,8 +250,6 @@ def canonical_json(data: Any) -> str:
 
 def content_sha256(data: Any) -> str:
     """The sha256 (hex) of a JSON document's canonical text."""
-    import hashlib
-
     return hashlib.sha256(canonical_json(data).encode()).hexdigest()
 
 
@@ -308,10 +305,6 @@ OUTPUT_SUFFIXES = (".parquet", ".json", ".yaml", ".png", ".gif", ".txt", ".md", 
 def _manifest_models() -> tuple[type, type, type]:
     """The pydantic models of a manifest (built on first use: pydantic is not imported by
     every command that stores a file)."""
-    from typing import Literal
-
-    from pydantic import BaseModel, ConfigDict, Field
-
     strict = ConfigDict(extra="forbid", frozen=True)
     text = Field(max_length=4096)
 
@@ -356,12 +349,6 @@ def read_manifest(folder: str | Path) -> Any | None:
     The file is read as data only (at most ``MANIFEST_MAX_BYTES``, a regular file, JSON, every
     field checked); anything else is a one-line :class:`StorageError`.
     """
-    import stat
-
-    from pydantic import ValidationError
-
-    from undulate.paths import display_path
-
     path = Path(folder) / MANIFEST
     shown = display_path(path)
     try:
@@ -410,9 +397,6 @@ def _inside(name: str) -> bool:
 
 def file_input(role: str, path: str | Path | None) -> dict[str, Any] | None:
     """A manifest input: a regular file's path and sha256 (None for no file or not a file)."""
-    import hashlib
-    import stat
-
     if path is None:
         return None
     try:
@@ -433,8 +417,6 @@ def hash_input(role: str, sha256: str, path: str | Path | None = None) -> dict[s
 
 
 def _command_line(command: list[str] | None) -> list[str] | None:
-    import sys
-
     if command:
         return [str(c) for c in command]
     program = Path(sys.argv[0])
@@ -457,9 +439,6 @@ def write_manifest(
     message: str = "",
 ) -> Path:
     """Validate and write ``folder/manifest.json`` atomically."""
-    from undulate import __version__
-    from undulate.provenance import now_iso
-
     model = _manifest_models()[0]
     doc = model.model_validate(
         {
@@ -678,9 +657,6 @@ def check_folder(
     choose another --out") and the folder's manifest has another ``identity``, it is refused.
     :meth:`Claim.start` then marks the folder as this command's.
     """
-    from undulate.paths import display_path
-    from undulate.provenance import now_iso
-
     if kind not in FOLDER_KINDS:
         raise ValueError(f"unknown folder kind {kind!r}")
     folder = check_output_dir(Path(folder), what)
@@ -746,8 +722,6 @@ def add_to_manifest(
 ) -> None:
     """Record in a folder's manifest what another command (``reach``, ``animate``) added to it;
     a folder without a manifest (written before them) is left as it is."""
-    from undulate.provenance import now_iso
-
     manifest = read_manifest(folder)
     if manifest is None:
         return
@@ -768,8 +742,6 @@ def add_to_manifest(
 def check_addition(folder: str | Path, addition: str, what: str) -> str:
     """The kind of ``folder`` if ``addition`` may add its files to it; else a one-line
     :class:`StorageError`."""
-    from undulate.paths import display_path
-
     kind = folder_kind(folder)
     allowed = ADDITIONS[addition]
     if kind == "sweep?" and any(k.startswith("sweep") for k in allowed):

@@ -34,7 +34,27 @@ Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 @dataclass(frozen=True)
 class WaveShape:
-    """The definition of one waveform shape (see the module docstring)."""
+    """The definition of one waveform shape (see the module docstring).
+
+    The contract of a shape, which every entry of :data:`WAVEFORMS` keeps and
+    ``tests/unit/test_waveforms.py`` checks for every entry:
+
+    1. ``shape`` is its tag: the key of its entry and the ``shape`` literal of ``model``, which
+       is a member of the ``Waveform`` union and of ``WAVE_MODELS`` of
+       ``config/schema/actuation.py``.
+    2. ``code`` is its own ``WAVE_*`` constant of ``physics/layout.py`` (one code per shape).
+    3. ``fields(wave)`` gives the ``ACTUATION`` block's fields for the kernel (the ``wave``
+       code among them), as float64 values or arrays.
+    4. ``evaluate(s, fields)`` gives ``w(s), w'(s), w''(s)`` as numpy arrays; the kernel branch
+       of ``code`` (``kernel``) agrees with it (to 1e-12 of its scale) and the derivatives are
+       the derivatives of ``w``.
+    5. ``w`` is 2 pi-periodic with its peak ``|w|`` 1 and a rising zero at ``s = 0``, so that
+       the amplitude and phase of the actuation mean the same for every shape.
+    6. ``needs_physical_servo`` is True when an ideal servo cannot follow the shape (a jump in
+       ``w``), and the actuation model of ``config/schema/actuation.py`` then refuses the shape
+       with an ideal servo (it says so itself: the config cannot read this registry).
+    7. The shape has an example in ``tests/unit/test_waveforms.py`` (``EXAMPLES``).
+    """
 
     shape: str
     model: type[cfg.Model]
@@ -71,7 +91,7 @@ def _sine_evaluate(s: np.ndarray, fields: dict[str, Any]) -> Triple:
 def table_spline(wave: Any) -> tuple[Any, float, float]:
     """Periodic cubic spline of the mean-removed samples, the phase shift ``s0`` that puts a
     rising zero crossing at ``s = 0``, and the scale ``max |w|`` (docs/model.md §3)."""
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy, slow to import
 
     phase = np.asarray(wave.phase_rad, dtype=float)
     angle = np.asarray(wave.angle_rad, dtype=float)
@@ -102,7 +122,7 @@ def _table_fields(wave: Any) -> dict[str, Any]:
 
 def _table_evaluate(s: np.ndarray, fields: dict[str, Any]) -> Triple:
     """The packed spline through scipy's own piecewise-polynomial evaluation."""
-    from scipy.interpolate import PPoly
+    from scipy.interpolate import PPoly  # lazy: scipy, slow to import
 
     breaks = np.asarray(fields["breaks"], dtype=float)
     n_seg = breaks.size - 1

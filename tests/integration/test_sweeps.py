@@ -129,18 +129,15 @@ def test_rerun_is_instant_and_identical(reference_table, tmp_path):
 
 
 def test_failing_point_becomes_a_row(monkeypatch, tmp_path):
-    from undulate import (
-        simulation,  # run_point imports simulate at call time, in this process for n_jobs=1
-    )
-
-    original = simulation.simulate
+    execution = sweeps.execution  # run_point runs in this process for n_jobs=1
+    original = execution.simulate
 
     def flaky(exp):
         if [m.label for m in exp.joints] == [5, 1, 5]:
             raise IntegrationError("solver failed (DOP853): deliberately broken point")
         return original(exp)
 
-    monkeypatch.setattr(simulation, "simulate", flaky)
+    monkeypatch.setattr(execution, "simulate", flaky)
     code, output = run_cli(
         "sweep-stiffness", *SMALL_STIFFNESS, "--n-jobs", "1", "--out", str(tmp_path / "f")
     )

@@ -72,3 +72,16 @@ def test_the_scan_finds_an_unexplained_function_import_and_accepts_an_explained_
         "    import re  # lazy:\n"
     )
     assert function_imports(source) == [(2, "import json"), (7, "import re  # lazy:")]
+
+
+def test_every_import_inside_a_function_says_why():
+    """Imports belong at module level; one inside a function is there for a cost (matplotlib,
+    scipy, numba kernels at CLI start-up) or an optional dependency, and says so."""
+    missing = [
+        f"{path.relative_to(ROOT)}:{line}: {text}"
+        for path in sorted(PACKAGE.rglob("*.py"))
+        for line, text in function_imports(path.read_text())
+    ]
+    assert missing == [], "imports inside functions without '# lazy: <reason>':\n" + "\n".join(
+        missing
+    )

@@ -36,6 +36,13 @@ from undulate.calibration.identifiability import (
     uncertainty,
 )
 from undulate.calibration.problem import Evaluator, Problem
+from undulate.config.limits import (
+    MAX_FIT_STARTS,
+    MAX_PROFILE_POINTS,
+    MAX_PROFILE_SE_MULTIPLE,
+    check_seed,
+)
+from undulate.errors import ConfigError
 
 TR_SOLVER = (
     "lsmr"  # copes with a singular Jacobian (a parameter without effect); "exact" crawls there
@@ -72,14 +79,6 @@ class FitSettings:
     def __post_init__(self) -> None:
         """Every count bounded and every multiple finite and positive, before any work (a
         ConfigError naming the option)."""
-        from undulate.config.limits import (
-            MAX_FIT_STARTS,
-            MAX_PROFILE_POINTS,
-            MAX_PROFILE_SE_MULTIPLE,
-            check_seed,
-        )
-        from undulate.errors import ConfigError
-
         check_seed(self.seed)
         for option, value, low, high in (
             ("--n-starts", self.n_starts, 1, MAX_FIT_STARTS),
@@ -226,7 +225,7 @@ def _least_squares(
     max_nfev: int | None = None,
 ) -> tuple[np.ndarray, Any]:
     """trf least squares over the parameters ``free`` (the others held at ``u0``)."""
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # lazy: scipy, slow to import
 
     u0 = np.asarray(u0, dtype=float)
     free = list(range(len(u0))) if free is None else list(free)
@@ -254,7 +253,7 @@ def _least_squares(
 
 def starting_points(problem: Problem, settings: FitSettings) -> list[np.ndarray]:
     """The initial values, then ``n_starts - 1`` points of a seeded Latin hypercube."""
-    from scipy.stats import qmc
+    from scipy.stats import qmc  # lazy: scipy, slow to import
 
     starts = [problem.initial_unit()]
     extra = settings.n_starts - 1
@@ -266,7 +265,7 @@ def starting_points(problem: Problem, settings: FitSettings) -> list[np.ndarray]
 
 def global_stage(objective: Objective, settings: FitSettings) -> np.ndarray:
     """A short differential evolution over the unit box (one batch per generation)."""
-    from scipy.optimize import differential_evolution
+    from scipy.optimize import differential_evolution  # lazy: scipy, slow to import
 
     p = len(objective.problem.parameters)
 

@@ -14,7 +14,8 @@ import numpy as np
 from undulate import config as cfg
 from undulate import storage
 from undulate.calibration.fit import FitResult
-from undulate.calibration.problem import SimulationEvaluator, Spec
+from undulate.calibration.problem import Request, SimulationEvaluator, Spec
+from undulate.errors import ConfigError
 
 
 def choice_label(choice: dict[str, Any]) -> str:
@@ -25,8 +26,6 @@ def choice_label(choice: dict[str, Any]) -> str:
 def _fitted_experiment(
     result: FitResult, evaluator: SimulationEvaluator, spec: Spec
 ) -> cfg.Experiment:
-    from undulate.calibration.problem import Request
-
     assigned = tuple(
         (p, float(v))
         for p, v in zip(result.problem.parameters, result.values)
@@ -111,8 +110,6 @@ def check_calibrated_files(problem: Any, choice: dict[str, Any]) -> dict[str, st
     """The calibrated substrate file of each substrate of the observations (``<stem>.yaml``);
     two substrates with one file name are refused before any run (one would overwrite the
     other's calibrated file)."""
-    from undulate.errors import ConfigError
-
     files: dict[str, str] = {}
     for name in dict.fromkeys(s.substrate for s in problem.specs):
         files[name] = f"{Path(name).stem}.yaml"

@@ -37,6 +37,8 @@ from undulate.config.assign import Assignment, apply, expand_path, parse_value, 
 from undulate.config.loading import experiment_at
 from undulate.config.space import Variable, number_at
 from undulate.errors import ConfigError
+from undulate.sweeps.batch import evaluate
+from undulate.sweeps.cache import RunCache, run_key
 from undulate.sweeps.execution import ExecutionSettings
 
 FAILED_RESIDUAL = 1000.0
@@ -230,8 +232,6 @@ class SimulationEvaluator:
         return experiment_at(exp, values, self.base_dir)
 
     def __call__(self, requests: Sequence[Request]) -> list[dict[str, Any]]:
-        from undulate.sweeps.batch import evaluate
-        from undulate.sweeps.cache import RunCache, run_key
 
         experiments = [self.build(r) for r in requests]
         self.n_runs_requested += len(experiments)

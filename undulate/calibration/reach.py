@@ -22,8 +22,11 @@ from typing import Any
 import pandas as pd
 
 from undulate import config as cfg
-from undulate.calibration.targets import OrderObservation, Targets, observation_label
+from undulate import storage
+from undulate.calibration.targets import OrderObservation, Targets, load_targets, observation_label
 from undulate.errors import ConfigError, StorageError
+from undulate.plots.calibration import plot_reach
+from undulate.sweeps.tables import used_statuses
 
 JOINT_AXIS = "joints."  # a body axis: joints.<i> (the other axes are parameters)
 
@@ -66,8 +69,6 @@ def short_path(path: str) -> str:
 def reach(table: pd.DataFrame, targets: Targets, include_unconverged: bool = False) -> ReachResult:
     """The rank table of every ``order`` observation of ``targets`` over the points table of
     a field sweep (columns ``joints.<i>`` and the parameter axes, named by config path)."""
-    from undulate.sweeps.tables import used_statuses
-
     joints, params = body_axes(list(table.columns))
     if not joints:
         raise ConfigError(
@@ -166,9 +167,6 @@ def run_reach(
 ) -> tuple[ReachResult, list[Path]]:
     """Read ``sweep_dir/points.parquet``, write ``reach.parquet``, ``reach.png`` and
     ``reach.txt`` beside it; return the result and the files."""
-    from undulate import storage
-    from undulate.calibration.targets import load_targets
-
     folder = Path(sweep_dir)
     table_path = folder / "points.parquet"
     if folder.is_dir() and storage.folder_kind(folder) is not None:  # reach adds to sweeps only
@@ -193,8 +191,6 @@ def run_reach(
     written = [storage.write_parquet(folder / "reach.parquet", result.table, meta)]
     written.append(storage.write_text(folder / "reach.txt", "\n".join(result.lines) + "\n"))
     if len(result.table) and len(result.parameters) >= 1:
-        from undulate.plots.calibration import plot_reach
-
         labels = {p: short_path(p) for p in result.parameters}
         written.append(plot_reach(result, folder / "reach.png", labels))
     storage.add_to_manifest(  # the sweep's manifest lists what reach added

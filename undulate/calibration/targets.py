@@ -33,17 +33,23 @@ calibrated and compared.
 from __future__ import annotations
 
 import hashlib
+import itertools
+import json
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from undulate.config import body_label
 from undulate.config.assign import parse_path, repeated
 from undulate.config.limits import MAX_ALTERNATIVES, MAX_TRIALS_PER_OBSERVATION
 from undulate.config.loader import read_bytes, read_yaml
 from undulate.config.loading import validate
+from undulate.config.resolution import stiffness_labels
 from undulate.config.schema.base import Model
-from undulate.errors import ConfigError
+from undulate.errors import ConfigError, UndulateError
+from undulate.metrics import flat_columns
+from undulate.tracks.compare import check_trial_metric, trial_observations
 
 Body = list[int | str]
 Scale = Literal["linear", "log"]
@@ -92,7 +98,6 @@ def observation_label(obs: _Observation) -> str:
     speed", "panel (3,5,4) faster"), never a bare number."""
     if obs.label:
         return obs.label
-    from undulate.config import body_label
 
     kind = getattr(obs, "kind", "")
     body = getattr(obs, "joints", None) or getattr(obs, "faster", None)
@@ -191,9 +196,6 @@ class OrderObservation(_Observation):
         """The bodies of ``than`` (``grid``: every other combination of the labels)."""
         if self.than != "grid":
             return list(self.than)
-        import itertools
-
-        from undulate.config.resolution import stiffness_labels
 
         combos = itertools.product(stiffness_labels(), repeat=len(self.faster))
         return [list(c) for c in combos if list(c) != list(self.faster)]
@@ -243,8 +245,6 @@ class TrialObservation(_Observation):
     @field_validator("metrics")
     @classmethod
     def _check_metrics(cls, metrics: list[str] | None) -> list[str] | None:
-        from undulate.tracks.compare import check_trial_metric
-
         for m in metrics or []:
             check_trial_metric(m)
         twice = repeated(metrics or [])
@@ -344,8 +344,6 @@ class Targets(Model):
 def _check_orderings(observations: list[Any]) -> None:
     """Refuse orderings that contradict each other: a body faster than itself, or a cycle of
     orderings (A > B and B > A, or longer) among the bodies of one substrate and settings."""
-    import json
-
     edges: dict[tuple[str, str], dict[str, set[str]]] = {}
     shown: dict[str, str] = {}
     for n, obs in enumerate(observations):
@@ -400,8 +398,6 @@ def check_metrics(targets: Targets, n_links: int) -> None:
     """Every ``metric`` of an observation is a numeric run metric of its body (a column of
     the points table; not ``converged``, nor timings such as ``wall_time_s``): an unknown
     name would make every residual the failure penalty."""
-    from undulate.metrics import flat_columns
-
     for n, obs in enumerate(targets.observations):
         metric = getattr(obs, "metric", None)
         if metric is None:
@@ -421,11 +417,8 @@ def expand_trials(targets: Targets, base_dir: Path, where: str) -> tuple[Targets
     trial folders (resolved relative to ``base_dir``; each must be a finished trial folder),
     and the expanded observations (plain data, for the file's hash). A missing or damaged
     folder is one error naming the observation and the folder."""
-    from undulate.errors import UndulateError
-
     if not any(isinstance(o, TrialObservation) for o in targets.observations):
         return targets, []
-    from undulate.tracks.compare import trial_observations
 
     observations: list[Any] = []
     expanded: list[Any] = []
@@ -466,8 +459,6 @@ def load_targets(path: str | Path) -> tuple[Targets, str]:
     observations, of the observations they expanded into too (so that re-imported trials
     are another problem). An empty file, an unknown key, a bad value or a missing trial
     folder is one :class:`ConfigError` (or :class:`DataError`) naming the field."""
-    import json
-
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"targets file not found: {path}")

@@ -21,6 +21,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import config as cfg
 from undulate import storage
 from undulate.calibration.fit import (
@@ -53,6 +55,9 @@ from undulate.config.assign import repeated
 from undulate.config.loading import validate
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
+from undulate.plots.calibration import plot_calibration
+from undulate.provenance import describe, now_iso
+from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings
 
 RESULTS_ROOT = Path("results")
@@ -120,9 +125,6 @@ def run_calibration(
     """Calibrate the free parameters of ``targets_path`` (and ``fit_options``) against its
     observations, for each discrete alternative; write the run folder. ``execution``
     defaults to two local workers, no progress."""
-    from undulate.provenance import describe, now_iso
-    from undulate.sweeps.cache import RunCache
-
     execution = execution or ExecutionSettings()
 
     settings = settings or FitSettings()
@@ -244,8 +246,6 @@ def run_calibration(
     )
     figs = []
     if figures:
-        from undulate.plots.calibration import plot_calibration
-
         result = fits[best][1]
         figs = plot_calibration(
             run_dir,
@@ -316,8 +316,6 @@ def _best(fits: list[tuple[dict[str, Any], FitResult]]) -> int:
 
 
 def _write_evaluations(run_dir: Path, fits: list[tuple[dict[str, Any], FitResult]]) -> None:
-    import pandas as pd
-
     records = []
     for choice, result in fits:
         label = choice_label(choice)

@@ -155,7 +155,7 @@ def fit_damping(
     cycles : int, optional
         ``n``, the oscillations between the two amplitudes of the decrement (default: all).
     """
-    from scipy.signal import find_peaks
+    from scipy.signal import find_peaks  # lazy: scipy, slow to import
 
     k = positive_option("--stiffness", stiffness_N_m_per_rad)
     m = positive_option("--mass", mass_kg)

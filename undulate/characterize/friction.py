@@ -104,7 +104,7 @@ class FrictionFit:
 
 def _fit_law(law: str, v: np.ndarray, mu: np.ndarray) -> LawFit:
     """curve_fit with bounds (mu >= 0, v_c > 0) from several starts; failure is data."""
-    from scipy.optimize import OptimizeWarning, curve_fit
+    from scipy.optimize import OptimizeWarning, curve_fit  # lazy: scipy, slow to import
 
     names = PARAMETERS[law]
     p = len(names)

@@ -31,7 +31,9 @@ from undulate.characterize.workflow import (
     show_pm,
     significant,
 )
+from undulate.config import Material
 from undulate.errors import DataError
+from undulate.plots.characterize import plot_damping, plot_stiffness
 
 
 @dataclass(frozen=True)
@@ -39,8 +41,6 @@ class _MaterialTest(BenchTest[FitT]):
     model: ClassVar[str] = "material"
 
     def schema(self) -> type:
-        from undulate.config import Material
-
         return Material
 
 
@@ -118,8 +118,6 @@ class CantileverTest(_MaterialTest[StiffnessFit]):
         )
 
     def figure(self, path: Path, data: BenchData, fit: StiffnessFit) -> Path:
-        from undulate.plots.characterize import plot_stiffness
-
         k = plus_minus(fit.stiffness_N_m_per_rad, fit.stiffness_se_N_m_per_rad)
         return plot_stiffness(
             path,
@@ -275,8 +273,6 @@ class FreeDecayTest(_MaterialTest[DampingFit]):
         return f".\nb = {b} N m s/rad (zeta = {zeta}, {fit.cycles} cycles).\n{source}"
 
     def figure(self, path: Path, data: BenchData, fit: DampingFit) -> Path:
-        from undulate.plots.characterize import plot_damping
-
         return plot_damping(
             path,
             time_s=data.columns["time_s"],
@@ -335,8 +331,6 @@ def characterize_damping(
     its other fields are kept and its stiffness is used when ``stiffness_N_m_per_rad`` is not
     given. The input file is never modified: the updated material goes to ``out_dir``.
     """
-    from undulate.config import Material
-
     data_path = Path(data_path)
     mass_kg = positive_option("--mass", mass_kg)
     length_m = positive_option("--length", length_m)

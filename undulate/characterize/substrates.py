@@ -36,7 +36,9 @@ from undulate.characterize.workflow import (
     show_pm,
     significant,
 )
+from undulate.config import Substrate
 from undulate.errors import DataError
+from undulate.plots.characterize import plot_friction
 
 DIRECTIONS = ("normal", "tangential")
 
@@ -71,8 +73,6 @@ class PullingTest(BenchTest[FrictionFit]):
         return "tangential" if self.direction == "normal" else "normal"
 
     def schema(self) -> type:
-        from undulate.config import Substrate
-
         return Substrate
 
     def options(self) -> Sequence[tuple[str, Any]]:
@@ -135,8 +135,6 @@ class PullingTest(BenchTest[FrictionFit]):
         )
 
     def figure(self, path: Path, data: BenchData, fit: FrictionFit) -> Path:
-        from undulate.plots.characterize import plot_friction
-
         grid = np.linspace(0.0, float(fit.speeds_m_s.max()) * 1.05, 200)
         curves = [
             (
@@ -198,8 +196,6 @@ def characterize_friction(
     The fitted law replaces ``direction`` of the ``base`` substrate (a shipped name or a path);
     the other direction, ``eps`` and the description's context are kept.
     """
-    from undulate.config import Substrate
-
     if direction not in DIRECTIONS:
         raise DataError(f"--direction {direction!r}: allowed: normal, tangential")
     if law is not None and law not in LAWS:

@@ -16,8 +16,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
+from undulate import storage
 from undulate.characterize.reader import BenchData, Kind, read_bench_csv
+from undulate.config import resolve_reference, validate
+from undulate.config.schema.base import check_name
 from undulate.errors import ConfigError, DataError
+from undulate.provenance import dependency_versions, git_commit, now_iso
+from undulate.storage import write_json, write_yaml
 
 FitT = TypeVar("FitT")
 
@@ -122,9 +127,6 @@ def characterize(test: BenchTest[Any], *, out_dir: str | Path | None) -> Charact
     ``out_dir`` defaults to ``results/characterize/<kind>-<data file stem>``. Files are written
     only once the document validates.
     """
-    from undulate import storage
-    from undulate.storage import write_json, write_yaml
-
     claim = storage.check_folder(_out_dir(out_dir, test.kind, test.data_path), kind="characterize")
     data = read_bench_csv(test.data_path, test.kind)
     fit = test.fit(data)
@@ -163,8 +165,6 @@ def characterize(test: BenchTest[Any], *, out_dir: str | Path | None) -> Charact
 def output_name(name: str | None, data_path: Path) -> str:
     """``--name``, or the data file stem made safe (other characters become ``_``); a name is
     the config's ``name`` and its file name, so it must be a safe name (config ``SafeName``)."""
-    from undulate.config.schema.base import check_name
-
     if name is None:
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", data_path.stem).lstrip("._-")[:64] or "fitted"
         name = re.sub(r"\.{2,}", ".", name)
@@ -176,8 +176,6 @@ def output_name(name: str | None, data_path: Path) -> str:
 
 def load_reference(schema: type, folder: str, option: str, ref: str | Path) -> Any:
     """The validated config named by ``ref`` (a shipped name in ``folder`` or a path)."""
-    from undulate.config import resolve_reference, validate
-
     try:
         doc = resolve_reference(folder, str(ref), None)
     except ValueError as exc:
@@ -230,8 +228,6 @@ def _provenance(
 
 
 def _validated(model: type, doc: dict[str, Any], what: str) -> Any:
-    from undulate.config import validate
-
     try:
         return validate(model, doc, source=f"(fitted {what})")
     except ConfigError as exc:
@@ -246,6 +242,4 @@ def _command(kind: str, data_path: Path, options: Sequence[tuple[str, Any]]) -> 
 
 def _run_record() -> dict[str, Any]:
     """Versions, git commit and time of this fit, for ``fit.json``."""
-    from undulate.provenance import dependency_versions, git_commit, now_iso
-
     return {"versions": dependency_versions(), "git_commit": git_commit(), "created": now_iso()}

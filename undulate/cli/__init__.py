@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import typer
 
+from undulate import __version__
 from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track
 from undulate.cli.characterize import app as characterize_app
 
@@ -30,8 +31,6 @@ app = typer.Typer(
 def _print_version(value: bool) -> None:
     """Eager: runs while the options are parsed, before click asks for a command."""
     if value:
-        from undulate import __version__
-
         typer.echo(f"undulate {__version__}")
         raise typer.Exit(0)
 

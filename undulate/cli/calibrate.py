@@ -18,6 +18,7 @@ from undulate.cli.support import (
     reports_errors,
     user_path,
 )
+from undulate.errors import ConfigError
 
 CalibrateConfigOption = config_option(
     "simulate.yaml", "Experiment YAML: every field an observation does not set."
@@ -91,7 +92,7 @@ def calibrate(
 ) -> None:
     """Fit free parameters to observed speeds, orders and ratios; write estimates, standard
     errors, profiles, identifiability labels and calibrated config files."""
-    from undulate.calibration import FitSettings, run_calibration
+    from undulate.calibration import FitSettings, run_calibration  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale, progress=False
@@ -144,8 +145,6 @@ def _command_line(ctx: typer.Context) -> list[str]:
 
 
 def _multiples(text: str) -> tuple[float, ...]:
-    from undulate.errors import ConfigError
-
     try:
         values = tuple(float(x) for x in text.split(",") if x.strip())
     except ValueError:
@@ -171,7 +170,7 @@ def reach(
 ) -> None:
     """Where in a scanned parameter box the targets' orderings hold: at each parameter point,
     the rank of each ordering's faster body among its bodies, and the fastest body."""
-    from undulate.calibration.reach import run_reach
+    from undulate.calibration.reach import run_reach  # lazy: CLI start-up
 
     result, written = run_reach(user_path(sweep_dir), user_path(targets), include_unconverged)
     echo("\n".join(result.lines))

@@ -41,7 +41,7 @@ OutOption = typer.Option(
 
 def _check_out(out: Path | None) -> None:
     if out is not None:
-        from undulate.storage import check_output_dir
+        from undulate.storage import check_output_dir  # lazy: CLI start-up
 
         check_output_dir(out)
 
@@ -63,7 +63,7 @@ def stiffness(
 
     k = F l^2 / (3 v(l)) from a least-squares fit of force against deflection through the origin.
     """
-    from undulate.characterize import characterize_stiffness
+    from undulate.characterize import characterize_stiffness  # lazy: CLI start-up
 
     _check_out(out)
 
@@ -101,7 +101,7 @@ def damping(
 
     delta = (1/n) ln(a_1/a_{n+1}), zeta = delta / sqrt(4 pi^2 + delta^2), b = 2 zeta sqrt(k I).
     """
-    from undulate.characterize import characterize_damping
+    from undulate.characterize import characterize_damping  # lazy: CLI start-up
 
     _check_out(out)
 
@@ -143,7 +143,7 @@ def friction(
     Fits each friction law that characterize can fit (docs/model.md §5) to the per-speed mean
     mu and keeps the best.
     """
-    from undulate.characterize import characterize_friction
+    from undulate.characterize import characterize_friction  # lazy: CLI start-up
 
     _check_out(out)
 

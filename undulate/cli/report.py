@@ -40,8 +40,8 @@ def reproduce(
     reuse_stale: bool = ReuseStaleOption,
 ) -> None:
     """Run every study of the paper (one per figure and table), reusing stored points."""
-    from undulate.report.reproduce import run_studies
-    from undulate.report.spec import DEFAULT_MANIFEST
+    from undulate.report.reproduce import run_studies  # lazy: CLI start-up
+    from undulate.report.spec import DEFAULT_MANIFEST  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -87,7 +87,7 @@ def report(
     ),
 ) -> None:
     """Compare the reproduced studies with the paper: index.html, report.md, claims.json."""
-    from undulate.report.build import ClaimsChanged, build_report
+    from undulate.report.build import ClaimsChanged, build_report  # lazy: CLI start-up
 
     result = build_report(
         studies_dir=user_path(studies),
@@ -120,8 +120,8 @@ def animate(
     height: int = typer.Option(280, "--height", help="Height [px]."),
 ) -> None:
     """Write a GIF of a run: links, joints, head servo, centre-of-mass trail, time, scale bar."""
-    from undulate.animation import animate_run
-    from undulate.paths import display_path
+    from undulate.animation import animate_run  # lazy: CLI start-up
+    from undulate.paths import display_path  # lazy: CLI start-up
 
     path = animate_run(
         run_dir=user_path(run_dir),

@@ -21,7 +21,7 @@ def show(
 ) -> None:
     """Print what a folder is, from its manifest: kind and status, command, versions, inputs,
     its result (config summary, status counts, best point, fit or claims) and files."""
-    from undulate.show import describe_run
+    from undulate.show import describe_run  # lazy: CLI start-up
 
     echo(describe_run(run_dir, include_unconverged=include_unconverged))
 

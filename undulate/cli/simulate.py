@@ -32,7 +32,7 @@ def simulate(
     ),
 ) -> None:
     """Run one simulation and write trajectory, summary, resolved config and figures."""
-    from undulate.runs import run_simulation
+    from undulate.runs import run_simulation  # lazy: CLI start-up
 
     result = run_simulation(
         config_path=user_path(config),
@@ -44,8 +44,8 @@ def simulate(
     )
     echo(result.report())
     if animate:
-        from undulate.animation import animate_run
-        from undulate.paths import display_path
+        from undulate.animation import animate_run  # lazy: CLI start-up
+        from undulate.paths import display_path  # lazy: CLI start-up
 
         echo(f"animation        {display_path(animate_run(run_dir=result.run_dir))}")
 

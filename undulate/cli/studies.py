@@ -9,6 +9,7 @@ from typing import Any
 
 import typer
 
+from undulate import config as cfg
 from undulate.cli.support import (
     ReuseStaleOption,
     SetOption,
@@ -28,6 +29,7 @@ from undulate.cli.sweeps import (
     run_sweep_command,
 )
 from undulate.config.errors import not_one_of
+from undulate.errors import ConfigError
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
 GridOption = typer.Option(
@@ -72,8 +74,12 @@ def _checked_design(
     expanded over it (``joints.*``), every one checked against it, at its bounds too; a linear
     variable over an integer field with whole-number bounds becomes an integer one (optimize
     and sensitivity alike)."""
-    from undulate.studies.design import check_design, expand_all, integer_fields
-    from undulate.studies.optimize import check_bounds, load_base
+    from undulate.studies.design import (  # lazy: CLI start-up
+        check_design,
+        expand_all,
+        integer_fields,
+    )
+    from undulate.studies.optimize import check_bounds, load_base  # lazy: CLI start-up
 
     base = load_base(user_path(config), set_ or [])
     variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))
@@ -88,8 +94,8 @@ def _design_study(
 ) -> tuple[Any, Any, Path]:
     """:func:`_checked_design` with the command's parser, and the study folder (``--out``, or
     by default one named by the study's hash)."""
-    from undulate.config.space import parse_variable
-    from undulate.studies.design import parse_design_variable
+    from undulate.config.space import parse_variable  # lazy: CLI start-up
+    from undulate.studies.design import parse_design_variable  # lazy: CLI start-up
 
     parse = parse_design_variable if command == "optimize" else parse_variable
     base, variables = _checked_design(config, set_, vary, parse)
@@ -98,7 +104,7 @@ def _design_study(
 
 def _study_dir(command: str, base: Any, **parts: object) -> Path:
     """The default study folder: results/<command>/<the study's hash, 12 digits>."""
-    from undulate.studies.optimize import study_hash
+    from undulate.studies.optimize import study_hash  # lazy: CLI start-up
 
     key = study_hash(experiment=base.model_dump(mode="json"), **parts)
     return Path("results") / command / key[:12]
@@ -125,7 +131,7 @@ def sweep(
 ) -> None:
     """A grid over any config fields of an experiment, per substrate (a line plot for one
     field, heat maps for two)."""
-    from undulate.studies.fields import field_sweep
+    from undulate.studies.fields import field_sweep  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -190,8 +196,7 @@ def optimize(
 ) -> None:
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
-    from undulate.errors import ConfigError
-    from undulate.studies.optimize import Constraints, optimize
+    from undulate.studies.optimize import Constraints, optimize  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
@@ -266,10 +271,12 @@ def sensitivity(
 ) -> None:
     """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
     indices with bootstrap confidence intervals (SALib); samples run through the point store."""
-    from undulate import config as cfg
-    from undulate.errors import ConfigError
-    from undulate.studies.sensitivity import check_outputs, check_size, experiment_model
-    from undulate.studies.sensitivity import sensitivity as run_sensitivity
+    from undulate.studies.sensitivity import (  # lazy: CLI start-up
+        check_outputs,
+        check_size,
+        experiment_model,
+    )
+    from undulate.studies.sensitivity import sensitivity as run_sensitivity  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale

@@ -49,8 +49,8 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from undulate.paths import printable
-        from undulate.storage import settle_claims
+        from undulate.paths import printable  # lazy: CLI start-up
+        from undulate.storage import settle_claims  # lazy: CLI start-up
 
         try:
             return func(*args, **kwargs)
@@ -81,14 +81,14 @@ def execution_settings(**options: Any) -> Any:
     """The :class:`~undulate.sweeps.execution.ExecutionSettings` of a command's options
     (``n_jobs``, ``backend``, ``scheduler``, ``progress``, ``retry_failed``, ``reuse_stale``),
     checked the same way in every command: a bad value is one ``error:`` line, exit 2."""
-    from undulate.sweeps.execution import ExecutionSettings
+    from undulate.sweeps.execution import ExecutionSettings  # lazy: CLI start-up
 
     return ExecutionSettings(**{"progress": True, **options})
 
 
 def report_points(result: Any) -> None:
     """Print a sweep's report; failed points end the command with exit status 3."""
-    from undulate.sweeps import PointsFailed
+    from undulate.sweeps import PointsFailed  # lazy: CLI start-up
 
     echo(result.report())
     if result.n_failed:
@@ -115,6 +115,6 @@ def user_path(path: Path) -> Path:
     Passed on to the library, so the messages that name it (a config error, say) name it the
     way the README shows.
     """
-    from undulate.paths import relative_to_cwd
+    from undulate.paths import relative_to_cwd  # lazy: CLI start-up
 
     return relative_to_cwd(path)

@@ -22,6 +22,7 @@ from undulate.cli.support import (
     reports_errors,
     user_path,
 )
+from undulate.sweeps.kinds import KINDS
 
 # the shipped configs: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
 CONFIGS = Path(str(resources.files("undulate.configs")))
@@ -98,7 +99,7 @@ def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text:
         reuse_stale: bool = ReuseStaleOption,
         include_unconverged: bool = UnconvergedOption,
     ) -> None:
-        from undulate.sweeps import sweep_from_config
+        from undulate.sweeps import sweep_from_config  # lazy: CLI start-up
 
         execution = execution_settings(
             n_jobs=n_jobs,
@@ -124,8 +125,6 @@ def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text:
 
 def register(app: typer.Typer) -> None:
     """One command per kind of study, in the registry's order."""
-    from undulate.sweeps.kinds import KINDS
-
     for kind in KINDS.values():
         if kind.own_command:
             continue

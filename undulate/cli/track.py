@@ -9,6 +9,8 @@ from pathlib import Path
 import typer
 
 from undulate.cli.support import SetOption, echo, reports_errors, user_path
+from undulate.config.loader import parse_yaml
+from undulate.errors import ConfigError
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -36,7 +38,7 @@ def import_(
     set_: list[str] | None = SetOption,
 ) -> None:
     """Read, clean and measure one trial; write its folder (trajectory, summary, provenance)."""
-    from undulate.tracks.trial import import_trial
+    from undulate.tracks.trial import import_trial  # lazy: CLI start-up
 
     overrides = list(set_ or []) + ([f"frame_rate_hz={fps!r}"] if fps is not None else [])
     result = import_trial(
@@ -55,7 +57,7 @@ def metrics(
     trials: list[Path] = typer.Argument(..., help="Trial folders of one body."),
 ) -> None:
     """Each trial's metrics with their standard errors, and their mean over the trials."""
-    from undulate.tracks.compare import trial_set_report
+    from undulate.tracks.compare import trial_set_report  # lazy: CLI start-up
 
     echo(trial_set_report([user_path(t) for t in trials]))
 
@@ -73,9 +75,7 @@ def targets(
     out: Path = typer.Option(..., "--out", "-o", help="Targets YAML to write."),
 ) -> None:
     """Observations for undulate calibrate from trials: mean +- standard error as sigma."""
-    from undulate.config.loader import parse_yaml
-    from undulate.errors import ConfigError
-    from undulate.tracks.compare import write_targets
+    from undulate.tracks.compare import write_targets  # lazy: CLI start-up
 
     try:
         body = parse_yaml(joints)
@@ -104,7 +104,7 @@ def compare(
     ),
 ) -> None:
     """Model against experiment: metric differences with uncertainties and one figure."""
-    from undulate.tracks.compare import compare_trial_run
+    from undulate.tracks.compare import compare_trial_run  # lazy: CLI start-up
 
     result = compare_trial_run(
         trial_dir=user_path(trial_dir), run_dir=user_path(run_dir), out_dir=out, command=sys.argv

@@ -11,6 +11,7 @@ import contextlib
 import typing
 from typing import Any
 
+import annotated_types as at
 from pydantic import BaseModel, ValidationError
 
 from undulate.config.loader import short_repr
@@ -69,8 +70,6 @@ def _suggest(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
 
 def _field_bounds(root: type[BaseModel], loc: tuple[Any, ...]) -> str:
     """``"allowed: 0 < value <= 1000"`` for the constrained number field at ``loc`` ('' if none)."""
-    import annotated_types as at
-
     _, info = _walk(root, loc)
     if info is None:
         return ""

@@ -95,7 +95,7 @@ def _dop853(solver: Any) -> Tableau:
 
 def from_scipy() -> dict[str, Tableau]:
     """The tableaux read from scipy's solver classes (imports ``scipy.integrate``)."""
-    from scipy.integrate import DOP853, RK23, RK45
+    from scipy.integrate import DOP853, RK23, RK45  # lazy: scipy, slow to import
 
     return {"RK23": _runge_kutta(RK23), "RK45": _runge_kutta(RK45), "DOP853": _dop853(DOP853)}
 
@@ -115,7 +115,7 @@ def load(path: Path = DATA_FILE) -> dict[str, Tableau]:
 
 def write(path: Path = DATA_FILE) -> None:
     """Write the data file from scipy (``python -m undulate.physics.tableaux``)."""
-    import scipy
+    import scipy  # lazy: scipy, slow to import
 
     methods = {
         name: {f: v.tolist() if isinstance(v, np.ndarray) else v for f, v in tab._asdict().items()}

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from undulate.plots.style import pyplot
+from undulate.storage import atomic_path
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -28,7 +29,7 @@ DPI = 80
 def _gif_writer(fps: int) -> Any:
     """matplotlib's Pillow writer, saving as GIF whatever the file name (the atomic write's
     temporary name does not end in ``.gif``)."""
-    from matplotlib.animation import PillowWriter
+    from matplotlib.animation import PillowWriter  # lazy: matplotlib at the first figure
 
     class GifWriter(PillowWriter):
         def finish(self) -> None:
@@ -75,8 +76,6 @@ def animate_trajectory(
     title: str = "",
 ) -> Path:
     """Write the GIF of a trajectory table (``trajectory.parquet``'s columns); return its path."""
-    from undulate.storage import atomic_path
-
     plt = pyplot()
     n = sum(1 for c in frame.columns if re.fullmatch(r"x_c\d+_m", c))
     t = frame["time_s"].to_numpy()

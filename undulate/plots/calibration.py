@@ -101,7 +101,11 @@ def _bounds_axis(ax: Any, low: float, high: float, log: bool) -> None:
     """The x axis over the parameter's bounds (a little beyond, so that points on a bound
     show whole), with plain-number ticks: decades on a wide log axis, 1-2-5 on a narrower one,
     or the bounds and their geometric middle when the range is too narrow for those."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
+    from matplotlib.ticker import (  # lazy: matplotlib at the first figure
+        FuncFormatter,
+        LogLocator,
+        NullLocator,
+    )
 
     if not log:
         pad = 0.04 * (high - low)
@@ -158,7 +162,7 @@ def plot_reach(result: Any, path: Path, axis_labels: dict[str, str]) -> Path:
     further ones), the rank of the ordering's faster body among its bodies (colour; 1 =
     the ordering holds, outlined) and the fastest body there (text). ``axis_labels`` names
     each parameter's axis."""
-    from matplotlib.colors import LogNorm
+    from matplotlib.colors import LogNorm  # lazy: matplotlib at the first figure
 
     plt = pyplot()
     frame, params = result.table, result.parameters

@@ -13,13 +13,13 @@ from typing import Any
 
 import numpy as np
 
+from undulate.plots.style import STYLE, pyplot
+from undulate.storage import atomic_path
+
 
 @contextmanager
 def _figure(path: str | Path, **subplots: Any) -> Iterator[tuple[Any, Any]]:
     """A figure in the house style, saved atomically to ``path`` and closed on exit."""
-    from undulate.plots.style import STYLE, pyplot
-    from undulate.storage import atomic_path
-
     plt = pyplot()
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(**subplots)

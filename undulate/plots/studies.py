@@ -91,7 +91,7 @@ def plot_convergence(trials: pd.DataFrame, objective: str, path: Path) -> Path:
     so_far = per_gen.cummax() if objective == "speed" else per_gen.cummin()
     # the best so far changes only when a generation finds better: a step, not a ramp
     ax.step(so_far.index, so_far.to_numpy(), where="post", color="C3", lw=2, label="best so far")
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # lazy: matplotlib at the first figure
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # generations are whole numbers
     ax.set_xlabel("generation")

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from undulate.storage import atomic_path
+
 STYLE = {
     "figure.dpi": 110,
     "savefig.dpi": 130,
@@ -23,10 +25,10 @@ STYLE = {
 
 def pyplot() -> Any:
     """matplotlib.pyplot on the Agg backend with the house style."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib at the first figure
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib at the first figure
 
     plt.rcParams.update(STYLE)
     return plt
@@ -35,14 +37,12 @@ def pyplot() -> Any:
 def save(fig: Any, path: str | Path, tight: bool = True) -> Path:
     """Save a figure atomically and close it (``tight=False`` for figures laid out by hand:
     a tight bounding box costs a second full draw)."""
-    from undulate.storage import atomic_path
-
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(
             tmp, format=path.suffix.lstrip(".") or "png", bbox_inches="tight" if tight else None
         )
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib at the first figure
 
     plt.close(fig)
     return path

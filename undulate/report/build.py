@@ -23,11 +23,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
+from undulate.provenance import git_commit, now_iso
 from undulate.report import claims as claims_mod
 from undulate.report import why as why_mod
 from undulate.report.figures import MIME, Drawn, Section, section_figures
@@ -46,6 +49,7 @@ from undulate.report.markdown import readme_block_of as readme_block_of
 from undulate.report.params import SETTING, parameter_rows
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
+from undulate.sweeps.kinds import get_kind
 
 MAX_RECORD_BYTES = 16 * 1024 * 1024  # a reproduce.json is a few KB
 
@@ -115,8 +119,6 @@ def _read_record(studies_dir: Path) -> dict[str, Any]:
 
 def read_tables(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     """Every sweep study's ``points.parquet`` that exists, by study id."""
-    import pandas as pd
-
     tables = {}
     for study in manifest.studies:
         path = studies_dir / study.id / "points.parquet"
@@ -131,8 +133,6 @@ def read_tables(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
 def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     """Which parameter set the studies used: every value's provenance tag, counted, and the
     values tagged estimated or fitted (a calibrated set has fitted values)."""
-    from undulate.sweeps.kinds import get_kind
-
     for study in manifest.studies:
         path = studies_dir / study.id / "sweep.resolved.yaml"
         if study.kind == OPTIMA_RUNS or not path.is_file():
@@ -167,7 +167,7 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------ html
 def _render_html(context: dict[str, Any]) -> str:
-    import jinja2
+    import jinja2  # lazy: jinja2 only for the report
 
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("undulate.report", "templates"),
@@ -200,8 +200,6 @@ def build_report(
     Everything is written before ``check`` is applied: a failed check raises
     :class:`ClaimsChanged` after the report and the README are up to date.
     """
-    from undulate.provenance import git_commit, now_iso
-
     studies_dir = Path(studies_dir)
     # the files given as options first: a bad one is refused before anything is read or written
     expected = _read_expected(Path(check)) if check is not None else None

@@ -37,9 +37,12 @@ otherwise ``inconclusive`` (``holds`` None), never ``holds``.
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from undulate.config import body_label
 from undulate.report.spec import Claim
@@ -364,8 +367,6 @@ def _frequency_spread(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
 
 
 def _frequency_range(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
-    import statistics
-
     fastest, refs, problem = _fastest_complete(table, study)
     if problem or len(fastest) < 2:
         return no_data(problem or "fewer than two bodies")
@@ -424,8 +425,6 @@ def _band(curve: pd.DataFrame, threshold: float, step: float) -> tuple[float, pd
 
 
 def _band_wider(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
-    import numpy as np
-
     on = _on(table, claim.substrate)
     wide, narrow = _body(on, claim.body), _body(on, claim.against)
     if not len(_used(wide)) or not len(_used(narrow)):

@@ -14,15 +14,18 @@ claim the expected file lacks is a problem; an expected file is validated when r
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import pandas as pd
+
+from undulate.config.loader import read_text
+from undulate.errors import StorageError
+from undulate.paths import display_path
 from undulate.report.claim_tests import EPS, TESTS, no_data
 from undulate.report.spec import Claim
-
-if TYPE_CHECKING:
-    import pandas as pd
 
 # how far our number may move before --check calls it changed: (kind, default)
 CHECK_DEFAULTS: dict[str, tuple[str, float]] = {
@@ -150,8 +153,6 @@ def evaluate_claims(
 def claims_frame(records: list[dict[str, Any]]) -> pd.DataFrame:
     """The claims as a table (``claims.parquet``): one row per claim; ``rows`` lists the
     ``study/point`` rows it was computed from, ``config_hashes`` their point hashes."""
-    import pandas as pd
-
     frame = pd.DataFrame.from_records(records)
     frame = frame.rename(columns={"id": "claim"})
     frame["holds"] = frame["holds"].astype("boolean")
@@ -227,12 +228,6 @@ def read_expected(path: Path) -> list[dict[str, Any]]:
     ``--write-expected`` file), each checked: an id given once, ``holds`` true, false or null,
     ``our_value`` null or a finite number, ``ours`` text. A file that is not such a list of
     claims, or holds none, is one StorageError."""
-    import json
-
-    from undulate.config.loader import read_text
-    from undulate.errors import StorageError
-    from undulate.paths import display_path
-
     shown = display_path(path)
     if not Path(path).exists():
         raise StorageError(f"--check: {shown} does not exist")

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import base64
+import filecmp
 import json
 import shutil
 from dataclasses import dataclass, field
@@ -14,6 +15,7 @@ from typing import Any
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.plots import report as plots  # matplotlib itself only when one is drawn
 from undulate.report.reproduce import ANIMATION, SNAPSHOTS
 from undulate.report.spec import OPTIMA_RUNS
 
@@ -62,8 +64,6 @@ class Section:
 
 
 def _copy(src: Path, figures_dir: Path, name: str) -> Path:
-    import filecmp
-
     dst = figures_dir / name
     if dst.is_file() and filecmp.cmp(src, dst, shallow=False):
         return dst
@@ -125,8 +125,6 @@ def section_figures(
     figures_dir: Path,
     drawn: Drawn,
 ) -> list[Figure]:
-    from undulate.plots import report as plots  # matplotlib itself only when one is drawn
-
     study_dir = studies_dir / study.id
     mine = [r for r in records if r["study"] == study.id]
     if study.kind == OPTIMA_RUNS:

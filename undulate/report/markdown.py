@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from undulate import __version__, storage
+from undulate.config.loader import read_text
 from undulate.errors import StorageError
 from undulate.paths import display_path
 from undulate.report import claims as claims_mod
@@ -109,8 +110,6 @@ def readme_block(records: list[dict[str, Any]]) -> str:
 def check_readme(path: Path) -> str:
     """The text of a README whose generated block ``--update-readme`` may replace: a regular
     UTF-8 file of bounded size holding the markers exactly once (a StorageError otherwise)."""
-    from undulate.config.loader import read_text
-
     text = read_text(path, "README", max_bytes=MAX_README_BYTES, error=StorageError)
     if text.count(README_BEGIN) != 1 or text.count(README_END) != 1:
         raise StorageError(

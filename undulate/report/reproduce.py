@@ -24,12 +24,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import __version__, storage
 from undulate import config as cfg
+from undulate.animation import animate_run
+from undulate.config.loader import read_text
 from undulate.errors import StorageError
+from undulate.paths import display_path
+from undulate.plots.run import plot_snapshots
+from undulate.provenance import now_iso
 from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, Manifest, Study, resolve
+from undulate.runs import run_simulation
+from undulate.sweeps import run_sweep, status_counts
+from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings
+from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
+from undulate.sweeps.tables import material_hash
 
 RECORD = "reproduce.json"
 ANIMATION = "animation.gif"
@@ -70,8 +82,6 @@ class Reproduced:
         return sum(r.n_computed for r in self.runs)
 
     def report(self) -> str:
-        from undulate.paths import display_path
-
         lines = [r.line() for r in self.runs]
         n_points = sum(r.n_points for r in self.runs)
         lines.append(
@@ -84,8 +94,6 @@ class Reproduced:
 
 def _other_caches(out_dir: Path, but: Path) -> list[Any]:
     """The run caches of the folder's studies other than ``but``, in name order."""
-    from undulate.sweeps.cache import RunCache
-
     return [RunCache(d / "points") for d in sorted(out_dir.iterdir()) if d.is_dir() and d != but]
 
 
@@ -96,9 +104,6 @@ def _run_sweep_study(
     overrides: list[str],
     run_options: dict[str, Any],
 ) -> tuple[StudyRun, Any, Any]:
-    from undulate.sweeps import run_sweep, status_counts
-    from undulate.sweeps.cache import RunCache
-    from undulate.sweeps.kinds import get_kind
 
     kind = get_kind(study.kind)
     sweep = cfg.load_config(kind.config_model(), config_path, overrides)
@@ -144,8 +149,6 @@ def optimum_overrides(summary_row: Any, table: Any, sweep: Any = None) -> list[s
         label = best.get(f"k{j}_label")
         joints.append(str(int(label)) if label is not None and label == label else None)
     if sweep is not None:
-        from undulate.sweeps.tables import material_hash
-
         materials = {material_hash(m): m for m in sweep.materials}
         used = [materials.get(best.get(f"k{j}_material_hash")) for j in range(1, n + 1)]
         if all(m is not None for m in used):
@@ -185,8 +188,6 @@ def _run_optima(
     command: list[str],
     source_sweep: Any = None,
 ) -> StudyRun:
-    from undulate.runs import run_simulation
-
     t0 = time.perf_counter()
     study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
     n_computed = n_reused = 0
@@ -227,10 +228,6 @@ def _run_optima(
 
 
 def _run_figures(run_dir: Path, period_s: float, n_avg: int) -> None:
-    import pandas as pd
-
-    from undulate.animation import animate_run
-    from undulate.plots.run import plot_snapshots
 
     frame = pd.read_parquet(run_dir / "trajectory.parquet")
     plot_snapshots(frame, run_dir / SNAPSHOTS, period_s)
@@ -244,7 +241,6 @@ def _earlier_studies(out: Path, overrides: list[str]) -> list[dict[str, Any]]:
     path = out / RECORD
     if not path.exists():
         return []
-    from undulate.config.loader import read_text
 
     try:
         record = json.loads(read_text(path, RECORD, max_bytes=16 * 1024 * 1024, error=StorageError))
@@ -279,8 +275,6 @@ def run_studies(
 ) -> Reproduced:
     """Run the manifest's studies in order into ``out_dir`` (``only``: these ids, and the
     studies their optima runs need); ``overrides`` apply to every study's config."""
-    from undulate.provenance import now_iso
-
     execution = execution or ExecutionSettings(progress=True)
     t0 = time.perf_counter()
     started = now_iso()

@@ -17,6 +17,7 @@ from pydantic import Field, model_validator
 from undulate import config as cfg
 from undulate.config.schema.base import Model
 from undulate.errors import ConfigError
+from undulate.sweeps.kinds import KINDS
 
 OPTIMA_RUNS = "optima-runs"  # a study that is not a sweep: one simulate run per optimum
 
@@ -38,8 +39,6 @@ class Study(Model):
 
     @model_validator(mode="after")
     def _check_kind(self) -> Study:
-        from undulate.sweeps.kinds import KINDS
-
         if self.kind != OPTIMA_RUNS and self.kind not in KINDS:
             raise ValueError(
                 f"kind {self.kind!r} is not one of: {', '.join([*KINDS, OPTIMA_RUNS])}"

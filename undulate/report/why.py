@@ -25,7 +25,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import config as cfg
+from undulate.calibration.targets import OrderObservation, load_targets
+from undulate.errors import UndulateError
 from undulate.paths import display_path
 
 CALIBRATION_DIRS = (
@@ -63,11 +67,6 @@ def load_evidence(
     """The orderings of ``targets``, the first ``fit.json`` of ``calibration_dirs`` and every
     ``reach.parquet`` under ``reach_dir`` (one folder per scan). Unreadable files are noted,
     never fatal."""
-    import pandas as pd
-
-    from undulate.calibration.targets import OrderObservation, load_targets
-    from undulate.errors import UndulateError
-
     ev = Evidence()
     try:
         spec, _ = load_targets(targets)

@@ -39,6 +39,7 @@ from undulate.config.limits import MAX_GRID_AXIS_VALUES, MIN_MAGNITUDE
 from undulate.config.loading import experiment_at as experiment_at
 from undulate.config.space import Variable, expand, node_at, parse_variable
 from undulate.errors import ConfigError
+from undulate.sweeps.batch import evaluate
 
 if TYPE_CHECKING:
     from undulate.sweeps.execution import ExecutionSettings
@@ -267,8 +268,6 @@ def point_store_batch(
     these settings: the call it returns takes the experiments and the progress label."""
 
     def run(experiments: Sequence[cfg.Experiment], label: str) -> list[dict[str, Any]]:
-        from undulate.sweeps.batch import evaluate
-
         return evaluate(experiments, execution, store_dir=store_dir, label=label)
 
     return run

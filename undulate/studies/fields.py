@@ -10,6 +10,9 @@ from typing import Any
 from undulate import config as cfg
 from undulate import storage
 from undulate.errors import ConfigError
+from undulate.studies.design import check_design, parse_axis
+from undulate.sweeps.kinds import get_kind
+from undulate.sweeps.runner import default_out_dir, run_sweep
 
 
 def field_sweep_config(
@@ -23,8 +26,6 @@ def field_sweep_config(
     ``substrates`` (shipped names or paths; default the experiment's own), over the ``--grid``
     axes. Every point is built and validated before anything runs (a bad value is one
     :class:`ConfigError`)."""
-    from undulate.studies.design import check_design, parse_axis
-
     if not grid:
         raise ConfigError("--grid: give at least one axis (PATH=START:STOP:STEP, ...)")
     axes = [parse_axis(text) for text in grid]
@@ -50,9 +51,6 @@ def field_sweep(
 ) -> Any:
     """Run (or resume) the grid of :func:`field_sweep_config` into ``out_dir`` (default
     ``results/sweep/<sweep hash>``); returns the :class:`~undulate.sweeps.runner.SweepResult`."""
-    from undulate.sweeps.kinds import get_kind
-    from undulate.sweeps.runner import default_out_dir, run_sweep
-
     sweep = field_sweep_config(
         config_path=config_path, overrides=overrides, grid=grid, substrates=substrates
     )

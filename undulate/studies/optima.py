@@ -5,16 +5,23 @@ to the nearest shipped materials, the material grid beside them, and the figures
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from undulate import config as cfg
 from undulate.config.space import Variable
 from undulate.errors import ConfigError
+from undulate.metrics import compute_metrics
+from undulate.plots import studies as plots
+from undulate.plots.run import plot_snapshots, run_title
+from undulate.runs import trajectory_frame
+from undulate.simulation import simulate
 from undulate.studies.design import DesignVariable, experiment_at
 from undulate.studies.trials import pareto_front
 
@@ -152,8 +159,6 @@ def report_optima(
             extra.append(s[0])
     grid_exps: list[cfg.Experiment] = []
     if compare:
-        import itertools
-
         mats = shipped_materials()
         n = len(base.joints)
         for combo in itertools.product(mats, repeat=n):
@@ -207,13 +212,6 @@ def report_optima(
 def optimum_figures(
     out_dir: Path, trials: Any, best: dict[str, Any], objective: str, best_exp: cfg.Experiment
 ) -> list[Path]:
-    import pandas as pd
-
-    from undulate.metrics import compute_metrics
-    from undulate.plots import studies as plots
-    from undulate.plots.run import plot_snapshots
-    from undulate.runs import trajectory_frame
-    from undulate.simulation import simulate
 
     figs = []
     grid = best.get("material_grid")
@@ -231,7 +229,6 @@ def optimum_figures(
             )
     traj = simulate(best_exp)
     metrics = compute_metrics(traj, best_exp)
-    from undulate.plots.run import run_title
 
     title = "Best design: " + run_title(
         best_exp.substrate.name,

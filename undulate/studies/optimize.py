@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from undulate import config as cfg
 from undulate import storage
@@ -51,9 +51,7 @@ from undulate.studies.optimizers import (
 )
 from undulate.studies.trials import Constraints as Constraints
 from undulate.studies.trials import trial_record, trials_frame, write_trials
-
-if TYPE_CHECKING:
-    from undulate.sweeps.execution import ExecutionSettings
+from undulate.sweeps.execution import ExecutionSettings, shared_workers
 
 Objective = Literal["speed", "cost_of_transport", "pareto"]
 OBJECTIVES: tuple[str, ...] = ("speed", "cost_of_transport", "pareto")
@@ -173,8 +171,6 @@ def optimize(
     ``stop_after_generations`` ends this call early (the checkpoint stays; tests use it).
     ``execution`` defaults to two local workers, no progress.
     """
-    from undulate.sweeps.execution import ExecutionSettings, shared_workers
-
     execution = execution or ExecutionSettings()
 
     if objective not in OBJECTIVES:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from undulate import storage
+from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 
 CHECKPOINT = "checkpoint.json"
@@ -38,19 +39,19 @@ class _Normal:
 
 
 def _pymoo_problem(n_var: int) -> Any:
-    from pymoo.core.problem import Problem
+    from pymoo.core.problem import Problem  # lazy: pymoo, only for optimize
 
     return Problem(n_var=n_var, n_obj=2, n_ieq_constr=1, xl=0.0, xu=1.0)
 
 
 def new_optimizer(objective: str, d: int, popsize: int, seed: int) -> Any:
     if objective == "pareto":
-        from pymoo.algorithms.moo.nsga2 import NSGA2
+        from pymoo.algorithms.moo.nsga2 import NSGA2  # lazy: pymoo, only for optimize
 
         alg = NSGA2(pop_size=popsize)
         alg.setup(_pymoo_problem(d), seed=seed, termination=("n_gen", 10**9))
         return alg
-    import cma
+    import cma  # lazy: cma, only for optimize
 
     # CMA-ES needs two dimensions at least: a one-variable search carries an unused coordinate
     n = max(d, 2)
@@ -99,8 +100,6 @@ def load_checkpoint(
     one that was interrupted (the random numbers come from the seeded generator). A file that
     is not such a checkpoint of this study is a StorageError; nothing in it is executed.
     """
-    from undulate.config.loader import read_text
-
     legacy = path.with_name(LEGACY_CHECKPOINT)
     if not path.is_file() and legacy.exists():
         raise StorageError(

@@ -20,8 +20,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import storage
 from undulate.config.loader import read_yaml
+from undulate.plots.style import pyplot, save
 
 STIFFNESS = "stiffness_N_m_per_rad"
 AT_BOUND_REL = 0.01  # a value within 1 % (in log range) of a bound is "at the bound"
@@ -66,8 +69,6 @@ def profile_rows(folder: Path) -> list[dict[str, Any]]:
 
 def profiles(folders: Sequence[Path], out_dir: Path) -> Any:
     """The table (``nlink_profiles.parquet``) and figure (``nlink_profiles.png``)."""
-    import pandas as pd
-
     table = pd.DataFrame([r for f in folders for r in profile_rows(Path(f))])
     out_dir = storage.ensure_writable_dir(out_dir)
     storage.write_parquet(
@@ -81,8 +82,6 @@ def profiles(folders: Sequence[Path], out_dir: Path) -> Any:
 
 def plot_profiles(table: Any, path: Path) -> Path:
     """Optimal stiffness against position along the body, one line per number of links."""
-    from undulate.plots.style import pyplot, save
-
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8.5, 4.5))
     colours: dict[int, Any] = {}

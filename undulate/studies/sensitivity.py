@@ -18,19 +18,21 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
+import pandas as pd
 
 from undulate import config as cfg
 from undulate import storage
 from undulate.config.errors import not_one_of
-from undulate.config.limits import MAX_STUDY_RUNS
+from undulate.config.limits import MAX_STUDY_RUNS, check_seed
 from undulate.config.space import Variable
 from undulate.errors import ConfigError
-
-if TYPE_CHECKING:
-    from undulate.sweeps.execution import ExecutionSettings
+from undulate.metrics import flat_columns
+from undulate.plots.studies import plot_indices
+from undulate.studies.design import experiment_at, point_store_batch
+from undulate.sweeps.execution import ExecutionSettings
 
 Method = Literal["morris", "sobol"]
 METHODS: tuple[str, ...] = ("morris", "sobol")
@@ -85,12 +87,12 @@ def sample_unit(
     points each) or Saltelli's scheme (``samples`` base points, a power of 2)."""
     problem = _problem(variables)
     if method == "morris":
-        from SALib.sample import morris
+        from SALib.sample import morris  # lazy: SALib, only for sensitivity
 
         return morris.sample(problem, samples, num_levels=MORRIS_LEVELS, seed=seed)
     if samples < 2 or samples & (samples - 1):
         raise ConfigError(f"--samples: Sobol needs a power of 2 (got {samples})")
-    from SALib.sample import sobol
+    from SALib.sample import sobol  # lazy: SALib, only for sensitivity
 
     return sobol.sample(problem, samples, calc_second_order=False, seed=seed)
 
@@ -107,7 +109,7 @@ def analyse(
     """The indices of one output ``y`` (one value per sample) with bootstrap intervals."""
     problem = _problem(variables)
     if method == "morris":
-        from SALib.analyze import morris
+        from SALib.analyze import morris  # lazy: SALib, only for sensitivity
 
         res = morris.analyze(
             problem,
@@ -120,7 +122,7 @@ def analyse(
         )
         keys = ("mu", "mu_star", "sigma", "mu_star_conf")
     else:
-        from SALib.analyze import sobol
+        from SALib.analyze import sobol  # lazy: SALib, only for sensitivity
 
         res = sobol.analyze(
             problem,
@@ -152,8 +154,6 @@ def sensitivity(
     An output with a missing value (a failed run, no cost of transport at a speed <= 0) in any
     sample is left out of the analysis with a note: the methods need every sample.
     """
-    import pandas as pd
-
     if method not in METHODS:
         raise ConfigError(not_one_of("--method", method, list(METHODS)))
     if not variables:
@@ -243,8 +243,6 @@ def sensitivity(
     )
     figs: list[Path] = []
     if figures and len(indices):
-        from undulate.plots.studies import plot_indices
-
         figs.append(plot_indices(indices, out_dir / "indices.png"))
     owned = ["samples.parquet", "indices.parquet", "sensitivity.json", "points"]
     claim.finish([*owned, *figs])  # the last file
@@ -260,9 +258,6 @@ def experiment_model(
     """Samples as experiments (``base`` with the values set), run through the run cache:
     every metric of a run is an output; ``status`` and ``config_hash`` go along. ``execution``
     defaults to two local workers, no progress."""
-    from undulate.studies.design import experiment_at, point_store_batch
-    from undulate.sweeps.execution import ExecutionSettings
-
     batch = point_store_batch(store_dir=store_dir, execution=execution or ExecutionSettings())
 
     def run(values: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -285,8 +280,6 @@ def experiment_model(
 def check_size(method: str, samples: int, d: int, seed: int) -> int:
     """The number of runs of a study of ``samples`` for ``d`` inputs, refused (one ConfigError)
     past ``MAX_STUDY_RUNS``, before anything is sampled; ``seed`` is checked too."""
-    from undulate.config.limits import check_seed
-
     check_seed(seed)
     if samples < 2:
         raise ConfigError(f"--samples: at least 2 (got {samples})")
@@ -301,8 +294,6 @@ def check_size(method: str, samples: int, d: int, seed: int) -> int:
 
 def check_outputs(base: cfg.Experiment, outputs: Sequence[str]) -> None:
     """Every ``--output`` is a numeric run metric (the points table's metric columns)."""
-    from undulate.metrics import flat_columns
-
     allowed = [c for c in flat_columns(base.body.n_links) if c != "converged"]
     for output in outputs:
         if output not in allowed:

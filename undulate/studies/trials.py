@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from undulate import storage
 from undulate.studies.design import Choice, DesignVariable
@@ -107,8 +108,6 @@ def trial_record(
 
 def trials_frame(records: list[dict[str, Any]], variables: Sequence[DesignVariable]) -> Any:
     """The trials table: one row per evaluation; a variable's column is its config path."""
-    import pandas as pd
-
     frame = pd.DataFrame.from_records(records)
     if not len(frame):
         return frame

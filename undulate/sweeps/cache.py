@@ -33,11 +33,13 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import fcntl
 import functools
 import json
 import math
 import os
 import re
+import shutil
 import zlib
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -48,11 +50,11 @@ import numpy as np
 
 from undulate import __version__, storage
 from undulate.config.hashing import physics_content
-from undulate.errors import StorageError
+from undulate.errors import StorageError, one_line
+from undulate.metrics import RawWindow, metric_row, metrics_version
 
 if TYPE_CHECKING:
     from undulate import config as cfg
-    from undulate.metrics import RawWindow
 
 RUN_FORMAT = "undulate-run/2"
 LEGACY_FORMAT = "undulate-point/1"
@@ -176,8 +178,6 @@ def encode_raw(raw: RawWindow) -> dict[str, Any]:
 
 def decode_raw(doc: Any, n_links: int) -> RawWindow:
     """The raw window of a record; ValueError if it is not one of a body of ``n_links``."""
-    from undulate.metrics import RawWindow
-
     if not isinstance(doc, dict):
         raise ValueError("raw results are not a mapping")
     names = set(RawWindow.ARRAYS)
@@ -279,8 +279,6 @@ class RunCache:
             except FileExistsError:
                 continue
             except OSError:  # another file system, or no hard links
-                import shutil
-
                 with storage.atomic_path(dst) as tmp:
                     shutil.copyfile(src, tmp)
             n += 1
@@ -404,8 +402,6 @@ class RunCache:
     ) -> dict[str, dict[str, Any]]:
         """The row of every run: its metric columns (computed from its raw window, or taken
         from the metrics cache), ``status`` and ``message``, its run facts, and ``stale``."""
-        from undulate.metrics import metrics_version
-
         version = metrics_version()
         folder = self.folder / METRICS_FOLDER / version
         out = {}
@@ -459,13 +455,9 @@ def _metrics(
 ) -> tuple[dict[str, Any] | None, str | None]:
     """The metric columns of one run as JSON gives them back (NaN as None), or None and the
     error when a metric raises."""
-    from undulate.metrics import metric_row
-
     try:
         return json.loads(storage.canonical_json(metric_row(raw, experiment))), None
     except Exception as exc:  # any bug in a metric: a row of its own, never a failed run
-        from undulate.errors import one_line
-
         return None, one_line(exc)
 
 
@@ -517,8 +509,6 @@ def folder_lock(folder: Path) -> Iterator[None]:
 
     ``flock`` locks die with their process, so a killed study never leaves a stale lock.
     """
-    import fcntl
-
     path = folder / ".lock"
     handle = open(path, "a+")  # noqa: SIM115 (held open for the lock's lifetime, closed below)
     try:

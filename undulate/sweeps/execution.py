@@ -12,13 +12,21 @@ import contextlib
 import os
 import re
 import signal
+import socket
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
+from joblib import Parallel, delayed, parallel_config
+from joblib.externals.loky.process_executor import ProcessPoolExecutor
+
 from undulate import config as cfg
-from undulate.errors import IntegrationError, UndulateError, one_line
+from undulate.errors import BackendError, ConfigError, IntegrationError, UndulateError, one_line
+from undulate.metrics import compute_metrics, window_of
+from undulate.simulation import simulate
 
 if TYPE_CHECKING:
     from concurrent.futures import Future
@@ -33,9 +41,6 @@ def run_point(
     """Simulate one point: its run facts (:func:`~undulate.sweeps.cache.run_schema`) and raw
     window, or, when it fails, a failed run with its message and no window (never an
     exception). Metrics are not computed here: the run cache computes them when it is read."""
-    from undulate.metrics import window_of
-    from undulate.simulation import simulate
-
     exp = cfg.Experiment.model_validate(experiment_doc)
     _ensure_warm(exp)
     start = time.perf_counter()
@@ -76,8 +81,6 @@ def _ensure_warm(exp: cfg.Experiment) -> None:
     if signature in _WARMED:
         return
     _WARMED.add(signature)
-    from undulate.metrics import compute_metrics
-    from undulate.simulation import simulate
 
     doc = exp.model_dump(mode="json")
     doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
@@ -150,8 +153,6 @@ def _worker_init(parent_pid: int) -> None:
     """Set up a worker process: signals are the parent's to handle (Ctrl-C reaches the whole
     process group; the parent stores what finished and kills the workers), and the worker
     exits within a second of losing its parent, even one killed with SIGKILL."""
-    import threading
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
@@ -175,8 +176,6 @@ def scheduler_host_port(address: str) -> tuple[str, int]:
     """The host and port of a ``tcp://host:port`` (or bare ``host:port``) scheduler address;
     any other scheme (``ucx://``, ``tls://``, ``inproc://``, ``ws://``, ...) or form is a
     :class:`~undulate.errors.BackendError` naming the address and what is accepted."""
-    from undulate.errors import BackendError
-
     rest = address[len("tcp://") :] if address.startswith("tcp://") else address
     host, sep, port = rest.rpartition(":")
     if sep and _HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536:
@@ -193,10 +192,6 @@ def _probe_scheduler(address: str, timeout_s: float) -> None:
     prefix is small. A port that is closed, a server that never speaks first (HTTP, a silent
     socket) or one whose first bytes are no plausible length is refused before dask reads it
     (dask would wait for ever, or take ``HTTP/1.1`` as a length and try to allocate it)."""
-    import socket
-
-    from undulate.errors import BackendError
-
     host, port = scheduler_host_port(address)
     deadline = time.monotonic() + timeout_s
     head = b""
@@ -252,8 +247,6 @@ class ExecutionSettings:
     reuse_stale: bool = False
 
     def __post_init__(self) -> None:
-        from undulate.errors import BackendError, ConfigError
-
         if isinstance(self.n_jobs, bool) or not isinstance(self.n_jobs, int) or self.n_jobs < 1:
             raise ConfigError(f"--n-jobs: must be at least 1 (got {self.n_jobs})")
         if self.backend not in BACKENDS:
@@ -304,10 +297,6 @@ def _execute_local(todo: list[Point], store: Store, interrupts: Interrupts, *, n
     loky's manager thread fail with a KeyError and leave its queues unclosed, and the resource
     tracker then warned at exit of a leaked semaphore.
     """
-    from concurrent.futures import FIRST_COMPLETED, wait
-
-    from joblib.externals.loky.process_executor import ProcessPoolExecutor
-
     shared = _SHARED_POOL.get("n_jobs") == n_jobs
     executor = _SHARED_POOL.get("executor") if shared else None
     if executor is None:
@@ -418,12 +407,9 @@ def _execute_dask(
     n_jobs: int,
     scheduler: str | None,
 ) -> None:
-    from joblib import Parallel, delayed, parallel_config
-
-    from undulate.errors import BackendError
 
     try:
-        from dask.distributed import Client
+        from dask.distributed import Client  # lazy: optional dependency (the dask extra)
     except ImportError:
         raise BackendError(
             "--backend dask needs dask.distributed: pip install 'undulate[dask]'"

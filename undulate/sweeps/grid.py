@@ -12,6 +12,7 @@ from functools import cached_property
 from typing import Any
 
 from undulate import config as cfg
+from undulate.sweeps.cache import run_key
 
 
 @dataclass(frozen=True)
@@ -35,8 +36,6 @@ class Point:
 
     @cached_property
     def run_key(self) -> str:
-        from undulate.sweeps.cache import run_key
-
         return run_key(self.experiment)
 
 

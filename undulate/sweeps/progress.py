@@ -6,13 +6,21 @@ from __future__ import annotations
 import sys
 import time
 
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+from rich.progress import Progress as RichProgress
+
 
 class Progress:
     """Points done, failures and an ETA: a live bar on a terminal, a line per 10 % elsewhere."""
 
     def __init__(self, total: int, label: str, enabled: bool = True) -> None:
-        from rich.console import Console
-
         self.total, self.done, self.failed = total, 0, 0
         self.start = time.perf_counter()
         self.console = Console(stderr=True)
@@ -20,15 +28,6 @@ class Progress:
         self.live = self.enabled and self.console.is_terminal
         self._next_line = 0.1
         if self.live:
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-            from rich.progress import Progress as RichProgress
-
             self.bar = RichProgress(
                 TextColumn("[bold]{task.description}"),
                 BarColumn(),

@@ -20,6 +20,7 @@ import pandas as pd
 from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.errors import UndulateError, one_line
+from undulate.provenance import describe, now_iso
 from undulate.sweeps.batch import compute_points, resumable
 from undulate.sweeps.cache import STATUSES, RunCache
 from undulate.sweeps.execution import ExecutionSettings
@@ -116,8 +117,6 @@ def run_sweep(
     file moved to quarantine or table rebuilt. ``execution`` defaults to two local workers
     with progress on stderr.
     """
-    from undulate.provenance import describe, now_iso
-
     execution = execution or ExecutionSettings(progress=True)
     sweep_kind = get_kind(kind)
     started = now_iso()

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from undulate import config as cfg
+from undulate.metrics import metric_columns
 
 if TYPE_CHECKING:
     from undulate.sweeps.grid import Point
@@ -175,7 +176,6 @@ def build_table(
     ]
     fields = list(points[0].coords) if points else []  # a grid over config fields
     grid = ["body_hash", *fields] + [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
-    from undulate.metrics import metric_columns
 
     metrics = [c for c in metric_columns(n_joints + 2) if c in frame.columns and c not in first]
     order = first + grid + metrics

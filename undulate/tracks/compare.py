@@ -19,9 +19,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from undulate import config as cfg
 from undulate import storage
+from undulate.config.limits import MAX_TRIALS_PER_OBSERVATION
+from undulate.config.loading import load_config
 from undulate.errors import DataError
 from undulate.paths import display_path
+from undulate.plots.tracks import plot_compare
 from undulate.provenance import describe, now_iso
 from undulate.tracks.metrics import (
     MarkerSet,
@@ -32,6 +36,7 @@ from undulate.tracks.metrics import (
     substrate_mu_n_max,
     window,
 )
+from undulate.tracks.schema import TrackSpec, key_arc_length_m
 
 RESULTS_ROOT = Path("results")
 
@@ -60,9 +65,6 @@ def _read_frame(path: Path) -> pd.DataFrame:
 
 def load_trial(folder: Path) -> Trial:
     """A finished trial folder (``provenance.json`` of kind ``trial``)."""
-    from undulate.config.loading import load_config
-    from undulate.tracks.schema import TrackSpec
-
     folder = Path(folder)
     manifest = storage.read_manifest(folder)  # damaged: one line
     if manifest is not None and manifest.kind != "trial":
@@ -143,9 +145,6 @@ class RunMarkers:
 
 def load_run(folder: Path, keys: tuple[str, ...], arcs_from_body: bool = True) -> RunMarkers:
     """A simulate run folder's paths at the places ``keys``."""
-    from undulate import config as cfg
-    from undulate.tracks.schema import key_arc_length_m
-
     folder = Path(folder)
     if not (folder / "provenance.json").is_file() or not (folder / "trajectory.parquet").is_file():
         raise DataError(
@@ -251,8 +250,6 @@ def compare_trial_run(
     """Measure a trial and a run alike, write ``compare.json``, ``compare.csv`` and
     ``compare.png``, then the folder's manifest last. The folder is checked before any work (a
     new or empty folder, or a compare folder, whose files a re-run replaces)."""
-    from undulate.plots.tracks import plot_compare
-
     started = now_iso()
     if out_dir is not None:  # before any work
         storage.check_folder(out_dir, kind="compare", what="compare folder")
@@ -382,8 +379,6 @@ def trial_observations(
     which a value the trials do not give (no Froude number without a substrate) is left out;
     a metric asked for by name must be there. The speed is a ``speed`` observation, the
     others ``metric`` observations of the run column of the same name."""
-    from undulate.config.limits import MAX_TRIALS_PER_OBSERVATION
-
     if not folders:
         raise DataError("no trial folders given")
     if len(folders) > MAX_TRIALS_PER_OBSERVATION:

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from undulate import friction_laws
+from undulate import friction_laws, storage
 from undulate.errors import DataError
 from undulate.metrics import body_wave, path_measures
 
@@ -111,8 +111,6 @@ class TrackMetrics:
         }
 
     def units(self) -> dict[str, str]:
-        from undulate import storage
-
         return storage.column_units(list(self.as_dict()))
 
     def report_lines(self) -> list[str]:
@@ -147,7 +145,7 @@ def split_unit(name: str) -> tuple[str, str]:
 
 def estimate_period(markers: MarkerSet) -> float:
     """The drive period from the head marker's lateral motion about the centre of mass [s]."""
-    from scipy.optimize import minimize_scalar
+    from scipy.optimize import minimize_scalar  # lazy: scipy, slow to import
 
     t = markers.t_s - markers.t_s[0]
     rel = markers.xy_m[:, -1] - markers.com_m
@@ -191,7 +189,7 @@ def estimate_period(markers: MarkerSet) -> float:
 
 
 def _resample(markers: MarkerSet, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy, slow to import
 
     xy = CubicSpline(markers.t_s, markers.xy_m, axis=0)(t_new)
     com = CubicSpline(markers.t_s, markers.com_m, axis=0)(t_new)

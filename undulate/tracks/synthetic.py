@@ -44,7 +44,7 @@ def film(
     frame: pd.DataFrame, camera: Camera, *, t_start_s: float, duration_s: float, y_down: bool
 ) -> tuple[np.ndarray, np.ndarray, np.random.Generator]:
     """Camera times (from 0) and the link centres in pixels, (F, N, 2), with noise."""
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy, slow to import
 
     n = sum(1 for c in frame.columns if re.fullmatch(r"x_c\d+_m", c))
     t_run = frame["time_s"].to_numpy()

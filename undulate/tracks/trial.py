@@ -125,7 +125,7 @@ def _runs_of_nan(missing: np.ndarray) -> list[tuple[int, int]]:
 
 def clean(raw: RawTracks, spec: TrackSpec, path: Path) -> CleanTrial:
     """Apply the cleaning steps of the module docstring; every problem is one DataError."""
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy, slow to import
 
     lengths = spec.body.lengths_m()
     masses = spec.body.masses_kg()

@@ -15,11 +15,12 @@ from undulate.config.limits import (
     OMEGA_MIN_RAD_S,
     OMEGA_STEP_MIN_RAD_S,
 )
+from undulate.config.resolution import shipped_names
 from undulate.config.schema.base import Model
 from undulate.config.schema.friction import Substrate
 from undulate.config.schema.material import Material
 from undulate.config.schema.run import Experiment, MaterialRef, RunSettings, SubstrateRef
-from undulate.errors import ConfigError
+from undulate.errors import ConfigError, did_you_mean
 
 
 class OmegaGrid(Model):
@@ -88,9 +89,6 @@ def _unique_substrates(substrates: list[Substrate]) -> list[Substrate]:
 def _substrate_hint(name: str, here: list[str]) -> str:
     """How to sweep a substrate the sweep does not list: add it to its ``substrates`` (a
     shipped one by name, another by its file), or the closest names when it is a typo."""
-    from undulate.config.resolution import shipped_names
-    from undulate.errors import did_you_mean
-
     shipped = shipped_names("substrates")
     listed = ",".join([*here, name])
     if name in shipped:

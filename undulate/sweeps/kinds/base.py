@@ -1,9 +1,10 @@
 """What a kind of study is to the sweep runner: its command, config, points, summary table,
 figures and report lines. The runner, the store and the CLI know kinds only through this.
 
-Kind modules import their heavy dependencies (config, pandas, plots) inside their methods, so
-that the CLI can list every kind's command without loading them (``undulate --help`` stays
-instant).
+Kind modules import their heavy dependencies (pandas, plots, the grid and the Evaluator)
+inside their methods (``# lazy: CLI start-up``), so that the CLI can list every kind's command
+without loading them (``undulate --help`` stays instant); the config models, which the CLI
+loads anyway, they import at module level.
 """
 
 from __future__ import annotations

@@ -4,9 +4,14 @@ fastest point. The points table has one column per axis, named by its config pat
 
 from __future__ import annotations
 
+import itertools
+import math
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from undulate.config import FieldSweep
+from undulate.config.loading import experiment_at
 from undulate.sweeps.kinds.base import SweepKind
 
 if TYPE_CHECKING:
@@ -25,8 +30,6 @@ class FieldsKind(SweepKind):
     own_command = True  # its command (undulate.cli.studies) takes --grid besides the sweep options
 
     def config_model(self) -> type[cfg.Model]:
-        from undulate.config import FieldSweep
-
         return FieldSweep
 
     def points(self, sweep: cfg.FieldSweep) -> list[Point]:
@@ -38,7 +41,7 @@ class FieldsKind(SweepKind):
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Speed against the one varied field (a line per substrate), or heat maps of speed
         over the first two fields (one per substrate; the fastest over any further fields)."""
-        from undulate.plots import studies as plots
+        from undulate.plots import studies as plots  # lazy: CLI start-up
 
         axes = grid_columns(table)
         if len(axes) == 1:
@@ -71,13 +74,8 @@ def grid_columns(table: pd.DataFrame) -> list[str]:
 
 def field_points(sweep: cfg.FieldSweep) -> list[Point]:
     """Substrates x every combination of the axes' values (the first axis varies slowest)."""
-    import itertools
-    import math
-    from dataclasses import replace
-
-    from undulate.config.loading import experiment_at
-    from undulate.sweeps.batch import point_of
-    from undulate.sweeps.grid import check_grid_memory
+    from undulate.sweeps.batch import point_of  # lazy: CLI start-up
+    from undulate.sweeps.grid import check_grid_memory  # lazy: CLI start-up
 
     def point(index: int, substrate: cfg.Substrate, values: tuple[Any, ...]) -> Point:
         coords = {axis.path: v for axis, v in zip(sweep.grid, values)}
@@ -93,11 +91,9 @@ def field_points(sweep: cfg.FieldSweep) -> list[Point]:
 
 def fields_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
     """Per substrate: counts and the fastest used point with its axis values."""
-    import math
+    import pandas as pd  # lazy: CLI start-up
 
-    import pandas as pd
-
-    from undulate.sweeps.tables import used_statuses
+    from undulate.sweeps.tables import used_statuses  # lazy: CLI start-up
 
     axes = grid_columns(table)
     used = used_statuses(include_unconverged)

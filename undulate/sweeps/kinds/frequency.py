@@ -6,12 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from undulate import config as cfg
+from undulate.config import FrequencySweep
 from undulate.sweeps.kinds.base import SweepKind
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from undulate import config as cfg
     from undulate.sweeps.grid import Point
 
 
@@ -23,12 +24,10 @@ class FrequencyKind(SweepKind):
     summary_users = "ranks and peaks"
 
     def config_model(self) -> type[cfg.Model]:
-        from undulate.config import FrequencySweep
-
         return FrequencySweep
 
     def points(self, sweep: cfg.FrequencySweep) -> list[Point]:
-        from undulate.sweeps.grid import frequency_points
+        from undulate.sweeps.grid import frequency_points  # lazy: CLI start-up
 
         return frequency_points(sweep)
 
@@ -37,7 +36,7 @@ class FrequencyKind(SweepKind):
 
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Speed against omega, one curve per substrate and body, peaks marked."""
-        from undulate.plots import sweep as plots
+        from undulate.plots import sweep as plots  # lazy: CLI start-up
 
         path = out_dir / "speed_vs_omega.png"
         return [plots.plot_frequency(table, summary, path, shipped_default_omega())]
@@ -85,11 +84,11 @@ def frequency_peaks(table: pd.DataFrame, include_unconverged: bool = False) -> p
     ``neighbours_adjacent`` is False when points left out of the curve lie between the peak
     and a neighbour it was compared with; ``n_left_out`` counts the curve's unused points.
     """
-    import numpy as np
-    import pandas as pd
-    from scipy.signal import find_peaks
+    import numpy as np  # lazy: CLI start-up
+    import pandas as pd  # lazy: CLI start-up
+    from scipy.signal import find_peaks  # lazy: scipy, slow to import
 
-    from undulate.sweeps.tables import used_statuses
+    from undulate.sweeps.tables import used_statuses  # lazy: CLI start-up
 
     used = used_statuses(include_unconverged)
     key = "body_hash" if "body_hash" in table else "combination"
@@ -128,8 +127,6 @@ def shipped_default_omega() -> float | None:
     """The drive frequency of the shipped default actuation (``configs/actuation/default``),
     which the frequency figure marks; None without shipped configs (a custom
     ``UNDULATE_CONFIG_DIR``): the figure then marks none."""
-    from undulate import config as cfg
-
     try:
         return float(cfg.resolve_reference("actuation", "default", None)["omega_rad_s"])
     except Exception:

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from undulate.config import StiffnessSweep
 from undulate.sweeps.kinds.base import SweepKind
 
 if TYPE_CHECKING:
@@ -24,12 +25,10 @@ class StiffnessKind(SweepKind):
     summary_users = "ranks and summary"
 
     def config_model(self) -> type[cfg.Model]:
-        from undulate.config import StiffnessSweep
-
         return StiffnessSweep
 
     def points(self, sweep: cfg.StiffnessSweep) -> list[Point]:
-        from undulate.sweeps.grid import stiffness_points
+        from undulate.sweeps.grid import stiffness_points  # lazy: CLI start-up
 
         return stiffness_points(sweep)
 
@@ -38,7 +37,7 @@ class StiffnessKind(SweepKind):
 
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Per substrate a ranking and heatmaps (three joints only), and the uniform bodies."""
-        from undulate.plots import sweep as plots
+        from undulate.plots import sweep as plots  # lazy: CLI start-up
 
         figs: list[Path] = []
         for substrate, sub in table.groupby("substrate", sort=False):
@@ -81,9 +80,13 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
     many points of the substrate were not (failed ones never are). A uniform body has the same
     material (by content hash) on every joint.
     """
-    import pandas as pd
+    import pandas as pd  # lazy: CLI start-up
 
-    from undulate.sweeps.tables import n_joints_of, shared_names_note, used_statuses
+    from undulate.sweeps.tables import (  # lazy: CLI start-up
+        n_joints_of,
+        shared_names_note,
+        used_statuses,
+    )
 
     out = []
     n_joints = n_joints_of(table)
