@@ -106,10 +106,9 @@ def test_sweep_matches_sweep_stiffness_on_shared_points(tmp_path):
     fields = pd.read_parquet(tmp_path / "fields" / "points.parquet")
     shared = stiff[stiff["k2_label"] == 5]
     assert len(shared) == len(fields) == 4
-    pd.testing.assert_frame_equal(
-        _metrics(shared).drop(columns=["law_k1_le_k2_gt_k3"]),
-        _metrics(fields[list(stiff.columns)]).drop(columns=["law_k1_le_k2_gt_k3"]),
-    )
+    assert "law_k1_le_k2_gt_k3" not in fields  # the stiffness kind's own column
+    columns = [c for c in stiff.columns if c != "law_k1_le_k2_gt_k3"]
+    pd.testing.assert_frame_equal(_metrics(shared[columns]), _metrics(fields[columns]))
 
 
 def test_one_field_gives_a_line_plot(tmp_path):

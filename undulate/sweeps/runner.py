@@ -27,7 +27,7 @@ from undulate.sweeps.execution import ExecutionSettings
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
-from undulate.sweeps.tables import NOT_CONVERGED_WHY, build_table, shared_names_note
+from undulate.sweeps.tables import NOT_CONVERGED_WHY, shared_names_note
 
 
 class PointsFailed(UndulateError):
@@ -171,7 +171,7 @@ def run_sweep(
         if current is not None:  # nothing new: the tables and figures on disk are these points'
             table, extra, figs = current
         else:
-            table = build_table(points, rows, sweep_hash, include_unconverged)
+            table = sweep_kind.table(points, rows, sweep_hash, include_unconverged)
             extra = sweep_kind.summarise(table, include_unconverged)
             figs = sweep_kind.figures(table, extra, out_dir) if figures else []
             meta = {

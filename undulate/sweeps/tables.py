@@ -153,9 +153,6 @@ def build_table(
     if "speed_mm_s" not in frame:  # every point failed
         frame["speed_mm_s"] = np.nan
     frame["speed_mm_s"] = frame["speed_mm_s"].astype(float)
-    if n_joints == 3:
-        k = [frame[f"k{j}_stiffness_N_m_per_rad"] for j in (1, 2, 3)]
-        frame["law_k1_le_k2_gt_k3"] = (k[0] <= k[1]) & (k[1] > k[2])
     ranked = frame["status"].isin(used_statuses(include_unconverged))
     frame["rank"] = (
         frame["speed_mm_s"]

@@ -21,7 +21,44 @@ if TYPE_CHECKING:
 
 
 class SweepKind(ABC):
-    """One kind of sweep. Subclasses set the class attributes and the methods below."""
+    """One kind of sweep. Subclasses set the class attributes and the methods below.
+
+    The contract of a kind, which the runner, the run cache, ``undulate show`` and the CLI rely
+    on and nothing else:
+
+    1. ``command`` is unique among :data:`~undulate.sweeps.kinds.KINDS` (its key there); it
+       names the CLI command, the default results folder ``results/<command>/`` and the
+       ``kind`` of the folder's manifest and tables.
+    2. ``config_model()`` is a pydantic model of :mod:`undulate.config` (units in its field
+       names, unknown keys refused) with a ``substrates`` list and a ``solver``; read from a
+       sweep YAML (:func:`~undulate.sweeps.runner.sweep_from_config`) it also has
+       ``select_substrates(names)`` (``--substrate``). ``default_config`` is a shipped file
+       of ``configs/experiments/``.
+    3. ``points(sweep)`` is deterministic: the same sweep gives the same points, indexed
+       ``0..n-1`` in grid order, each with its resolved experiment
+       (:func:`~undulate.sweeps.grid.make_point` or
+       :func:`~undulate.sweeps.batch.point_of`); it refuses a grid too large for memory
+       (:func:`~undulate.sweeps.grid.check_grid_memory`) before building it. A point's
+       coordinates beyond its body and drive frequency go in ``Point.coords`` (a column each).
+    4. The kind never simulates, stores or reads runs: the runner computes every point through
+       the Evaluator and the run cache, so points shared with any other study are computed
+       once.
+    5. ``own_columns(table)`` appends the columns the kind owns (the stiffness kind's law
+       column) to the generic points table of :func:`~undulate.sweeps.tables.build_table`,
+       whose columns and order it keeps; it is a pure function of the table.
+    6. ``summarise(table, include_unconverged)`` is a pure function of the points table: it
+       uses converged points only unless ``include_unconverged`` (``summary_users`` says what
+       leaves the others out), and its columns carry their units in their names;
+       ``summary_file`` names the file it is written to.
+    7. ``figures`` writes only into ``out_dir`` and returns every path it wrote (the folder's
+       manifest owns them); ``report_lines`` returns text only, none for an empty summary.
+    8. A module imports pandas, plots and the runner's modules inside its methods only
+       (``undulate --help`` lists every kind without loading them).
+
+    A new kind is one module of ``undulate/sweeps/kinds/``, its entry in ``KINDS`` and its
+    shipped default config; a new config model, if it needs one, goes in
+    ``config/schema/sweeps.py``.
+    """
 
     command: ClassVar[str]  # the CLI command, also the default results folder and table `kind`
     default_config: ClassVar[str]  # the shipped experiment YAML (configs/experiments/)
@@ -39,6 +76,24 @@ class SweepKind(ABC):
     @abstractmethod
     def points(self, sweep: Any) -> list[Point]:
         """The grid of a validated sweep, in grid order."""
+
+    def table(
+        self,
+        points: list[Point],
+        rows: dict[str, dict[str, Any]],
+        sweep_hash: str,
+        include_unconverged: bool,
+    ) -> pd.DataFrame:
+        """The points table (``points.parquet``): the generic columns of every point
+        (:func:`~undulate.sweeps.tables.build_table`), then the kind's own
+        (:meth:`own_columns`)."""
+        from undulate.sweeps.tables import build_table  # lazy: CLI start-up
+
+        return self.own_columns(build_table(points, rows, sweep_hash, include_unconverged))
+
+    def own_columns(self, table: pd.DataFrame) -> pd.DataFrame:
+        """``table`` with the columns this kind owns appended (none by default)."""
+        return table
 
     @abstractmethod
     def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:

@@ -32,6 +32,10 @@ class StiffnessKind(SweepKind):
 
         return stiffness_points(sweep)
 
+    def own_columns(self, table: pd.DataFrame) -> pd.DataFrame:
+        """The paper's law column (bodies of three passive joints)."""
+        return with_law_columns(table)
+
     def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
         return stiffness_summary(table, include_unconverged)
 
@@ -41,7 +45,7 @@ class StiffnessKind(SweepKind):
 
         figs: list[Path] = []
         for substrate, sub in table.groupby("substrate", sort=False):
-            if "law_k1_le_k2_gt_k3" in sub:
+            if LAW_COLUMN in sub:
                 figs.append(
                     plots.plot_stiffness_ranking(
                         sub, out_dir / f"ranking_{substrate}.png", substrate
@@ -71,6 +75,22 @@ class StiffnessKind(SweepKind):
             )
         lines.append("(speeds in mm/s)")
         return lines
+
+
+LAW_COLUMN = "law_k1_le_k2_gt_k3"
+"""Whether a body of three passive joints obeys the paper's law ``k1 <= k2 > k3`` (joint
+stiffnesses tail to head; Yaqoob et al. 2023, section 3)."""
+
+
+def with_law_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with :data:`LAW_COLUMN` when its bodies have three passive joints (the law is
+    the paper's, for 5-link bodies); unchanged otherwise."""
+    from undulate.sweeps.tables import n_joints_of  # lazy: CLI start-up
+
+    if n_joints_of(table) != 3:
+        return table
+    k = [table[f"k{j}_stiffness_N_m_per_rad"] for j in (1, 2, 3)]
+    return table.assign(**{LAW_COLUMN: (k[0] <= k[1]) & (k[1] > k[2])})
 
 
 def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
@@ -121,10 +141,10 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
         rec["gain_over_uniform_pct"] = 100.0 * (
             rec["optimum_speed_mm_s"] / rec["best_uniform_speed_mm_s"] - 1.0
         )
-        if "law_k1_le_k2_gt_k3" in valid:
-            rec["law_top5"] = int(valid["law_k1_le_k2_gt_k3"].head(5).sum())
-            rec["law_top10"] = int(valid["law_k1_le_k2_gt_k3"].head(10).sum())
-            rec["law_all"] = int(valid["law_k1_le_k2_gt_k3"].sum())
+        if LAW_COLUMN in valid:
+            rec["law_top5"] = int(valid[LAW_COLUMN].head(5).sum())
+            rec["law_top10"] = int(valid[LAW_COLUMN].head(10).sum())
+            rec["law_all"] = int(valid[LAW_COLUMN].sum())
         rec["shared_material_names"] = note
         out.append(rec)
     return pd.DataFrame(out)
