@@ -30,8 +30,9 @@ class Point:
     omega_rad_s: float
     experiment: dict[str, Any]
     key: str
-    # the values of a grid over config fields (``undulate sweep``), by config path: they
-    # become columns of the points table named by their path; empty for the other kinds
+    # the point's coordinates beyond its body and drive frequency, by name (a field grid's
+    # config paths): a column each of the points table; empty for the kinds whose axes are
+    # the joint materials and the drive frequency
     coords: dict[str, Any] = field(default_factory=dict)
 
     @cached_property
