@@ -17,6 +17,8 @@ from undulate.cli.support import (
     user_path,
 )
 from undulate.cli.sweeps import BackendOption, SchedulerOption
+from undulate.paths import display_path
+from undulate.report.spec import DEFAULT_MANIFEST
 
 PAPER_RESULTS = Path("results") / "paper"
 
@@ -41,7 +43,6 @@ def reproduce(
 ) -> None:
     """Run every study of the paper (one per figure and table), reusing stored points."""
     from undulate.report.reproduce import run_studies  # lazy: CLI start-up
-    from undulate.report.spec import DEFAULT_MANIFEST  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -121,7 +122,6 @@ def animate(
 ) -> None:
     """Write a GIF of a run: links, joints, head servo, centre-of-mass trail, time, scale bar."""
     from undulate.animation import animate_run  # lazy: CLI start-up
-    from undulate.paths import display_path  # lazy: CLI start-up
 
     path = animate_run(
         run_dir=user_path(run_dir),

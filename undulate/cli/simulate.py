@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from undulate.cli.support import SetOption, config_option, echo, reports_errors, user_path
+from undulate.paths import display_path
 
 SimulateConfigOption = config_option("simulate.yaml", "Experiment YAML.")
 
@@ -45,7 +46,6 @@ def simulate(
     echo(result.report())
     if animate:
         from undulate.animation import animate_run  # lazy: CLI start-up
-        from undulate.paths import display_path  # lazy: CLI start-up
 
         echo(f"animation        {display_path(animate_run(run_dir=result.run_dir))}")
 

@@ -29,6 +29,7 @@ from undulate.cli.sweeps import (
     run_sweep_command,
 )
 from undulate.config.errors import not_one_of
+from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
@@ -94,7 +95,6 @@ def _design_study(
 ) -> tuple[Any, Any, Path]:
     """:func:`_checked_design` with the command's parser, and the study folder (``--out``, or
     by default one named by the study's hash)."""
-    from undulate.config.space import parse_variable  # lazy: CLI start-up
     from undulate.studies.design import parse_design_variable  # lazy: CLI start-up
 
     parse = parse_design_variable if command == "optimize" else parse_variable

@@ -18,6 +18,7 @@ from typing import Any
 import typer
 
 from undulate.errors import UndulateError
+from undulate.paths import printable, relative_to_cwd
 
 # the shipped experiments: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
 EXPERIMENTS_DIR = Path(str(resources.files("undulate.configs"))) / "experiments"
@@ -49,7 +50,6 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from undulate.paths import printable  # lazy: CLI start-up
         from undulate.storage import settle_claims  # lazy: CLI start-up
 
         try:
@@ -115,6 +115,4 @@ def user_path(path: Path) -> Path:
     Passed on to the library, so the messages that name it (a config error, say) name it the
     way the README shows.
     """
-    from undulate.paths import relative_to_cwd  # lazy: CLI start-up
-
     return relative_to_cwd(path)
