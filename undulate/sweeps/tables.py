@@ -38,6 +38,23 @@ def used_statuses(include_unconverged: bool) -> tuple[str, ...]:
     return USED_WITH_UNCONVERGED if include_unconverged else USED_DEFAULT
 
 
+def fastest_used(points: pd.DataFrame, used: tuple[str, ...]) -> pd.DataFrame:
+    """The rows of ``points`` whose status is in ``used``, fastest first (ties by point)."""
+    valid = points[points["status"].isin(used)]
+    return valid.sort_values(["speed_mm_s", "point"], ascending=[False, True])
+
+
+def point_counts(points: pd.DataFrame, valid: pd.DataFrame) -> dict[str, int]:
+    """A summary row's counts: points, by status, and those used (``valid``)."""
+    return {
+        "n_points": len(points),
+        "n_ok": int((points["status"] == "ok").sum()),
+        "n_not_converged": int((points["status"] == "not_converged").sum()),
+        "n_failed": int((points["status"] == "failed").sum()),
+        "n_used": len(valid),
+    }
+
+
 def _content_hash(doc: Any) -> str:
     text = json.dumps(doc, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()

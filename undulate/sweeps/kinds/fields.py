@@ -93,23 +93,21 @@ def fields_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd
     """Per substrate: counts and the fastest used point with its axis values."""
     import pandas as pd  # lazy: CLI start-up
 
-    from undulate.sweeps.tables import used_statuses  # lazy: CLI start-up
+    from undulate.sweeps.tables import (  # lazy: CLI start-up
+        fastest_used,
+        point_counts,
+        used_statuses,
+    )
 
     axes = grid_columns(table)
     used = used_statuses(include_unconverged)
     out = []
     for substrate, sub in table.groupby("substrate", sort=False):
-        valid = sub[sub["status"].isin(used)].sort_values(
-            ["speed_mm_s", "point"], ascending=[False, True]
-        )
+        valid = fastest_used(sub, used)
         best = valid.iloc[0] if len(valid) else None
         rec: dict[str, Any] = {
             "substrate": substrate,
-            "n_points": len(sub),
-            "n_ok": int((sub["status"] == "ok").sum()),
-            "n_not_converged": int((sub["status"] == "not_converged").sum()),
-            "n_failed": int((sub["status"] == "failed").sum()),
-            "n_used": len(valid),
+            **point_counts(sub, valid),
             "includes_unconverged": include_unconverged,
             "best_point": int(best["point"]) if best is not None else -1,
             "best_speed_mm_s": float(best["speed_mm_s"]) if best is not None else math.nan,

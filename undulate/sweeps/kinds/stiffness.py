@@ -103,7 +103,9 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
     import pandas as pd  # lazy: CLI start-up
 
     from undulate.sweeps.tables import (  # lazy: CLI start-up
+        fastest_used,
         n_joints_of,
+        point_counts,
         shared_names_note,
         used_statuses,
     )
@@ -113,9 +115,7 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
     used = used_statuses(include_unconverged)
     note = shared_names_note(table)
     for substrate, sub in table.groupby("substrate", sort=False):
-        valid = sub[sub["status"].isin(used)].sort_values(
-            ["speed_mm_s", "point"], ascending=[False, True]
-        )
+        valid = fastest_used(sub, used)
         same = [f"k{j}_material_hash" for j in range(1, n_joints + 1)]
         if not all(c in valid for c in same):  # a table from before material hashes
             same = [f"k{j}_stiffness_N_m_per_rad" for j in range(1, n_joints + 1)]
@@ -124,11 +124,7 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
         best_u = uniform.iloc[0] if len(uniform) else None
         rec: dict[str, Any] = {
             "substrate": substrate,
-            "n_points": len(sub),
-            "n_ok": int((sub["status"] == "ok").sum()),
-            "n_not_converged": int((sub["status"] == "not_converged").sum()),
-            "n_failed": int((sub["status"] == "failed").sum()),
-            "n_used": len(valid),
+            **point_counts(sub, valid),
             "n_left_out": len(sub) - len(valid),
             "includes_unconverged": include_unconverged,
             "optimum": best["combination"] if best is not None else None,
