@@ -27,12 +27,27 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import pandas as pd
+
+from undulate import config as cfg
+from undulate import storage
+from undulate.calibration import FitSettings, run_calibration
+from undulate.config.assign import parse_assignment, value_text
+from undulate.config.loader import read_bytes, read_text
+from undulate.config.loading import experiment_at
 from undulate.errors import ConfigError, StorageError
+from undulate.metrics import compute_metrics
+from undulate.runs import run_simulation, trajectory_frame
+from undulate.simulation import simulate as integrate
 from undulate.storage import claims_settled
+from undulate.studies.design import parse_design_variable
+from undulate.studies.fields import field_sweep
+from undulate.studies.optimize import Constraints, checked_design, default_study_dir
+from undulate.studies.optimize import optimize as run_optimize
+from undulate.sweeps import get_kind, sweep_from_config
+from undulate.sweeps.execution import ExecutionSettings
 
 if TYPE_CHECKING:
-    import pandas as pd
-
     from undulate.calibration import CalibrationResult
     from undulate.config import Experiment
     from undulate.metrics import Metrics
@@ -67,7 +82,6 @@ def _override_texts(overrides: Overrides) -> list[str]:
     """``--set`` texts of a mapping {path: value} or a sequence of ``path=value`` texts; a
     value is written back as text by the one rule of :func:`undulate.config.assign
     .value_text`, so that reading it gives the value again."""
-    from undulate.config.assign import value_text
 
     if overrides is None:
         return []
@@ -96,7 +110,6 @@ def _config_path(config: ConfigSource, default: str) -> Path:
 
 
 def _execution(**options: Any) -> Any:
-    from undulate.sweeps.execution import ExecutionSettings
 
     return ExecutionSettings(**options)
 
@@ -122,7 +135,6 @@ def load_experiment(config: ConfigSource = None, *, overrides: Overrides = None)
     undulate.errors.ConfigError
         A missing file, an unknown field or a value out of range, named in the message.
     """
-    from undulate import config as cfg
 
     path = _config_path(config, "simulate.yaml")
     return cfg.load_config(cfg.Experiment, path, _override_texts(overrides))
@@ -155,7 +167,6 @@ class Simulation:
     def summary(self) -> pd.Series:
         """The scalar metrics as a Series indexed by column name (the units are in the names;
         a sweep's points table has the same columns)."""
-        import pandas as pd
 
         return pd.Series(self.metrics.flat(), name="value")
 
@@ -207,7 +218,6 @@ def simulate(
     The first run in a fresh install compiles the kernel (numba, ~30-60 s); later runs, in
     any process, load it from numba's cache.
     """
-    from undulate.runs import run_simulation, trajectory_frame
 
     if out_dir is not None:
         if not isinstance(config, str | Path | None):
@@ -230,8 +240,6 @@ def simulate(
             integrator=result.integrator,
             run_dir=result.run_dir,
         )
-    from undulate.metrics import compute_metrics
-    from undulate.simulation import simulate as integrate
 
     experiment = _experiment(config, overrides)
     traj = integrate(experiment)
@@ -247,12 +255,9 @@ def simulate(
 def _experiment(config: ConfigSource | Experiment, overrides: Overrides) -> Experiment:
     """The experiment of a path (read with the overrides) or of an Experiment (the overrides
     assigned to it by the same rules)."""
-    from undulate import config as cfg
 
     if not isinstance(config, cfg.Experiment):
         return load_experiment(config, overrides=overrides)
-    from undulate.config.assign import parse_assignment
-    from undulate.config.loading import experiment_at
 
     return experiment_at(config, [parse_assignment(t) for t in _override_texts(overrides)])
 
@@ -421,7 +426,6 @@ def _kind_sweep(
     options: dict[str, Any],
 ) -> SweepResult:
     """A sweep of a shipped kind through :func:`undulate.sweeps.sweep_from_config`."""
-    from undulate.sweeps import get_kind, sweep_from_config
 
     return sweep_from_config(
         kind=kind,
@@ -460,7 +464,6 @@ def sweep(
         ``PATH=A,B,C`` (e.g. ``"joints.1=1,3,5"``, ``"actuation.omega_rad_s=8:16:4"``).
     config : str or Path, optional
         Experiment YAML (default the shipped ``simulate.yaml``)."""
-    from undulate.studies.fields import field_sweep
 
     if isinstance(grid, str):
         grid = [grid]
@@ -558,15 +561,6 @@ def optimize(
     undulate.errors.ConfigError
         A bad variable, bound, objective or config.
     """
-    from undulate.studies.design import parse_design_variable
-    from undulate.studies.optimize import (
-        Constraints,
-        checked_design,
-        default_study_dir,
-    )
-    from undulate.studies.optimize import (
-        optimize as run_optimize,
-    )
 
     if isinstance(vary, str):
         vary = [vary]
@@ -675,7 +669,6 @@ profile_se, grid_rounds
     undulate.errors.ConfigError, undulate.errors.DataError
         A bad targets file, parameter or setting.
     """
-    from undulate.calibration import FitSettings, run_calibration
 
     settings = FitSettings(
         n_starts=n_starts,
@@ -736,9 +729,6 @@ class Results:
 
 def _read_table(path: Path) -> pd.DataFrame:
     """A Parquet table of a run folder, bounded in size; a bad one is a StorageError."""
-    import pandas as pd
-
-    from undulate.config.loader import read_bytes
 
     data = read_bytes(path, "result table", max_bytes=MAX_TABLE_BYTES, error=StorageError)
     try:
@@ -749,7 +739,6 @@ def _read_table(path: Path) -> pd.DataFrame:
 
 
 def _read_json(path: Path) -> dict[str, Any]:
-    from undulate.config.loader import read_text
 
     text = read_text(path, "result file", max_bytes=MAX_JSON_BYTES, error=StorageError)
     try:
@@ -762,7 +751,6 @@ def _read_json(path: Path) -> dict[str, Any]:
 
 
 def _simulate_tables(folder: Path) -> dict[str, pd.DataFrame]:
-    import pandas as pd
 
     metrics = _read_json(folder / "summary.json").get("metrics")
     if not isinstance(metrics, dict):
@@ -775,7 +763,6 @@ def _simulate_tables(folder: Path) -> dict[str, pd.DataFrame]:
 
 
 def _sweep_tables(folder: Path, kind: str) -> dict[str, pd.DataFrame]:
-    from undulate.sweeps import get_kind
 
     summary = get_kind(kind).summary_file
     tables = {"points": _read_table(folder / "points.parquet")}
@@ -785,7 +772,6 @@ def _sweep_tables(folder: Path, kind: str) -> dict[str, pd.DataFrame]:
 
 
 def _calibrate_tables(folder: Path) -> dict[str, pd.DataFrame]:
-    import pandas as pd
 
     fit = _read_json(folder / "fit.json")
     rows = []
@@ -839,7 +825,6 @@ def read_results(folder: str | Path) -> Results:
         Not an undulate folder, a folder of another kind, an unfinished one (its command
         resumes it), or a damaged file.
     """
-    from undulate import storage
 
     where = Path(folder)
     if not where.is_dir():

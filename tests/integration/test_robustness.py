@@ -13,8 +13,8 @@ from tests.integration.helpers import run_cli
 from tests.integration.paper_study import PROTOCOL, write_reduced_studies
 from undulate.errors import StorageError
 from undulate.report.claims import evaluate_claims
+from undulate.report.robustness import robustness
 from undulate.report.spec import PAPER_DIR, load_claims
-from undulate.studies.robustness import robustness
 from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings
 
@@ -249,7 +249,7 @@ def test_the_shipped_priors_load_and_every_value_at_its_ends_makes_an_experiment
     the config accepts on every substrate of the paper's grid."""
     from undulate import config as cfg
     from undulate.config.schema.priors import Priors
-    from undulate.studies.robustness import DEFAULT_PRIORS, check_priors, claim_studies
+    from undulate.report.robustness import DEFAULT_PRIORS, check_priors, claim_studies
 
     priors = cfg.load_config(Priors, DEFAULT_PRIORS)
     manifest = PAPER_DIR / "studies.yaml"
@@ -264,7 +264,7 @@ def test_every_shipped_range_contains_paper_estimates_value():
     from undulate.config.assign import number_at
     from undulate.config.loading import experiment_at
     from undulate.config.schema.priors import DAMPING_DEFAULTS, Priors
-    from undulate.studies.robustness import DEFAULT_PRIORS
+    from undulate.report.robustness import DEFAULT_PRIORS
 
     priors = cfg.load_config(Priors, DEFAULT_PRIORS)
     base = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")

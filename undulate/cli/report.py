@@ -17,6 +17,8 @@ from undulate.cli.support import (
     user_path,
 )
 from undulate.cli.sweeps import BackendOption, SchedulerOption
+from undulate.paths import display_path
+from undulate.report.spec import DEFAULT_MANIFEST
 
 PAPER_RESULTS = Path("results") / "paper"
 
@@ -47,8 +49,7 @@ def reproduce(
     ),
 ) -> None:
     """Run every study of the paper (one per figure and table), reusing stored points."""
-    from undulate.report.reproduce import run_studies
-    from undulate.report.spec import DEFAULT_MANIFEST
+    from undulate.report.reproduce import run_studies  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -95,7 +96,7 @@ def report(
     ),
 ) -> None:
     """Compare the reproduced studies with the paper: index.html, report.md, claims.json."""
-    from undulate.report.build import ClaimsChanged, build_report
+    from undulate.report.build import ClaimsChanged, build_report  # lazy: CLI start-up
 
     result = build_report(
         studies_dir=user_path(studies),
@@ -128,8 +129,7 @@ def animate(
     height: int = typer.Option(280, "--height", help="Height [px]."),
 ) -> None:
     """Write a GIF of a run: links, joints, head servo, centre-of-mass trail, time, scale bar."""
-    from undulate.animation import animate_run
-    from undulate.paths import display_path
+    from undulate.animation import animate_run  # lazy: CLI start-up
 
     path = animate_run(
         run_dir=user_path(run_dir),

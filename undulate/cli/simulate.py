@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from undulate.cli.support import SetOption, config_option, echo, reports_errors, user_path
+from undulate.paths import display_path
 
 SimulateConfigOption = config_option("simulate.yaml", "Experiment YAML.")
 
@@ -32,7 +33,7 @@ def simulate(
     ),
 ) -> None:
     """Run one simulation and write trajectory, summary, resolved config and figures."""
-    from undulate.runs import run_simulation
+    from undulate.runs import run_simulation  # lazy: CLI start-up
 
     result = run_simulation(
         config_path=user_path(config),
@@ -44,8 +45,7 @@ def simulate(
     )
     echo(result.report())
     if animate:
-        from undulate.animation import animate_run
-        from undulate.paths import display_path
+        from undulate.animation import animate_run  # lazy: CLI start-up
 
         echo(f"animation        {display_path(animate_run(run_dir=result.run_dir))}")
 

@@ -3,11 +3,13 @@ robustness``: thin commands over :mod:`undulate.studies`."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
 import typer
 
+from undulate import config as cfg
 from undulate.cli.support import (
     ReuseStaleOption,
     SetOption,
@@ -27,6 +29,8 @@ from undulate.cli.sweeps import (
     run_sweep_command,
 )
 from undulate.config.errors import not_one_of
+from undulate.config.space import parse_variable
+from undulate.errors import ConfigError
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
 GridOption = typer.Option(
@@ -69,9 +73,11 @@ def _design_study(
 ) -> tuple[Any, Any, Path]:
     """:func:`undulate.studies.optimize.checked_design` with the command's parser, and the
     study folder (``--out``, or by default one named by the study's hash)."""
-    from undulate.config.space import parse_variable
-    from undulate.studies.design import parse_design_variable
-    from undulate.studies.optimize import checked_design, default_study_dir
+    from undulate.studies.design import parse_design_variable  # lazy: CLI start-up
+    from undulate.studies.optimize import (  # lazy: CLI start-up
+        checked_design,
+        default_study_dir,
+    )
 
     parse = parse_design_variable if command == "optimize" else parse_variable
     base, variables = checked_design(
@@ -101,7 +107,7 @@ def sweep(
 ) -> None:
     """A grid over any config fields of an experiment, per substrate (a line plot for one
     field, heat maps for two)."""
-    from undulate.studies.fields import field_sweep
+    from undulate.studies.fields import field_sweep  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -166,8 +172,7 @@ def optimize(
 ) -> None:
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
-    from undulate.errors import ConfigError
-    from undulate.studies.optimize import Constraints, optimize
+    from undulate.studies.optimize import Constraints, optimize  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
@@ -242,10 +247,12 @@ def sensitivity(
 ) -> None:
     """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
     indices with bootstrap confidence intervals (SALib); samples run through the point store."""
-    from undulate import config as cfg
-    from undulate.errors import ConfigError
-    from undulate.studies.sensitivity import check_outputs, check_size, experiment_model
-    from undulate.studies.sensitivity import sensitivity as run_sensitivity
+    from undulate.studies.sensitivity import (  # lazy: CLI start-up
+        check_outputs,
+        check_size,
+        experiment_model,
+    )
+    from undulate.studies.sensitivity import sensitivity as run_sensitivity  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
@@ -312,10 +319,8 @@ def robustness(
 ) -> None:
     """Which of the report's claims hold over the priors of the estimated values: the share
     of the samples in which each holds (Wilson 95 % interval) and the parameters deciding it."""
-    import sys
-
-    from undulate.studies.robustness import DEFAULT_PRIORS
-    from undulate.studies.robustness import robustness as run_robustness
+    from undulate.report.robustness import DEFAULT_PRIORS  # lazy: CLI start-up
+    from undulate.report.robustness import robustness as run_robustness  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,

@@ -18,6 +18,7 @@ from typing import Any
 import typer
 
 from undulate.errors import UndulateError
+from undulate.paths import printable, relative_to_cwd
 
 # the shipped experiments: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
 EXPERIMENTS_DIR = Path(str(resources.files("undulate.configs"))) / "experiments"
@@ -51,9 +52,8 @@ def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from undulate.cli import signals
-        from undulate.paths import printable
-        from undulate.storage import claims_settled
+        from undulate.cli import signals  # lazy: CLI start-up
+        from undulate.storage import claims_settled  # lazy: CLI start-up
 
         try:  # a folder the command claimed says how it ended
             signals.start_command()
@@ -84,14 +84,14 @@ def execution_settings(**options: Any) -> Any:
     """The :class:`~undulate.sweeps.execution.ExecutionSettings` of a command's options
     (``n_jobs``, ``backend``, ``scheduler``, ``progress``, ``retry_failed``, ``reuse_stale``),
     checked the same way in every command: a bad value is one ``error:`` line, exit 2."""
-    from undulate.sweeps.execution import ExecutionSettings
+    from undulate.sweeps.execution import ExecutionSettings  # lazy: CLI start-up
 
     return ExecutionSettings(**{"progress": True, **options})
 
 
 def report_points(result: Any) -> None:
     """Print a sweep's report; failed points end the command with exit status 3."""
-    from undulate.sweeps import PointsFailed
+    from undulate.sweeps import PointsFailed  # lazy: CLI start-up
 
     echo(result.report())
     if result.n_failed:
@@ -118,6 +118,4 @@ def user_path(path: Path) -> Path:
     Passed on to the library, so the messages that name it (a config error, say) name it the
     way the README shows.
     """
-    from undulate.paths import relative_to_cwd
-
     return relative_to_cwd(path)

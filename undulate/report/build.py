@@ -24,14 +24,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
+from undulate.provenance import git_commit, now_iso
 from undulate.report import claims as claims_mod
 from undulate.report import why as why_mod
-from undulate.report.figures import MIME, Drawn, Figure, section_figures
+from undulate.report.figures import MIME, Drawn, Section, section_figures
 from undulate.report.markdown import (
     BASIS_LEGEND,
     basis_text,
@@ -47,6 +50,7 @@ from undulate.report.markdown import readme_block_of as readme_block_of
 from undulate.report.params import SETTING, parameter_rows
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
+from undulate.sweeps.kinds import get_kind
 
 MAX_RECORD_BYTES = 16 * 1024 * 1024  # a reproduce.json is a few KB
 
@@ -57,15 +61,6 @@ class ClaimsChanged(UndulateError):
     """``--check``: a claim that held fails now, or one of our numbers moved."""
 
     exit_code = 4
-
-
-@dataclass
-class Section:
-    id: str
-    title: str
-    about: str
-    figures: list[Figure] = field(default_factory=list)
-    claims: list[dict[str, Any]] = field(default_factory=list)
 
 
 @dataclass
@@ -125,8 +120,6 @@ def _read_record(studies_dir: Path) -> dict[str, Any]:
 
 def read_tables(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     """Every sweep study's ``points.parquet`` that exists, by study id."""
-    import pandas as pd
-
     tables = {}
     for study in manifest.studies:
         path = studies_dir / study.id / "points.parquet"
@@ -145,8 +138,6 @@ def parameter_set(
     values tagged estimated or fitted (a calibrated set has fitted values). Its name is the one
     a ``--set parameter_set=NAME`` of ``overrides`` (the reproduce record's) gave, else told
     from the tags."""
-    from undulate.sweeps.kinds import get_kind
-
     for study in manifest.studies:
         path = studies_dir / study.id / "sweep.resolved.yaml"
         if study.kind == OPTIMA_RUNS or not path.is_file():
@@ -191,7 +182,7 @@ def _set_field(override: str) -> str:
 
 # ------------------------------------------------------------------------------------ html
 def _render_html(context: dict[str, Any]) -> str:
-    import jinja2
+    import jinja2  # lazy: jinja2 only for the report
 
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("undulate.report", "templates"),
@@ -224,8 +215,6 @@ def build_report(
     Everything is written before ``check`` is applied: a failed check raises
     :class:`ClaimsChanged` after the report and the README are up to date.
     """
-    from undulate.provenance import git_commit, now_iso
-
     studies_dir = Path(studies_dir)
     # the files given as options first: a bad one is refused before anything is read or written
     expected = _read_expected(Path(check)) if check is not None else None

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from undulate import config as cfg
 from undulate import storage
@@ -35,7 +35,10 @@ from undulate.studies.design import (
     Choice,
     DesignVariable,
     bound_values,
+    check_design,
+    expand_all,
     experiment_at,
+    integer_fields,
     largest_body,
     point_store_batch,
 )
@@ -51,9 +54,7 @@ from undulate.studies.optimizers import (
 )
 from undulate.studies.trials import Constraints as Constraints
 from undulate.studies.trials import trial_record, trials_frame, write_trials
-
-if TYPE_CHECKING:
-    from undulate.sweeps.execution import ExecutionSettings
+from undulate.sweeps.execution import ExecutionSettings, shared_workers
 
 Objective = Literal["speed", "cost_of_transport", "pareto"]
 OBJECTIVES: tuple[str, ...] = ("speed", "cost_of_transport", "pareto")
@@ -173,8 +174,6 @@ def optimize(
     ``stop_after_generations`` ends this call early (the checkpoint stays; tests use it).
     ``execution`` defaults to two local workers, no progress.
     """
-    from undulate.sweeps.execution import ExecutionSettings, shared_workers
-
     execution = execution or ExecutionSettings()
 
     if objective not in OBJECTIVES:
@@ -440,7 +439,6 @@ def checked_design(
     ``parse``) expanded over it (``joints.*``), every one checked against it, at its bounds too;
     a linear variable over an integer field with whole-number bounds becomes an integer one.
     Optimize and sensitivity read their design variables through here (CLI and Python API)."""
-    from undulate.studies.design import check_design, expand_all, integer_fields
 
     base = load_base(config_path, overrides)
     variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))

@@ -12,6 +12,7 @@ from functools import cached_property
 from typing import Any
 
 from undulate import config as cfg
+from undulate.sweeps.cache import run_key
 
 
 @dataclass(frozen=True)
@@ -29,14 +30,13 @@ class Point:
     omega_rad_s: float
     experiment: dict[str, Any]
     key: str
-    # the values of a grid over config fields (``undulate sweep``), by config path: they
-    # become columns of the points table named by their path; empty for the other kinds
+    # the point's coordinates beyond its body and drive frequency, by name (a field grid's
+    # config paths): a column each of the points table; empty for the kinds whose axes are
+    # the joint materials and the drive frequency
     coords: dict[str, Any] = field(default_factory=dict)
 
     @cached_property
     def run_key(self) -> str:
-        from undulate.sweeps.cache import run_key
-
         return run_key(self.experiment)
 
 

@@ -20,7 +20,9 @@ from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from undulate.config.assign import parse_path
 from undulate.config.schema.base import Model, SafeName
+from undulate.errors import ConfigError
 
 Distribution = Literal["uniform", "log-uniform"]
 Rule = Literal["paths", "damping_ratio", "damping_inertia", "head_mass_share"]
@@ -33,9 +35,6 @@ MAX_PATHS = 50
 
 
 def _check_path(path: str) -> str:
-    from undulate.config.assign import parse_path
-    from undulate.errors import ConfigError
-
     try:
         return parse_path(path, f"path {path!r}")
     except ConfigError as exc:

@@ -35,20 +35,30 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import pandas as pd
+from scipy.stats import qmc
 
 from undulate import config as cfg
 from undulate import storage
 from undulate.config.assign import Assignment, apply
+from undulate.config.errors import not_one_of
 from undulate.config.limits import MAX_ROBUSTNESS_SAMPLES, MAX_STUDY_RUNS, check_seed
+from undulate.config.loading import validate
 from undulate.config.schema.priors import DAMPING_DEFAULTS, Priors
 from undulate.errors import ConfigError
+from undulate.paths import display_path
+from undulate.plots.studies import plot_shares
+from undulate.report.claims import evaluate_claims
+from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, load_claims, load_manifest, resolve
+from undulate.sweeps.batch import evaluate, point_of
+from undulate.sweeps.cache import RunCache
+from undulate.sweeps.execution import ExecutionSettings, shared_workers
+from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
+from undulate.sweeps.tables import build_table
 
 if TYPE_CHECKING:
-    import pandas as pd
-
     from undulate.report.spec import Claim
-    from undulate.sweeps.execution import ExecutionSettings
     from undulate.sweeps.grid import Point
 
 DEFAULT_PRIORS = cfg.CONFIG_ROOT / "priors" / "paper.yaml"
@@ -77,7 +87,6 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 def rank_correlation(x: np.ndarray, y: np.ndarray) -> float:
     """Spearman's rho of ``x`` and ``y`` over the pairs where both are finite (NaN when fewer
     than three pairs, or either is constant: nothing to rank)."""
-    import pandas as pd
 
     keep = np.isfinite(x) & np.isfinite(y)
     if keep.sum() < 3:
@@ -94,7 +103,6 @@ def unit_design(d: int, n: int, *, design: str, seed: int) -> np.ndarray:
     """``n`` points of the unit cube in ``d`` dimensions: scrambled Sobol (``n`` a power of 2,
     so the sequence keeps its balance) or a Latin hypercube, seeded. The first ``m`` Sobol
     points are the same for any ``n >= m``."""
-    from scipy.stats import qmc
 
     if design == "sobol":
         if n < 1 or n & (n - 1):
@@ -168,7 +176,6 @@ def derived_assignments(priors: Priors, sample: Sample, doc: dict[str, Any]) -> 
 
 def experiment_of(priors: Priors, sample: Sample, point: Point) -> cfg.Experiment:
     """The experiment of a study point at one sample (validated like a config file)."""
-    from undulate.config.loading import validate
 
     doc = apply(point.experiment, assignments_for(priors, sample, point.substrate))
     if any(p.rule != "paths" for p in priors.parameters):
@@ -196,8 +203,6 @@ def claim_studies(
 ) -> list[ClaimStudy]:
     """The sweep studies the claims name, in manifest order, with their points (the report's
     configs and ``overrides``). A claim on a study that is not a sweep is a ConfigError."""
-    from undulate.report.spec import OPTIMA_RUNS, load_manifest, resolve
-    from undulate.sweeps.kinds import get_kind
 
     manifest = load_manifest(manifest_path)
     wanted = {c.study for c in claims}
@@ -277,7 +282,6 @@ class RobustnessResult:
     notes: list[str] = field(default_factory=list)
 
     def report(self) -> str:
-        from undulate.paths import display_path
 
         lines = [
             f"robustness: {self.samples['sample'].nunique()} samples, {self.n_runs} runs "
@@ -352,11 +356,6 @@ def robustness(
     ``on_sample`` receives one line per finished sample: samples done and the running shares.
     An interrupt keeps every finished run in ``out_dir/points``; the same call resumes.
     """
-    import pandas as pd
-
-    from undulate.config.errors import not_one_of
-    from undulate.report.spec import DEFAULT_MANIFEST, load_claims
-    from undulate.sweeps.execution import ExecutionSettings, shared_workers
 
     t0 = time.perf_counter()
     if design not in DESIGNS:
@@ -479,8 +478,6 @@ def robustness(
     storage.write_text(out / "summary.txt", result.report() + "\n")
     owned = [*FILES, "summary.txt", "points"]
     if figures and len(shares):
-        from undulate.plots.studies import plot_shares
-
         owned.append(plot_shares(shares, out / FIGURE).name)
     claim.finish(owned)
     return result
@@ -500,10 +497,6 @@ def _run_sample(
 ) -> int:
     """Run one sample's studies through the Evaluator, build their tables, decide the claims
     (appended to ``records``); the number of runs it computed."""
-    from undulate.report.claims import evaluate_claims
-    from undulate.sweeps.batch import evaluate, point_of
-    from undulate.sweeps.cache import RunCache
-    from undulate.sweeps.tables import build_table
 
     with_freq = sample.index < n_frequency_samples
     run = [s for s in studies if with_freq or not s.frequency]
@@ -558,7 +551,6 @@ def _running_line(done: int, total: int, records: list[dict[str, Any]]) -> str:
 
 
 def _samples_frame(priors: Priors, samples: list[Sample], n_frequency: int) -> pd.DataFrame:
-    import pandas as pd
 
     rows = []
     for s in samples:
@@ -576,7 +568,6 @@ def _shares(
     """Per claim: counts, the share holding with its Wilson interval, the three coordinates
     with the largest rank correlation with the verdict (else the margin); and every
     coordinate's correlations."""
-    import pandas as pd
 
     rows, deciders = [], []
     for claim in claims:
