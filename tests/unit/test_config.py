@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 from undulate import config as cfg
 from undulate.calibration.targets import Targets
 from undulate.cli import app
+from undulate.config.schema.priors import Priors
 from undulate.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,6 +22,7 @@ MODELS = {
     "actuation": cfg.Actuation,
     "body": cfg.Body,
     "targets": Targets,
+    "priors": Priors,
 }
 EXPERIMENTS = {
     "simulate": cfg.Experiment,
