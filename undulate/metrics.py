@@ -34,12 +34,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from undulate import friction_laws, storage
+from undulate import friction_laws, steady, storage
 from undulate.config import Experiment
 from undulate.physics.kinematics import centre_of_mass, centre_velocities, centres, joint_points
 from undulate.simulation import Trajectory
 
-# Per-period displacements below this are "not moving": the convergence test compares
+# Per-period displacements below this are "not moving": convergence_rel_change compares
 # changes against max(|d|, this floor) so a body at rest does not divide by zero.
 CONVERGENCE_FLOOR_M = 1e-6
 # A joint whose first-harmonic bending amplitude is below this does not bend: it has no phase.
@@ -89,6 +89,10 @@ class Metrics:
     period_displacement_mm: tuple[float, ...]
     convergence_rel_change: float
     converged: bool
+    periods_integrated: int
+    steady_speed_mm_s: float
+    steady_error_mm_s: float
+    steady_rel_change: float
     period_s: float
     point_arc_length_mm: tuple[float, ...]
 
@@ -182,6 +186,71 @@ def body_wave(
     )
 
 
+def window_heading(points_m: np.ndarray) -> float:
+    """The heading over a window [rad]: the circular mean of the chord's angle from the first
+    to the last of the points ``points_m`` (M, P, 2), tail to head."""
+    chord = points_m[:, -1] - points_m[:, 0]
+    chord_angle = np.arctan2(chord[:, 1], chord[:, 0])
+    return math.atan2(np.mean(np.sin(chord_angle)), np.mean(np.cos(chord_angle)))
+
+
+def steady_state(per_period_m: np.ndarray, experiment: Experiment) -> steady.SteadyEstimate:
+    """The steady-state estimate of a run (:func:`undulate.steady.estimate`) from its
+    per-period displacements along the heading [m], with the protocol's window and budget."""
+    proto = experiment.protocol
+    return steady.estimate(
+        per_period_m,
+        n_avg=proto.n_avg,
+        period_s=2.0 * math.pi / experiment.actuation.omega_rad_s,
+        rtol=proto.steady_rtol,
+        atol_m_s=1e-3 * proto.steady_atol_mm_s,
+    )
+
+
+def steady_of_samples(
+    q: np.ndarray, lengths_m: np.ndarray, masses_kg: np.ndarray, experiment: Experiment
+) -> steady.SteadyEstimate:
+    """The steady-state estimate of a run sampled so far (``q`` (samples, N + 2) from the
+    start to a period mark): what the ``converged`` stop asks after each period. It measures
+    as :func:`metrics_of` does, the heading over the last ``n_avg`` periods."""
+    proto = experiment.protocol
+    spp = proto.samples_per_period
+    window = q[q.shape[0] - 1 - proto.n_avg * spp :]
+    heading = window_heading(joint_points(window, lengths_m))
+    h = np.array([math.cos(heading), math.sin(heading)])
+    marks = centre_of_mass(q[::spp], lengths_m, masses_kg)
+    return steady_state(np.diff(marks, axis=0) @ h, experiment)
+
+
+def not_converged_message(
+    error_mm_s: float | None, periods: int | None, experiment: Experiment
+) -> str:
+    """Why a run is not ``converged``: its estimated remaining error against the budget, and
+    whether the ``converged`` stop gave up at its most periods."""
+    proto = experiment.protocol
+    budget = (
+        f"the budget max({proto.steady_rtol:g} x speed, {proto.steady_atol_mm_s:g} mm/s) "
+        "(protocol.steady_rtol, protocol.steady_atol_mm_s)"
+    )
+    after = f" after {periods} periods" if periods is not None else ""
+    if error_mm_s is None or not math.isfinite(error_mm_s):
+        text = (
+            f"window speed not settled{after}: no steady-state estimate (fewer than "
+            f"{steady.MIN_ESTIMATE_PERIODS} periods, or no converging tail)"
+        )
+    else:
+        text = (
+            f"window speed not settled{after}: estimated remaining error {error_mm_s:.3g} mm/s "
+            f"is over {budget}"
+        )
+    omega = experiment.actuation.omega_rad_s
+    if proto.stop == "converged" and periods is not None and periods >= proto.max_periods_at(omega):
+        text += "; the run stopped at its most periods (protocol.max_periods, protocol.max_time_s)"
+    elif proto.stop == "fixed":
+        text += "; run more periods (protocol.n_periods) or use protocol.stop=converged"
+    return text
+
+
 @dataclass(frozen=True)
 class PathMeasures:
     """What the paths of a body's points say over a window (see :func:`path_measures`)."""
@@ -211,9 +280,7 @@ def path_measures(
     sampled uniformly with ``samples_per_period`` samples per drive period over a window of
     ``window_s`` (both ends included, ``M - 1`` samples long).
     """
-    chord = points_m[:, -1] - points_m[:, 0]
-    chord_angle = np.arctan2(chord[:, 1], chord[:, 0])
-    heading = math.atan2(np.mean(np.sin(chord_angle)), np.mean(np.cos(chord_angle)))
+    heading = window_heading(points_m)
     h = np.array([math.cos(heading), math.sin(heading)])
 
     disp = com_m[-1] - com_m[0]
@@ -405,6 +472,8 @@ def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
     per_period = np.diff(_period_marks(raw.period_com_m, spp), axis=0) @ h
     last, prev = per_period[-1], per_period[-2]
     rel_change = float(abs(last - prev) / max(abs(last), CONVERGENCE_FLOOR_M))
+    # converged: the estimated remaining error of the window speed is inside the budget
+    est = steady_state(per_period, experiment)
 
     return Metrics(
         speed_mm_s=1e3 * speed,
@@ -430,7 +499,11 @@ def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
         **servo,
         period_displacement_mm=tuple(float(d) for d in 1e3 * per_period),
         convergence_rel_change=rel_change,
-        converged=bool(rel_change <= experiment.protocol.convergence_tol),
+        converged=est.settled,
+        periods_integrated=int(per_period.size),
+        steady_speed_mm_s=1e3 * est.limit_m_s,
+        steady_error_mm_s=1e3 * est.error_m_s if math.isfinite(est.error_m_s) else math.nan,
+        steady_rel_change=est.rel_error,
         period_s=period,
         point_arc_length_mm=tuple(
             float(v) for v in 1e3 * np.concatenate([[0.0], np.cumsum(lengths)])
@@ -463,7 +536,7 @@ def _core(raw: RawWindow, experiment: Experiment) -> Mapping[str, Value]:
 # The metric columns of every table, in this order. A new metric is one entry here: a re-run of
 # any study fills its column from the stored runs without simulating again.
 METRIC_SETS: dict[str, MetricSet] = {
-    "core": MetricSet(version=1, columns=flat_columns, compute=_core)
+    "core": MetricSet(version=2, columns=flat_columns, compute=_core)
 }
 
 

@@ -141,8 +141,9 @@ class SimulationResult:
                 f"mean positive power {1e3 * m.power_mean_positive_W:.2f} mW, "
                 f"CoT {m.cost_of_transport:.2f}",
                 *self._servo_lines(),
-                f"per-period disp. {status}: relative change {m.convergence_rel_change:.2e} "
-                f"(tol {self.experiment.protocol.convergence_tol:g})",
+                f"steady state     {status} after {m.periods_integrated} periods: estimated "
+                f"remaining error {m.steady_error_mm_s:.2g} mm/s ({m.steady_rel_change:.1e} "
+                f"relative) of a steady {m.steady_speed_mm_s:.3f} mm/s",
                 f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs "
                 f"evaluations ({self.integrator})"
                 + (

@@ -133,7 +133,8 @@ def integrate_solve_ivp(
 
 
 def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Kernel parameters ``p``, the initial state and the output times of one experiment."""
+    """Kernel parameters ``p``, the initial state and the output times of one experiment
+    (``stop: converged``: up to its most periods, :meth:`Protocol.max_periods_at`)."""
     from undulate.assemble import pack_parameters
     from undulate.physics import layout
 
@@ -145,9 +146,8 @@ def prepare(experiment: Experiment) -> tuple[np.ndarray, np.ndarray, np.ndarray]
         gravity_m_s2=experiment.gravity_m_s2,
     )
     proto = experiment.protocol
-    t_eval = sample_times(
-        experiment.actuation.omega_rad_s, proto.n_periods, proto.samples_per_period
-    )
+    omega = experiment.actuation.omega_rad_s
+    t_eval = sample_times(omega, proto.max_periods_at(omega), proto.samples_per_period)
     servo_states = layout.state_size(p) - 2 * (experiment.body.n_links + 1)
     return p, initial_state(experiment.body.n_links, servo_states), t_eval
 
@@ -161,13 +161,15 @@ def trajectory(
     n_rhs_evals: int,
     integrator: str,
     integration_wall_s: float,
+    outputs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> Trajectory:
     """The Trajectory of sampled states: full coordinates, accelerations, servo couple and, for
-    a physical servo, its command, achieved angle and saturation."""
+    a physical servo, its command, achieved angle and saturation. ``outputs`` are the first
+    four if already computed (``q``, ``dq``, ``ddq``, ``tau`` of ``sample_outputs``)."""
     from undulate.physics.rhs import sample_outputs, servo_samples
 
     ys = np.ascontiguousarray(ys)
-    q, dq, ddq, tau = sample_outputs(t_eval, ys, p)
+    q, dq, ddq, tau = sample_outputs(t_eval, ys, p) if outputs is None else outputs
     servo: dict[str, np.ndarray] = {}
     if experiment.actuation.servo.model != "ideal":
         phi_cmd, phi, dphi, saturated = servo_samples(t_eval, ys, p)
@@ -207,11 +209,112 @@ def warm_up(experiment: Experiment) -> float:
 
 
 def simulate(experiment: Experiment) -> Trajectory:
-    """Run one experiment from rest and return its sampled trajectory."""
+    """Run one experiment from rest and return its sampled trajectory: ``n_periods`` (``stop:
+    fixed``) or up to the first period mark, after ``min_periods``, where the window speed is
+    inside the budget (``stop: converged``, :func:`simulate_to_steady`)."""
+    if experiment.protocol.stop == "converged":
+        return simulate_to_steady(experiment)
     p, y0, t_eval = prepare(experiment)
     start = time.perf_counter()
     ys, nfev, integrator = integrate(p, y0, t_eval, experiment.solver)
     wall = time.perf_counter() - start
     return trajectory(
         experiment, p, t_eval, ys, n_rhs_evals=nfev, integrator=integrator, integration_wall_s=wall
+    )
+
+
+class _SegmentedSolveIvp:
+    """solve_ivp period by period (the reference path of ``stop: converged``): each segment
+    starts again from the state at the last mark; the time limit is the whole run's."""
+
+    def __init__(self, p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver):
+        self.p, self.t_eval, self.solver = p, t_eval, solver
+        self.ys = np.empty((t_eval.size, y0.size))
+        self.ys[0] = y0
+        self.filled = 0
+        self.nfev = 0
+        self.deadline = time.perf_counter() + solver.max_wall_s
+
+    def advance_to(self, last: int) -> None:
+        left = self.deadline - time.perf_counter()
+        if left <= 0:
+            raise IntegrationError(
+                f"time limit: stopped after {self.solver.max_wall_s:g} s (solver.max_wall_s)"
+            )
+        part = self.t_eval[self.filled : last + 1]
+        ys, nfev = integrate_solve_ivp(
+            self.p,
+            self.ys[self.filled],
+            part,
+            method=self.solver.method,
+            rtol=self.solver.rtol,
+            atol=self.solver.atol,
+            max_wall_s=left,
+        )
+        self.ys[self.filled + 1 : last + 1] = ys[1:]
+        self.filled = last
+        self.nfev += nfev
+
+
+def simulate_to_steady(experiment: Experiment) -> Trajectory:
+    """Integrate period by period and stop at the first period mark, after ``min_periods``,
+    where the estimated remaining error of the window speed is inside the budget
+    (:func:`undulate.metrics.steady_of_samples`), or at the most periods
+    (:meth:`Protocol.max_periods_at`) unsettled. The trajectory ends at that mark; its metrics
+    say whether it settled (``converged``)."""
+    from undulate import metrics
+    from undulate.physics.rhs import sample_outputs
+
+    proto, solver = experiment.protocol, experiment.solver
+    p, y0, t_eval = prepare(experiment)
+    spp = proto.samples_per_period
+    n_max = (t_eval.size - 1) // spp
+    start = time.perf_counter()
+    if solver.integrator == "compiled":
+        from undulate.physics.integrator import CompiledRun
+
+        run: CompiledRun | _SegmentedSolveIvp = CompiledRun(
+            p,
+            y0,
+            t_eval,
+            method=solver.method,
+            rtol=solver.rtol,
+            atol=solver.atol,
+            max_wall_s=solver.max_wall_s,
+        )
+    else:
+        run = _SegmentedSolveIvp(p, y0, t_eval, solver)
+    n_q = experiment.body.n_links + 2
+    q, dq, ddq = (np.empty((t_eval.size, n_q)) for _ in range(3))
+    tau = np.empty(t_eval.size)
+    lengths = np.asarray(experiment.body.lengths_m())
+    masses = np.asarray(experiment.body.masses_kg())
+    done = 0  # samples whose outputs are computed: 0 .. done - 1
+    periods = n_max
+    for k in range(1, n_max + 1):
+        end = k * spp
+        run.advance_to(end)
+        if not np.all(np.isfinite(run.ys[done : end + 1])):
+            raise IntegrationError(f"solver produced non-finite states ({solver.method})")
+        chunk = slice(done, end + 1)
+        q[chunk], dq[chunk], ddq[chunk], tau[chunk] = sample_outputs(
+            t_eval[chunk], np.ascontiguousarray(run.ys[chunk]), p
+        )
+        done = end + 1
+        if k >= proto.min_periods:
+            settled = metrics.steady_of_samples(q[:done], lengths, masses, experiment).settled
+            if settled:
+                periods = k
+                break
+    wall = time.perf_counter() - start
+    n = periods * spp + 1
+    return trajectory(
+        experiment,
+        p,
+        t_eval[:n],
+        run.ys[:n],
+        n_rhs_evals=run.nfev,
+        integrator=f"{solver.integrator}:{solver.method}",
+        integration_wall_s=wall,
+        outputs=(q[:n], dq[:n], ddq[:n], tau[:n]),
     )

@@ -170,6 +170,8 @@ DIMENSIONLESS = {
     "cost_of_transport",
     "mu_n_max",
     "convergence_rel_change",
+    "steady_rel_change",
+    "periods_integrated",
     "waves_on_body",
     "law_top5",
     "law_top10",

@@ -559,49 +559,135 @@ def integrate_compiled(
     Raises :class:`IntegrationError` on step-size underflow, a non-finite state, too many steps
     or the time limit.
     """
-    if method not in METHODS:
-        raise IntegrationError(
-            f"method {method!r} is not available in the compiled integrator (it has "
-            f"{', '.join(METHODS)}); use integrator: solve_ivp"
-        )
-    code = METHODS[method]
-    p = np.array(p, dtype=np.float64, order="C")
-    y = np.array(y0, dtype=np.float64, order="C")
-    t_eval = np.array(t_eval, dtype=np.float64, order="C")
-    if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0):
-        raise IntegrationError("t_eval must be a non-empty, strictly increasing 1-D array of times")
-    n_state = state_size(p)
-    if y.ndim != 1 or y.size != n_state:
-        raise IntegrationError(f"y0 has {y.size} entries; the kernel's state has {n_state}")
-    rtol = max(float(rtol), 100.0 * EPS)  # scipy's floor on rtol
-    atol = float(atol)
-    deadline = time.perf_counter() + max_wall_s
-    ys = np.empty((t_eval.size, y.size))
-    f = np.empty_like(y)
-    state = np.zeros(N_STATE)
-    status = _start(code, p, t_eval, y, f, state, ys, rtol, atol)
-    while status == RUNNING:
-        if time.perf_counter() > deadline:
-            raise IntegrationError(
-                f"time limit: stopped after {max_wall_s:g} s (solver.max_wall_s) at "
-                f"t = {state[S_T]:.4g} s of {t_eval[-1]:.4g} s ({method})"
-            )
-        status = _advance(
-            code, p, t_eval, y, f, state, ys, rtol, atol, STEPS_PER_CALL, int(max_steps)
-        )
+    run = CompiledRun(
+        p,
+        y0,
+        t_eval,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        max_wall_s=max_wall_s,
+        max_steps=max_steps,
+    )
+    run.advance_to(run.t_eval.size - 1)
     if info is not None:
-        info.update(
-            accepted_steps=int(state[S_ACCEPTED]),
-            rejected_steps=int(state[S_REJECTED]),
-            nfev=int(state[S_NFEV]),
+        info.update(run.info())
+    return run.ys, run.nfev
+
+
+class CompiledRun:
+    """The compiled integrator as a run that can be continued: :meth:`advance_to` integrates
+    until the sample ``last`` is filled and stops there; a later call continues from the same
+    state (``y``, ``f``, step size, counters), so a run can stop at the first period mark where
+    it is good enough. Arguments as :func:`integrate_compiled`; ``ys`` (samples, state size)
+    holds the samples filled so far, ``nfev`` the evaluations so far.
+
+    Each call ends the integration exactly on ``t_eval[last]`` (the step is cut there, as at the
+    end of :func:`integrate_compiled`): one call up to the last sample is
+    :func:`integrate_compiled`, step for step.
+    """
+
+    def __init__(
+        self,
+        p: np.ndarray,
+        y0: np.ndarray,
+        t_eval: np.ndarray,
+        *,
+        method: str,
+        rtol: float,
+        atol: float,
+        max_wall_s: float,
+        max_steps: int = 10_000_000,
+    ) -> None:
+        if method not in METHODS:
+            raise IntegrationError(
+                f"method {method!r} is not available in the compiled integrator (it has "
+                f"{', '.join(METHODS)}); use integrator: solve_ivp"
+            )
+        self.method = method
+        self.code = METHODS[method]
+        self.p = np.array(p, dtype=np.float64, order="C")
+        self.y = np.array(y0, dtype=np.float64, order="C")
+        self.t_eval = np.array(t_eval, dtype=np.float64, order="C")
+        if self.t_eval.ndim != 1 or self.t_eval.size == 0 or np.any(np.diff(self.t_eval) <= 0):
+            raise IntegrationError(
+                "t_eval must be a non-empty, strictly increasing 1-D array of times"
+            )
+        n_state = state_size(self.p)
+        if self.y.ndim != 1 or self.y.size != n_state:
+            raise IntegrationError(
+                f"y0 has {self.y.size} entries; the kernel's state has {n_state}"
+            )
+        self.rtol = max(float(rtol), 100.0 * EPS)  # scipy's floor on rtol
+        self.atol = float(atol)
+        self.max_wall_s = max_wall_s
+        self.max_steps = int(max_steps)
+        self.deadline = time.perf_counter() + max_wall_s
+        self.ys = np.empty((self.t_eval.size, self.y.size))
+        self.f = np.empty_like(self.y)
+        self.state = np.zeros(N_STATE)
+        self.status = _start(
+            self.code,
+            self.p,
+            self.t_eval,
+            self.y,
+            self.f,
+            self.state,
+            self.ys,
+            self.rtol,
+            self.atol,
         )
-    where = f"at t = {state[S_T]:.6g} s ({method}, rtol {rtol:g}, atol {atol:g})"
-    if status == NON_FINITE:
-        raise IntegrationError(f"non-finite state {where}: the right-hand side returned NaN or inf")
-    if status == TOO_SMALL_STEP:
-        raise IntegrationError(
-            f"step size underflow {where}: the required step is below the spacing of t"
-        )
-    if status == TOO_MANY_STEPS:
-        raise IntegrationError(f"more than {max_steps} steps {where}")
-    return ys, int(state[S_NFEV])
+        if self.status == FINISHED and self.t_eval.size > 1:
+            self.status = RUNNING
+
+    @property
+    def nfev(self) -> int:
+        return int(self.state[S_NFEV])
+
+    def info(self) -> dict[str, int]:
+        """Accepted and rejected steps and evaluations so far."""
+        return {
+            "accepted_steps": int(self.state[S_ACCEPTED]),
+            "rejected_steps": int(self.state[S_REJECTED]),
+            "nfev": self.nfev,
+        }
+
+    def advance_to(self, last: int) -> None:
+        """Integrate until ``ys[last]`` (at ``t_eval[last]``) is filled; raises
+        :class:`IntegrationError` as :func:`integrate_compiled` does."""
+        state, method = self.state, self.method
+        if self.status == RUNNING and int(state[S_NEXT]) <= last:
+            t_part = self.t_eval[: last + 1]
+            status = RUNNING
+            while status == RUNNING:
+                if time.perf_counter() > self.deadline:
+                    raise IntegrationError(
+                        f"time limit: stopped after {self.max_wall_s:g} s (solver.max_wall_s) "
+                        f"at t = {state[S_T]:.4g} s of {t_part[-1]:.4g} s ({method})"
+                    )
+                status = _advance(
+                    self.code,
+                    self.p,
+                    t_part,
+                    self.y,
+                    self.f,
+                    state,
+                    self.ys,
+                    self.rtol,
+                    self.atol,
+                    STEPS_PER_CALL,
+                    self.max_steps,
+                )
+            self.status = RUNNING if status == FINISHED else status
+        status = self.status
+        where = f"at t = {state[S_T]:.6g} s ({method}, rtol {self.rtol:g}, atol {self.atol:g})"
+        if status == NON_FINITE:
+            raise IntegrationError(
+                f"non-finite state {where}: the right-hand side returned NaN or inf"
+            )
+        if status == TOO_SMALL_STEP:
+            raise IntegrationError(
+                f"step size underflow {where}: the required step is below the spacing of t"
+            )
+        if status == TOO_MANY_STEPS:
+            raise IntegrationError(f"more than {self.max_steps} steps {where}")

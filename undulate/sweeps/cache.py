@@ -497,13 +497,12 @@ def _row(
         if metrics.get("converged"):
             row.update(status="ok", message="")
         else:
-            change = metrics.get("convergence_rel_change")
-            change = math.nan if change is None else change
+            from undulate.metrics import not_converged_message
+
             row.update(
                 status="not_converged",
-                message=(
-                    f"per-period displacement changed by {change:.3g} "
-                    f"> convergence_tol {experiment.protocol.convergence_tol:g}"
+                message=not_converged_message(
+                    metrics.get("steady_error_mm_s"), metrics.get("periods_integrated"), experiment
                 ),
             )
     row["wall_time_s"] = run["wall_time_s"]

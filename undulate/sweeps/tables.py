@@ -26,9 +26,9 @@ TIMING_COLUMNS = (
 USED_DEFAULT = ("ok",)
 USED_WITH_UNCONVERGED = ("ok", "not_converged")
 NOT_CONVERGED_WHY = (
-    "their per-period displacement still changed by more than protocol.convergence_tol between "
-    "the last two periods; run more periods (raise protocol.n_periods) or pass "
-    "--include-unconverged to use them anyway"
+    "the estimated remaining error of their window speed is over the budget "
+    "(protocol.steady_rtol, protocol.steady_atol_mm_s); run more periods (protocol.stop="
+    "converged, or raise protocol.n_periods) or pass --include-unconverged to use them anyway"
 )
 
 

@@ -3,9 +3,18 @@ check, and the experiment (one simulation) that names its parts by reference."""
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar, Literal
+import math
+from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    SerializerFunctionWrapHandler,
+    ValidationInfo,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from undulate.config.limits import (
     COST_REFUSAL_FACTOR,
@@ -24,33 +33,122 @@ from undulate.config.schema.base import Model, Provenance
 from undulate.config.schema.body import Body
 from undulate.config.schema.friction import Substrate
 from undulate.config.schema.material import Material
+from undulate.steady import MIN_ESTIMATE_PERIODS
 
 
 class Protocol(Model):
-    """How long to run and what window to average (docs/parameters.md §6, run protocol)."""
+    """How long to run and what window to average (docs/parameters.md §6, run protocol).
 
-    n_periods: int = Field(20, ge=2, le=100_000, description="drive periods to integrate")
+    ``stop: fixed`` integrates ``n_periods``; ``stop: converged`` integrates period by period and
+    stops after at least ``min_periods`` once the estimated remaining error of the window speed
+    is inside the budget (:mod:`undulate.steady`), or unsettled after ``max_periods`` or
+    ``max_time_s`` of simulated time, whichever comes first (never before ``min_periods``). In
+    both modes a run is ``converged`` when that estimate is inside the budget ``max(steady_rtol
+    |v|, steady_atol_mm_s)``. ``convergence_tol`` no longer decides it (docs/model.md §7).
+    """
+
+    stop_fields: ClassVar[tuple[str, ...]] = ("stop", "min_periods", "max_periods", "max_time_s")
+    budget_fields: ClassVar[tuple[str, ...]] = ("steady_rtol", "steady_atol_mm_s")
+
+    n_periods: int = Field(
+        20, ge=2, le=100_000, description="drive periods to integrate (stop: fixed)"
+    )
     n_avg: int = Field(5, ge=2, le=100_000, description="periods in the averaging window")
     samples_per_period: int = Field(100, ge=8, le=100_000, description="output samples per period")
     convergence_tol: float = Field(
-        0.01, ge=1e-9, le=1.0, description="max relative change of per-period displacement [-]"
+        0.01,
+        ge=1e-9,
+        le=1.0,
+        description="unused, kept so that configs that set it load and hash as before [-]",
+    )
+    stop: Literal["fixed", "converged"] = Field(
+        "fixed", description="fixed: n_periods; converged: stop once inside the budget"
+    )
+    min_periods: int = Field(
+        20,
+        ge=MIN_ESTIMATE_PERIODS,
+        le=100_000,
+        description="stop: converged: periods integrated before the first check",
+    )
+    max_periods: int = Field(
+        400,
+        ge=MIN_ESTIMATE_PERIODS,
+        le=100_000,
+        description="stop: converged: periods after which an unsettled run stops",
+    )
+    max_time_s: float = Field(
+        120.0,
+        gt=0.0,
+        le=1e6,
+        description="stop: converged: simulated time after which an unsettled run stops [s]",
+    )
+    steady_rtol: float = Field(
+        1e-4, ge=1e-9, le=1.0, description="budget on the window speed, relative [-]"
+    )
+    steady_atol_mm_s: float = Field(
+        0.005, ge=0.0, le=1e3, description="budget on the window speed, absolute [mm/s]"
     )
 
     @model_validator(mode="after")
     def _check_window(self) -> Protocol:
-        if self.n_avg > self.n_periods:
-            raise ValueError(f"n_avg ({self.n_avg}) must not exceed n_periods ({self.n_periods})")
+        if self.stop == "fixed":
+            if self.n_avg > self.n_periods:
+                raise ValueError(
+                    f"n_avg ({self.n_avg}) must not exceed n_periods ({self.n_periods})"
+                )
+        else:
+            if self.n_avg > self.min_periods:
+                raise ValueError(
+                    f"n_avg ({self.n_avg}) must not exceed min_periods ({self.min_periods})"
+                )
+            if self.min_periods > self.max_periods:
+                raise ValueError(
+                    f"min_periods ({self.min_periods}) must not exceed max_periods "
+                    f"({self.max_periods})"
+                )
         if self.n_samples() > MAX_SAMPLES:
+            what = "n_periods" if self.stop == "fixed" else "max_periods"
             raise ValueError(
-                f"n_periods x samples_per_period + 1 = {self.n_samples()} output samples per run; "
+                f"{what} x samples_per_period + 1 = {self.n_samples()} output samples per run; "
                 f"at most {MAX_SAMPLES} are allowed (the trajectory is kept in memory): "
-                "lower protocol.n_periods or protocol.samples_per_period"
+                f"lower protocol.{what} or protocol.samples_per_period"
             )
         return self
 
+    @model_serializer(mode="wrap")
+    def _leave_out_the_fixed_stop(self, handler: SerializerFunctionWrapHandler) -> Any:
+        # stop: fixed does not write its stop fields (they do nothing) nor a budget at its
+        # default, so that every resolved config, hash and stored run of a fixed run stays
+        # what it was before the steady-state stop existed
+        data = handler(self)
+        if isinstance(data, dict) and self.stop == "fixed":
+            for name in self.stop_fields:
+                data.pop(name, None)
+            for name in self.budget_fields:
+                if getattr(self, name) == type(self).model_fields[name].default:
+                    data.pop(name, None)
+        return data
+
+    def period_bound(self) -> int:
+        """The most periods a run integrates (fixed: ``n_periods``; converged: ``max_periods``)."""
+        return self.n_periods if self.stop == "fixed" else self.max_periods
+
+    def periods_at_least(self) -> int:
+        """The fewest periods a run integrates (``n_periods``; converged: ``min_periods``)."""
+        return self.n_periods if self.stop == "fixed" else self.min_periods
+
+    def max_periods_at(self, omega_rad_s: float) -> int:
+        """The most periods a run at drive frequency ``omega_rad_s`` integrates: ``n_periods``
+        (fixed), or the fewer of ``max_periods`` and the whole periods in ``max_time_s``, but
+        never fewer than ``min_periods`` (converged)."""
+        if self.stop == "fixed":
+            return self.n_periods
+        in_time = math.floor(self.max_time_s * omega_rad_s / (2.0 * math.pi) + 1e-9)
+        return max(self.min_periods, min(self.max_periods, in_time))
+
     def n_samples(self) -> int:
-        """Output samples of one run (both ends included)."""
-        return self.n_periods * self.samples_per_period + 1
+        """Output samples of one run at most (both ends included)."""
+        return self.period_bound() * self.samples_per_period + 1
 
 
 class Solver(Model):
@@ -83,7 +181,9 @@ class Solver(Model):
 def estimate_run_cost(protocol: Protocol) -> tuple[float, float]:
     """Lower bounds on one run's work ``(right-hand-side evaluations + output samples)`` and on
     its wall time [s] on the fastest machine undulate expects (``WORK_PER_S_MAX``)."""
-    work = RHS_EVALS_PER_PERIOD_MIN * protocol.n_periods + protocol.n_samples()
+    periods = protocol.periods_at_least()
+    samples = periods * protocol.samples_per_period + 1
+    work = RHS_EVALS_PER_PERIOD_MIN * periods + samples
     return float(work), work / WORK_PER_S_MAX
 
 
@@ -93,13 +193,15 @@ def check_run_cost(protocol: Protocol, solver: Solver) -> None:
     Pure arithmetic on validated integers and floats: it runs before any work or compilation.
     """
     work, wall_s = estimate_run_cost(protocol)
+    periods = protocol.periods_at_least()
     if wall_s > COST_REFUSAL_FACTOR * solver.max_wall_s:
         raise ValueError(
             f"this run needs at least {work:.3g} right-hand-side evaluations and output samples "
-            f"({protocol.n_periods} periods x {RHS_EVALS_PER_PERIOD_MIN} + "
-            f"{protocol.n_samples()} samples), at least {wall_s:.3g} s at "
+            f"({periods} periods x {RHS_EVALS_PER_PERIOD_MIN} + "
+            f"{periods * protocol.samples_per_period + 1} samples), at least {wall_s:.3g} s at "
             f"{WORK_PER_S_MAX:.0e} per second: over {COST_REFUSAL_FACTOR:g}x solver.max_wall_s "
-            f"({solver.max_wall_s:g} s); raise solver.max_wall_s or lower protocol.n_periods "
+            f"({solver.max_wall_s:g} s); raise solver.max_wall_s or lower protocol."
+            f"{'n_periods' if protocol.stop == 'fixed' else 'min_periods'} "
             "or protocol.samples_per_period"
         )
 

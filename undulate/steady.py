@@ -1,0 +1,109 @@
+"""How far a run's window speed is from its steady state: one estimator for the stop and the label.
+
+A run's centre of mass is taken at every period mark; ``d_k`` is its displacement over period
+``k`` along the window's heading (``metrics.metrics_of``'s ``period_displacement_mm``). After
+the drive starts, ``d_k`` approaches a steady value ``d_inf`` like a sum of decaying modes. The
+reported speed is the mean of the last ``n_avg`` displacements over the period, so its remaining
+error is ``|mean(d_window) - d_inf| / T``.
+
+``d_inf`` is estimated by Aitken's delta-squared extrapolation on three successive
+displacements, ``A_j = d_j - (d_j - d_{j-1})^2 / (d_j - 2 d_{j-1} + d_{j-2})``, exact for a
+single geometric tail ``d_k = d_inf + c r^k`` (any ``r``, oscillating ones too). The estimate is
+taken at the last three periods, ``A_K``, ``A_{K-1}``, ``A_{K-2}``, and at half the run,
+``A_{ceil(K/2)}``; their spread says whether the tail is geometric over the run's second half.
+The estimated remaining error of the window speed is
+
+    error = (|mean(d_window) - A_K| + max_j |A_j - A_K|) / T
+
+so that a tail that is not (yet) geometric -- two modes of similar size, a slow mode still
+hidden under a fast one, noise -- counts as error, not as settled. The half-run estimate is
+what catches a slow mode near its turning point, where the last periods look flat: the
+(5, 1, 5) body on cardboard sits still to 1e-4 mm/s per period around period 12, then drifts
+away over hundreds of periods. A linear drift (no limit)
+has no estimate (``error = inf``). The run is inside the budget when
+``error <= max(rtol |A_K| / T, atol)``: the absolute floor covers a body that hardly moves.
+
+Failure modes it does not see: a mode slower than the run's periods can resolve whose
+per-period change stays below the noise of the displacements (about ``solver.rtol`` relative),
+and a change of regime after the last period. ``docs/model.md`` (§7, steady state) says what
+the measurements against long references show.
+
+Pure numpy: arrays in, numbers out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# Periods an estimate needs: Aitken at the last three periods uses the last five displacements.
+MIN_ESTIMATE_PERIODS = 5
+# Successive Aitken estimates compared (then one more at half the run).
+N_ESTIMATES = 3
+
+
+@dataclass(frozen=True)
+class SteadyEstimate:
+    """The steady state of one run and the remaining error of its window speed.
+
+    ``limit_m_s`` the estimated steady speed (``A_K / T``), ``window_m_s`` the window's speed
+    (``mean(d_window) / T``), ``error_m_s`` the estimated remaining error of the window speed
+    (``inf`` when there is no estimate), ``rel_error`` that error relative to ``|limit_m_s|``
+    (NaN when the limit is 0 or unknown), ``budget_m_s`` what the budget allows, ``settled``
+    whether the error is inside it.
+    """
+
+    limit_m_s: float
+    window_m_s: float
+    error_m_s: float
+    rel_error: float
+    budget_m_s: float
+    settled: bool
+
+
+def aitken(d: np.ndarray) -> float:
+    """Aitken's delta-squared limit of the last three entries of ``d``; NaN for a linear drift.
+
+    A sequence whose last two steps are both zero has settled: its limit is its last entry.
+    """
+    a = float(d[-1] - d[-2])
+    b = float(d[-2] - d[-3])
+    if a == 0.0:
+        return float(d[-1])
+    den = a - b
+    if den == 0.0:
+        return math.nan
+    return float(d[-1] - a * a / den)
+
+
+def estimate(
+    per_period_m: np.ndarray, *, n_avg: int, period_s: float, rtol: float, atol_m_s: float
+) -> SteadyEstimate:
+    """The steady-state estimate of a run from its per-period displacements ``d_k`` [m].
+
+    Parameters
+    ----------
+    per_period_m : (K,) displacement over each period along the heading [m], first to last.
+    n_avg : periods in the averaging window (the last ``n_avg`` of ``per_period_m``).
+    period_s : the drive period [s].
+    rtol : the budget's relative part [-].
+    atol_m_s : the budget's absolute part, on the speed [m/s].
+
+    Fewer than :data:`MIN_ESTIMATE_PERIODS` periods give no estimate: not settled.
+    """
+    d = np.asarray(per_period_m, dtype=float)
+    window = float(np.mean(d[-n_avg:])) / period_s if d.size >= 1 else math.nan
+    if d.size < MIN_ESTIMATE_PERIODS or not np.all(np.isfinite(d)):
+        return SteadyEstimate(math.nan, window, math.inf, math.nan, math.nan, False)
+    ends = [d.size - j for j in range(N_ESTIMATES)] + [max(3, math.ceil(d.size / 2))]
+    estimates = np.array([aitken(d[:end]) for end in ends])
+    limit = float(estimates[0]) / period_s
+    if not np.all(np.isfinite(estimates)):
+        return SteadyEstimate(limit, window, math.inf, math.nan, math.nan, False)
+    spread = float(np.max(np.abs(estimates - estimates[0]))) / period_s
+    error = abs(window - limit) + spread
+    budget = max(rtol * abs(limit), atol_m_s)
+    rel = error / abs(limit) if limit != 0.0 else math.nan
+    return SteadyEstimate(limit, window, error, rel, budget, bool(error <= budget))
