@@ -78,7 +78,7 @@ class Protocol(Model):
     )
     max_time_s: float = Field(
         120.0,
-        gt=0.0,
+        ge=0.1,
         le=1e6,
         description="stop: converged: simulated time after which an unsettled run stops [s]",
     )
@@ -86,7 +86,7 @@ class Protocol(Model):
         1e-4, ge=1e-9, le=1.0, description="budget on the window speed, relative [-]"
     )
     steady_atol_mm_s: float = Field(
-        0.005, ge=0.0, le=1e3, description="budget on the window speed, absolute [mm/s]"
+        0.005, ge=1e-6, le=1e3, description="budget on the window speed, absolute [mm/s]"
     )
 
     @model_validator(mode="after")
