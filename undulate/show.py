@@ -468,6 +468,16 @@ def _describe_simulation(run: Path, prov: dict[str, Any]) -> list[str]:
     return out
 
 
+def _periods(protocol: dict) -> str:
+    """The run length a resolved protocol asks for."""
+    if protocol.get("stop") == "converged":
+        return (
+            f"until settled ({protocol['min_periods']}-{protocol['max_periods']} periods, "
+            f"at most {protocol['max_time_s']:g} s)"
+        )
+    return f"{protocol['n_periods']} periods"
+
+
 def _describe_experiment(cfg_path: Path) -> str:
     import yaml
 
@@ -490,7 +500,7 @@ def _describe_experiment(cfg_path: Path) -> str:
             f"experiment   substrate {c['substrate']['name']}; joints tail->head {joints}; "
             f"{c['actuation']['mode']} drive A = {c['actuation']['amplitude_rad']:.4f} rad, "
             f"omega = {c['actuation']['omega_rad_s']} rad/s{servo_text}; "
-            f"{c['protocol']['n_periods']} periods"
+            f"{_periods(c['protocol'])}"
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise StorageError(

@@ -16,6 +16,20 @@ ROOT = Path(__file__).resolve().parents[2]
 # few periods, averaged over fewer: most bodies do not settle, which several tests rely on
 FEW_PERIODS = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
 SHORT = [*FEW_PERIODS, "--set", "protocol.samples_per_period=25"]
+
+
+def settling(rtol: float) -> list[str]:
+    """A short protocol under which bodies can settle, inside a loose budget ``rtol``: the
+    steady-state stop from 5 periods to at most 12 (4 periods are too few for any estimate, so
+    under SHORT no run is converged). On cardboard with materials [1, 5], 2 of the 8 bodies are
+    converged at ``rtol`` 0.002 and all 8 at 0.01."""
+    return [
+        *("--set", "protocol.stop=converged", "--set", "protocol.min_periods=5"),
+        *("--set", "protocol.max_periods=12", "--set", "protocol.n_avg=2"),
+        *("--set", "protocol.samples_per_period=25", "--set", f"protocol.steady_rtol={rtol}"),
+    ]
+
+
 # a 27-point stiffness sweep of the short protocol on one substrate (the interrupt tests)
 SMALL_SWEEP = [
     "sweep-stiffness",

@@ -16,11 +16,11 @@ import pytest
 from undulate import sweeps
 from undulate.errors import IntegrationError, StorageError
 
-from .helpers import SHORT, run_cli, start_cli, wait_for_points
+from .helpers import SHORT, run_cli, settling, start_cli, wait_for_points
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL_STIFFNESS = [
-    *SHORT,
+    *settling(0.01),  # all 8 converged
     "--set",
     "materials=[1, 5]",
     "--substrate",
@@ -181,7 +181,8 @@ def test_time_limit_counts_integration_only(tmp_path):
     tables = {}
     for n_jobs in (1, 2):
         out = tmp_path / f"j{n_jobs}"
-        args = [*SMALL_STIFFNESS, "--set", "body.n_links=3", "--set", "solver.max_wall_s=0.15"]
+        args = [*SHORT, "--set", "materials=[1, 5]", "--substrate", "cardboard"]
+        args += ["--set", "body.n_links=3", "--set", "solver.max_wall_s=0.15"]
         args += ["--n-jobs", str(n_jobs)]  # 2 points: with 2 workers, each is a worker's first
         proc = subprocess.run(
             [sys.executable, "-m", "undulate.cli", "sweep-stiffness", *args, "--out", str(out)],

@@ -9,12 +9,12 @@ from typer.testing import CliRunner
 from undulate.cli import app
 from undulate.storage import read_parquet_metadata
 
-from .helpers import SHORT
+from .helpers import settling
 
-# 4 periods are too few for most of these bodies to settle: 6 of the 8 do not converge
+# 12 periods are too few for most of these bodies to settle to 0.2 %: 6 of the 8 do not
 SMALL = [
     "sweep-stiffness",
-    *SHORT,
+    *settling(0.002),
     "--set",
     "materials=[1, 5]",
     "--substrate",

@@ -80,7 +80,7 @@ def _ensure_warm(exp: cfg.Experiment) -> None:
     from undulate.simulation import simulate
 
     doc = exp.model_dump(mode="json")
-    doc["protocol"].update(n_periods=2, n_avg=2, samples_per_period=8)
+    doc["protocol"].update(stop="fixed", n_periods=2, n_avg=2, samples_per_period=8)
     # generous, so loading the kernels completes; bounded, so a pathological point cannot hang
     doc["solver"]["max_wall_s"] = max(exp.solver.max_wall_s, 30.0)
     warm = cfg.Experiment.model_validate(doc)
