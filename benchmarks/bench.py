@@ -104,7 +104,11 @@ def _experiment(n_periods: int | None = None, overrides: tuple[str, ...] = ()) -
     if n_periods is not None:
         exp = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
         n_avg = min(exp.protocol.n_avg, max(2, n_periods // 2))  # n_avg >= 2
-        extra += [f"protocol.n_periods={n_periods}", f"protocol.n_avg={n_avg}"]
+        extra += [
+            "protocol.stop=fixed",
+            f"protocol.n_periods={n_periods}",
+            f"protocol.n_avg={n_avg}",
+        ]
     return cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml", extra)
 
 

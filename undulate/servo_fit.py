@@ -80,6 +80,7 @@ def _run(model: str, values: dict[str, float], overrides: Sequence[str]) -> tupl
             *overrides,
             f"actuation.waveform={{shape: square, beta: {SQUARE_BETA}}}",
             _servo_yaml(model, values),
+            "protocol.stop=fixed",
             f"protocol.n_periods={N_PERIODS}",
             "protocol.n_avg=2",
         ],

@@ -13,6 +13,7 @@ from undulate.cli import app
 # the shortest protocol the integration tests use (few periods, few samples)
 SHORT = [
     "--set",
+    "protocol.stop=fixed",
     "protocol.n_periods=4",
     "--set",
     "protocol.n_avg=2",

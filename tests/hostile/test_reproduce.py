@@ -72,9 +72,19 @@ def _record(out: Path, overrides: list[str]) -> None:
 
 def test_reproduce_refuses_to_mix_protocols_in_one_folder(tmp_path):
     out = tmp_path / "paper"
-    _record(out, ["protocol.n_periods=6"])
+    _record(out, ["protocol.stop=fixed", "protocol.n_periods=6"])
     before = files(tmp_path)
-    line = refused("reproduce", "--out", out, "--only", "fig08", "--set", "protocol.n_periods=8")
+    line = refused(
+        "reproduce",
+        "--out",
+        out,
+        "--only",
+        "fig08",
+        "--set",
+        "protocol.stop=fixed",
+        "--set",
+        "protocol.n_periods=8",
+    )
     assert "fig10" in line and "protocol.n_periods=6" in line and "protocol.n_periods=8" in line
     assert files(tmp_path) == before
     line = refused("reproduce", "--out", out, "--only", "fig08")  # no --set is another protocol

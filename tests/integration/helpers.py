@@ -14,7 +14,14 @@ from undulate.cli import app
 
 ROOT = Path(__file__).resolve().parents[2]
 # few periods, averaged over fewer: most bodies do not settle, which several tests rely on
-FEW_PERIODS = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+FEW_PERIODS = [
+    "--set",
+    "protocol.stop=fixed",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+]
 SHORT = [*FEW_PERIODS, "--set", "protocol.samples_per_period=25"]
 
 

@@ -15,7 +15,13 @@ from undulate.report.spec import PAPER_DIR
 SUBSTRATES = ["cardboard", "panel"]
 MATERIALS = [3, 4, 5]
 UNIFORM = [[m] * 3 for m in MATERIALS]
-PROTOCOL = {"n_periods": 6, "n_avg": 2, "samples_per_period": 40, "convergence_tol": 0.05}
+PROTOCOL = {
+    "stop": "fixed",
+    "n_periods": 6,
+    "n_avg": 2,
+    "samples_per_period": 40,
+    "convergence_tol": 0.05,
+}
 FALSE_LAW = [[a, b, c] for a in MATERIALS for b in MATERIALS for c in MATERIALS if a > b <= c]
 CHANGES = {
     "fig08.yaml": {"substrates": SUBSTRATES, "joint_sets": UNIFORM},

@@ -55,6 +55,7 @@ def test_fitted_files_plug_into_simulate(tmp_path):
             "--set",
             f"joints.1={tmp_path / 'k' / 'joint.yaml'}",
             "--set",
+            "protocol.stop=fixed",
             "protocol.n_periods=4",
             "--set",
             "protocol.n_avg=2",

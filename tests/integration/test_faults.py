@@ -125,7 +125,12 @@ def test_workers_exit_soon_after_their_parent_is_killed(tmp_path):
     """SIGKILL of the main process used to leave its workers running for minutes."""
     psutil = pytest.importorskip("psutil")
     out = tmp_path / "orphans"
-    slow = ["--set", "protocol.n_periods=400"]  # a point takes seconds: workers are busy
+    slow = [
+        "--set",
+        "protocol.stop=fixed",
+        "--set",
+        "protocol.n_periods=400",
+    ]  # a point takes seconds: workers are busy
     proc = start_cli(*ARGS, *slow, "--n-jobs", "2", "--out", str(out))
     try:
         parent = psutil.Process(proc.pid)
@@ -184,6 +189,7 @@ def test_second_sweep_process_on_a_running_folder_is_refused(tmp_path):
     out = tmp_path / "busy"
     slow = [
         "--set",
+        "protocol.stop=fixed",
         "protocol.n_periods=60",
     ]  # about 0.2 s a point: still running when the second comes
     proc = start_cli(*ARGS, *slow, "--n-jobs", "1", "--out", str(out))

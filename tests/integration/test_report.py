@@ -260,6 +260,7 @@ def test_simulate_animate_writes_a_gif_into_the_run_folder(tmp_path):
     code, output = invoke(
         "simulate",
         "--set",
+        "protocol.stop=fixed",
         "protocol.n_periods=3",
         "--set",
         "protocol.n_avg=2",

@@ -16,7 +16,14 @@ from undulate.cli import app
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "examples" / "bench-data"
-SHORT = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+SHORT = [
+    "--set",
+    "protocol.stop=fixed",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+]
 TINY = {
     "sweep-stiffness": ["--set", "materials=[1, 5]"],
     "sweep-frequency": ["--set", "joint_sets=[[1, 1, 1]]", "--set", "omega.stop_rad_s=2"],

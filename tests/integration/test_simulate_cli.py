@@ -72,6 +72,7 @@ def test_simulate_reports_failed_integration_cleanly(tmp_path):
             "--set",
             "solver.max_wall_s=0.001",
             "--set",
+            "protocol.stop=fixed",
             "protocol.n_periods=200",
         ],
     )
@@ -90,6 +91,7 @@ def test_shipped_example_experiment_runs(tmp_path):
             "--config",
             str(example),
             "--set",
+            "protocol.stop=fixed",
             "protocol.n_periods=4",
             "--set",
             "protocol.n_avg=2",
@@ -102,7 +104,14 @@ def test_shipped_example_experiment_runs(tmp_path):
     assert "theta7_rad" in frame.columns and "x_p7_m" in frame.columns
 
 
-SHORT = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+SHORT = [
+    "--set",
+    "protocol.stop=fixed",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+]
 
 
 def test_simulate_names_the_compile_only_when_the_kernel_cache_is_cold(tmp_path, monkeypatch):
@@ -132,7 +141,7 @@ def test_the_timed_run_leaves_the_kernel_load_out(tmp_path):
     from undulate.runs import run_simulation
 
     config = CONFIG_ROOT / "experiments" / "simulate.yaml"
-    overrides = ["protocol.n_periods=4", "protocol.n_avg=2"]
+    overrides = ["protocol.stop=fixed", "protocol.n_periods=4", "protocol.n_avg=2"]
     a = run_simulation(
         config_path=config, overrides=overrides, out_dir=tmp_path / "a", figures=False
     )

@@ -165,7 +165,13 @@ def _base(*overrides: str) -> cfg.Experiment:
     return cfg.load_config(
         cfg.Experiment,
         SIMULATE_YAML,
-        ["protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=25", *overrides],
+        [
+            "protocol.stop=fixed",
+            "protocol.n_periods=4",
+            "protocol.n_avg=2",
+            "protocol.samples_per_period=25",
+            *overrides,
+        ],
     )
 
 
@@ -278,6 +284,7 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
     point of a fine log scan over the same range."""
     short = [
         "--set",
+        "protocol.stop=fixed",
         "protocol.n_periods=8",
         "--set",
         "protocol.n_avg=2",
@@ -300,7 +307,7 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
     k = scan["joints.2.stiffness_N_m_per_rad"].to_numpy()
     i = int(np.argmax(scan["speed_mm_s"].to_numpy()))
     assert 0 < i < len(k) - 1, "the scan's best is at an end: no bracket"
-    base = _base("protocol.n_periods=8")
+    base = _base("protocol.stop=fixed", "protocol.n_periods=8")
     result = optimize(
         base=base,
         variables=_variables(base, "joints.2.stiffness_N_m_per_rad=1e-3:1:log"),

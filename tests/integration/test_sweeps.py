@@ -162,6 +162,7 @@ def test_time_limit_fails_points_and_the_sweep_completes(tmp_path):
         "--set",
         "solver.max_wall_s=0.0001",
         "--set",
+        "protocol.stop=fixed",
         "protocol.n_periods=400",
         "--n-jobs",
         "1",

@@ -31,7 +31,7 @@ def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "run"
     result = run_simulation(
         config_path=EXPERIMENTS_DIR / "simulate.yaml",
-        overrides=[f"protocol.n_periods={N_PERIODS}"],
+        overrides=["protocol.stop=fixed", f"protocol.n_periods={N_PERIODS}"],
         out_dir=out,
         figures=False,
     )

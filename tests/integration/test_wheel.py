@@ -25,7 +25,14 @@ import pandas as pd
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-SHORT = ["--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+SHORT = [
+    "--set",
+    "protocol.stop=fixed",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+]
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 
 

@@ -18,7 +18,7 @@ def _short(omega: float) -> cfg.Experiment:
     doc = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
     data = doc.model_dump(mode="json")
     data["actuation"]["omega_rad_s"] = omega
-    data["protocol"].update(n_periods=4, n_avg=2)
+    data["protocol"].update(stop="fixed", n_periods=4, n_avg=2)
     return cfg.Experiment.model_validate(data)
 
 

@@ -29,7 +29,7 @@ def short_run():
     from undulate.physics.integrator import integrate_compiled
     from undulate.simulation import prepare
 
-    exp = load_experiment("protocol.n_periods=4", "protocol.n_avg=2")
+    exp = load_experiment("protocol.stop=fixed", "protocol.n_periods=4", "protocol.n_avg=2")
     p, y0, t_eval = prepare(exp)
     info: dict[str, int] = {}
     s = exp.solver

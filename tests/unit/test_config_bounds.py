@@ -145,7 +145,11 @@ def test_too_many_output_samples_are_refused_before_any_allocation():
         cfg.load_config(
             cfg.Experiment,
             SIMULATE,
-            ["protocol.n_periods=100000", "protocol.samples_per_period=100000"],
+            [
+                "protocol.stop=fixed",
+                "protocol.n_periods=100000",
+                "protocol.samples_per_period=100000",
+            ],
         )
     (line,) = _problem_lines(str(info.value))
     assert line.startswith("protocol:") and "10000000001 output samples" in line
@@ -159,7 +163,8 @@ def test_pre_run_estimate_refuses_a_hopeless_time_limit_before_any_work(tmp_path
     assert code == 2 and "Traceback" not in output, output
     (line,) = _problem_lines(output)
     assert line.startswith("solver:") and "at least 2.4e+03" in line, line
-    assert "solver.max_wall_s" in line and "protocol.n_periods" in line, line
+    # the shipped configs stop when converged: their least work is min_periods
+    assert "solver.max_wall_s" in line and "protocol.min_periods" in line, line
     assert elapsed < 2.0 and not (tmp_path / "run").exists()
 
 
@@ -167,10 +172,16 @@ def test_pre_run_estimate_refuses_a_hopeless_time_limit_before_any_work(tmp_path
     "overrides",
     [
         [],  # the shipped defaults
-        ["solver.max_wall_s=0.0001", "protocol.n_periods=400", "protocol.samples_per_period=25"],
-        ["solver.max_wall_s=0.001", "protocol.n_periods=200"],
+        [
+            "solver.max_wall_s=0.0001",
+            "protocol.stop=fixed",
+            "protocol.n_periods=400",
+            "protocol.samples_per_period=25",
+        ],
+        ["solver.max_wall_s=0.001", "protocol.stop=fixed", "protocol.n_periods=200"],
         [
             "actuation.omega_rad_s=0.01",
+            "protocol.stop=fixed",
             "protocol.n_periods=100000",
             "protocol.samples_per_period=8",
         ],
@@ -189,7 +200,12 @@ def test_estimate_is_a_lower_bound_of_a_real_run():
     exp = cfg.load_config(
         cfg.Experiment,
         SIMULATE,
-        ["protocol.n_periods=2", "protocol.n_avg=2", "protocol.samples_per_period=8"],
+        [
+            "protocol.stop=fixed",
+            "protocol.n_periods=2",
+            "protocol.n_avg=2",
+            "protocol.samples_per_period=8",
+        ],
     )
     traj = simulate(exp)
     assert traj.n_rhs_evals >= cfg.RHS_EVALS_PER_PERIOD_MIN * exp.protocol.n_periods

@@ -135,7 +135,7 @@ def test_straight_chain_sliding_decelerates_at_g_mu(direction, n_links):
 def test_negated_amplitude_mirrors_the_trajectory():
     from undulate.simulation import simulate
 
-    base = ("protocol.n_periods=6", "protocol.n_avg=2")
+    base = ("protocol.stop=fixed", "protocol.n_periods=6", "protocol.n_avg=2")
     a = simulate(load_experiment(*base))
     b = simulate(load_experiment(*base, "actuation.amplitude_rad=-0.4799655442984406"))
     mirror = np.ones(a.q.shape[1])

@@ -34,14 +34,16 @@ from undulate.physics import layout as L
 from undulate.physics.rhs import dynamics
 
 BASELINE = json.loads((Path(__file__).parent / "data" / "contacts_main_baseline.json").read_text())
-SHORT = ("protocol.n_periods=4", "protocol.n_avg=2")
+SHORT = ("protocol.stop=fixed", "protocol.n_periods=4", "protocol.n_avg=2")
 DYNAMICS_CASES = {
     "absolute": (),
     "relative": ("actuation=relative",),
     "relative-7": ("actuation=relative", "body.n_links=7", "joints=[1, 2, 3, 4, 5]"),
 }
 RUN_CASES = {"absolute": (), "relative": ("actuation=relative",)}
-CENTRE = "body.contacts=[{share: 1.0}]"  # the default layout, given explicitly
+CENTRE = "body.contacts=[{share: 1.0}]"
+# the shipped experiments stop when converged; main integrated 20 periods (stop: fixed)
+FIXED = ["protocol.stop=fixed"]  # the default layout, given explicitly
 
 
 def _same_build() -> bool:
@@ -75,18 +77,18 @@ def _config_hashes() -> dict[str, str]:
     sim = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
     out = {}
     for sub in ("cardboard", "cloth", "panel", "pomc"):
-        exp = cfg.load_config(cfg.Experiment, sim, [f"substrate={sub}"])
+        exp = cfg.load_config(cfg.Experiment, sim, [f"substrate={sub}", *FIXED])
         out[f"simulate/{sub}"] = cfg.config_hash(exp)
-    calibrated = cfg.load_config(cfg.Experiment, sim, ["parameter_set=paper-calibrated"])
+    calibrated = cfg.load_config(cfg.Experiment, sim, ["parameter_set=paper-calibrated", *FIXED])
     out["simulate/paper-calibrated"] = cfg.config_hash(calibrated)
-    relative = cfg.load_config(cfg.Experiment, sim, ["actuation=relative"])
+    relative = cfg.load_config(cfg.Experiment, sim, ["actuation=relative", *FIXED])
     out["simulate/relative"] = cfg.config_hash(relative)
-    sweep = cfg.load_config(cfg.StiffnessSweep, sim.parent / "sweep_stiffness.yaml")
+    sweep = cfg.load_config(cfg.StiffnessSweep, sim.parent / "sweep_stiffness.yaml", FIXED)
     out["sweep_stiffness"] = cfg.config_hash(sweep)
     first = cfg.Experiment.model_validate(stiffness_points(sweep)[0].experiment)
     out["sweep_stiffness/point0"] = cfg.config_hash(first)
     for name in ("sweep_frequency", "sweep_frequency_fig13"):
-        sweep = cfg.load_config(cfg.FrequencySweep, sim.parent / f"{name}.yaml")
+        sweep = cfg.load_config(cfg.FrequencySweep, sim.parent / f"{name}.yaml", FIXED)
         out[name] = cfg.config_hash(sweep)
         first = cfg.Experiment.model_validate(frequency_points(sweep)[0].experiment)
         out[f"{name}/point0"] = cfg.config_hash(first)
@@ -286,7 +288,7 @@ def _mirrored(layout: str) -> str:
 def test_the_mirrored_layout_under_the_mirrored_drive_gives_the_mirrored_motion(mode):
     from undulate.simulation import simulate
 
-    base = ("protocol.n_periods=4", "protocol.n_avg=2") + (
+    base = ("protocol.stop=fixed", "protocol.n_periods=4", "protocol.n_avg=2") + (
         ("actuation=relative",) if mode == "relative" else ()
     )
     layout = "body.link_contacts=[" + ",".join(LOPSIDED) + "]"

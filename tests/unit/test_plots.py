@@ -219,7 +219,12 @@ def short_run():
     exp = cfg.load_config(
         cfg.Experiment,
         cfg.CONFIG_ROOT / "experiments" / "simulate.yaml",
-        ["protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=40"],
+        [
+            "protocol.stop=fixed",
+            "protocol.n_periods=4",
+            "protocol.n_avg=2",
+            "protocol.samples_per_period=40",
+        ],
     )
     traj = simulate(exp)
     return exp, trajectory_frame(traj), compute_metrics(traj, exp)
@@ -300,7 +305,12 @@ def test_joints_figure_of_a_physical_servo_shows_its_command_and_achieved_angle(
     exp = cfg.load_config(
         cfg.Experiment,
         cfg.CONFIG_ROOT / "experiments" / "simulate.yaml",
-        ["actuation=servo_rate_limited", "protocol.n_periods=2", "protocol.n_avg=2"],
+        [
+            "actuation=servo_rate_limited",
+            "protocol.stop=fixed",
+            "protocol.n_periods=2",
+            "protocol.n_avg=2",
+        ],
     )
     frame = trajectory_frame(simulate(exp))
     _, info = run_plots.figure_joints_and_torque(frame, 2 * np.pi / exp.actuation.omega_rad_s)

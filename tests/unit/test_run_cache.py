@@ -82,7 +82,12 @@ def test_metrics_of_a_stored_window_equal_those_of_the_trajectory():
     from undulate import metrics
     from undulate.simulation import simulate
 
-    exp = _experiment("protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=25")
+    exp = _experiment(
+        "protocol.stop=fixed",
+        "protocol.n_periods=4",
+        "protocol.n_avg=2",
+        "protocol.samples_per_period=25",
+    )
     traj = simulate(exp)
     raw = metrics.window_of(traj, exp)
     stored = cache.decode_raw({k: cache.encode_array(a) for k, a in raw.arrays().items()}, 5)

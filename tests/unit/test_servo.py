@@ -107,7 +107,7 @@ STRONG_MOTOR = (
     "actuation.servo={model: motor, kp_N_m_per_rad: 100.0, kd_N_m_s_per_rad: 0.5, "
     "stall_torque_N_m: 100.0, no_load_rate_rad_s: 1000.0}"
 )
-SHORT = ("protocol.n_periods=4", "protocol.n_avg=2")
+SHORT = ("protocol.stop=fixed", "protocol.n_periods=4", "protocol.n_avg=2")
 
 
 def _speed_from(exp, t0, y0):
@@ -139,7 +139,11 @@ def test_a_fast_strong_servo_reproduces_the_ideal_speed(servo, mode):
     mode_set = ("actuation=relative",) if mode == "relative" else ()
     physical = load_experiment(*mode_set, servo, *SHORT)
     ideal = load_experiment(*mode_set, *SHORT)
-    start = simulate(load_experiment(*mode_set, servo, "protocol.n_periods=2", "protocol.n_avg=2"))
+    start = simulate(
+        load_experiment(
+            *mode_set, servo, "protocol.stop=fixed", "protocol.n_periods=2", "protocol.n_avg=2"
+        )
+    )
     spp = physical.protocol.samples_per_period
     k = spp // 4
     nf = physical.body.n_links + 1
@@ -306,7 +310,9 @@ def test_the_shipped_servos_make_the_trapezoid_to_the_documented_residual(name, 
     from undulate import waveforms
     from undulate.simulation import simulate
 
-    exp = load_experiment(f"actuation={name}", "protocol.n_periods=6", "protocol.n_avg=2")
+    exp = load_experiment(
+        f"actuation={name}", "protocol.stop=fixed", "protocol.n_periods=6", "protocol.n_avg=2"
+    )
     assert exp.actuation.waveform.shape == "square"
     traj = simulate(exp)
     spp = exp.protocol.samples_per_period

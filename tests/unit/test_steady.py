@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import load_experiment
+from undulate import config as cfg
 from undulate import steady
 from undulate.errors import ConfigError
 from undulate.metrics import compute_metrics, not_converged_message
@@ -123,11 +124,9 @@ def _baseline_run(*overrides: str) -> dict:
 
 
 @pytest.mark.parametrize("case", list(BASELINE["runs"]))
-@pytest.mark.parametrize("explicit", [False, True])
-def test_stop_fixed_gives_mains_numbers(case, explicit):
+def test_stop_fixed_gives_mains_numbers(case):
     stored = BASELINE["runs"][case]
-    extra = ("protocol.stop=fixed",) if explicit else ()
-    run = _baseline_run(*stored["overrides"], *extra)
+    run = _baseline_run("protocol.stop=fixed", *stored["overrides"])
     assert run["n_rhs_evals"] == stored["n_rhs_evals"]
     if _same_build():
         assert run["q_sha256"] == stored["q_sha256"]
@@ -136,6 +135,22 @@ def test_stop_fixed_gives_mains_numbers(case, explicit):
         for key, value in stored["metrics"].items():
             got = float.fromhex(run["metrics"][key])
             np.testing.assert_allclose(got, float.fromhex(value), rtol=1e-12, atol=1e-300)
+
+
+def test_a_stored_config_without_stop_is_a_fixed_run():
+    # configs stored before the stop existed have no ``stop``: they keep their meaning
+    doc = load_experiment("protocol.stop=fixed").model_dump(mode="json")
+    assert "stop" not in doc["protocol"]
+    assert cfg.Experiment.model_validate(doc).protocol.stop == "fixed"
+    converged = load_experiment().model_dump(mode="json")  # the shipped configs' stop
+    assert converged["protocol"]["stop"] == "converged" and "n_periods" not in converged["protocol"]
+    assert cfg.Experiment.model_validate(converged).protocol.stop == "converged"
+
+
+def test_n_periods_with_the_converged_stop_is_refused():
+    with pytest.raises(ConfigError, match=r"n_periods \(40\) does nothing with stop: converged"):
+        load_experiment("protocol.n_periods=40")
+    assert load_experiment("protocol.stop=fixed", "protocol.n_periods=40").protocol.n_periods == 40
 
 
 def test_stop_fixed_leaves_its_stop_fields_out_of_the_dump():
@@ -169,6 +184,7 @@ def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
     speed, m = _speed(*overrides, "protocol.stop=converged")
     reference, _ = _speed(
         *overrides,
+        "protocol.stop=fixed",
         f"protocol.n_periods={long_periods}",
         "solver.rtol=1e-10",
         "solver.atol=1e-12",
@@ -261,7 +277,7 @@ def test_min_above_max_and_too_many_samples_are_refused():
     with pytest.raises(ConfigError, match="max_periods x samples_per_period"):
         load_experiment("protocol.stop=converged", "protocol.max_periods=20000")
     # the same protocol is fine with the fixed stop: max_periods does nothing there
-    load_experiment("protocol.max_periods=20000")
+    load_experiment("protocol.stop=fixed", "protocol.max_periods=20000")
 
 
 if __name__ == "__main__":  # print the numbers the stored baseline holds

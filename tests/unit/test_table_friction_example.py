@@ -21,6 +21,7 @@ def test_table_friction_example_loads_and_runs():
         cfg.CONFIG_ROOT / "experiments" / "simulate.yaml",
         [
             f"substrate={EXAMPLE.as_posix()}",
+            "protocol.stop=fixed",
             "protocol.n_periods=3",
             "protocol.n_avg=2",
             "protocol.samples_per_period=40",

@@ -15,7 +15,16 @@ from undulate.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = ROOT / "configs" / "experiments"
-SMALL = ["--set", "materials=[1,5]", "--set", "protocol.n_periods=4", "--set", "protocol.n_avg=2"]
+SMALL = [
+    "--set",
+    "materials=[1,5]",
+    "--set",
+    "protocol.stop=fixed",
+    "--set",
+    "protocol.n_periods=4",
+    "--set",
+    "protocol.n_avg=2",
+]
 
 
 def _invoke(*args: str) -> tuple[int, str]:

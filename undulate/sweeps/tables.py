@@ -27,8 +27,9 @@ USED_DEFAULT = ("ok",)
 USED_WITH_UNCONVERGED = ("ok", "not_converged")
 NOT_CONVERGED_WHY = (
     "the estimated remaining error of their window speed is over the budget "
-    "(protocol.steady_rtol, protocol.steady_atol_mm_s); run more periods (protocol.stop="
-    "converged, or raise protocol.n_periods) or pass --include-unconverged to use them anyway"
+    "(protocol.steady_rtol, protocol.steady_atol_mm_s); allow more periods (protocol."
+    "max_periods and max_time_s; with stop: fixed, protocol.n_periods) or pass "
+    "--include-unconverged to use them anyway"
 )
 
 

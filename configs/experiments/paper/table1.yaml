@@ -21,7 +21,7 @@ actuation: default        # configs/actuation/default.yaml (omega 15.7 rad/s, pu
 body: default             # configs/body/default.yaml
 gravity_m_s2: 9.81        # [m/s^2]
 protocol:
-  n_periods: 20           # drive periods integrated (estimated)
+  stop: converged         # until the window speed is inside the budget (docs/model.md §7)
   n_avg: 5                # periods in the averaging window (estimated)
   samples_per_period: 100 # output samples per period
   convergence_tol: 0.01   # max relative change of the last two per-period displacements [-]

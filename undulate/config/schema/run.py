@@ -97,6 +97,12 @@ class Protocol(Model):
                     f"n_avg ({self.n_avg}) must not exceed n_periods ({self.n_periods})"
                 )
         else:
+            if "n_periods" in self.model_fields_set:
+                raise ValueError(
+                    f"n_periods ({self.n_periods}) does nothing with stop: converged: set "
+                    "protocol.stop=fixed to integrate n_periods, or bound the converged stop "
+                    "with protocol.min_periods and protocol.max_periods"
+                )
             if self.n_avg > self.min_periods:
                 raise ValueError(
                     f"n_avg ({self.n_avg}) must not exceed min_periods ({self.min_periods})"
@@ -120,6 +126,7 @@ class Protocol(Model):
         # stop: fixed does not write its stop fields (they do nothing) nor a budget at its
         # default, so that every resolved config, hash and stored run of a fixed run stays
         # what it was before the steady-state stop existed
+        # (a dump without ``stop`` is a fixed run's); stop: converged does not write n_periods
         data = handler(self)
         if isinstance(data, dict) and self.stop == "fixed":
             for name in self.stop_fields:
@@ -127,6 +134,8 @@ class Protocol(Model):
             for name in self.budget_fields:
                 if getattr(self, name) == type(self).model_fields[name].default:
                     data.pop(name, None)
+        elif isinstance(data, dict):
+            data.pop("n_periods", None)
         return data
 
     def period_bound(self) -> int:
