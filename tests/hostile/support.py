@@ -14,6 +14,7 @@ from undulate.cli import app
 SHORT = [
     "--set",
     "protocol.stop=fixed",
+    "--set",
     "protocol.n_periods=4",
     "--set",
     "protocol.n_avg=2",

@@ -15,12 +15,14 @@ from undulate.report.spec import PAPER_DIR
 SUBSTRATES = ["cardboard", "panel"]
 MATERIALS = [3, 4, 5]
 UNIFORM = [[m] * 3 for m in MATERIALS]
+# the steady-state stop, short and inside a loose budget, so that most runs are converged
 PROTOCOL = {
-    "stop": "fixed",
-    "n_periods": 6,
+    "stop": "converged",
+    "min_periods": 5,
+    "max_periods": 10,
     "n_avg": 2,
     "samples_per_period": 40,
-    "convergence_tol": 0.05,
+    "steady_rtol": 0.01,
 }
 FALSE_LAW = [[a, b, c] for a in MATERIALS for b in MATERIALS for c in MATERIALS if a > b <= c]
 CHANGES = {

@@ -56,6 +56,7 @@ def test_fitted_files_plug_into_simulate(tmp_path):
             f"joints.1={tmp_path / 'k' / 'joint.yaml'}",
             "--set",
             "protocol.stop=fixed",
+            "--set",
             "protocol.n_periods=4",
             "--set",
             "protocol.n_avg=2",

@@ -190,6 +190,7 @@ def test_second_sweep_process_on_a_running_folder_is_refused(tmp_path):
     slow = [
         "--set",
         "protocol.stop=fixed",
+        "--set",
         "protocol.n_periods=60",
     ]  # about 0.2 s a point: still running when the second comes
     proc = start_cli(*ARGS, *slow, "--n-jobs", "1", "--out", str(out))

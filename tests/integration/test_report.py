@@ -187,7 +187,7 @@ def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(p
     # the parameters by name, with the protocol and the solver, no list indices, no None
     names = value["parameters"]
     assert "cardboard normal mu_inf" in names and "label 3 (pdms) stiffness" in names
-    assert {"n_periods", "rtol", "method"} <= set(names)
+    assert {"stop", "min_periods", "rtol", "method"} <= set(names)
     assert not [n for n in names if "substrates." in n or "joint_sets" in n]
     assert "None" not in value["parameter_values"] and "none" not in value["parameter_values"]
     assert len(names) == len(set(names)) < 80
@@ -261,6 +261,7 @@ def test_simulate_animate_writes_a_gif_into_the_run_folder(tmp_path):
         "simulate",
         "--set",
         "protocol.stop=fixed",
+        "--set",
         "protocol.n_periods=3",
         "--set",
         "protocol.n_avg=2",

@@ -50,7 +50,7 @@ def test_simulate_default_writes_every_file(tmp_path):
         "tau_N_m",
     ):
         assert col in frame.columns
-    assert len(frame) == 20 * 100 + 1
+    assert len(frame) == m["periods_integrated"] * 100 + 1
     meta = read_parquet_metadata(out / "trajectory.parquet")
     assert (
         meta["config_hash"] == summary["config_hash"]
@@ -73,6 +73,7 @@ def test_simulate_reports_failed_integration_cleanly(tmp_path):
             "solver.max_wall_s=0.001",
             "--set",
             "protocol.stop=fixed",
+            "--set",
             "protocol.n_periods=200",
         ],
     )
@@ -92,6 +93,7 @@ def test_shipped_example_experiment_runs(tmp_path):
             str(example),
             "--set",
             "protocol.stop=fixed",
+            "--set",
             "protocol.n_periods=4",
             "--set",
             "protocol.n_avg=2",

@@ -285,6 +285,7 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
     short = [
         "--set",
         "protocol.stop=fixed",
+        "--set",
         "protocol.n_periods=8",
         "--set",
         "protocol.n_avg=2",

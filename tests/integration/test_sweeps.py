@@ -163,6 +163,7 @@ def test_time_limit_fails_points_and_the_sweep_completes(tmp_path):
         "solver.max_wall_s=0.0001",
         "--set",
         "protocol.stop=fixed",
+        "--set",
         "protocol.n_periods=400",
         "--n-jobs",
         "1",

@@ -25,13 +25,10 @@ import pandas as pd
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+# the steady-state stop, short and inside a loose budget: the default body is converged
 SHORT = [
-    "--set",
-    "protocol.stop=fixed",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
+    *("--set", "protocol.min_periods=5", "--set", "protocol.max_periods=12"),
+    *("--set", "protocol.n_avg=2", "--set", "protocol.steady_rtol=0.01"),
 ]
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 

@@ -151,7 +151,8 @@ def test_speed_converges_as_tolerances_tighten():
 
     speeds = []
     for rtol, atol in ((1e-6, 1e-8), (1e-9, 1e-11)):
-        exp = load_experiment(f"solver.rtol={rtol}", f"solver.atol={atol}")
+        # the fixed stop: the converged one may stop at another period for other tolerances
+        exp = load_experiment("protocol.stop=fixed", f"solver.rtol={rtol}", f"solver.atol={atol}")
         speeds.append(compute_metrics(simulate(exp), exp).speed_mm_s)
     assert speeds[1] > 10.0
     assert abs(speeds[0] - speeds[1]) < 1e-3

@@ -28,7 +28,7 @@ def test_did_you_mean_prefers_the_field_with_its_unit_then_close_spellings():
             "actuation.omega: Extra inputs are not permitted; did you mean omega_rad_s?",
         ),
         ("substrate.normal.muinf=1", "did you mean mu_inf?"),
-        ("protocol.periods=3", "did you mean n_periods?"),
+        ("protocol.periods=3", "did you mean n_periods or min_periods or max_periods?"),
         ("bodyy.n_links=3", "did you mean body?"),
     ],
 )

@@ -37,6 +37,7 @@ def test_the_rows_of_a_shipped_study_name_each_material_and_substrate_once(study
     assert by_name["link_lengths"]["value"] == "0.0574 x 5 (the equal split)"
     assert by_name["amplitude"]["value"].endswith("(27.5 deg)")
     # the run protocol and the solver are there; a choice without provenance is a setting
-    assert {"n_periods", "n_avg", "rtol", "atol", "method"} <= set(names)
+    # (the shipped studies stop when converged: their protocol has no n_periods)
+    assert {"stop", "min_periods", "max_periods", "n_avg", "rtol", "atol", "method"} <= set(names)
     assert by_name["method"]["tag"] == SETTING
     assert not any("None" in r["value"] or "substrates." in r["name"] for r in rows)
