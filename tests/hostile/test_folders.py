@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.integration.helpers import ROOT, SHORT, run_cli
+from tests.integration.helpers import ROOT, SHORT, run_cli, settling
 from tests.integration.paper_study import write_reduced_studies
 from undulate import storage
 
@@ -350,7 +350,7 @@ def folders(tmp_path_factory, run_folder) -> dict[str, Path]:
         "sweep": ["sweep", *SHORT, *TWO_POINTS],
         "sweep-stiffness": [
             "sweep-stiffness",
-            *SHORT,
+            *settling(0.01),  # converged points: show names the best one
             "--set",
             "materials=[1, 5]",
             "-s",

@@ -173,6 +173,9 @@ def test_calibrating_the_tangential_plateau_from_three_trials_recovers_it(trials
         "substrate.tangential.mu_inf=0.02:0.2:log",
         "--n-starts",
         "1",
+        # the shipped synthetic trials were filmed from 20-period runs: the same protocol
+        "--set",
+        "protocol.stop=fixed",
         "--out",
         tmp_path / "cal",
     )
