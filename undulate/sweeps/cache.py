@@ -51,7 +51,7 @@ import numpy as np
 from undulate import __version__, storage
 from undulate.config.hashing import physics_content
 from undulate.errors import StorageError, one_line
-from undulate.metrics import RawWindow, metric_row, metrics_version
+from undulate.metrics import RawWindow, metric_row, metrics_version, not_converged_message
 
 if TYPE_CHECKING:
     from undulate import config as cfg
@@ -489,13 +489,10 @@ def _row(
         if metrics.get("converged"):
             row.update(status="ok", message="")
         else:
-            change = metrics.get("convergence_rel_change")
-            change = math.nan if change is None else change
             row.update(
                 status="not_converged",
-                message=(
-                    f"per-period displacement changed by {change:.3g} "
-                    f"> convergence_tol {experiment.protocol.convergence_tol:g}"
+                message=not_converged_message(
+                    metrics.get("steady_error_mm_s"), metrics.get("periods_integrated"), experiment
                 ),
             )
     row["wall_time_s"] = run["wall_time_s"]
