@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import typer
 
-from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track
+from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track, validate
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -56,6 +56,7 @@ show.register(app)
 report.register(app)
 calibrate.register(app)
 track.register(app)
+validate.register(app)
 app.add_typer(characterize_app, name="characterize")
 
 
