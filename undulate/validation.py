@@ -533,3 +533,126 @@ def run_validation(
         plot_errors(table, out_dir / "errors.png"),
     ]
     return ValidationResult(table=table, summary=summary, files=files)
+
+
+# --------------------------------------------------------------------------- integrator study
+STUDY_METHODS = ("DOP853", "RK45", "RK23")
+STUDY_RTOLS = (1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
+STUDY_ATOL_FACTOR = 1e-2
+"""``atol = rtol x 1e-2`` on the SI state in the study (the shipped pair is 1e-8, 1e-10)."""
+
+
+def study_cases() -> list[Case]:
+    """A representative subset for the integrator study: the default run, the uniform bodies
+    (1,1,1) and (5,5,5), the slow (5,1,5), the default body at 50 rad/s, the relative mode, the
+    motor servo and the 7-link example."""
+    cases = [
+        Case("default (3,5,4) cardboard", "study", _experiment(())),
+        Case("(1,1,1) cardboard", "study", _experiment(("joints=[1,1,1]",))),
+        Case("(5,5,5) cardboard", "study", _experiment(("joints=[5,5,5]",))),
+        Case("(5,1,5) cardboard", "study", _experiment(("joints=[5,1,5]",))),
+        Case("(3,5,4) 50 rad/s", "study", _experiment(("actuation.omega_rad_s=50",))),
+        Case("mode relative", "study", _experiment(MODE_OVERRIDES["relative"])),
+        Case("servo motor", "study", _experiment(SERVO_OVERRIDES["motor"])),
+    ]
+    if EXAMPLE.is_file():
+        cases.append(Case("example seven_links", "study", _experiment((), EXAMPLE)))
+    return cases
+
+
+def _with_solver(experiment: cfg.Experiment, **solver: Any) -> cfg.Experiment:
+    doc = experiment.model_dump(mode="json")
+    doc["solver"] = {**doc["solver"], **solver}
+    return cfg.Experiment.model_validate(doc)
+
+
+def run_integrator_study(
+    *,
+    out_dir: Path,
+    settings: Any,
+    cases: Sequence[Case] | None = None,
+    methods: Sequence[str] = STUDY_METHODS,
+    rtols: Sequence[float] = STUDY_RTOLS,
+    notify: Callable[[str], None] = lambda line: None,
+) -> Any:
+    """Cost (right-hand-side evaluations) against the integrator's error for each compiled
+    method and tolerance on ``cases`` (each case's own protocol), against the same protocol at
+    rtol 1e-12; writes ``integrators.parquet`` and ``integrators.txt`` into ``out_dir`` and
+    returns the table (one row per case, method and rtol; ``worst_over_tolerance`` is the
+    largest error / tolerance over every metric column)."""
+    import pandas as pd
+
+    from undulate import storage
+    from undulate.sweeps import evaluate
+
+    out_dir = Path(out_dir)
+    storage.check_output_dir(out_dir)
+    cases = list(cases) if cases is not None else study_cases()
+    settings_list = [(m, r) for m in methods for r in rtols]
+    runs = []
+    for case in cases:
+        runs.append(_with_solver(case.experiment, **TIGHT_SOLVER))
+        for method, rtol in settings_list:
+            runs.append(
+                _with_solver(
+                    case.experiment, method=method, rtol=rtol, atol=rtol * STUDY_ATOL_FACTOR
+                )
+            )
+    notify(f"integrator study: {len(cases)} cases, {len(runs)} runs into {out_dir / 'points'}")
+    rows = evaluate(runs, settings, store_dir=out_dir / "points", label="integrators")
+    per_case = len(settings_list) + 1
+    records = []
+    for i, case in enumerate(cases):
+        tight = rows[i * per_case]
+        columns = metric_columns([tight], case.experiment.body.n_links)
+        for j, (method, rtol) in enumerate(settings_list):
+            row = rows[i * per_case + 1 + j]
+            ratios = {
+                c: difference(_number(row.get(c)), _number(tight.get(c)))
+                / tolerance(c, _number(tight.get(c)))
+                for c in columns
+            }
+            worst_col = max(ratios, key=lambda c: ratios[c])
+            speed_ref = _number(tight.get("speed_mm_s"))
+            records.append(
+                {
+                    "case": case.name,
+                    "method": method,
+                    "rtol": rtol,
+                    "atol": rtol * STUDY_ATOL_FACTOR,
+                    "status": row["status"],
+                    "n_rhs_evals": _number(row.get("n_rhs_evals")),
+                    "n_rhs_evals_tight": _number(tight.get("n_rhs_evals")),
+                    "speed_mm_s": _number(row.get("speed_mm_s")),
+                    "speed_tight_mm_s": speed_ref,
+                    "speed_error_mm_s": difference(_number(row.get("speed_mm_s")), speed_ref),
+                    "speed_over_tolerance": ratios["speed_mm_s"],
+                    "worst_over_tolerance": ratios[worst_col],
+                    "worst_column": worst_col,
+                }
+            )
+    table = pd.DataFrame.from_records(records)
+    storage.write_parquet(out_dir / "integrators.parquet", table)
+    storage.write_text(out_dir / "integrators.txt", format_study(table) + "\n")
+    return table
+
+
+def format_study(table: Any) -> str:
+    """Per method and rtol: total evaluations over the cases, and the worst speed and
+    worst-column error / tolerance over the cases."""
+    lines = [
+        "integrator study: error against the same protocol at rtol 1e-12, worst over "
+        f"{table['case'].nunique()} cases; atol = rtol x {STUDY_ATOL_FACTOR:g}",
+        f"  {'method':7s} {'rtol':>7s} {'rhs evals':>11s} {'evals/DOP853 1e-8':>18s} "
+        f"{'speed/tol':>10s} {'worst/tol':>10s}  worst column",
+    ]
+    base = table[(table["method"] == "DOP853") & (table["rtol"] == 1e-8)]["n_rhs_evals"].sum()
+    for (method, rtol), g in table.groupby(["method", "rtol"], sort=False):
+        w = g.loc[g["worst_over_tolerance"].idxmax()]
+        ratio = g["n_rhs_evals"].sum() / base if base else math.nan
+        lines.append(
+            f"  {method:7s} {rtol:7.0e} {g['n_rhs_evals'].sum():11.4g} {ratio:18.3f} "
+            f"{g['speed_over_tolerance'].max():10.3g} {w['worst_over_tolerance']:10.3g}  "
+            f"{w['worst_column']} ({w['case']})"
+        )
+    return "\n".join(lines)
