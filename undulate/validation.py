@@ -182,16 +182,29 @@ def _fixed(protocol: dict[str, Any], n_periods: int) -> dict[str, Any]:
     return out
 
 
-def variants(case: Case, size: ReferenceSize) -> dict[str, cfg.Experiment]:
-    """The four runs of ``case`` (:data:`VARIANTS`)."""
+def variants(
+    case: Case, size: ReferenceSize, overrides: Sequence[str] = ()
+) -> dict[str, cfg.Experiment]:
+    """The four runs of ``case`` (:data:`VARIANTS`); ``overrides`` (``--set`` texts) change
+    the settings under test (``default``, and ``tight``'s protocol with it), never the
+    references' solver or length."""
     doc = case.experiment.model_dump(mode="json")
+    if overrides:
+        changed = cfg.apply_overrides(doc, list(overrides), Path.cwd())
+        doc = cfg.validate(cfg.Experiment, changed, f"(--set, case {case.name})").model_dump(
+            mode="json"
+        )
     n_ref = size.periods(case.experiment)
     solver = {**doc["solver"], **TIGHT_SOLVER}
     ref_solver = {**solver, "max_wall_s": max(REFERENCE_MAX_WALL_S, doc["solver"]["max_wall_s"])}
     docs = {
         "default": doc,
         "tight": {**doc, "solver": solver},
-        "reference": {**doc, "protocol": _fixed(doc["protocol"], n_ref), "solver": ref_solver},
+        "reference": {
+            **doc,
+            "protocol": _fixed(doc["protocol"], n_ref),
+            "solver": ref_solver,
+        },
         "reference_half": {
             **doc,
             "protocol": _fixed(doc["protocol"], n_ref // 2),
@@ -494,13 +507,17 @@ def run_validation(
     quick: bool = False,
     cases: Sequence[Case] | None = None,
     size: ReferenceSize | None = None,
+    overrides: Sequence[str] = (),
+    store_dir: Path | None = None,
     notify: Callable[[str], None] = lambda line: None,
 ) -> ValidationResult:
     """Run the validation set into ``out_dir`` and write ``validation.parquet`` (one row per
     case and metric column), ``summary.json``, ``summary.txt`` and ``errors.png``.
 
-    Runs are kept in ``out_dir/points`` (the run cache): a second call recomputes nothing.
-    ``cases`` replaces the shipped set (:func:`validation_cases`), ``size`` the reference length.
+    Runs are kept in ``store_dir`` (default ``out_dir/points``, the run cache): a second call
+    recomputes nothing, and validations of other settings sharing one store compute their
+    references once. ``cases`` replaces the shipped set (:func:`validation_cases`), ``size``
+    the reference length; ``overrides`` (``--set`` texts) change the settings under test.
     """
     import pandas as pd
 
@@ -511,19 +528,21 @@ def run_validation(
     storage.check_output_dir(out_dir)
     size = size or (QUICK_SIZE if quick else ReferenceSize())
     cases = list(cases) if cases is not None else validation_cases(quick=quick)
-    runs = [variants(c, size) for c in cases]
+    runs = [variants(c, size, overrides) for c in cases]
     flat = [r[v] for r in runs for v in VARIANTS]
-    notify(f"validation: {len(cases)} cases, {len(flat)} runs into {out_dir / 'points'}")
-    rows = evaluate(flat, settings, store_dir=out_dir / "points", label="validate")
+    store_dir = Path(store_dir) if store_dir is not None else out_dir / "points"
+    notify(f"validation: {len(cases)} cases, {len(flat)} runs into {store_dir}")
+    rows = evaluate(flat, settings, store_dir=store_dir, label="validate")
     records = []
     for i, case in enumerate(cases):
         by_variant = dict(zip(VARIANTS, rows[i * len(VARIANTS) : (i + 1) * len(VARIANTS)]))
         records += error_rows(case, by_variant, size.periods(case.experiment))
     table = pd.DataFrame.from_records(records)
-    first = cases[0].experiment
+    first = runs[0]["default"]
     note = (
-        f"default = each case as configured ({first.solver.method} rtol {first.solver.rtol:g} "
-        f"atol {first.solver.atol:g}, {first.protocol.n_periods} periods for the default run)"
+        f"default = each case as configured{' with ' + ' '.join(overrides) if overrides else ''}"
+        f" ({first.solver.method} rtol {first.solver.rtol:g} atol {first.solver.atol:g}, "
+        f"{first.protocol.n_periods} periods for the first case)"
     )
     summary = summarize(table, size, note)
     files = [

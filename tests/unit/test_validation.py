@@ -127,3 +127,13 @@ def test_rank_orders_count_flipped_pairs() -> None:
     assert order["decided_pairs"] == 5
     assert order["discordant_pairs"] == 2
     assert order["optimum_reference"] == "d" and order["optimum_default"] == "b"
+
+
+def test_overrides_change_the_settings_under_test_only() -> None:
+    case = _case("default")
+    runs = V.variants(case, SIZE, ["solver.rtol=1e-6", "solver.atol=1e-8"])
+    assert (runs["default"].solver.rtol, runs["default"].solver.atol) == (1e-6, 1e-8)
+    assert runs["tight"].solver.rtol == runs["reference"].solver.rtol == 1e-12
+    assert runs["reference"] == V.variants(case, SIZE)["reference"]
+    with pytest.raises(cfg.ConfigError, match="rtol"):
+        V.variants(case, SIZE, ["solver.rtol=7"])
