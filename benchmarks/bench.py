@@ -1,5 +1,12 @@
 """Benchmark of one run and of compilation: ``python benchmarks/bench.py`` (``make bench``).
 
+At the end (issue 23): evaluations and wall per run with the old defaults (the fixed
+protocol, DOP853 at rtol 1e-8, atol 1e-10) against the new on the bodies of the integrator
+study (:func:`section_defaults`), the validation set's worst speed error read from the last
+``make validate`` (``results/validate/summary.json``, not recomputed here) and ``undulate
+reproduce`` from empty folders with the old and with the new defaults, as ratios
+(``--no-reproduce`` skips the last, which takes minutes).
+
 A developer tool of the source tree, not part of the installed package: it loads the readable
 reference right-hand side from ``tests/reference_rhs.py``.
 
@@ -518,6 +525,147 @@ def bench_sweep(results: dict[str, Any], n_jobs: int = 2) -> None:
     }
 
 
+# --------------------------------------------------------------------------- old against new
+OLD_SOLVER = ("solver.method=DOP853", "solver.rtol=1e-8", "solver.atol=1e-10")
+"""The solver settings shipped before the accuracy budget (issue 23)."""
+VALIDATION_SUMMARY = Path("results") / "validate" / "summary.json"
+"""Where ``make validate`` leaves the validation set's worst errors."""
+
+
+def old_overrides() -> tuple[str, ...]:
+    """``--set`` texts that select the old defaults: the fixed 20-period protocol (where the
+    protocol has a stop rule) and the old solver settings."""
+    from undulate import config as cfg
+
+    stop = ("protocol.stop=fixed",) if "stop" in cfg.Protocol.model_fields else ()
+    return (*stop, *OLD_SOLVER)
+
+
+def section_defaults(repeats: int = 3) -> dict[str, Any]:
+    """Evaluations and wall per run, old against new defaults, on the bodies of the
+    integrator study (:func:`undulate.validation.study_cases`), each run with its whole
+    protocol as ``simulate`` runs it (best of ``repeats``, old and new interleaved)."""
+    from undulate import config as cfg
+    from undulate.simulation import simulate, warm_up
+    from undulate.validation import study_cases
+
+    old = list(old_overrides())
+    rows = []
+    for case in study_cases():
+        doc = case.experiment.model_dump(mode="json")
+        exps = {
+            "old": cfg.validate(cfg.Experiment, cfg.apply_overrides(doc, old, ROOT)),
+            "new": case.experiment,
+        }
+        row: dict[str, Any] = {"case": case.name}
+        for exp in exps.values():
+            warm_up(exp)
+        for _ in range(repeats):
+            for label, exp in exps.items():
+                w0 = time.perf_counter()
+                traj = simulate(exp)
+                wall = time.perf_counter() - w0
+                if wall < row.get(f"{label}_wall_s", math.inf):
+                    row[f"{label}_wall_s"] = wall
+                    row[f"{label}_nfev"] = int(traj.n_rhs_evals)
+                    row[f"{label}_t_end_s"] = float(traj.t_s[-1])
+        rows.append(row)
+    total = {
+        k: sum(r[k] for r in rows) for k in ("old_wall_s", "new_wall_s", "old_nfev", "new_nfev")
+    }
+    return {
+        "old_overrides": old,
+        "rows": rows,
+        **total,
+        "wall_new_over_old": total["new_wall_s"] / total["old_wall_s"],
+        "nfev_new_over_old": total["new_nfev"] / total["old_nfev"],
+    }
+
+
+def validation_worst(path: Path = VALIDATION_SUMMARY) -> dict[str, Any]:
+    """The validation set's worst speed error, read from the last ``make validate``
+    (``results/validate/summary.json``): not recomputed here (it takes tens of minutes)."""
+    if not path.is_file():
+        return {"skipped": f"{path} not found: run make validate first"}
+    s = json.loads(path.read_text(encoding="utf-8"))
+    worst = s["speed_worst"][0] if s.get("speed_worst") else {}
+    outside = {k: m["n_outside"] for k, m in s.get("metrics", {}).items() if m["n_outside"]}
+    return {
+        "source": str(path),
+        "settings": s.get("settings"),
+        "n_cases": s.get("n_cases"),
+        "speed_worst": worst,
+        "columns_with_cases_outside": outside,
+        "rank_orders": s.get("rank_orders", []),
+    }
+
+
+def bench_reproduce(results: dict[str, Any], n_jobs: int = 2) -> None:
+    """``undulate reproduce`` from empty folders with the old and with the new defaults
+    (warm numba cache), wall time of each and their ratio."""
+    cli = Path(sys.executable).parent / "undulate"
+    walls = {}
+    with tempfile.TemporaryDirectory(prefix="undulate-bench-reproduce-") as tmp:
+        for label, overrides in (("old", old_overrides()), ("new", ())):
+            sets = [a for o in overrides for a in ("--set", o)]
+            cmd = [str(cli), "reproduce", "--out", str(Path(tmp) / label), "--quiet"]
+            cmd += ["--n-jobs", str(n_jobs), *sets]
+            t0 = time.perf_counter()
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=os.getcwd())
+            walls[label] = time.perf_counter() - t0
+            if proc.returncode != 0:
+                results["reproduce"] = {"failed": label, "stderr": proc.stderr[-2000:]}
+                return
+    results["reproduce"] = {
+        "n_jobs": n_jobs,
+        "old_wall_s": walls["old"],
+        "new_wall_s": walls["new"],
+        "new_over_old": walls["new"] / walls["old"],
+    }
+
+
+def format_defaults(r: dict[str, Any]) -> list[str]:
+    """The old-against-new lines of the table."""
+    d = r.get("defaults")
+    if not d:
+        return []
+    lines = [
+        "",
+        f"old defaults ({' '.join(d['old_overrides'])}) against new (as shipped), per run:",
+        f"  {'case':28s} {'old evals':>10s} {'new evals':>10s} {'old ms':>8s} {'new ms':>8s}",
+    ]
+    for x in d["rows"]:
+        lines.append(
+            f"  {x['case']:28s} {x['old_nfev']:10d} {x['new_nfev']:10d} "
+            f"{1e3 * x['old_wall_s']:8.1f} {1e3 * x['new_wall_s']:8.1f}"
+        )
+    lines.append(
+        f"  new / old: evaluations {d['nfev_new_over_old']:.3f}, wall {d['wall_new_over_old']:.3f}"
+    )
+    v = r.get("validation", {})
+    if "skipped" in v:
+        lines += ["", f"validation set: {v['skipped']}"]
+    elif v:
+        w = v["speed_worst"]
+        lines += [
+            "",
+            f"validation set (read from {v['source']}, {v['n_cases']} cases; {v['settings']}):",
+            f"  worst speed error {w.get('error_rel', math.nan):.2e} relative "
+            f"({w.get('over_tolerance', math.nan):.2f} x the budget) in {w.get('case')}",
+        ]
+    rep = r.get("reproduce", {})
+    if "new_over_old" in rep:
+        lines += [
+            "",
+            f"make reproduce from empty folders on {rep['n_jobs']} workers: old "
+            f"{rep['old_wall_s']:.1f} s, new {rep['new_wall_s']:.1f} s, new / old "
+            f"{rep['new_over_old']:.3f}",
+        ]
+    elif rep:
+        lines += ["", f"reproduce: {rep.get('skipped') or 'failed (' + rep['failed'] + ')'}"]
+    return lines
+
+
 # --------------------------------------------------------------------------- orchestration
 def _worker(args: list[str], env: dict[str, str] | None = None, timeout: float = 1800.0) -> Any:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", *args]
@@ -583,7 +731,9 @@ def _machine() -> dict[str, Any]:
     }
 
 
-def run_bench(*, out: Path = DEFAULT_OUT, a_periods: int | None = None) -> dict[str, Any]:
+def run_bench(
+    *, out: Path = DEFAULT_OUT, a_periods: int | None = None, reproduce: bool = True
+) -> dict[str, Any]:
     """Run every section and write ``out``; return the results."""
     from undulate.storage import write_json
 
@@ -625,6 +775,12 @@ def run_bench(*, out: Path = DEFAULT_OUT, a_periods: int | None = None) -> dict[
     results["servos"] = _worker(["servos"])
     results["motor_kp"] = _worker(["motor_kp"])
     bench_sweep(results)
+    results["defaults"] = _worker(["defaults"])
+    results["validation"] = validation_worst()
+    if reproduce:
+        bench_reproduce(results)
+    else:
+        results["reproduce"] = {"skipped": "--no-reproduce"}
     results["compile"] = _compile_times()
     results["targets"] = _targets(results)
     results["load_average_end"] = list(os.getloadavg())
@@ -727,6 +883,7 @@ def format_table(r: dict[str, Any]) -> str:
             f"{m['speed_error_mm_s']:+12.2e}"
         )
     lines += format_servos(r)
+    lines += format_defaults(r)
     sw = r.get("sweep", {})
     if "wall_s" in sw:
         lines += [
@@ -806,6 +963,11 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="run (a) for only this many periods (ratios then per simulated second)",
     )
+    parser.add_argument(
+        "--no-reproduce",
+        action="store_true",
+        help="skip make reproduce with the old and the new defaults (minutes)",
+    )
     parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--periods", type=int, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--reference-speed", type=float, default=None, help=argparse.SUPPRESS)
@@ -822,11 +984,13 @@ def main(argv: list[str] | None = None) -> int:
             result = section_servos()
         elif what == "motor_kp":
             result = section_motor_kp()
+        elif what == "defaults":
+            result = section_defaults()
         else:
             parser.error(f"unknown worker section {what!r}")
         print(json.dumps(result))
         return 0
-    results = run_bench(out=args.out, a_periods=args.a_periods)
+    results = run_bench(out=args.out, a_periods=args.a_periods, reproduce=not args.no_reproduce)
     print(format_table(results))
     print(f"\nwrote {args.out}")
     return 0
