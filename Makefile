@@ -186,7 +186,7 @@ reach: $(STAMP)
 	$(BIN)/undulate reach results/make/reach/$(REACH_NAME) --targets configs/targets/paper_fig10.yaml
 
 # The validation set (docs/model.md, accuracy budget): every case users run against long,
-# tight references (rtol 1e-12, >= 64 s simulated), the error of the defaults split into the
+# tight references (rtol 1e-12, >= 32 s simulated), the error of the defaults split into the
 # integrator's and the protocol's share (results/validate/summary.txt). Resumes where it stopped.
 validate: $(STAMP)
 	$(BIN)/undulate validate --out results/validate --n-jobs $(N_JOBS)

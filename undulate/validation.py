@@ -35,9 +35,10 @@ from undulate import config as cfg
 TIGHT_SOLVER = {"integrator": "compiled", "method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
 """The solver of ``tight`` and the references: DOP853 at rtol 1e-12 (atol on the SI state,
 1e-14 m, rad, m/s, rad/s: below 1e-12 of every state component that matters)."""
-REFERENCE_MIN_S = 64.0
-"""Simulated seconds of a reference at least: transients last seconds, not periods."""
-REFERENCE_MIN_FACTOR = 8
+REFERENCE_MIN_S = 32.0
+"""Simulated seconds of a reference at least: transients last seconds, not periods (80
+periods at 15.7 rad/s, the length of issue 23's references; longer with ``--reference-s``)."""
+REFERENCE_MIN_FACTOR = 4
 """A reference integrates at least this many times the case's own number of periods."""
 REFERENCE_MAX_WALL_S = 3600.0
 """Time limit of one reference run [s]."""

@@ -51,16 +51,16 @@ def test_reference_is_long_and_tight() -> None:
     for name in ("tight", "reference", "reference_half"):
         assert runs[name].solver.rtol == 1e-12
     assert runs["default"] == exp
-    # sized in simulated time: 64 s at 50 rad/s are 510 periods, more than 8 x 20
+    # sized in simulated time: 32 s at 50 rad/s are 255 periods, more than 4 x 20
     slow = cfg.load_config(
         cfg.Experiment,
         cfg.CONFIG_ROOT / "experiments" / "simulate.yaml",
         ["actuation.omega_rad_s=50"],
     )
-    n = math.ceil(64.0 / (2 * math.pi / 50.0))
-    assert V.ReferenceSize().periods(slow) == n + n % 2 == 510
-    assert V.ReferenceSize().periods(exp) == 160  # 64 s of 0.4 s periods, not 8 x 4
-    assert V.ReferenceSize(min_s=0.0).periods(exp) == 8 * 4
+    n = math.ceil(32.0 / (2 * math.pi / 50.0))
+    assert V.ReferenceSize().periods(slow) == n + n % 2 == 256
+    assert V.ReferenceSize().periods(exp) == 80  # 32 s of 0.4 s periods, not 4 x 4
+    assert V.ReferenceSize(min_s=0.0).periods(exp) == 4 * 4
 
 
 def test_loose_tolerance_has_the_larger_integrator_share(result: V.ValidationResult) -> None:

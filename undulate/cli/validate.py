@@ -30,14 +30,14 @@ def validate(
         "--reference-s",
         min=0.0,
         max=1e5,
-        help="Simulated seconds of a reference at least [s] (default 64; --quick 16).",
+        help="Simulated seconds of a reference at least [s] (default 32; --quick 16).",
     ),
     reference_factor: int | None = typer.Option(
         None,
         "--reference-factor",
         min=1,
         max=1000,
-        help="A reference runs at least this many times the case's periods (default 8; --quick 2).",
+        help="A reference runs at least this many times the case's periods (default 4; --quick 2).",
     ),
     set_: list[str] | None = SetOption,
     points: Path | None = typer.Option(
