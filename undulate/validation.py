@@ -1,6 +1,6 @@
 """The validation set: the error of today's run settings against long, tight references.
 
-Every case is one experiment users run (docs/model.md §8, the accuracy budget): the 125-body
+Every case is one experiment users run (docs/model.md §6, *Accuracy budget*): the 125-body
 grid on the four substrates (``configs/experiments/sweep_stiffness.yaml``), the five uniform
 bodies at 1, 15.7, 30 and 50 rad/s on the substrates of ``sweep_frequency.yaml``, the three
 servo models and both actuation modes on the default run, and the 7-link example. Each case
@@ -157,7 +157,7 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "experiments" / 
 
 
 def validation_cases(*, quick: bool = False) -> list[Case]:
-    """Every case of the validation set (``quick``: the grid over labels 1, 3, 5 on its
+    """Every case of the validation set (``quick``: the grid over labels 1 and 5 on its
     substrates, two frequencies on two uniform bodies, and every other case)."""
     cases = grid_cases(materials=(1, 5) if quick else None)
     if quick:

@@ -27,6 +27,7 @@ COMMANDS = [
     ["animate"],
     ["calibrate"],
     ["reach"],
+    ["validate"],
     ["characterize"],
     ["characterize", "stiffness"],
     ["characterize", "damping"],
