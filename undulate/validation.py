@@ -60,8 +60,19 @@ TOLERANCES: tuple[tuple[str, float, float], ...] = (
     ("", 1e-6, 1e-3),  # dimensionless: froude, cost_of_transport, mu_n_max, waves_on_body
 )
 SKIPPED_COLUMNS = frozenset(
-    {"convergence_rel_change", "converged", "period_s", "wavelength_mm"}  # labels, alias
+    {
+        "convergence_rel_change",  # labels and run facts, not measures of the gait
+        "converged",
+        "period_s",
+        "periods_integrated",
+        "steady_error_mm_s",  # an estimate of the error, checked by the stop's own tests
+        "steady_rel_change",
+        "wavelength_mm",  # alias of stride_length_mm
+    }
 )
+REFERENCE_COLUMN = {"steady_speed_mm_s": "speed_mm_s"}
+"""Columns compared with another column of the reference: the steady-state estimate of a run
+is compared with the reference's window speed (the reference is the steady state)."""
 
 
 @dataclass(frozen=True)
@@ -273,6 +284,9 @@ def error_rows(case: Case, rows: dict[str, dict[str, Any]], n_ref: int) -> list[
     out = []
     for col in columns:
         val = {v: _number(rows[v].get(col)) for v in VARIANTS}
+        if col in REFERENCE_COLUMN:  # the references' own columns are their steady state
+            for v in ("reference", "reference_half"):
+                val[v] = _number(rows[v].get(REFERENCE_COLUMN[col]))
         ref = val["reference"]
         tol = tolerance(col, ref)
         total = difference(val["default"], ref)
