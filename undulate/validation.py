@@ -96,7 +96,8 @@ class ReferenceSize:
     def periods(self, experiment: cfg.Experiment) -> int:
         """Periods ``P`` of the reference of ``experiment`` (even, so that ``P / 2`` is whole)."""
         period_s = 2.0 * math.pi / experiment.actuation.omega_rad_s
-        n = max(self.min_factor * experiment.protocol.n_periods, math.ceil(self.min_s / period_s))
+        least = experiment.protocol.periods_at_least()  # n_periods, or the converged stop's min
+        n = max(self.min_factor * least, math.ceil(self.min_s / period_s))
         return n + (n % 2)
 
 

@@ -13,7 +13,12 @@ from undulate import config as cfg
 from undulate import validation as V
 from undulate.sweeps import ExecutionSettings
 
-SHORT = ("protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=40")
+SHORT = (
+    "protocol.stop=fixed",
+    "protocol.n_periods=4",
+    "protocol.n_avg=2",
+    "protocol.samples_per_period=40",
+)
 SIZE = V.ReferenceSize(min_s=0.0, min_factor=4)  # 16 periods, checked against 8
 
 
@@ -87,7 +92,9 @@ def test_outputs(result: V.ValidationResult) -> None:
     assert (t["tolerance"] > 0).all()
     assert {"speed_mm_s", "amplitude_p0_mm", "phase_lag_rad"} <= set(t["metric"])
     assert t.set_index("metric")["unit"].to_dict()["speed_mm_s"] == "mm/s"
-    assert (t["status_reference"] == "ok").all()
+    # 16 periods are short of the budget, so the reference may be not_converged; never failed
+    assert t["status_reference"].isin(["ok", "not_converged"]).all()
+    assert t["value_reference"][t["metric"] == "speed_mm_s"].notna().all()
     names = {p.name for p in result.files}
     assert names == {"validation.parquet", "summary.json", "summary.txt", "errors.png"}
     folder = result.files[0].parent
