@@ -289,7 +289,8 @@ def error_rows(case: Case, rows: dict[str, dict[str, Any]], n_ref: int) -> list[
             for v in ("reference", "reference_half"):
                 val[v] = _number(rows[v].get(REFERENCE_COLUMN[col]))
         ref = val["reference"]
-        tol = tolerance(col, ref)
+        # the relative part scales with the reference, or the tight run where it has no value
+        tol = tolerance(col, ref if math.isfinite(ref) else val["tight"])
         total = difference(val["default"], ref)
         out.append(
             {
