@@ -631,21 +631,22 @@ def bench_reproduce(results: dict[str, Any], n_jobs: int = 2) -> None:
 def format_defaults(r: dict[str, Any]) -> list[str]:
     """The old-against-new lines of the table."""
     d = r.get("defaults")
-    if not d:
-        return []
-    lines = [
-        "",
-        f"old defaults ({' '.join(d['old_overrides'])}) against new (as shipped), per run:",
-        f"  {'case':28s} {'old evals':>10s} {'new evals':>10s} {'old ms':>8s} {'new ms':>8s}",
-    ]
-    for x in d["rows"]:
+    lines: list[str] = []
+    if d:
+        lines += [
+            "",
+            f"old defaults ({' '.join(d['old_overrides'])}) against new (as shipped), per run:",
+            f"  {'case':28s} {'old evals':>10s} {'new evals':>10s} {'old ms':>8s} {'new ms':>8s}",
+        ]
+        for x in d["rows"]:
+            lines.append(
+                f"  {x['case']:28s} {x['old_nfev']:10d} {x['new_nfev']:10d} "
+                f"{1e3 * x['old_wall_s']:8.1f} {1e3 * x['new_wall_s']:8.1f}"
+            )
         lines.append(
-            f"  {x['case']:28s} {x['old_nfev']:10d} {x['new_nfev']:10d} "
-            f"{1e3 * x['old_wall_s']:8.1f} {1e3 * x['new_wall_s']:8.1f}"
+            f"  new / old: evaluations {d['nfev_new_over_old']:.3f}, "
+            f"wall {d['wall_new_over_old']:.3f}"
         )
-    lines.append(
-        f"  new / old: evaluations {d['nfev_new_over_old']:.3f}, wall {d['wall_new_over_old']:.3f}"
-    )
     v = r.get("validation", {})
     if "skipped" in v:
         lines += ["", f"validation set: {v['skipped']}"]
