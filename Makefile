@@ -188,6 +188,7 @@ reach: $(STAMP)
 # The validation set (docs/model.md, accuracy budget): every case users run against long,
 # tight references (rtol 1e-12, >= 32 s simulated), the error of the defaults split into the
 # integrator's and the protocol's share (results/validate/summary.txt). Resumes where it stopped.
+# 33 min on 2 busy cores with the fixed protocol (measured); --quick is a 46-case subset.
 validate: $(STAMP)
 	$(BIN)/undulate validate --out results/validate --n-jobs $(N_JOBS)
 
