@@ -144,3 +144,19 @@ def test_overrides_change_the_settings_under_test_only() -> None:
     assert runs["reference"] == V.variants(case, SIZE)["reference"]
     with pytest.raises(cfg.ConfigError, match="rtol"):
         V.variants(case, SIZE, ["solver.rtol=7"])
+
+
+def test_integrator_study_error_falls_and_cost_rises_with_tighter_rtol(tmp_path) -> None:
+    table = V.run_integrator_study(
+        out_dir=tmp_path,
+        settings=ExecutionSettings(n_jobs=1),
+        cases=[_case("default")],
+        methods=("DOP853", "RK45"),
+        rtols=(1e-4, 1e-8),
+    )
+    for method, g in table.groupby("method"):
+        loose, tight = g.set_index("rtol").loc[1e-4], g.set_index("rtol").loc[1e-8]
+        assert loose["speed_error_mm_s"] > tight["speed_error_mm_s"], method
+        assert loose["n_rhs_evals"] < tight["n_rhs_evals"] < tight["n_rhs_evals_tight"], method
+        assert tight["worst_over_tolerance"] < 1.0, method
+    assert "DOP853" in (tmp_path / "integrators.txt").read_text()
