@@ -22,7 +22,7 @@ if signals.is_the_program():
 import typer
 
 from undulate import __version__
-from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track
+from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track, validate
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -61,6 +61,7 @@ show.register(app)
 report.register(app)
 calibrate.register(app)
 track.register(app)
+validate.register(app)
 app.add_typer(characterize_app, name="characterize")
 
 
