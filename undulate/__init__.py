@@ -29,7 +29,7 @@ __all__ = ["__version__", *_API]
 def __getattr__(name: str) -> object:
     if name not in _API:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    from undulate import api
+    from undulate import api  # lazy: the API loads numpy, pandas and numba on first use
 
     value = getattr(api, name)
     globals()[name] = value

@@ -207,7 +207,7 @@ def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(
     # the parameters by name, with the protocol and the solver, no list indices, no None
     names = value["parameters"]
     assert "cardboard normal mu_inf" in names and "label 3 (pdms) stiffness" in names
-    assert {"n_periods", "rtol", "method"} <= set(names)
+    assert {"stop", "min_periods", "rtol", "method"} <= set(names)
     assert not [n for n in names if "substrates." in n or "joint_sets" in n]
     assert "None" not in value["parameter_values"] and "none" not in value["parameter_values"]
     assert len(names) == len(set(names)) < 80
@@ -279,6 +279,8 @@ def test_simulate_animate_writes_a_gif_into_the_run_folder(tmp_path):
     out = tmp_path / "run"
     code, output = invoke(
         "simulate",
+        "--set",
+        "protocol.stop=fixed",
         "--set",
         "protocol.n_periods=3",
         "--set",
@@ -370,7 +372,7 @@ def robust(tmp_path_factory):
     """A finished undulate robustness folder on figure 10's cardboard claims (8 points, 4
     samples of two priors: the claims of the report's claims file it judges)."""
     from tests.integration.test_robustness import WIDE, _priors, _small_manifest
-    from undulate.studies.robustness import robustness
+    from undulate.report.robustness import robustness
 
     root = tmp_path_factory.mktemp("robust")
     result = robustness(
@@ -385,10 +387,10 @@ def robust(tmp_path_factory):
 
 
 def test_robustness_adds_the_share_of_each_judged_claim_beside_it(paper, robust, tmp_path):
+    from undulate.report import robustness as study
     from undulate.report.build import readme_block, readme_block_of
     from undulate.report.markdown import README_BEGIN, README_END
-    from undulate.report.robustness import COLUMN, RESULT, share_text
-    from undulate.studies import robustness as study
+    from undulate.report.shares import COLUMN, RESULT, share_text
 
     assert RESULT == study.RESULT  # the report reads the file the study writes
     readme = tmp_path / "README.md"
@@ -450,7 +452,7 @@ def test_robustness_adds_the_share_of_each_judged_claim_beside_it(paper, robust,
 
 
 def test_a_report_without_robustness_has_no_robustness_column(paper):
-    from undulate.report.robustness import COLUMN, NOT_JUDGED
+    from undulate.report.shares import COLUMN, NOT_JUDGED
 
     out = paper["report"].out_dir
     doc = json.loads((out / "claims.json").read_text())

@@ -10,7 +10,7 @@ import pytest
 
 from undulate.config.schema.priors import Choice, Parameter, Priors
 from undulate.errors import ConfigError
-from undulate.studies.robustness import rank_correlation, samples_of, unit_design, wilson
+from undulate.report.robustness import rank_correlation, samples_of, unit_design, wilson
 
 
 def test_wilson_matches_its_closed_form_and_stays_inside_0_1():
@@ -65,7 +65,7 @@ def test_values_follow_their_distribution_and_options_their_weights():
 
 def test_the_rules_set_every_damping_from_one_ratio_and_the_head_share_of_the_mass():
     from undulate import config as cfg
-    from undulate.studies.robustness import experiment_of
+    from undulate.report.robustness import experiment_of
     from undulate.sweeps.batch import point_of
 
     base = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")

@@ -21,7 +21,8 @@ if signals.is_the_program():
 
 import typer
 
-from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track
+from undulate import __version__
+from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track, validate
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -36,8 +37,6 @@ app = typer.Typer(
 def _print_version(value: bool) -> None:
     """Eager: runs while the options are parsed, before click asks for a command."""
     if value:
-        from undulate import __version__
-
         typer.echo(f"undulate {__version__}")
         raise typer.Exit(0)
 
@@ -62,6 +61,7 @@ show.register(app)
 report.register(app)
 calibrate.register(app)
 track.register(app)
+validate.register(app)
 app.add_typer(characterize_app, name="characterize")
 
 

@@ -51,3 +51,8 @@ def check_seed(seed: int, option: str = "--seed") -> int:
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
         raise ConfigError(f"{option}: a whole number from 0 to {MAX_SEED} (got {seed!r})")
     return seed
+
+
+# Periods a steady-state estimate needs (undulate.steady): Aitken at the last three periods
+# uses the last five per-period displacements.
+MIN_ESTIMATE_PERIODS = 5

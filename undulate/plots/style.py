@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from undulate.storage import atomic_path
 
 STYLE = {
     "figure.dpi": 110,
@@ -25,13 +28,11 @@ def pyplot() -> Any:
     """matplotlib.pyplot on the Agg backend with the house style; in a Jupyter kernel (which
     asks for its inline backend through ``MPLBACKEND``) the inline backend, also Agg-based,
     stays, so that the figure functions show their figures in a notebook."""
-    import os
-
-    import matplotlib
+    import matplotlib  # lazy: matplotlib at the first figure
 
     if "inline" not in os.environ.get("MPLBACKEND", ""):
         matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib at the first figure
 
     plt.rcParams.update(STYLE)
     return plt
@@ -40,14 +41,12 @@ def pyplot() -> Any:
 def save(fig: Any, path: str | Path, tight: bool = True) -> Path:
     """Save a figure atomically and close it (``tight=False`` for figures laid out by hand:
     a tight bounding box costs a second full draw)."""
-    from undulate.storage import atomic_path
-
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(
             tmp, format=path.suffix.lstrip(".") or "png", bbox_inches="tight" if tight else None
         )
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib at the first figure
 
     plt.close(fig)
     return path
