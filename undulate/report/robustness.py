@@ -8,7 +8,7 @@ assigned to every point of every study the claims need (the report's manifest an
 configs, :mod:`undulate.report.spec`) as ``--set`` values are (:mod:`undulate.config.assign`).
 The points run through the Evaluator (:func:`undulate.sweeps.batch.evaluate`) with the run
 cache under the study folder (resumable; local or dask workers), one sample at a time; each
-study's table is built as a sweep builds it (:func:`undulate.sweeps.tables.build_table`), and
+study's table is built as a sweep builds it (its kind's ``table``), and
 every claim is decided by the report's own tests (:func:`undulate.report.claims
 .evaluate_claims`). The studies with a frequency grid (several drive frequencies) are run for
 the first ``n_frequency_samples`` samples only; the first ``m`` points of the sequence are a
@@ -515,7 +515,12 @@ def _run_sample(
         chunk = experiments[i : i + len(s.points)]
         pts = [point_of(p.index, e) for p, e in zip(s.points, chunk)]
         by_key = {pt.run_key: r for pt, r in zip(pts, rows[i : i + len(s.points)])}
-        tables[s.id] = build_table(pts, by_key, s.sweep_hash)
+        # a sweep kind's table carries the columns it owns (the stiffness law), as the study's
+        # points.parquet does; the optima runs are a plain table
+        if s.kind == OPTIMA_RUNS:
+            tables[s.id] = build_table(pts, by_key, s.sweep_hash)
+        else:
+            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash, False)
         i += len(s.points)
     frequency_ids = {s.id for s in studies if s.frequency}
     decided = [c for c in claims if with_freq or c.study not in frequency_ids]
