@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import time
 from pathlib import Path
@@ -106,10 +107,9 @@ def test_sweep_matches_sweep_stiffness_on_shared_points(tmp_path):
     fields = pd.read_parquet(tmp_path / "fields" / "points.parquet")
     shared = stiff[stiff["k2_label"] == 5]
     assert len(shared) == len(fields) == 4
-    pd.testing.assert_frame_equal(
-        _metrics(shared).drop(columns=["law_k1_le_k2_gt_k3"]),
-        _metrics(fields[list(stiff.columns)]).drop(columns=["law_k1_le_k2_gt_k3"]),
-    )
+    assert "law_k1_le_k2_gt_k3" not in fields  # the stiffness kind's own column
+    columns = [c for c in stiff.columns if c != "law_k1_le_k2_gt_k3"]
+    pd.testing.assert_frame_equal(_metrics(shared[columns]), _metrics(fields[columns]))
 
 
 def test_one_field_gives_a_line_plot(tmp_path):
@@ -165,7 +165,13 @@ def _base(*overrides: str) -> cfg.Experiment:
     return cfg.load_config(
         cfg.Experiment,
         SIMULATE_YAML,
-        ["protocol.n_periods=4", "protocol.n_avg=2", "protocol.samples_per_period=25", *overrides],
+        [
+            "protocol.stop=fixed",
+            "protocol.n_periods=4",
+            "protocol.n_avg=2",
+            "protocol.samples_per_period=25",
+            *overrides,
+        ],
     )
 
 
@@ -278,6 +284,8 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
     point of a fine log scan over the same range."""
     short = [
         "--set",
+        "protocol.stop=fixed",
+        "--set",
         "protocol.n_periods=8",
         "--set",
         "protocol.n_avg=2",
@@ -300,7 +308,7 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
     k = scan["joints.2.stiffness_N_m_per_rad"].to_numpy()
     i = int(np.argmax(scan["speed_mm_s"].to_numpy()))
     assert 0 < i < len(k) - 1, "the scan's best is at an end: no bracket"
-    base = _base("protocol.n_periods=8")
+    base = _base("protocol.stop=fixed", "protocol.n_periods=8")
     result = optimize(
         base=base,
         variables=_variables(base, "joints.2.stiffness_N_m_per_rad=1e-3:1:log"),
@@ -339,6 +347,15 @@ def test_sensitivity_of_runs_through_the_point_store(tmp_path):
     code, output = run_cli(*args)
     assert code == 0, output
     assert "ranking by mu_star" in output
+    # progress: each phase, and the runs done of those to compute with an ETA
+    for line in (
+        "sensitivity: running 6 samples (2 trajectories of 3 runs; stored runs are reused)",
+        "sensitivity: 6 samples run;",
+        "sensitivity: analysing speed_mm_s (1000 bootstrap resamples);",
+        "sensitivity: writing the tables and the bar chart;",
+    ):
+        assert line in output, output
+    assert re.search(r"6/6 points, 0 failed, \d+ s elapsed, ETA 0 s", output), output
     indices = pd.read_parquet(tmp_path / "s" / "indices.parquet")
     assert set(indices["parameter"]) == {"substrate.tangential.mu0", "actuation.waveform.beta"}
     samples = pd.read_parquet(tmp_path / "s" / "samples.parquet")

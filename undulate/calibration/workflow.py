@@ -21,6 +21,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import config as cfg
 from undulate import storage
 from undulate.calibration.fit import (
@@ -31,11 +33,13 @@ from undulate.calibration.fit import (
     lower_profile_point,
     refit_from,
 )
+from undulate.calibration.identifiability import PROFILE_THRESHOLD
 from undulate.calibration.outputs import (
     check_calibrated_files,
     choice_label,
     format_summary,
     profiles_below_fit,
+    shown_terms,
     write_calibrated_configs,
 )
 from undulate.calibration.problem import (
@@ -51,6 +55,9 @@ from undulate.config.assign import repeated
 from undulate.config.loading import validate
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
+from undulate.plots.calibration import plot_calibration
+from undulate.provenance import describe, now_iso
+from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings, sharing_workers
 
 RESULTS_ROOT = Path("results")
@@ -119,9 +126,6 @@ def run_calibration(
     """Calibrate the free parameters of ``targets_path`` (and ``fit_options``) against its
     observations, for each discrete alternative; write the run folder. ``execution``
     defaults to two local workers, no progress."""
-    from undulate.provenance import describe, now_iso
-    from undulate.sweeps.cache import RunCache
-
     execution = execution or ExecutionSettings()
 
     settings = settings or FitSettings()
@@ -243,9 +247,14 @@ def run_calibration(
     )
     figs = []
     if figures:
-        from undulate.plots.calibration import plot_calibration
-
-        figs = plot_calibration(run_dir, fits[best][1], title=choice_label(fits[best][0]))
+        result = fits[best][1]
+        figs = plot_calibration(
+            run_dir,
+            result,
+            shown=shown_terms(result),
+            profile_threshold=PROFILE_THRESHOLD,
+            title=choice_label(fits[best][0]),
+        )
     summary = format_summary(
         fits,
         best,
@@ -308,8 +317,6 @@ def _best(fits: list[tuple[dict[str, Any], FitResult]]) -> int:
 
 
 def _write_evaluations(run_dir: Path, fits: list[tuple[dict[str, Any], FitResult]]) -> None:
-    import pandas as pd
-
     records = []
     for choice, result in fits:
         label = choice_label(choice)

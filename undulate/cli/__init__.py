@@ -13,9 +13,16 @@ click text (``rich_markup_mode=None``), so units in square brackets such as ``[m
 
 from __future__ import annotations
 
+# first of all: Ctrl-C and SIGTERM are held while the commands import (see cli.signals)
+from undulate.cli import signals
+
+if signals.is_the_program():
+    signals.hold()
+
 import typer
 
-from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track
+from undulate import __version__
+from undulate.cli import calibrate, report, show, simulate, studies, sweeps, track, validate
 from undulate.cli.characterize import app as characterize_app
 
 app = typer.Typer(
@@ -30,8 +37,6 @@ app = typer.Typer(
 def _print_version(value: bool) -> None:
     """Eager: runs while the options are parsed, before click asks for a command."""
     if value:
-        from undulate import __version__
-
         typer.echo(f"undulate {__version__}")
         raise typer.Exit(0)
 
@@ -56,9 +61,11 @@ show.register(app)
 report.register(app)
 calibrate.register(app)
 track.register(app)
+validate.register(app)
 app.add_typer(characterize_app, name="characterize")
 
 
 def main() -> None:
     """Console-script entry point."""
+    signals.hold()  # until the command starts (held already when started as `undulate`)
     app()

@@ -17,6 +17,8 @@ from undulate.cli.support import (
     user_path,
 )
 from undulate.cli.sweeps import BackendOption, SchedulerOption
+from undulate.paths import display_path
+from undulate.report.spec import DEFAULT_MANIFEST
 
 PAPER_RESULTS = Path("results") / "paper"
 
@@ -38,10 +40,16 @@ def reproduce(
     backend: str = BackendOption,
     scheduler: str | None = SchedulerOption,
     reuse_stale: bool = ReuseStaleOption,
+    share_with: list[Path] | None = typer.Option(
+        None,
+        "--share-with",
+        metavar="DIR",
+        help="Another undulate reproduce folder (another parameter set's, say) whose stored "
+        "runs are reused wherever a point's physics is the same (repeatable).",
+    ),
 ) -> None:
     """Run every study of the paper (one per figure and table), reusing stored points."""
-    from undulate.report.reproduce import run_studies
-    from undulate.report.spec import DEFAULT_MANIFEST
+    from undulate.report.reproduce import run_studies  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -57,6 +65,7 @@ def reproduce(
         only=only,
         execution=execution,
         command=sys.argv,
+        share_with=[user_path(p) for p in share_with or []],
     )
     echo(result.report())
 
@@ -85,9 +94,16 @@ def report(
         metavar="DIR",
         help="Another undulate reproduce folder to show beside (repeatable).",
     ),
+    robustness: Path | None = typer.Option(
+        None,
+        "--robustness",
+        metavar="DIR",
+        help="A finished undulate robustness folder: beside each claim it judged, the share of "
+        "the plausible parameters in which the claim holds.",
+    ),
 ) -> None:
     """Compare the reproduced studies with the paper: index.html, report.md, claims.json."""
-    from undulate.report.build import ClaimsChanged, build_report
+    from undulate.report.build import ClaimsChanged, build_report  # lazy: CLI start-up
 
     result = build_report(
         studies_dir=user_path(studies),
@@ -96,6 +112,7 @@ def report(
         update_readme_path=update_readme,
         write_expected=write_expected,
         compare=[user_path(p) for p in compare or []],
+        robustness=user_path(robustness) if robustness else None,
     )
     echo(result.report())
     if result.problems:
@@ -120,8 +137,7 @@ def animate(
     height: int = typer.Option(280, "--height", help="Height [px]."),
 ) -> None:
     """Write a GIF of a run: links, joints, head servo, centre-of-mass trail, time, scale bar."""
-    from undulate.animation import animate_run
-    from undulate.paths import display_path
+    from undulate.animation import animate_run  # lazy: CLI start-up
 
     path = animate_run(
         run_dir=user_path(run_dir),

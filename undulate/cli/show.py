@@ -14,14 +14,14 @@ def show(
     run_dir: Path = typer.Argument(
         ...,
         help="A folder written by undulate (simulate, a sweep, characterize, calibrate, "
-        "optimize, sensitivity, reproduce, report).",
+        "optimize, sensitivity, robustness, reproduce, report).",
         show_default=False,
     ),
     include_unconverged: bool = UnconvergedOption,
 ) -> None:
     """Print what a folder is, from its manifest: kind and status, command, versions, inputs,
     its result (config summary, status counts, best point, fit or claims) and files."""
-    from undulate.show import describe_run
+    from undulate.show import describe_run  # lazy: CLI start-up
 
     echo(describe_run(run_dir, include_unconverged=include_unconverged))
 

@@ -1,14 +1,15 @@
-"""``undulate sweep``, ``undulate optimize`` and ``undulate sensitivity``: thin commands over
-:mod:`undulate.studies`."""
+"""``undulate sweep``, ``undulate optimize``, ``undulate sensitivity`` and ``undulate
+robustness``: thin commands over :mod:`undulate.studies`."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import sys
 from pathlib import Path
 from typing import Any
 
 import typer
 
+from undulate import config as cfg
 from undulate.cli.support import (
     ReuseStaleOption,
     SetOption,
@@ -28,6 +29,8 @@ from undulate.cli.sweeps import (
     run_sweep_command,
 )
 from undulate.config.errors import not_one_of
+from undulate.config.space import parse_variable
+from undulate.errors import ConfigError
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
 GridOption = typer.Option(
@@ -65,43 +68,22 @@ def _out_option(command: str) -> typer.models.OptionInfo:
     )
 
 
-def _checked_design(
-    config: Path, set_: list[str] | None, vary: list[str], parse: Callable[[str], Any]
-) -> tuple[Any, Any]:
-    """The experiment of ``--config``/``--set`` and the ``--vary`` texts (read by ``parse``)
-    expanded over it (``joints.*``), every one checked against it, at its bounds too; a linear
-    variable over an integer field with whole-number bounds becomes an integer one (optimize
-    and sensitivity alike)."""
-    from undulate.studies.design import check_design, expand_all, integer_fields
-    from undulate.studies.optimize import check_bounds, load_base
-
-    base = load_base(user_path(config), set_ or [])
-    variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))
-    check_design(base, variables)
-    variables = integer_fields(base, variables)
-    check_bounds(base, variables)
-    return base, variables
-
-
 def _design_study(
     command: str, config: Path, set_: list[str] | None, vary: list[str], out: Path | None, **parts
 ) -> tuple[Any, Any, Path]:
-    """:func:`_checked_design` with the command's parser, and the study folder (``--out``, or
-    by default one named by the study's hash)."""
-    from undulate.config.space import parse_variable
-    from undulate.studies.design import parse_design_variable
+    """:func:`undulate.studies.optimize.checked_design` with the command's parser, and the
+    study folder (``--out``, or by default one named by the study's hash)."""
+    from undulate.studies.design import parse_design_variable  # lazy: CLI start-up
+    from undulate.studies.optimize import (  # lazy: CLI start-up
+        checked_design,
+        default_study_dir,
+    )
 
     parse = parse_design_variable if command == "optimize" else parse_variable
-    base, variables = _checked_design(config, set_, vary, parse)
-    return base, variables, out or _study_dir(command, base, vary=list(vary), **parts)
-
-
-def _study_dir(command: str, base: Any, **parts: object) -> Path:
-    """The default study folder: results/<command>/<the study's hash, 12 digits>."""
-    from undulate.studies.optimize import study_hash
-
-    key = study_hash(experiment=base.model_dump(mode="json"), **parts)
-    return Path("results") / command / key[:12]
+    base, variables = checked_design(
+        config_path=user_path(config), overrides=set_ or [], vary=vary, parse=parse
+    )
+    return base, variables, out or default_study_dir(command, base, vary=list(vary), **parts)
 
 
 SweepOutOption = _out_option("sweep")
@@ -125,7 +107,7 @@ def sweep(
 ) -> None:
     """A grid over any config fields of an experiment, per substrate (a line plot for one
     field, heat maps for two)."""
-    from undulate.studies.fields import field_sweep
+    from undulate.studies.fields import field_sweep  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs,
@@ -190,8 +172,7 @@ def optimize(
 ) -> None:
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
-    from undulate.errors import ConfigError
-    from undulate.studies.optimize import Constraints, optimize
+    from undulate.studies.optimize import Constraints, optimize  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
@@ -266,10 +247,12 @@ def sensitivity(
 ) -> None:
     """Global sensitivity of run outputs to uncertain inputs: Morris screening or Sobol
     indices with bootstrap confidence intervals (SALib); samples run through the point store."""
-    from undulate import config as cfg
-    from undulate.errors import ConfigError
-    from undulate.studies.sensitivity import check_outputs, check_size, experiment_model
-    from undulate.studies.sensitivity import sensitivity as run_sensitivity
+    from undulate.studies.sensitivity import (  # lazy: CLI start-up
+        check_outputs,
+        check_size,
+        experiment_model,
+    )
+    from undulate.studies.sensitivity import sensitivity as run_sensitivity  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
@@ -294,6 +277,75 @@ def sensitivity(
         seed=seed,
         out_dir=out,
         meta={"experiment_hash": cfg.config_hash(base)},
+        log=lambda line: typer.echo(line, err=True),
+    )
+    echo(result.report())
+
+
+@reports_errors
+def robustness(
+    priors: Path | None = typer.Option(
+        None,
+        "--priors",
+        help="Priors YAML (default: the shipped configs/priors/paper.yaml).",
+    ),
+    studies: Path | None = typer.Option(
+        None,
+        "--studies",
+        help="Study manifest YAML whose claims are judged (default: the shipped "
+        "configs/experiments/paper/studies.yaml).",
+    ),
+    set_: list[str] | None = SetOption,
+    samples: int = typer.Option(
+        128, "--samples", "-n", help="Parameter vectors drawn (Sobol: a power of 2)."
+    ),
+    frequency_samples: int | None = typer.Option(
+        None,
+        "--frequency-samples",
+        help="Of them, the first this many also run the studies with a frequency grid "
+        "(figures 12 and 13: about 1,200 runs each; default 16, or all if fewer); 0 leaves "
+        "those claims out.",
+    ),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the scrambled design."),
+    design: str = typer.Option("sobol", "--design", metavar="sobol|lhs"),
+    n_jobs: int = JobsOption,
+    out: Path = typer.Option(
+        Path("results") / "robustness", "--out", "-o", help="Study folder (re-running resumes)."
+    ),
+    progress: bool = typer.Option(True, "--progress/--quiet", help="Progress on stderr."),
+    backend: str = BackendOption,
+    scheduler: str | None = SchedulerOption,
+    reuse_stale: bool = ReuseStaleOption,
+) -> None:
+    """Which of the report's claims hold over the priors of the estimated values: the share
+    of the samples in which each holds (Wilson 95 % interval) and the parameters deciding it."""
+    from undulate.report.robustness import DEFAULT_PRIORS  # lazy: CLI start-up
+    from undulate.report.robustness import robustness as run_robustness  # lazy: CLI start-up
+
+    execution = execution_settings(
+        n_jobs=n_jobs,
+        backend=backend,
+        scheduler=scheduler,
+        progress=progress,
+        reuse_stale=reuse_stale,
+    )
+
+    def line(text: str) -> None:
+        sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+
+    result = run_robustness(
+        priors_path=user_path(priors) if priors else DEFAULT_PRIORS,
+        manifest_path=user_path(studies) if studies else None,
+        out_dir=out,
+        n_samples=samples,
+        n_frequency_samples=frequency_samples,
+        seed=seed,
+        design=design,
+        overrides=set_ or [],
+        execution=execution,
+        command=sys.argv,
+        on_sample=line if progress else None,
     )
     echo(result.report())
 
@@ -302,3 +354,4 @@ def register(app: typer.Typer) -> None:
     app.command("sweep")(sweep)
     app.command("optimize")(optimize)
     app.command("sensitivity")(sensitivity)
+    app.command("robustness")(robustness)

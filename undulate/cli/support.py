@@ -18,6 +18,7 @@ from typing import Any
 import typer
 
 from undulate.errors import UndulateError
+from undulate.paths import printable, relative_to_cwd
 
 # the shipped experiments: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
 EXPERIMENTS_DIR = Path(str(resources.files("undulate.configs"))) / "experiments"
@@ -43,28 +44,30 @@ def echo(text: str = "") -> None:
 def reports_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     """Turn an UndulateError into ``error: <message>`` on stderr and its exit code, no traceback.
 
-    Ctrl-C outside the places that handle it themselves (a sweep stores its points and says how
-    to resume) becomes ``error: interrupted`` and exit status 130.
+    Ctrl-C or SIGTERM outside the places that handle it themselves (a sweep stores its points
+    and says how to resume) becomes ``error: interrupted`` and exit status 130; one that arrived
+    while the program started (held by :mod:`undulate.cli.signals`) ends it here, before the
+    command does anything.
     """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from undulate.paths import printable
-        from undulate.storage import settle_claims
+        from undulate.cli import signals  # lazy: CLI start-up
+        from undulate.storage import claims_settled  # lazy: CLI start-up
 
-        try:
-            return func(*args, **kwargs)
-        except UndulateError as exc:  # a folder the command claimed says how it ended
-            settle_claims("interrupted" if exc.exit_code == INTERRUPTED else "failed", str(exc))
+        try:  # a folder the command claimed says how it ended
+            signals.start_command()
+            with claims_settled():
+                return func(*args, **kwargs)
+        except UndulateError as exc:
             typer.echo(f"error: {printable(str(exc))}", err=True)
             raise typer.Exit(exc.exit_code) from None
+        except signals.HeldInterrupt:  # before the command did anything
+            typer.echo("error: interrupted as it started; nothing was done", err=True)
+            raise typer.Exit(INTERRUPTED) from None
         except KeyboardInterrupt:
-            settle_claims("interrupted")
             typer.echo("error: interrupted", err=True)
             raise typer.Exit(INTERRUPTED) from None
-        except Exception:  # a bug: the traceback follows, the folder says failed
-            settle_claims("failed")
-            raise
 
     return wrapper
 
@@ -81,14 +84,14 @@ def execution_settings(**options: Any) -> Any:
     """The :class:`~undulate.sweeps.execution.ExecutionSettings` of a command's options
     (``n_jobs``, ``backend``, ``scheduler``, ``progress``, ``retry_failed``, ``reuse_stale``),
     checked the same way in every command: a bad value is one ``error:`` line, exit 2."""
-    from undulate.sweeps.execution import ExecutionSettings
+    from undulate.sweeps.execution import ExecutionSettings  # lazy: CLI start-up
 
     return ExecutionSettings(**{"progress": True, **options})
 
 
 def report_points(result: Any) -> None:
     """Print a sweep's report; failed points end the command with exit status 3."""
-    from undulate.sweeps import PointsFailed
+    from undulate.sweeps import PointsFailed  # lazy: CLI start-up
 
     echo(result.report())
     if result.n_failed:
@@ -115,6 +118,4 @@ def user_path(path: Path) -> Path:
     Passed on to the library, so the messages that name it (a config error, say) name it the
     way the README shows.
     """
-    from undulate.paths import relative_to_cwd
-
     return relative_to_cwd(path)

@@ -10,6 +10,9 @@ Writes into the report folder (default ``results/report/``):
   script, no font or style sheet from elsewhere), from the Jinja2 template
   ``undulate/report/templates/report.html.j2``.
 
+``--robustness DIR`` adds beside each claim the share of the plausible parameters in which it
+holds, from a folder of ``undulate robustness`` (:mod:`undulate.report.shares`).
+
 ``--update-readme FILE`` rewrites the block between :data:`README_BEGIN` and :data:`README_END`
 with :func:`readme_block` of the claims (nothing else of the file changes); ``--check
 EXPECTED.json`` compares the claims with a stored evaluation (:func:`check_claims`) and fails
@@ -19,18 +22,23 @@ with exit status 4 when one changed; ``--write-expected FILE`` stores this evalu
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import pandas as pd
 
 from undulate import __version__, storage
 from undulate import config as cfg
 from undulate.config.loader import read_text
 from undulate.errors import StorageError, UndulateError
 from undulate.paths import display_path
+from undulate.provenance import git_commit, now_iso
 from undulate.report import claims as claims_mod
+from undulate.report import shares as robustness_mod
 from undulate.report import why as why_mod
-from undulate.report.figures import MIME, Drawn, Figure, section_figures
+from undulate.report.figures import MIME, Drawn, Section, section_figures
 from undulate.report.markdown import (
     BASIS_LEGEND,
     basis_text,
@@ -46,6 +54,7 @@ from undulate.report.markdown import readme_block_of as readme_block_of
 from undulate.report.params import SETTING, parameter_rows
 from undulate.report.reproduce import RECORD
 from undulate.report.spec import OPTIMA_RUNS, ClaimsFile, Manifest, resolve
+from undulate.sweeps.kinds import get_kind
 
 MAX_RECORD_BYTES = 16 * 1024 * 1024  # a reproduce.json is a few KB
 
@@ -59,15 +68,6 @@ class ClaimsChanged(UndulateError):
 
 
 @dataclass
-class Section:
-    id: str
-    title: str
-    about: str
-    figures: list[Figure] = field(default_factory=list)
-    claims: list[dict[str, Any]] = field(default_factory=list)
-
-
-@dataclass
 class ReportResult:
     out_dir: Path
     records: list[dict[str, Any]]
@@ -75,6 +75,7 @@ class ReportResult:
     notes: list[str] = field(default_factory=list)
     checked_against: Path | None = None
     readme: Path | None = None
+    robustness: dict[str, Any] | None = None  # the header of report --robustness
 
     def report(self) -> str:
         s = claims_mod.summary(self.records)
@@ -86,6 +87,12 @@ class ReportResult:
             lines.append(
                 f"  {r['id']:<{width}}  {r['verdict']:<12}  {basis_text(r):<18}  "
                 f"paper {r['paper']}; ours {r['ours']}"
+            )
+        if self.robustness is not None:
+            judged = sum(r.get("robustness") is not None for r in self.records)
+            lines.append(
+                f"robustness column from {self.robustness['folder']}: {judged} of "
+                f"{len(self.records)} claims judged ({self.robustness['n_samples']} samples)"
             )
         if self.readme is not None:
             lines.append(f"updated the generated block of {display_path(self.readme)}")
@@ -124,8 +131,6 @@ def _read_record(studies_dir: Path) -> dict[str, Any]:
 
 def read_tables(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     """Every sweep study's ``points.parquet`` that exists, by study id."""
-    import pandas as pd
-
     tables = {}
     for study in manifest.studies:
         path = studies_dir / study.id / "points.parquet"
@@ -137,11 +142,13 @@ def read_tables(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     return tables
 
 
-def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
+def parameter_set(
+    studies_dir: Path, manifest: Manifest, overrides: Sequence[str] = ()
+) -> dict[str, Any]:
     """Which parameter set the studies used: every value's provenance tag, counted, and the
-    values tagged estimated or fitted (a calibrated set has fitted values)."""
-    from undulate.sweeps.kinds import get_kind
-
+    values tagged estimated or fitted (a calibrated set has fitted values). Its name is the one
+    a ``--set parameter_set=NAME`` of ``overrides`` (the reproduce record's) gave, else told
+    from the tags."""
     for study in manifest.studies:
         path = studies_dir / study.id / "sweep.resolved.yaml"
         if study.kind == OPTIMA_RUNS or not path.is_file():
@@ -163,8 +170,13 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
             name, kind = "paper-estimate", "estimated (the shipped defaults)"
         else:
             name, kind = "custom", "user values (see the tags)"
+        named = [
+            o.partition("=")[2].strip().strip("'\"")
+            for o in overrides
+            if _set_field(o) == "parameter_set"
+        ]
         return {
-            "name": name,
+            "name": named[-1] if named else name,
             "kind": kind,
             "counts": counts,
             "values": rows,
@@ -174,9 +186,14 @@ def parameter_set(studies_dir: Path, manifest: Manifest) -> dict[str, Any]:
     return {"name": "unknown", "kind": "unknown", "counts": {}, "values": [], "notes": []}
 
 
+def _set_field(override: str) -> str:
+    """The field a ``--set FIELD=VALUE`` override names."""
+    return override.partition("=")[0].strip()
+
+
 # ------------------------------------------------------------------------------------ html
 def _render_html(context: dict[str, Any]) -> str:
-    import jinja2
+    import jinja2  # lazy: jinja2 only for the report
 
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("undulate.report", "templates"),
@@ -198,19 +215,20 @@ def build_report(
     write_expected: str | Path | None = None,
     compare: list[str | Path] | None = None,
     evidence: why_mod.Evidence | None = None,
+    robustness: str | Path | None = None,
 ) -> ReportResult:
     """Evaluate the claims on a reproduced folder and write the report; see the module doc.
 
     ``compare``: other reproduced folders (another parameter set, say), whose verdicts are shown
     beside each claim's; the claims, the check and the README use ``studies_dir`` only.
+    ``robustness``: a finished folder of ``undulate robustness`` whose shares are shown beside
+    each claim it judged (``not judged`` beside the others), checked before anything is written.
     ``evidence``: what the calibration and reach studies found, shown beside each failing claim
     (default: :func:`undulate.report.why.load_evidence` from their usual folders).
 
     Everything is written before ``check`` is applied: a failed check raises
     :class:`ClaimsChanged` after the report and the README are up to date.
     """
-    from undulate.provenance import git_commit, now_iso
-
     studies_dir = Path(studies_dir)
     # the files given as options first: a bad one is refused before anything is read or written
     expected = _read_expected(Path(check)) if check is not None else None
@@ -220,6 +238,12 @@ def build_report(
     manifest_path = Path(record["manifest"])
     manifest: Manifest = cfg.load_config(Manifest, manifest_path)
     spec: ClaimsFile = cfg.load_config(ClaimsFile, resolve(manifest_path, manifest.claims))
+    robust = (
+        robustness_mod.read_robustness(Path(robustness), spec.claims)
+        if robustness is not None
+        else None
+    )
+    robust_header = robust["header"] if robust is not None else None
     claim = storage.claim_folder(  # never into a folder of other files: it prunes figures/
         out_dir,
         kind="report",
@@ -236,6 +260,8 @@ def build_report(
     for r, c in zip(records, spec.claims):
         r["study_title"] = titles[c.study]
         r["substrate"] = c.substrate
+        if robust is not None:  # None: a claim the study did not judge
+            r["robustness"] = robust["shares"].get(c.id)
     evidence = evidence if evidence is not None else why_mod.load_evidence()
     for r, c in zip(records, spec.claims):
         r["_why"] = why_mod.explain(r, c.body, evidence)
@@ -259,7 +285,7 @@ def build_report(
     for old in figures_dir.glob("*"):  # figures of an earlier report that this one has not
         if old.is_file() and old.suffix in MIME and old.name not in kept:
             old.unlink()
-    params = parameter_set(studies_dir, manifest)
+    params = parameter_set(studies_dir, manifest, record.get("overrides", []))
     run = {
         "n_points": sum(s["n_points"] for s in record["studies"]),
         "n_computed": sum(s["n_computed"] for s in record["studies"]),
@@ -273,6 +299,8 @@ def build_report(
         "summary": claims_mod.summary(plain),
         "claims": plain,
     }
+    if robust is not None:
+        doc["robustness"] = robust["header"]
     expected_doc = dict(doc)  # --write-expected: the claims, not what this machine's studies say
     doc["why"] = {r["id"]: r["_why"] for r in records if r["_why"]}
     doc["evidence"] = {
@@ -305,10 +333,15 @@ def build_report(
         },
     )
     storage.write_text(
-        out / "report.md", report_md(manifest.paper, params, run, sections, compared)
+        out / "report.md",
+        report_md(manifest.paper, params, run, sections, compared, robust_header),
     )
     context = {
         "compared": compared,
+        "robustness": robust_header,
+        "robustness_column": robustness_mod.COLUMN,
+        "robustness_text": robustness_mod.header_text(robust_header) if robust_header else "",
+        "share_text": robustness_mod.share_text,
         "paper": manifest.paper,
         "params": params,
         "run": run,
@@ -334,10 +367,10 @@ def build_report(
     )
     owned = ["claims.json", "claims.parquet", "report.md", "index.html", "provenance.json"]
     claim.finish([*owned, *(figures_dir / name for name in sorted(kept))])  # the last file
-    result = ReportResult(out_dir=out, records=plain)
+    result = ReportResult(out_dir=out, records=plain, robustness=robust_header)
     if update_readme_path is not None:
         path = Path(update_readme_path)
-        update_readme(path, readme_block(plain))
+        update_readme(path, readme_block(plain, robust_header))
         result.readme = path
     if write_expected is not None:
         storage.write_json(Path(write_expected), {**expected_doc, **_compared_of(doc)})
@@ -357,7 +390,7 @@ def _compared(studies_dir: Path, manifest: Manifest, spec: ClaimsFile) -> dict[s
     tables = read_tables(studies_dir, manifest)
     overrides = list(record.get("overrides", []))
     label = studies_dir.name + (f" ({', '.join(overrides)})" if overrides else "")
-    params = parameter_set(studies_dir, manifest)
+    params = parameter_set(studies_dir, manifest, overrides)
     return {
         "label": label,
         "studies": str(studies_dir.resolve()),

@@ -6,14 +6,16 @@
 from __future__ import annotations
 
 import base64
+import filecmp
 import json
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.plots import report as plots  # matplotlib itself only when one is drawn
 from undulate.report.reproduce import ANIMATION, SNAPSHOTS
 from undulate.report.spec import OPTIMA_RUNS
 
@@ -50,9 +52,18 @@ class Figure:
         return f"data:{MIME[self.path.suffix]};base64,{data}"
 
 
-def _copy(src: Path, figures_dir: Path, name: str) -> Path:
-    import filecmp
+@dataclass
+class Section:
+    """One section of the report: a study's title, what it is about, its figures and claims."""
 
+    id: str
+    title: str
+    about: str
+    figures: list[Figure] = field(default_factory=list)
+    claims: list[dict[str, Any]] = field(default_factory=list)
+
+
+def _copy(src: Path, figures_dir: Path, name: str) -> Path:
     dst = figures_dir / name
     if dst.is_file() and filecmp.cmp(src, dst, shallow=False):
         return dst
@@ -114,8 +125,6 @@ def section_figures(
     figures_dir: Path,
     drawn: Drawn,
 ) -> list[Figure]:
-    from undulate.plots import report as plots  # matplotlib itself only when one is drawn
-
     study_dir = studies_dir / study.id
     mine = [r for r in records if r["study"] == study.id]
     if study.kind == OPTIMA_RUNS:

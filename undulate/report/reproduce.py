@@ -19,17 +19,29 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from undulate import __version__, storage
 from undulate import config as cfg
+from undulate.animation import animate_run
+from undulate.config.loader import read_text
 from undulate.errors import StorageError
+from undulate.paths import display_path
+from undulate.plots.run import plot_snapshots
+from undulate.provenance import now_iso
 from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, Manifest, Study, resolve
+from undulate.runs import run_simulation
+from undulate.sweeps import run_sweep, status_counts
+from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings, sharing_workers
+from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
+from undulate.sweeps.tables import material_hash
 
 RECORD = "reproduce.json"
 ANIMATION = "animation.gif"
@@ -70,8 +82,6 @@ class Reproduced:
         return sum(r.n_computed for r in self.runs)
 
     def report(self) -> str:
-        from undulate.paths import display_path
-
         lines = [r.line() for r in self.runs]
         n_points = sum(r.n_points for r in self.runs)
         lines.append(
@@ -82,11 +92,28 @@ class Reproduced:
         return "\n".join(lines)
 
 
-def _other_caches(out_dir: Path, but: Path) -> list[Any]:
-    """The run caches of the folder's studies other than ``but``, in name order."""
-    from undulate.sweeps.cache import RunCache
+def _other_caches(out_dir: Path, but: Path, share_with: Sequence[Path] = ()) -> list[Any]:
+    """The run caches of the folder's studies other than ``but``, in name order, then those of
+    the studies of the ``share_with`` folders."""
 
-    return [RunCache(d / "points") for d in sorted(out_dir.iterdir()) if d.is_dir() and d != but]
+    mine = [d for d in sorted(out_dir.iterdir()) if d.is_dir() and d != but]
+    theirs = [d for folder in share_with for d in sorted(folder.iterdir()) if d.is_dir()]
+    return [RunCache(d / "points") for d in [*mine, *theirs]]
+
+
+def _shared_folders(share_with: Sequence[str | Path], out_dir: Path) -> list[Path]:
+    """The ``--share-with`` folders, each checked to be another reproduce folder (a
+    StorageError otherwise): their runs are only read, and linked in by run key, which names
+    a run's physics, so a shared run is the run this folder would compute."""
+    folders = []
+    for given in share_with:
+        folder = Path(given)
+        if not folder.is_dir() or storage.folder_kind(folder) != "reproduce":
+            raise StorageError(f"--share-with {folder}: not a folder written by undulate reproduce")
+        if out_dir.exists() and folder.resolve() == out_dir.resolve():
+            raise StorageError(f"--share-with {folder}: that is the --out folder itself")
+        folders.append(folder)
+    return folders
 
 
 def _run_sweep_study(
@@ -95,17 +122,15 @@ def _run_sweep_study(
     out_dir: Path,
     overrides: list[str],
     run_options: dict[str, Any],
+    share_with: Sequence[Path] = (),
 ) -> tuple[StudyRun, Any, Any]:
-    from undulate.sweeps import run_sweep, status_counts
-    from undulate.sweeps.cache import RunCache
-    from undulate.sweeps.kinds import get_kind
 
     kind = get_kind(study.kind)
     sweep = cfg.load_config(kind.config_model(), config_path, overrides)
     points = kind.points(sweep)
     study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
     cache = RunCache(study_dir / "points")
-    linked = cache.adopt([p.run_key for p in points], _other_caches(out_dir, study_dir))
+    linked = cache.adopt([p.run_key for p in points], _other_caches(out_dir, study_dir, share_with))
     result = run_sweep(
         kind=study.kind,
         sweep=sweep,
@@ -144,8 +169,6 @@ def optimum_overrides(summary_row: Any, table: Any, sweep: Any = None) -> list[s
         label = best.get(f"k{j}_label")
         joints.append(str(int(label)) if label is not None and label == label else None)
     if sweep is not None:
-        from undulate.sweeps.tables import material_hash
-
         materials = {material_hash(m): m for m in sweep.materials}
         used = [materials.get(best.get(f"k{j}_material_hash")) for j in range(1, n + 1)]
         if all(m is not None for m in used):
@@ -185,8 +208,6 @@ def _run_optima(
     command: list[str],
     source_sweep: Any = None,
 ) -> StudyRun:
-    from undulate.runs import run_simulation
-
     t0 = time.perf_counter()
     study_dir = storage.check_output_dir(out_dir / study.id, f"study folder of {study.id}")
     n_computed = n_reused = 0
@@ -227,10 +248,6 @@ def _run_optima(
 
 
 def _run_figures(run_dir: Path, period_s: float, n_avg: int) -> None:
-    import pandas as pd
-
-    from undulate.animation import animate_run
-    from undulate.plots.run import plot_snapshots
 
     frame = pd.read_parquet(run_dir / "trajectory.parquet")
     plot_snapshots(frame, run_dir / SNAPSHOTS, period_s)
@@ -244,7 +261,6 @@ def _earlier_studies(out: Path, overrides: list[str]) -> list[dict[str, Any]]:
     path = out / RECORD
     if not path.exists():
         return []
-    from undulate.config.loader import read_text
 
     try:
         record = json.loads(read_text(path, RECORD, max_bytes=16 * 1024 * 1024, error=StorageError))
@@ -277,11 +293,12 @@ def run_studies(
     execution: ExecutionSettings | None = None,
     command: list[str] | None = None,
     warn: Callable[[str], None] = stderr_warning,
+    share_with: Sequence[str | Path] = (),
 ) -> Reproduced:
     """Run the manifest's studies in order into ``out_dir`` (``only``: these ids, and the
-    studies their optima runs need); ``overrides`` apply to every study's config."""
-    from undulate.provenance import now_iso
-
+    studies their optima runs need); ``overrides`` apply to every study's config.
+    ``share_with``: other reproduce folders (another parameter set's, say) whose stored runs
+    are linked into a study's store wherever a point's physics is the same as theirs."""
     execution = execution or ExecutionSettings(progress=True)
     t0 = time.perf_counter()
     started = now_iso()
@@ -305,6 +322,7 @@ def run_studies(
         inputs=[storage.file_input("manifest", manifest_path)],
     )
     earlier = _earlier_studies(check.folder, list(overrides or []))
+    shared = _shared_folders(share_with, Path(out_dir))
     claim = check.start()
     out = claim.folder
     options = {
@@ -331,7 +349,7 @@ def run_studies(
             )
         else:
             run, results[study.id], sweeps[study.id] = _run_sweep_study(
-                study, config_path, out, list(overrides or []), options
+                study, config_path, out, list(overrides or []), options, shared
             )
         runs.append(run)
     wall = time.perf_counter() - t0

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from undulate import config as cfg
 from undulate import storage
@@ -35,7 +35,10 @@ from undulate.studies.design import (
     Choice,
     DesignVariable,
     bound_values,
+    check_design,
+    expand_all,
     experiment_at,
+    integer_fields,
     largest_body,
     point_store_batch,
 )
@@ -51,9 +54,7 @@ from undulate.studies.optimizers import (
 )
 from undulate.studies.trials import Constraints as Constraints
 from undulate.studies.trials import trial_record, trials_frame, write_trials
-
-if TYPE_CHECKING:
-    from undulate.sweeps.execution import ExecutionSettings
+from undulate.sweeps.execution import ExecutionSettings, shared_workers
 
 Objective = Literal["speed", "cost_of_transport", "pareto"]
 OBJECTIVES: tuple[str, ...] = ("speed", "cost_of_transport", "pareto")
@@ -173,8 +174,6 @@ def optimize(
     ``stop_after_generations`` ends this call early (the checkpoint stays; tests use it).
     ``execution`` defaults to two local workers, no progress.
     """
-    from undulate.sweeps.execution import ExecutionSettings, shared_workers
-
     execution = execution or ExecutionSettings()
 
     if objective not in OBJECTIVES:
@@ -427,3 +426,30 @@ def _evaluate_designs(
 
 def load_base(config_path: str | Path, overrides: Sequence[str]) -> cfg.Experiment:
     return cfg.load_config(cfg.Experiment, Path(config_path), list(overrides))
+
+
+def checked_design(
+    *,
+    config_path: str | Path,
+    overrides: Sequence[str],
+    vary: Sequence[str],
+    parse: Callable[[str], DesignVariable],
+) -> tuple[cfg.Experiment, list[DesignVariable]]:
+    """The experiment of ``config_path`` with ``overrides``, and the ``--vary`` texts (read by
+    ``parse``) expanded over it (``joints.*``), every one checked against it, at its bounds too;
+    a linear variable over an integer field with whole-number bounds becomes an integer one.
+    Optimize and sensitivity read their design variables through here (CLI and Python API)."""
+
+    base = load_base(config_path, overrides)
+    variables = expand_all([parse(text) for text in vary], base.model_dump(mode="json"))
+    check_design(base, variables)
+    variables = integer_fields(base, variables)
+    check_bounds(base, variables)
+    return base, variables
+
+
+def default_study_dir(command: str, base: cfg.Experiment, **parts: object) -> Path:
+    """The default study folder: results/<command>/<the study's hash, 12 digits>, so that the
+    same study lands in the same folder and resumes."""
+    key = study_hash(experiment=base.model_dump(mode="json"), **parts)
+    return Path("results") / command / key[:12]

@@ -15,22 +15,25 @@ analytic function through the same code path.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
+import pandas as pd
 
 from undulate import config as cfg
 from undulate import storage
 from undulate.config.errors import not_one_of
-from undulate.config.limits import MAX_STUDY_RUNS
+from undulate.config.limits import MAX_STUDY_RUNS, check_seed
 from undulate.config.space import Variable
 from undulate.errors import ConfigError
-
-if TYPE_CHECKING:
-    from undulate.sweeps.execution import ExecutionSettings
+from undulate.metrics import flat_columns
+from undulate.plots.studies import plot_indices
+from undulate.studies.design import experiment_at, point_store_batch
+from undulate.sweeps.execution import ExecutionSettings
 
 Method = Literal["morris", "sobol"]
 METHODS: tuple[str, ...] = ("morris", "sobol")
@@ -85,12 +88,12 @@ def sample_unit(
     points each) or Saltelli's scheme (``samples`` base points, a power of 2)."""
     problem = _problem(variables)
     if method == "morris":
-        from SALib.sample import morris
+        from SALib.sample import morris  # lazy: SALib, only for sensitivity
 
         return morris.sample(problem, samples, num_levels=MORRIS_LEVELS, seed=seed)
     if samples < 2 or samples & (samples - 1):
         raise ConfigError(f"--samples: Sobol needs a power of 2 (got {samples})")
-    from SALib.sample import sobol
+    from SALib.sample import sobol  # lazy: SALib, only for sensitivity
 
     return sobol.sample(problem, samples, calc_second_order=False, seed=seed)
 
@@ -107,7 +110,7 @@ def analyse(
     """The indices of one output ``y`` (one value per sample) with bootstrap intervals."""
     problem = _problem(variables)
     if method == "morris":
-        from SALib.analyze import morris
+        from SALib.analyze import morris  # lazy: SALib, only for sensitivity
 
         res = morris.analyze(
             problem,
@@ -120,7 +123,7 @@ def analyse(
         )
         keys = ("mu", "mu_star", "sigma", "mu_star_conf")
     else:
-        from SALib.analyze import sobol
+        from SALib.analyze import sobol  # lazy: SALib, only for sensitivity
 
         res = sobol.analyze(
             problem,
@@ -145,15 +148,18 @@ def sensitivity(
     out_dir: Path,
     figures: bool = True,
     meta: dict[str, Any] | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> SensitivityResult:
     """Sample, run the samples through ``model``, analyse every output; write
     ``indices.parquet``, ``samples.parquet``, ``sensitivity.json`` and the bar chart.
 
+    ``log`` receives a progress line as each phase starts (the runs, each output's analysis,
+    the files) and when it ends, with the time it took; the runs' own progress (runs done of
+    those to compute, ETA) is the model's (the run cache's progress bar or lines).
+
     An output with a missing value (a failed run, no cost of transport at a speed <= 0) in any
     sample is left out of the analysis with a note: the methods need every sample.
     """
-    import pandas as pd
-
     if method not in METHODS:
         raise ConfigError(not_one_of("--method", method, list(METHODS)))
     if not variables:
@@ -168,9 +174,17 @@ def sensitivity(
         inputs=[storage.hash_input("experiment", experiment)] if experiment else [],
     )
     out_dir = claim.folder
+    tell = _phases(log)
     unit = sample_unit(variables, method=method, samples=samples, seed=seed)
     values = [{v.path: v.from_unit(float(u)) for v, u in zip(variables, row)} for row in unit]
+    design = (
+        f"{samples} trajectories of {len(variables) + 1} runs"
+        if method == "morris"
+        else f"{samples} base samples x {len(variables) + 2} runs"
+    )
+    tell(f"running {len(values)} samples ({design}; stored runs are reused)")
     results = model(values)
+    tell(f"{len(values)} samples run")
     if len(results) != len(values):
         raise ValueError(f"the model returned {len(results)} results for {len(values)} samples")
     frame = pd.DataFrame([{"sample": i, **v} for i, v in enumerate(values)])
@@ -191,6 +205,7 @@ def sensitivity(
                 "computed"
             )
             continue
+        tell(f"analysing {output} ({RESAMPLES} bootstrap resamples)")
         idx = analyse(variables, unit, y, method=method, seed=seed)
         key = "mu_star" if method == "morris" else "ST"
         order = np.argsort(-idx[key], kind="stable")
@@ -215,6 +230,7 @@ def sensitivity(
         if n_nc:
             notes.append(f"{n_nc} samples had not converged; their values are used")
     indices = pd.DataFrame(rows)
+    tell("writing the tables" + (" and the bar chart" if figures and len(indices) else ""))
     storage.write_parquet(
         out_dir / "samples.parquet",
         samples_frame,
@@ -243,12 +259,22 @@ def sensitivity(
     )
     figs: list[Path] = []
     if figures and len(indices):
-        from undulate.plots.studies import plot_indices
-
         figs.append(plot_indices(indices, out_dir / "indices.png"))
     owned = ["samples.parquet", "indices.parquet", "sensitivity.json", "points"]
     claim.finish([*owned, *figs])  # the last file
     return SensitivityResult(out_dir, method, indices, samples_frame, notes, figs)
+
+
+def _phases(log: Callable[[str], None] | None) -> Callable[[str], None]:
+    """Sensitivity's progress lines: ``sensitivity: <phase>; <s> s`` (elapsed since the
+    start), or nothing without ``log``."""
+    t0 = time.perf_counter()
+
+    def tell(phase: str) -> None:
+        if log is not None:
+            log(f"sensitivity: {phase}; {time.perf_counter() - t0:.0f} s")
+
+    return tell
 
 
 def experiment_model(
@@ -260,9 +286,6 @@ def experiment_model(
     """Samples as experiments (``base`` with the values set), run through the run cache:
     every metric of a run is an output; ``status`` and ``config_hash`` go along. ``execution``
     defaults to two local workers, no progress."""
-    from undulate.studies.design import experiment_at, point_store_batch
-    from undulate.sweeps.execution import ExecutionSettings
-
     batch = point_store_batch(store_dir=store_dir, execution=execution or ExecutionSettings())
 
     def run(values: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -285,8 +308,6 @@ def experiment_model(
 def check_size(method: str, samples: int, d: int, seed: int) -> int:
     """The number of runs of a study of ``samples`` for ``d`` inputs, refused (one ConfigError)
     past ``MAX_STUDY_RUNS``, before anything is sampled; ``seed`` is checked too."""
-    from undulate.config.limits import check_seed
-
     check_seed(seed)
     if samples < 2:
         raise ConfigError(f"--samples: at least 2 (got {samples})")
@@ -301,8 +322,6 @@ def check_size(method: str, samples: int, d: int, seed: int) -> int:
 
 def check_outputs(base: cfg.Experiment, outputs: Sequence[str]) -> None:
     """Every ``--output`` is a numeric run metric (the points table's metric columns)."""
-    from undulate.metrics import flat_columns
-
     allowed = [c for c in flat_columns(base.body.n_links) if c != "converged"]
     for output in outputs:
         if output not in allowed:

@@ -37,11 +37,14 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import fcntl
 import functools
+import hashlib
 import json
 import math
 import os
 import re
+import shutil
 import zlib
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -52,11 +55,11 @@ import numpy as np
 
 from undulate import __version__, storage
 from undulate.config.hashing import physics_content
-from undulate.errors import StorageError
+from undulate.errors import StorageError, one_line
+from undulate.metrics import RawWindow, metric_row, metrics_version, not_converged_message
 
 if TYPE_CHECKING:
     from undulate import config as cfg
-    from undulate.metrics import RawWindow
 
 RUN_FORMAT = "undulate-run/3"
 SUFFIX = ".run"
@@ -224,7 +227,6 @@ def decode_arrays(layout: Any, payload: bytes) -> dict[str, np.ndarray]:
 def check_raw(arrays: dict[str, np.ndarray], n_links: int) -> RawWindow:
     """The raw window of these arrays; ValueError if they are not one of a body of
     ``n_links``."""
-    from undulate.metrics import RawWindow
 
     names = set(RawWindow.ARRAYS)
     required = names - {"phi_cmd_rad", "servo_saturated"}
@@ -302,7 +304,6 @@ class StoredRun:
 
 
 def _sha256(data: bytes) -> str:
-    import hashlib
 
     return hashlib.sha256(data).hexdigest()
 
@@ -459,8 +460,6 @@ class RunCache:
             except FileExistsError:
                 continue
             except OSError:  # another file system, or no hard links
-                import shutil
-
                 with storage.atomic_path(dst) as tmp:
                     shutil.copyfile(src, tmp)
             n += 1
@@ -609,7 +608,6 @@ class RunCache:
         """Keep the metric columns of a run computed where it ran (a worker, with the metrics
         version it had), so :meth:`rows` does not compute them again; columns of another
         metrics version than this process's are ignored."""
-        from undulate.metrics import metrics_version
 
         if stored.raw is not None and version == metrics_version():
             self._cache_metrics(stored, version, metrics)
@@ -634,8 +632,6 @@ class RunCache:
     ) -> dict[str, dict[str, Any]]:
         """The row of every run: its metric columns (computed from its raw window, or taken
         from the metrics cache), ``status`` and ``message``, its run facts, and ``stale``."""
-        from undulate.metrics import metrics_version
-
         version = metrics_version()
         folder = self.folder / METRICS_FOLDER / version
         out = {}
@@ -682,13 +678,9 @@ def metric_columns(
 ) -> tuple[dict[str, Any] | None, str | None]:
     """The metric columns of one run as JSON gives them back (NaN as None), or None and the
     error when a metric raises."""
-    from undulate.metrics import metric_row
-
     try:
         return json.loads(storage.canonical_json(metric_row(raw, experiment))), None
     except Exception as exc:  # any bug in a metric: a row of its own, never a failed run
-        from undulate.sweeps.execution import one_line
-
         return None, one_line(exc)
 
 
@@ -720,13 +712,10 @@ def _row(
         if metrics.get("converged"):
             row.update(status="ok", message="")
         else:
-            change = metrics.get("convergence_rel_change")
-            change = math.nan if change is None else change
             row.update(
                 status="not_converged",
-                message=(
-                    f"per-period displacement changed by {change:.3g} "
-                    f"> convergence_tol {experiment.protocol.convergence_tol:g}"
+                message=not_converged_message(
+                    metrics.get("steady_error_mm_s"), metrics.get("periods_integrated"), experiment
                 ),
             )
     row["wall_time_s"] = run["wall_time_s"]
@@ -740,8 +729,6 @@ def folder_lock(folder: Path) -> Iterator[None]:
 
     ``flock`` locks die with their process, so a killed study never leaves a stale lock.
     """
-    import fcntl
-
     path = folder / ".lock"
     handle = open(path, "a+")  # noqa: SIM115 (held open for the lock's lifetime, closed below)
     try:

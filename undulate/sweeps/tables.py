@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from undulate import config as cfg
+from undulate.metrics import metric_columns
 
 if TYPE_CHECKING:
     from undulate.sweeps.grid import Point
@@ -26,8 +27,9 @@ TIMING_COLUMNS = (
 USED_DEFAULT = ("ok",)
 USED_WITH_UNCONVERGED = ("ok", "not_converged")
 NOT_CONVERGED_WHY = (
-    "their per-period displacement still changed by more than protocol.convergence_tol between "
-    "the last two periods; run more periods (raise protocol.n_periods) or pass "
+    "the estimated remaining error of their window speed is over the budget "
+    "(protocol.steady_rtol, protocol.steady_atol_mm_s); allow more periods (protocol."
+    "max_periods and max_time_s; with stop: fixed, protocol.n_periods) or pass "
     "--include-unconverged to use them anyway"
 )
 
@@ -35,6 +37,23 @@ NOT_CONVERGED_WHY = (
 def used_statuses(include_unconverged: bool) -> tuple[str, ...]:
     """The statuses a summary, peak table, rank or 'best' uses."""
     return USED_WITH_UNCONVERGED if include_unconverged else USED_DEFAULT
+
+
+def fastest_used(points: pd.DataFrame, used: tuple[str, ...]) -> pd.DataFrame:
+    """The rows of ``points`` whose status is in ``used``, fastest first (ties by point)."""
+    valid = points[points["status"].isin(used)]
+    return valid.sort_values(["speed_mm_s", "point"], ascending=[False, True])
+
+
+def point_counts(points: pd.DataFrame, valid: pd.DataFrame) -> dict[str, int]:
+    """A summary row's counts: points, by status, and those used (``valid``)."""
+    return {
+        "n_points": len(points),
+        "n_ok": int((points["status"] == "ok").sum()),
+        "n_not_converged": int((points["status"] == "not_converged").sum()),
+        "n_failed": int((points["status"] == "failed").sum()),
+        "n_used": len(valid),
+    }
 
 
 def _content_hash(doc: Any) -> str:
@@ -152,9 +171,6 @@ def build_table(
     if "speed_mm_s" not in frame:  # every point failed
         frame["speed_mm_s"] = np.nan
     frame["speed_mm_s"] = frame["speed_mm_s"].astype(float)
-    if n_joints == 3:
-        k = [frame[f"k{j}_stiffness_N_m_per_rad"] for j in (1, 2, 3)]
-        frame["law_k1_le_k2_gt_k3"] = (k[0] <= k[1]) & (k[1] > k[2])
     ranked = frame["status"].isin(used_statuses(include_unconverged))
     frame["rank"] = (
         frame["speed_mm_s"]
@@ -175,7 +191,6 @@ def build_table(
     ]
     fields = list(points[0].coords) if points else []  # a grid over config fields
     grid = ["body_hash", *fields] + [c for c in frame.columns if JOINT_COLUMN.fullmatch(c)]
-    from undulate.metrics import metric_columns
 
     metrics = [c for c in metric_columns(n_joints + 2) if c in frame.columns and c not in first]
     order = first + grid + metrics

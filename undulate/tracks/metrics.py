@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from undulate import friction_laws
+from undulate import friction_laws, storage
 from undulate.errors import DataError
 from undulate.metrics import body_wave, path_measures
 
@@ -111,8 +111,6 @@ class TrackMetrics:
         }
 
     def units(self) -> dict[str, str]:
-        from undulate import storage
-
         return storage.column_units(list(self.as_dict()))
 
     def report_lines(self) -> list[str]:
@@ -147,7 +145,7 @@ def split_unit(name: str) -> tuple[str, str]:
 
 def estimate_period(markers: MarkerSet) -> float:
     """The drive period from the head marker's lateral motion about the centre of mass [s]."""
-    from scipy.optimize import minimize_scalar
+    from scipy.optimize import minimize_scalar  # lazy: scipy, slow to import
 
     t = markers.t_s - markers.t_s[0]
     rel = markers.xy_m[:, -1] - markers.com_m
@@ -191,7 +189,7 @@ def estimate_period(markers: MarkerSet) -> float:
 
 
 def _resample(markers: MarkerSet, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy, slow to import
 
     xy = CubicSpline(markers.t_s, markers.xy_m, axis=0)(t_new)
     com = CubicSpline(markers.t_s, markers.com_m, axis=0)(t_new)
@@ -390,6 +388,21 @@ def substrate_mu_n_max(substrate: Any, markers: MarkerSet) -> float:
     return friction_laws.mu_max(substrate.normal, float(np.hypot(v[..., 0], v[..., 1]).max()))
 
 
+def has_every_centre(keys: tuple[str, ...] | list[str], n_links: int) -> bool:
+    return {f"c{i}" for i in range(1, n_links + 1)} <= set(keys)
+
+
+def com_from_markers(xy: np.ndarray, keys: tuple[str, ...], masses: list[float]) -> np.ndarray:
+    """The centre of mass when every link carries a centre marker (mass-weighted mean of the
+    centres, exactly the model's), otherwise the plain mean of the markers (an estimate)."""
+    n = len(masses)
+    if has_every_centre(keys, n):
+        idx = [keys.index(f"c{i}") for i in range(1, n + 1)]
+        w = np.asarray(masses) / float(np.sum(masses))
+        return np.einsum("fkd,k->fd", xy[:, idx], w)
+    return xy.mean(axis=1)
+
+
 def marker_set_from_frame(
     frame: Any,
     keys: tuple[str, ...],
@@ -398,7 +411,6 @@ def marker_set_from_frame(
     body_length_m: float,
 ) -> MarkerSet:
     """The markers ``keys`` (``c{i}``, ``p{j}``) of a trajectory table (a trial's or a run's)."""
-    from undulate.tracks.trial import com_from_markers
 
     missing = [k for k in keys if f"x_{k}_m" not in frame.columns]
     if missing:

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from undulate.config import StiffnessSweep
 from undulate.sweeps.kinds.base import SweepKind
 
 if TYPE_CHECKING:
@@ -24,25 +25,27 @@ class StiffnessKind(SweepKind):
     summary_users = "ranks and summary"
 
     def config_model(self) -> type[cfg.Model]:
-        from undulate.config import StiffnessSweep
-
         return StiffnessSweep
 
     def points(self, sweep: cfg.StiffnessSweep) -> list[Point]:
-        from undulate.sweeps.grid import stiffness_points
+        from undulate.sweeps.grid import stiffness_points  # lazy: CLI start-up
 
         return stiffness_points(sweep)
+
+    def own_columns(self, table: pd.DataFrame) -> pd.DataFrame:
+        """The paper's law column (bodies of three passive joints)."""
+        return with_law_columns(table)
 
     def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
         return stiffness_summary(table, include_unconverged)
 
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Per substrate a ranking and heatmaps (three joints only), and the uniform bodies."""
-        from undulate.plots import sweep as plots
+        from undulate.plots import sweep as plots  # lazy: CLI start-up
 
         figs: list[Path] = []
         for substrate, sub in table.groupby("substrate", sort=False):
-            if "law_k1_le_k2_gt_k3" in sub:
+            if LAW_COLUMN in sub:
                 figs.append(
                     plots.plot_stiffness_ranking(
                         sub, out_dir / f"ranking_{substrate}.png", substrate
@@ -74,6 +77,22 @@ class StiffnessKind(SweepKind):
         return lines
 
 
+LAW_COLUMN = "law_k1_le_k2_gt_k3"
+"""Whether a body of three passive joints obeys the paper's law ``k1 <= k2 > k3`` (joint
+stiffnesses tail to head; Yaqoob et al. 2023, section 3)."""
+
+
+def with_law_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with :data:`LAW_COLUMN` when its bodies have three passive joints (the law is
+    the paper's, for 5-link bodies); unchanged otherwise."""
+    from undulate.sweeps.tables import n_joints_of  # lazy: CLI start-up
+
+    if n_joints_of(table) != 3:
+        return table
+    k = [table[f"k{j}_stiffness_N_m_per_rad"] for j in (1, 2, 3)]
+    return table.assign(**{LAW_COLUMN: (k[0] <= k[1]) & (k[1] > k[2])})
+
+
 def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
     """Per substrate: optimum, best uniform body, gain, how the top 5/10 obey ``k1 <= k2 > k3``.
 
@@ -81,18 +100,22 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
     many points of the substrate were not (failed ones never are). A uniform body has the same
     material (by content hash) on every joint.
     """
-    import pandas as pd
+    import pandas as pd  # lazy: CLI start-up
 
-    from undulate.sweeps.tables import n_joints_of, shared_names_note, used_statuses
+    from undulate.sweeps.tables import (  # lazy: CLI start-up
+        fastest_used,
+        n_joints_of,
+        point_counts,
+        shared_names_note,
+        used_statuses,
+    )
 
     out = []
     n_joints = n_joints_of(table)
     used = used_statuses(include_unconverged)
     note = shared_names_note(table)
     for substrate, sub in table.groupby("substrate", sort=False):
-        valid = sub[sub["status"].isin(used)].sort_values(
-            ["speed_mm_s", "point"], ascending=[False, True]
-        )
+        valid = fastest_used(sub, used)
         same = [f"k{j}_material_hash" for j in range(1, n_joints + 1)]
         if not all(c in valid for c in same):  # a table from before material hashes
             same = [f"k{j}_stiffness_N_m_per_rad" for j in range(1, n_joints + 1)]
@@ -101,11 +124,7 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
         best_u = uniform.iloc[0] if len(uniform) else None
         rec: dict[str, Any] = {
             "substrate": substrate,
-            "n_points": len(sub),
-            "n_ok": int((sub["status"] == "ok").sum()),
-            "n_not_converged": int((sub["status"] == "not_converged").sum()),
-            "n_failed": int((sub["status"] == "failed").sum()),
-            "n_used": len(valid),
+            **point_counts(sub, valid),
             "n_left_out": len(sub) - len(valid),
             "includes_unconverged": include_unconverged,
             "optimum": best["combination"] if best is not None else None,
@@ -118,10 +137,10 @@ def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) ->
         rec["gain_over_uniform_pct"] = 100.0 * (
             rec["optimum_speed_mm_s"] / rec["best_uniform_speed_mm_s"] - 1.0
         )
-        if "law_k1_le_k2_gt_k3" in valid:
-            rec["law_top5"] = int(valid["law_k1_le_k2_gt_k3"].head(5).sum())
-            rec["law_top10"] = int(valid["law_k1_le_k2_gt_k3"].head(10).sum())
-            rec["law_all"] = int(valid["law_k1_le_k2_gt_k3"].sum())
+        if LAW_COLUMN in valid:
+            rec["law_top5"] = int(valid[LAW_COLUMN].head(5).sum())
+            rec["law_top10"] = int(valid[LAW_COLUMN].head(10).sum())
+            rec["law_all"] = int(valid[LAW_COLUMN].sum())
         rec["shared_material_names"] = note
         out.append(rec)
     return pd.DataFrame(out)
