@@ -31,9 +31,15 @@ import undulate
 from undulate.plots.run import figure_body_wave, figure_paths
 
 OUT = Path("notebook-results")
-# a short protocol for this walk-through: 8 drive periods, the last 3 averaged (the shipped
-# experiments integrate 20 and average 5: use those for numbers you report)
-SHORT = {"protocol.n_periods": 8, "protocol.n_avg": 3, "protocol.samples_per_period": 50}
+# a short fixed protocol for this walk-through: 8 drive periods, the last 3 averaged (the shipped
+# experiments integrate until the window speed is inside the accuracy budget, docs/model.md §7:
+# use those for numbers you report)
+SHORT = {
+    "protocol.stop": "fixed",
+    "protocol.n_periods": 8,
+    "protocol.n_avg": 3,
+    "protocol.samples_per_period": 50,
+}
 
 # %% [markdown]
 # ## Load the default experiment

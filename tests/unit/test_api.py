@@ -4,6 +4,7 @@ against what its command gives; bad input is a domain error naming what is wrong
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import textwrap
@@ -17,8 +18,22 @@ from undulate import api
 from undulate.cli import app
 from undulate.errors import ConfigError, StorageError
 
-SHORT = {"protocol.n_periods": 4, "protocol.n_avg": 2, "protocol.samples_per_period": 25}
+SHORT = {
+    "protocol.stop": "fixed",
+    "protocol.n_periods": 4,
+    "protocol.n_avg": 2,
+    "protocol.samples_per_period": 25,
+}
 SHORT_TEXTS = [f"{k}={v}" for k, v in SHORT.items()]
+
+
+def plain(metrics: dict) -> dict:
+    """Metrics as JSON gives them back: NaN (no steady-state estimate of a short fixed run)
+    as None, so that equal runs compare equal."""
+    return {
+        k: None if isinstance(v, float) and math.isnan(v) else v
+        for k, v in json.loads(json.dumps(metrics)).items()
+    }
 
 
 def test_import_undulate_loads_no_heavy_module_and_names_the_api():
@@ -70,10 +85,10 @@ def test_simulate_gives_the_metrics_of_undulate_simulate(tmp_path):
 
     in_memory = undulate.simulate(overrides=SHORT)
     assert in_memory.run_dir is None
-    assert json.loads(json.dumps(in_memory.metrics.as_dict())) == written
+    assert plain(in_memory.metrics.as_dict()) == plain(written)
     # the same run with a folder: the folder of the command, read back by read_results
     folder = undulate.simulate(overrides=SHORT, out_dir=tmp_path / "api", figures=False)
-    assert folder.metrics == in_memory.metrics
+    assert plain(folder.metrics.as_dict()) == plain(in_memory.metrics.as_dict())
     pd.testing.assert_frame_equal(folder.trajectory, in_memory.trajectory)
     results = undulate.read_results(tmp_path / "api")
     assert results.kind == "simulate"
@@ -95,7 +110,7 @@ def test_simulate_an_experiment_object_with_overrides_assigned_to_it():
     faster = undulate.simulate(base, overrides={"actuation.omega_rad_s": 12.0})
     assert faster.experiment.actuation.omega_rad_s == 12.0
     direct = undulate.simulate(overrides={**SHORT, "actuation.omega_rad_s": 12.0})
-    assert faster.metrics == direct.metrics
+    assert plain(faster.metrics.as_dict()) == plain(direct.metrics.as_dict())
 
 
 def test_sweep_stiffness_writes_a_resumable_folder_read_back_as_tables(tmp_path):
