@@ -1,5 +1,5 @@
-"""``undulate sweep``, ``undulate optimize``, ``undulate sensitivity`` and ``undulate
-robustness``: thin commands over :mod:`undulate.studies`."""
+"""``undulate optimize``, ``undulate sensitivity`` and ``undulate robustness``: thin commands
+over :mod:`undulate.studies` (``undulate sweep`` is a sweep kind's, :mod:`undulate.cli.sweeps`)."""
 
 from __future__ import annotations
 
@@ -13,42 +13,18 @@ from undulate import config as cfg
 from undulate.cli.support import (
     ReuseStaleOption,
     SetOption,
-    UnconvergedOption,
     config_option,
     echo,
     execution_settings,
     reports_errors,
     user_path,
 )
-from undulate.cli.sweeps import (
-    SHIPPED_SUBSTRATES,
-    BackendOption,
-    JobsOption,
-    RetryOption,
-    SchedulerOption,
-    run_sweep_command,
-)
+from undulate.cli.sweeps import BackendOption, JobsOption, SchedulerOption
 from undulate.config.errors import not_one_of
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
 
 ExperimentOption = config_option("simulate.yaml", "Experiment YAML (as for simulate).")
-GridOption = typer.Option(
-    ...,
-    "--grid",
-    "-g",
-    metavar="PATH=SPEC",
-    help="An axis (repeatable): PATH=START:STOP:STEP, PATH=log:LOW:HIGH:N or PATH=A,B,C "
-    "(numbers, or names and stiffness labels for a reference such as joints.1=1,3,5).",
-)
-FieldSubstrateOption = typer.Option(
-    None,
-    "--substrate",
-    "-s",
-    metavar="NAME",
-    help="Run on this substrate (repeatable): a shipped name "
-    f"({', '.join(SHIPPED_SUBSTRATES)}) or a .yaml path. Default: the experiment's.",
-)
 VaryOption = typer.Option(
     ...,
     "--vary",
@@ -86,39 +62,8 @@ def _design_study(
     return base, variables, out or default_study_dir(command, base, vary=list(vary), **parts)
 
 
-SweepOutOption = _out_option("sweep")
 OptimizeOutOption = _out_option("optimize")
 SensitivityOutOption = _out_option("sensitivity")
-
-
-@reports_errors
-def sweep(
-    grid: list[str] = GridOption,
-    config: Path = ExperimentOption,
-    set_: list[str] | None = SetOption,
-    substrate: list[str] | None = FieldSubstrateOption,
-    n_jobs: int = JobsOption,
-    out: Path | None = SweepOutOption,
-    backend: str = BackendOption,
-    scheduler: str | None = SchedulerOption,
-    retry_failed: bool = RetryOption,
-    reuse_stale: bool = ReuseStaleOption,
-    include_unconverged: bool = UnconvergedOption,
-) -> None:
-    """A grid over any config fields of an experiment, per substrate (a line plot for one
-    field, heat maps for two)."""
-    from undulate.studies.fields import field_sweep  # lazy: CLI start-up
-
-    execution = execution_settings(
-        n_jobs=n_jobs,
-        backend=backend,
-        scheduler=scheduler,
-        retry_failed=retry_failed,
-        reuse_stale=reuse_stale,
-    )
-    run_sweep_command(
-        field_sweep, config, set_, substrate, out, execution, include_unconverged, grid=grid
-    )
 
 
 ObjectiveOption = typer.Option(
@@ -351,7 +296,6 @@ def robustness(
 
 
 def register(app: typer.Typer) -> None:
-    app.command("sweep")(sweep)
     app.command("optimize")(optimize)
     app.command("sensitivity")(sensitivity)
     app.command("robustness")(robustness)

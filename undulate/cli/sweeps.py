@@ -1,9 +1,11 @@
 """The sweep commands, one per kind of study in :mod:`undulate.sweeps.kinds`, over
 :func:`undulate.sweeps.sweep_from_config`. Every sweep command takes the same options; a kind
-brings its command name, default config and help."""
+brings its command name, default config and help texts, and the options of its own (the field
+grid's ``--grid``) as data, which come first in its command."""
 
 from __future__ import annotations
 
+import inspect
 import sys
 from collections.abc import Callable
 from importlib import resources
@@ -22,7 +24,8 @@ from undulate.cli.support import (
     reports_errors,
     user_path,
 )
-from undulate.sweeps.kinds import KINDS
+from undulate.sweeps.kinds import KINDS, SweepKind
+from undulate.sweeps.kinds.base import KindOption
 
 # the shipped configs: package data of undulate.configs (see undulate.config.CONFIG_ROOT)
 CONFIGS = Path(str(resources.files("undulate.configs")))
@@ -82,22 +85,47 @@ OutOption = typer.Option(
 )
 
 
-def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text: str) -> None:
-    """The sweep commands share every option; only their config and help differ."""
-    config_default = config_option(default_config, "Sweep YAML.")
+def _kind_parameter(option: KindOption) -> inspect.Parameter:
+    """A kind's own option (plain data) as a parameter of its typer command."""
+    info = typer.Option(
+        ... if option.required else None, *option.flags, metavar=option.metavar, help=option.help
+    )
+    annotation = list[str] if option.required else list[str] | None
+    return inspect.Parameter(
+        option.name, inspect.Parameter.KEYWORD_ONLY, default=info, annotation=annotation
+    )
+
+
+def _register_sweep(app: typer.Typer, kind: SweepKind) -> None:
+    """The sweep commands share every option; their config, help texts and the kind's own
+    options (first, as the kind declares them) differ."""
+    config_default = config_option(kind.default_config, kind.config_help)
+    substrate_default = SubstrateOption
+    if kind.substrate_help is not None:
+        substrate_default = typer.Option(
+            None,
+            "--substrate",
+            "-s",
+            metavar="NAME",
+            help=kind.substrate_help.format(shipped=", ".join(SHIPPED_SUBSTRATES)),
+        )
+    out_default = OutOption
+    if kind.out_help is not None:
+        out_default = typer.Option(None, "--out", "-o", help=kind.out_help)
 
     @reports_errors
     def command(
         config: Path = config_default,
         set_: list[str] | None = SetOption,
-        substrate: list[str] | None = SubstrateOption,
+        substrate: list[str] | None = substrate_default,
         n_jobs: int = JobsOption,
-        out: Path | None = OutOption,
+        out: Path | None = out_default,
         backend: str = BackendOption,
         scheduler: str | None = SchedulerOption,
         retry_failed: bool = RetryOption,
         reuse_stale: bool = ReuseStaleOption,
         include_unconverged: bool = UnconvergedOption,
+        **kind_options: list[str] | None,
     ) -> None:
         from undulate.sweeps import sweep_from_config  # lazy: CLI start-up
 
@@ -116,16 +144,25 @@ def _register_sweep(app: typer.Typer, kind: str, default_config: str, help_text:
             out,
             execution,
             include_unconverged,
-            kind=kind,
+            kind=kind.command,
+            kind_options=kind_options,
         )
 
-    command.__doc__ = help_text
-    app.command(kind)(command)
+    # typer reads the options from the signature: the kind's own first, then the shared ones
+    # (every one keyword-only, as typer passes them)
+    shared = inspect.signature(command, eval_str=True).parameters.values()
+    parameters = [_kind_parameter(option) for option in kind.options] + [
+        p.replace(kind=inspect.Parameter.KEYWORD_ONLY)
+        for p in shared
+        if p.kind is not inspect.Parameter.VAR_KEYWORD
+    ]
+    command.__signature__ = inspect.Signature(parameters, return_annotation=None)  # type: ignore[attr-defined]
+    command.__annotations__ = {p.name: p.annotation for p in parameters} | {"return": None}
+    command.__doc__ = kind.help
+    app.command(kind.command)(command)
 
 
 def register(app: typer.Typer) -> None:
     """One command per kind of study, in the registry's order."""
     for kind in KINDS.values():
-        if kind.own_command:
-            continue
-        _register_sweep(app, kind.command, kind.default_config, kind.help)
+        _register_sweep(app, kind)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -295,13 +295,19 @@ def sweep_from_config(
     overrides: list[str],
     substrates: list[str] | None = None,
     out_dir: str | Path | None = None,
+    kind_options: Mapping[str, Any] | None = None,
     **run_options: Any,
 ) -> SweepResult:
-    """Load a sweep YAML (with ``--set`` overrides and a ``--substrate`` selection) and run it."""
+    """Load a sweep (:meth:`~undulate.sweeps.kinds.base.SweepKind.load`: its config with
+    ``--set`` overrides, a ``--substrate`` selection and the kind's own options, such as the
+    field grid's ``grid``) and run it."""
     sweep_kind = get_kind(kind)
-    sweep = cfg.load_config(sweep_kind.config_model(), config_path, overrides)
-    if substrates:
-        sweep = sweep.select_substrates(substrates)  # type: ignore[attr-defined]
+    sweep = sweep_kind.load(
+        config_path=config_path,
+        overrides=overrides,
+        substrates=substrates,
+        **dict(kind_options or {}),
+    )
     points = sweep_kind.points(sweep)
     out = storage.check_output_dir(Path(out_dir) if out_dir else default_out_dir(kind, sweep))
     result = run_sweep(kind=kind, sweep=sweep, points=points, out_dir=out, **run_options)

@@ -10,14 +10,30 @@ loads anyway, they import at module level.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
+
+from undulate import config as cfg
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from undulate import config as cfg
     from undulate.sweeps.grid import Point
+
+
+@dataclass(frozen=True)
+class KindOption:
+    """A command-line option a kind's command takes besides the options every sweep command
+    takes, as plain data (the CLI makes it an option): repeatable text, given to
+    :meth:`SweepKind.load` as a list under ``name``."""
+
+    name: str  # the keyword of load(), also the option's parameter name
+    flags: tuple[str, ...]  # e.g. ("--grid", "-g")
+    metavar: str
+    help: str
+    required: bool = False
 
 
 class SweepKind(ABC):
@@ -33,7 +49,10 @@ class SweepKind(ABC):
        names, unknown keys refused) with a ``substrates`` list and a ``solver``; read from a
        sweep YAML (:func:`~undulate.sweeps.runner.sweep_from_config`) it also has
        ``select_substrates(names)`` (``--substrate``). ``default_config`` is a shipped file
-       of ``configs/experiments/``.
+       of ``configs/experiments/``. ``load(...)`` makes the validated sweep from the
+       command's config, ``--set`` overrides, ``--substrate`` names and the kind's own
+       ``options`` (plain :class:`KindOption` data, e.g. the field grid's ``--grid``), and
+       refuses a bad one with a :class:`~undulate.errors.ConfigError` before anything runs.
     3. ``points(sweep)`` is deterministic: the same sweep gives the same points, indexed
        ``0..n-1`` in grid order, each with its resolved experiment
        (:func:`~undulate.sweeps.grid.make_point` or
@@ -57,7 +76,8 @@ class SweepKind(ABC):
 
     A new kind is one module of ``undulate/sweeps/kinds/``, its entry in ``KINDS`` and its
     shipped default config; a new config model, if it needs one, goes in
-    ``config/schema/sweeps.py``.
+    ``config/schema/sweeps.py``. Its command is made by :mod:`undulate.cli.sweeps` from the
+    class attributes below (options and help texts are data), like every other kind's.
     """
 
     command: ClassVar[str]  # the CLI command, also the default results folder and table `kind`
@@ -65,13 +85,34 @@ class SweepKind(ABC):
     help: ClassVar[str]  # one line for ``undulate --help``
     summary_file: ClassVar[str]  # the summary table, next to points.parquet
     summary_users: ClassVar[str]  # what leaves out unconverged points, e.g. "ranks and peaks"
-    # a kind whose command takes options of its own (``undulate sweep --grid``) registers it
-    # itself; the others share the command of undulate.cli.sweeps
-    own_command: ClassVar[bool] = False
+    # options of the kind's own, before the shared ones; load() takes each as a keyword
+    options: ClassVar[tuple[KindOption, ...]] = ()
+    config_help: ClassVar[str] = "Sweep YAML."  # what --config reads
+    # --substrate and --out help where the kind reads them its own way ({shipped}: the
+    # shipped substrate names); None: the shared wording of undulate.cli.sweeps
+    substrate_help: ClassVar[str | None] = None
+    out_help: ClassVar[str | None] = None
 
     @abstractmethod
     def config_model(self) -> type[cfg.Model]:
         """The pydantic model of this kind's sweep YAML."""
+
+    def load(
+        self,
+        *,
+        config_path: str | Path,
+        overrides: Sequence[str],
+        substrates: Sequence[str] | None = None,
+        **options: Any,
+    ) -> Any:
+        """The validated sweep of a sweep YAML with ``--set`` overrides and a ``--substrate``
+        selection (a kind with ``options`` takes them here)."""
+        if options:
+            raise TypeError(f"{self.command} takes no options {sorted(options)}")
+        sweep = cfg.load_config(self.config_model(), config_path, list(overrides))
+        if substrates:
+            sweep = sweep.select_substrates(list(substrates))
+        return sweep
 
     @abstractmethod
     def points(self, sweep: Any) -> list[Point]:

@@ -1,36 +1,69 @@
 """Grids over any config fields (``undulate sweep``): the experiment of ``--config``/``--set``
-with every combination of the axes' values, per substrate; the summary is each substrate's
-fastest point. The points table has one column per axis, named by its config path."""
+with every combination of the ``--grid`` axes' values, per substrate; the summary is each
+substrate's fastest point. The points table has one column per axis, named by its config path."""
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from undulate import config as cfg
 from undulate.config import FieldSweep
 from undulate.config.loading import experiment_at
-from undulate.sweeps.kinds.base import SweepKind
+from undulate.config.space import GRID_FORMS, check_design, parse_axis
+from undulate.errors import ConfigError
+from undulate.sweeps.kinds.base import KindOption, SweepKind
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from undulate import config as cfg
     from undulate.sweeps.grid import Point
+
+GRID = KindOption(
+    name="grid",
+    flags=("--grid", "-g"),
+    metavar="PATH=SPEC",
+    help=f"An axis (repeatable): {GRID_FORMS} (numbers, or names and stiffness labels for a "
+    "reference such as joints.1=1,3,5).",
+    required=True,
+)
 
 
 class FieldsKind(SweepKind):
     command = "sweep"
     default_config = "simulate.yaml"  # an experiment: the grid's axes come from --grid
-    help = "A grid over any config fields (--grid PATH=...), per substrate; line plot or heat maps."
+    help = (
+        "A grid over any config fields of an experiment, per substrate (a line plot for one "
+        "field, heat maps for two)."
+    )
     summary_file = "summary.parquet"
     summary_users = "the summary"
-    own_command = True  # its command (undulate.cli.studies) takes --grid besides the sweep options
+    options = (GRID,)
+    config_help = "Experiment YAML (as for simulate)."
+    substrate_help = (
+        "Run on this substrate (repeatable): a shipped name ({shipped}) or a .yaml path. "
+        "Default: the experiment's."
+    )
+    out_help = "Study folder (default results/sweep/<config hash>; re-running resumes)."
 
     def config_model(self) -> type[cfg.Model]:
         return FieldSweep
+
+    def load(
+        self,
+        *,
+        config_path: str | Path,
+        overrides: Sequence[str],
+        substrates: Sequence[str] | None = None,
+        grid: Sequence[str] = (),
+    ) -> cfg.FieldSweep:
+        return field_sweep_config(
+            config_path=config_path, overrides=overrides, grid=grid, substrates=substrates
+        )
 
     def points(self, sweep: cfg.FieldSweep) -> list[Point]:
         return field_points(sweep)
@@ -65,6 +98,31 @@ class FieldsKind(SweepKind):
             at = ", ".join(f"{a}={r[a]}" for a in axes)
             lines.append(f"  {r['substrate']:<10} {r['best_speed_mm_s']:8.2f}  at {at}")
         return lines
+
+
+def field_sweep_config(
+    *,
+    config_path: str | Path,
+    overrides: Sequence[str],
+    grid: Sequence[str],
+    substrates: Sequence[str] | None = None,
+) -> cfg.FieldSweep:
+    """The validated grid: the experiment of ``config_path`` with ``overrides``, on
+    ``substrates`` (shipped names or paths; default the experiment's own), over the ``--grid``
+    axes. Every point is built and validated before anything runs (a bad value is one
+    :class:`ConfigError`)."""
+    if not grid:
+        raise ConfigError("--grid: give at least one axis (PATH=START:STOP:STEP, ...)")
+    axes = [parse_axis(text) for text in grid]
+    path = Path(config_path)
+    experiment = cfg.load_config(cfg.Experiment, path, list(overrides))
+    check_design(experiment, axes)
+    doc: dict[str, Any] = {
+        "experiment": experiment.model_dump(mode="json"),
+        "substrates": list(substrates or [experiment.substrate.model_dump(mode="json")]),
+        "grid": [{"path": a.path, "values": list(a.values)} for a in axes],
+    }
+    return cfg.validate(cfg.FieldSweep, doc, source="(--grid)", base_dir=Path.cwd())
 
 
 def grid_columns(table: pd.DataFrame) -> list[str]:
