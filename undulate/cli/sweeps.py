@@ -58,14 +58,6 @@ def run_sweep_command(
     report_points(result)
 
 
-SubstrateOption = typer.Option(
-    None,
-    "--substrate",
-    "-s",
-    metavar="NAME",
-    help="Only this substrate (repeatable): a name among the config's substrates (shipped: "
-    f"{', '.join(SHIPPED_SUBSTRATES)}). Default: all in the config.",
-)
 JobsOption = typer.Option(2, "--n-jobs", "-j", min=1, help="Worker processes (local backend).")
 BackendOption = typer.Option(
     "local",
@@ -77,12 +69,6 @@ SchedulerOption = typer.Option(
     None, "--scheduler", metavar="ADDRESS", help="dask scheduler address, e.g. tcp://10.0.0.5:8786."
 )
 RetryOption = typer.Option(False, "--retry-failed", help="Recompute points stored as failed.")
-OutOption = typer.Option(
-    None,
-    "--out",
-    "-o",
-    help="Sweep folder (default results/<command>/<config hash>; re-running resumes).",
-)
 
 
 def _kind_parameter(option: KindOption) -> inspect.Parameter:
@@ -100,18 +86,14 @@ def _register_sweep(app: typer.Typer, kind: SweepKind) -> None:
     """The sweep commands share every option; their config, help texts and the kind's own
     options (first, as the kind declares them) differ."""
     config_default = config_option(kind.default_config, kind.config_help)
-    substrate_default = SubstrateOption
-    if kind.substrate_help is not None:
-        substrate_default = typer.Option(
-            None,
-            "--substrate",
-            "-s",
-            metavar="NAME",
-            help=kind.substrate_help.format(shipped=", ".join(SHIPPED_SUBSTRATES)),
-        )
-    out_default = OutOption
-    if kind.out_help is not None:
-        out_default = typer.Option(None, "--out", "-o", help=kind.out_help)
+    substrate_default = typer.Option(
+        None,
+        "--substrate",
+        "-s",
+        metavar="NAME",
+        help=kind.substrate_help.format(shipped=", ".join(SHIPPED_SUBSTRATES)),
+    )
+    out_default = typer.Option(None, "--out", "-o", help=kind.out_help)
 
     @reports_errors
     def command(

@@ -87,11 +87,15 @@ class SweepKind(ABC):
     summary_users: ClassVar[str]  # what leaves out unconverged points, e.g. "ranks and peaks"
     # options of the kind's own, before the shared ones; load() takes each as a keyword
     options: ClassVar[tuple[KindOption, ...]] = ()
-    config_help: ClassVar[str] = "Sweep YAML."  # what --config reads
-    # --substrate and --out help where the kind reads them its own way ({shipped}: the
-    # shipped substrate names); None: the shared wording of undulate.cli.sweeps
-    substrate_help: ClassVar[str | None] = None
-    out_help: ClassVar[str | None] = None
+    # the help of --config, --substrate ({shipped}: the shipped substrate names) and --out
+    config_help: ClassVar[str] = "Sweep YAML."
+    substrate_help: ClassVar[str] = (
+        "Only this substrate (repeatable): a name among the config's substrates (shipped: "
+        "{shipped}). Default: all in the config."
+    )
+    out_help: ClassVar[str] = (
+        "Sweep folder (default results/<command>/<config hash>; re-running resumes)."
+    )
 
     @abstractmethod
     def config_model(self) -> type[cfg.Model]:
