@@ -77,6 +77,26 @@ def test_reuse_stale_uses_and_marks_runs_of_other_physics(reference, tmp_path, m
     assert "computed 0, reused 2" in output and not table["stale"].any()
 
 
+def test_a_stop_rule_edit_makes_the_stored_runs_stale(reference, tmp_path, monkeypatch):
+    from undulate import digest
+
+    out = copy_of(reference, tmp_path)
+    edited = []
+    for path in digest.RUN_MODULES:  # this undulate, with one comment added to steady.py
+        copy = tmp_path / path.name
+        copy.write_text(path.read_text() + ("\n# edited\n" if path.name == "steady.py" else ""))
+        edited.append(copy)
+    monkeypatch.setattr(digest, "RUN_MODULES", tuple(edited))
+    run_cache.physics_digest.cache_clear()
+    try:
+        table, output = stiffness(out, "--reuse-stale")
+        assert "computed 0, reused 2" in output and table["stale"].tolist() == [True, True]
+        table, output = stiffness(out)
+        assert "computed 2, reused 0" in output and not table["stale"].any()
+    finally:
+        run_cache.physics_digest.cache_clear()
+
+
 def test_without_reuse_stale_evaluate_recomputes_a_stale_run(reference, tmp_path, monkeypatch):
     out = copy_of(reference, tmp_path)
     exp = simulate_experiment()

@@ -19,10 +19,11 @@ from undulate.digest import folder_digest
 
 
 def source_digest() -> str:
-    """A hash (16 hex digits) of every source and data file of this package: the identity of
-    the physics (:mod:`undulate.digest`). It names the numba cache folder, and the run cache
-    (:mod:`undulate.sweeps.cache`) records it with every stored run, so a result made by other
-    physics is never used silently."""
+    """A hash (16 hex digits) of every source and data file of this package
+    (:func:`undulate.digest.kernel_digest`). It names the numba cache folder; the run cache
+    records a digest of this and of the modules that drive a run
+    (:func:`undulate.digest.physics_digest`), so a result made by other code is never used
+    silently."""
     return folder_digest(Path(__file__).parent)
 
 

@@ -11,7 +11,9 @@ or killed study resumes where it stopped.
   physics has one key whichever command built it. The experiment holds the protocol and the
   solver settings, so they are part of the key.
 - **Physics.** Each record holds the physics digest it was made with
-  (:func:`undulate.physics.source_digest`). A record of another digest is *stale*: it is
+  (:func:`undulate.digest.physics_digest`: the kernel's sources and the modules that build and
+  drive a run, ``assemble.py``, ``simulation.py``, ``steady.py``). A record of another digest
+  is *stale*: it is
   recomputed, or, when the caller asks for it (``--reuse-stale``), used and marked ``stale`` in
   every row and table made from it.
 - **Raw results.** A record (format ``undulate-run/3``) is a header line of canonical JSON,
