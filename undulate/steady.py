@@ -11,16 +11,22 @@ displacements, ``A_j = d_j - (d_j - d_{j-1})^2 / (d_j - 2 d_{j-1} + d_{j-2})``, 
 single geometric tail ``d_k = d_inf + c r^k`` (any ``r``, oscillating ones too). The estimate is
 taken at the last three periods, ``A_K``, ``A_{K-1}``, ``A_{K-2}``, and at half the run,
 ``A_{ceil(K/2)}``; their spread says whether the tail is geometric over the run's second half.
-The estimated remaining error of the window speed is
+To these it adds the drift that is left: ``s``, the slope of a least-squares line through the
+last quarter of the displacements (at least three), per period, carried over
+:data:`DRIFT_HORIZON_PERIODS` periods. The estimated remaining error of the window speed is
 
-    error = (|mean(d_window) - A_K| + max_j |A_j - A_K|) / T
+    error = (|mean(d_window) - A_K| + max_j |A_j - A_K| + |s| H) / T
 
 so that a tail that is not (yet) geometric -- two modes of similar size, a slow mode still
-hidden under a fast one, noise -- counts as error, not as settled. The half-run estimate is
-what catches a slow mode near its turning point, where the last periods look flat: the
-(5, 1, 5) body on cardboard sits still to 1e-4 mm/s per period around period 12, then drifts
-away over hundreds of periods. A linear drift (no limit)
-has no estimate (``error = inf``). The run is inside the budget when
+hidden under a fast one, noise -- counts as error, not as settled. The drift term is what
+catches a slow mode whose per-period change is too small and too noisy for Aitken's second
+differences: (5, 1, 5) on cloth, panel and PoMC settles to 1e-3 mm/s around period 20, then
+drifts by about 1e-4 mm/s per period for hundreds of periods; without the term those runs
+stopped at period 20, 28 to 160 times the budget away from a 600-period reference. The
+half-run estimate catches a slow mode near its turning point, where the last periods look
+flat: the (5, 1, 5) body on cardboard sits still to 1e-4 mm/s per period around period 12,
+then drifts away over hundreds of periods. A linear drift (no limit) has no estimate
+(``error = inf``). The run is inside the budget when
 ``error <= max(rtol |A_K| / T, atol)``: the absolute floor covers a body that hardly moves.
 
 Failure modes it does not see: a mode slower than the run's periods can resolve whose
@@ -44,6 +50,11 @@ from undulate.physics.kinematics import centre_of_mass, joint_points
 
 # Successive Aitken estimates compared (then one more at half the run).
 N_ESTIMATES = 3
+DRIFT_HORIZON_PERIODS = 75
+"""Periods over which the present drift of the displacements counts as error: a window is
+settled only if it would stay inside the budget for this many more periods at that drift. 50
+let (5, 1, 5) on PoMC stop at period 20, 28 times the budget off a 600-period reference
+(docs/model.md §7 has the measurements)."""
 
 
 @dataclass(frozen=True)
@@ -105,10 +116,18 @@ def estimate(
     if not np.all(np.isfinite(estimates)):
         return SteadyEstimate(limit, window, math.inf, math.nan, math.nan, False)
     spread = float(np.max(np.abs(estimates - estimates[0]))) / period_s
-    error = abs(window - limit) + spread
+    error = abs(window - limit) + spread + drift(d) * DRIFT_HORIZON_PERIODS / period_s
     budget = max(rtol * abs(limit), atol_m_s)
     rel = error / abs(limit) if limit != 0.0 else math.nan
     return SteadyEstimate(limit, window, error, rel, budget, bool(error <= budget))
+
+
+def drift(d: np.ndarray) -> float:
+    """The size of the present drift of ``d`` per period: the absolute slope of a least-squares
+    line through its last quarter (at least three entries)."""
+    tail = d[-max(3, math.ceil(d.size / 4)) :]
+    x = np.arange(tail.size, dtype=float) - 0.5 * (tail.size - 1)
+    return abs(float(x @ (tail - tail.mean())) / float(x @ x))
 
 
 def window_heading(points_m: np.ndarray) -> float:

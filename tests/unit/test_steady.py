@@ -46,8 +46,11 @@ def test_a_geometric_tail_is_extrapolated_exactly():
     assert est.limit_m_s == pytest.approx(8e-3 / T, rel=1e-12)
     # the window (periods 26-30) is still above the limit by the tail's mean over it
     tail = np.mean(2e-3 * 0.7 ** k[-5:]) / T
-    assert est.error_m_s == pytest.approx(tail, rel=1e-6)
-    assert est.settled == (tail <= max(1e-4 * 8e-3 / T, 5e-6))
+    # and it still drifts: the slope over the last quarter (8 periods), over the horizon
+    slope = abs(np.polyfit(k[-8:], d[-8:], 1)[0]) / T
+    expected = tail + slope * steady.DRIFT_HORIZON_PERIODS
+    assert est.error_m_s == pytest.approx(expected, rel=1e-6)
+    assert est.settled == (expected <= max(1e-4 * 8e-3 / T, 5e-6))
 
 
 def test_the_error_falls_with_the_periods_and_the_label_follows_the_budget():
@@ -200,6 +203,31 @@ def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
         assert m.periods_integrated == exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
     if case == "(5,1,5) cardboard":
         assert not m.converged  # it has no steady state within hundreds of periods
+
+
+@pytest.mark.parametrize("substrate", ["cloth", "panel"])
+def test_a_slow_drift_after_period_20_is_not_taken_for_a_steady_state(substrate):
+    # (5, 1, 5) on cloth and panel settles to 1e-3 mm/s around period 20, then drifts by about
+    # 1e-4 mm/s per period for hundreds of periods: the estimate without its drift term said
+    # converged at period 20, 2.3-2.6 budgets off a 32 s reference and far more off longer ones
+    overrides = (f"substrate={substrate}", "joints=[5, 1, 5]")
+    speed, m = _speed(*overrides, "protocol.stop=converged")
+    at_20, m20 = _speed(*overrides, "protocol.stop=fixed")
+    reference, _ = _speed(
+        *overrides,
+        "protocol.stop=fixed",
+        "protocol.n_periods=150",
+        "solver.rtol=1e-10",
+        "solver.atol=1e-12",
+    )
+    budget = max(1e-4 * abs(reference), 0.005)
+    assert abs(at_20 - reference) > budget  # a stop at period 20 would be a wrong label
+    assert not m20.converged and m20.steady_error_mm_s > budget
+    if m.converged:
+        assert abs(speed - reference) <= budget, (speed, reference, m.periods_integrated)
+    else:  # unsettled: it ran to its most periods
+        exp = load_experiment(*overrides, "protocol.stop=converged")
+        assert m.periods_integrated == exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
 
 
 def test_the_old_fixed_run_of_515_is_not_labelled_converged():
