@@ -350,7 +350,7 @@ def folders(tmp_path_factory, run_folder) -> dict[str, Path]:
         "sweep": ["sweep", *SHORT, *TWO_POINTS],
         "sweep-stiffness": [
             "sweep-stiffness",
-            *settling(0.01),  # converged points: show names the best one
+            *settling(0.1),  # converged points: show names the best one
             "--set",
             "materials=[1, 5]",
             "-s",

@@ -28,8 +28,10 @@ SHORT = [*FEW_PERIODS, "--set", "protocol.samples_per_period=25"]
 def settling(rtol: float) -> list[str]:
     """A short protocol under which bodies can settle, inside a loose budget ``rtol``: the
     steady-state stop from 5 periods to at most 12 (4 periods are too few for any estimate, so
-    under SHORT no run is converged). On cardboard with materials [1, 5], 2 of the 8 bodies are
-    converged at ``rtol`` 0.002 and all 8 at 0.01."""
+    under SHORT no run is converged). The estimate counts the present drift over 75 periods
+    (``steady.DRIFT_HORIZON_PERIODS``), so in 12 periods only a loose budget is met: on
+    cardboard with materials [1, 5], 5 of the 8 bodies are converged at ``rtol`` 0.05 and all
+    8 at 0.1."""
     return [
         *("--set", "protocol.stop=converged", "--set", "protocol.min_periods=5"),
         *("--set", "protocol.max_periods=12", "--set", "protocol.n_avg=2"),

@@ -15,7 +15,7 @@ from . import helpers
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT = [
-    *helpers.settling(0.01),  # most bodies converged: the ranks and summaries have points
+    *helpers.settling(0.1),  # most bodies converged: the ranks and summaries have points
     "--substrate",
     "cardboard",
     "--n-jobs",

@@ -19,7 +19,7 @@ from .helpers import SHORT, run_cli, settling, start_cli, wait_for_points
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL_STIFFNESS = [
-    *settling(0.01),  # all 8 converged
+    *settling(0.1),  # all 8 converged
     "--set",
     "materials=[1, 5]",
     "--substrate",

@@ -11,10 +11,10 @@ from undulate.storage import read_parquet_metadata
 
 from .helpers import settling
 
-# 12 periods are too few for most of these bodies to settle to 0.2 %: 6 of the 8 do not
+# 12 periods are too few for some of these bodies to settle to 5 %: 3 of the 8 do not
 SMALL = [
     "sweep-stiffness",
-    *settling(0.002),
+    *settling(0.05),
     "--set",
     "materials=[1, 5]",
     "--substrate",
