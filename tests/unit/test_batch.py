@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from undulate import config as cfg
-from undulate.sweeps import cache
+from undulate.sweeps import cache, execution
 from undulate.sweeps.batch import evaluate
 from undulate.sweeps.execution import ExecutionSettings
 
@@ -62,7 +62,14 @@ def test_metric_columns_made_where_the_run_ran_equal_those_read_from_the_store(
     exps = [_short(15.7), _short(10.0)]
     computed = []
     real = cache.metric_columns
-    monkeypatch.setattr(cache, "metric_columns", lambda *a: computed.append(1) or real(*a))
+
+    def counted(*args):
+        computed.append(1)
+        return real(*args)
+
+    # the worker's (sweeps.execution) and the store's (sweeps.cache) use of it
+    monkeypatch.setattr(cache, "metric_columns", counted)
+    monkeypatch.setattr(execution, "metric_columns", counted)
     rows = evaluate(exps, ONE, store_dir=tmp_path / "store")
     assert len(computed) == 2  # once per run, where it ran; not again for the rows
     cache._MEMO.clear()

@@ -26,7 +26,13 @@ REFERENCES = set(cfg.REFERENCE_KINDS)
 TARGETS = sorted((ROOT / "configs" / "targets").glob("*.yaml"))
 FILES = sorted(
     [
-        *(p for p in (ROOT / "configs").glob("*/*.yaml") if p.parent.name != "targets"),
+        # priors are ranges over the estimated values, not values: the priors model requires a
+        # reason for each range and choice (undulate.config.schema.priors)
+        *(
+            p
+            for p in (ROOT / "configs").glob("*/*.yaml")
+            if p.parent.name not in ("targets", "priors")
+        ),
         *(ROOT / "configs" / "parameter_sets").glob("*/*/*.yaml"),
         # a track spec (examples/tracks/) describes a recording (markers, scale, frame rate),
         # not model parameters: its model is undulate.tracks.schema, checked by its own tests
