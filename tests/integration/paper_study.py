@@ -15,14 +15,16 @@ from undulate.report.spec import PAPER_DIR
 SUBSTRATES = ["cardboard", "panel"]
 MATERIALS = [3, 4, 5]
 UNIFORM = [[m] * 3 for m in MATERIALS]
-# the steady-state stop, short and inside a loose budget, so that most runs are converged
+# the steady-state stop, short and inside a loose budget, so that most runs are converged (the
+# estimate counts the present drift over 75 periods, so in 12 periods only a loose budget is
+# met: helpers.settling)
 PROTOCOL = {
     "stop": "converged",
     "min_periods": 5,
-    "max_periods": 10,
+    "max_periods": 12,
     "n_avg": 2,
     "samples_per_period": 40,
-    "steady_rtol": 0.01,
+    "steady_rtol": 0.1,
 }
 FALSE_LAW = [[a, b, c] for a in MATERIALS for b in MATERIALS for c in MATERIALS if a > b <= c]
 CHANGES = {
