@@ -154,6 +154,21 @@ def test_false_law_all_forty_slower_than_the_reference():
     assert evaluate(c, fewer)["holds"] is False
 
 
+def test_false_law_counts_an_unsettled_run_slower_only_beyond_its_remaining_error():
+    c = claim(test="false_law", substrate="panel", against=[3, 5, 4], paper_value=40)
+    t = _false_law_table(slow=True)
+    t["steady_error_mm_s"] = 0.001
+    unsettled = t.index[t["combination"] == "(5,1,5)"]
+    t.loc[unsettled, "status"] = "not_converged"
+    r = evaluate(c, t)  # 10-14 mm/s, 0.001 mm/s from its limit: decidedly below 25 mm/s
+    assert r["holds"] is True and r["our_value"] == 40
+    t.loc[unsettled, ["speed_mm_s", "steady_error_mm_s"]] = [24.9, 0.5]  # may be faster
+    r = evaluate(c, t)
+    assert r["holds"] is None and r["verdict"] == "inconclusive" and r["our_value"] == 39
+    t.loc[unsettled, "status"] = "failed"  # a failed run decides nothing either: not counted
+    assert evaluate(c, t)["holds"] is False
+
+
 def _frequency_table(peaks: dict[tuple[str, tuple], float], heights: dict | None = None):
     rows = []
     for (substrate, body), peak in peaks.items():

@@ -254,10 +254,27 @@ def _false_law(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     ref_row = ref.iloc[0]
     v_ref = float(ref_row["speed_mm_s"])
     used = _used(false)
-    slower = int((used["speed_mm_s"] < v_ref).sum())
+    # a run that did not settle is still decidedly slower when its speed plus its estimated
+    # remaining error is below the reference's speed; otherwise it cannot decide the claim
+    unsettled = false[false["status"] == "not_converged"]
+    if "steady_error_mm_s" in unsettled:
+        bound = unsettled["speed_mm_s"] + unsettled["steady_error_mm_s"].abs().fillna(math.inf)
+    else:  # a table from before the estimate was recorded: no bound
+        bound = unsettled["speed_mm_s"] + math.inf
+    decided = int((bound < v_ref).sum())
+    undecided = len(unsettled) - decided
+    slower = int((used["speed_mm_s"] < v_ref).sum()) + decided
     fastest = _ranked(used).iloc[0] if len(used) else None
     n_expected = int(claim.paper_value) if claim.paper_value is not None else len(false)
     detail = f"{len(false) - len(used)} of them did not converge" if len(used) < len(false) else ""
+    if decided:
+        detail += (
+            f" ({decided} of those slower than {v_ref:.2f} mm/s by more than their estimated "
+            "remaining error)"
+        )
+    holds = slower == len(false) == n_expected
+    # the only bodies not counted slower are unsettled ones within their error of the reference
+    open_ = not holds and undecided > 0 and slower + undecided == len(false) == n_expected
     if fastest is not None:
         sep = "; " if detail else ""
         detail += (
@@ -267,7 +284,8 @@ def _false_law(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
         ours=f"{slower} of {len(false)} slower than {body_label(claim.against or [])} "
         f"({v_ref:.2f} mm/s)",
         our_value=float(slower),
-        holds=slower == len(false) == n_expected,
+        holds=None if open_ else holds,
+        inconclusive=open_,
         rows=_row_refs(study, ref_row) + _refs(study, false),
         detail=detail,
     )
