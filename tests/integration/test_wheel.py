@@ -25,10 +25,11 @@ import pandas as pd
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-# the steady-state stop, short and inside a loose budget: the default body is converged
+# the steady-state stop, short and inside a loose budget: the default body is converged (the
+# estimate counts the present drift over 75 periods, so 12 periods meet only a loose budget)
 SHORT = [
     *("--set", "protocol.min_periods=5", "--set", "protocol.max_periods=12"),
-    *("--set", "protocol.n_avg=2", "--set", "protocol.steady_rtol=0.01"),
+    *("--set", "protocol.n_avg=2", "--set", "protocol.steady_rtol=0.1"),
 ]
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
 
