@@ -4,7 +4,6 @@ against what its command gives; bad input is a domain error naming what is wrong
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 import textwrap
@@ -14,7 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 import undulate
-from undulate import api
+from undulate import api, storage
 from undulate.cli import app
 from undulate.errors import ConfigError, StorageError
 
@@ -28,12 +27,9 @@ SHORT_TEXTS = [f"{k}={v}" for k, v in SHORT.items()]
 
 
 def plain(metrics: dict) -> dict:
-    """Metrics as JSON gives them back: NaN (no steady-state estimate of a short fixed run)
-    as None, so that equal runs compare equal."""
-    return {
-        k: None if isinstance(v, float) and math.isnan(v) else v
-        for k, v in json.loads(json.dumps(metrics)).items()
-    }
+    """Metrics as JSON gives them back (storage.canonical_json: NaN, the missing steady-state
+    estimate of a short fixed run, as null), so that equal runs compare equal."""
+    return json.loads(storage.canonical_json(metrics))
 
 
 def test_import_undulate_loads_no_heavy_module_and_names_the_api():
