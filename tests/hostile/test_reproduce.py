@@ -99,3 +99,23 @@ def test_reproduce_refuses_a_record_that_is_not_one(tmp_path):
         before = files(tmp_path)
         assert "reproduce.json" in refused("reproduce", "--out", out, "--only", "fig08")
         assert files(tmp_path) == before
+
+
+def test_a_substrate_without_an_optimum_is_skipped_not_a_traceback(tmp_path):
+    """A stiffness summary read back from its table holds NaN, not None, where a substrate has
+    no used run: the optima study skips that substrate (it raised IndexError)."""
+    from types import SimpleNamespace
+
+    from undulate.report.reproduce import _run_optima
+    from undulate.report.spec import OPTIMA_RUNS, Study
+
+    study = Study(
+        id="fig11", title="optima", kind=OPTIMA_RUNS, config="fig11.yaml", optima_of="fig10"
+    )
+    source = SimpleNamespace(
+        extra=pd.DataFrame([{"substrate": "cardboard", "optimum": float("nan")}]),
+        table=pd.DataFrame({"substrate": [], "combination": []}),
+    )
+    run = _run_optima(study, EXPERIMENTS / "simulate.yaml", tmp_path, [], source, [])
+    assert run.statuses == {"ok": 0, "not_converged": 0}
+    assert not (tmp_path / "fig11").exists() or not any((tmp_path / "fig11").iterdir())

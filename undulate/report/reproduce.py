@@ -213,7 +213,7 @@ def _run_optima(
     n_computed = n_reused = 0
     statuses = {"ok": 0, "not_converged": 0}
     for _, row in source.extra.iterrows():
-        if row["optimum"] is None:
+        if pd.isna(row["optimum"]):  # no used run on this substrate: no optimum to re-run
             continue
         sets = optimum_overrides(row, source.table, source_sweep) + list(overrides)
         experiment = cfg.load_config(cfg.Experiment, config_path, sets)
