@@ -37,6 +37,7 @@ from undulate.config.loader import read_bytes, read_text
 from undulate.config.loading import experiment_at
 from undulate.errors import ConfigError, StorageError
 from undulate.metrics import compute_metrics
+from undulate.report.heldout import claim_judge
 from undulate.runs import run_simulation, trajectory_frame
 from undulate.simulation import simulate as integrate
 from undulate.storage import claims_settled
@@ -623,6 +624,8 @@ def calibrate(
     profile_max_nfev: int = 15,
     profile_se: Sequence[float] = (2.0, 4.0),
     grid_rounds: int = 3,
+    held_out: str = "none",
+    manifest: str | Path | None = None,
     out_dir: str | Path | None = None,
     store_dir: str | Path | None = None,
     n_jobs: int = 2,
@@ -649,6 +652,11 @@ def calibrate(
     n_starts, seed, global_stage, max_nfev, profiles, profile_points, profile_max_nfev, \
 profile_se, grid_rounds
         The search settings of ``undulate calibrate`` (its ``--help`` and docs/calibration.md).
+    held_out : {"none", "grid", "all"}
+        The report's claims the targets do not encode, judged before and after each fit and
+        used in the choice of the alternative, as ``--held-out``.
+    manifest : str or Path, optional
+        Study manifest of those claims (default: the paper's).
     out_dir : str or Path, optional
         Run folder (default ``results/calibrate/<targets>-<hash>``); calling again resumes.
     store_dir : str or Path, optional
@@ -681,19 +689,29 @@ profile_se, grid_rounds
         profile_se_multiples=tuple(profile_se),
         grid_rounds=grid_rounds,
     )
+    execution = _execution(
+        n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
+    )
+    overrides_list = _override_texts(overrides)
+    judge = claim_judge(
+        targets_path=Path(targets),
+        mode=held_out,
+        overrides=overrides_list,
+        manifest_path=manifest,
+        execution=execution,
+    )
     return run_calibration(
         targets_path=Path(targets),
         fit_options=[fit] if isinstance(fit, str) else list(fit),
         config_path=_config_path(config, "simulate.yaml"),
-        overrides=_override_texts(overrides),
+        overrides=overrides_list,
         settings=settings,
         out_dir=out_dir,
         store_dir=store_dir,
-        execution=_execution(
-            n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
-        ),
+        execution=execution,
         figures=figures,
         log=log,
+        held_out=judge,
     )
 
 

@@ -6,6 +6,7 @@ values, each with a provenance block) and the one-screen summary.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ import numpy as np
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.calibration.choice import Effort, HeldOut, Search
 from undulate.calibration.fit import FitResult
 from undulate.calibration.problem import Request, SimulationEvaluator, Spec
 from undulate.errors import ConfigError
@@ -103,7 +105,9 @@ def _touches(problem: Any, choice: dict[str, Any], prefix: str) -> bool:
         p.specimen_inertia_kg_m2 is not None for p in problem.parameters
     )
     by_path = any(x.startswith(prefix) for p in problem.parameters for x in p.paths)
-    return damping or by_path or any(k.startswith(prefix) for k in choice)
+    # a choice of a whole section (``body: [default, wheels]``) touches it too
+    chosen = any(k.startswith(prefix) or k == prefix.rstrip(".") for k in choice)
+    return damping or by_path or chosen
 
 
 def check_calibrated_files(problem: Any, choice: dict[str, Any]) -> dict[str, str]:
@@ -220,7 +224,7 @@ def write_calibrated_configs(
                             x.removeprefix(prefix)
                         ] = "fitted"
             for k in choice:
-                if k.startswith(prefix):
+                if k.startswith(prefix):  # a whole chosen section keeps its own tags
                     doc.setdefault("provenance", {}).setdefault("values", {})[
                         k.removeprefix(prefix)
                     ] = "fitted"
@@ -240,6 +244,47 @@ def _fmt(x: float | None) -> str:
     return f"{x:.4g}"
 
 
+def held_out_lines(
+    fits: Sequence[tuple[dict[str, Any], FitResult]],
+    held_out: Sequence[HeldOut],
+    mode: str,
+) -> list[str]:
+    """Per alternative: how many held-out claims hold before and after its fit, the ones it
+    loses and gains; a fit that improves its targets while losing claims says so."""
+    lines = [
+        f"held-out claims ({mode}: the report's claims the targets do not encode), "
+        "holding at the initial values -> at the fit:"
+    ]
+    for (choice, _), held in zip(fits, held_out):
+        before, after, n = held.counts()
+        line = f"  {choice_label(choice)}: {before} -> {after} of {n}"
+        if held.gained:
+            line += f"; gains {', '.join(held.gained)}"
+        if held.lost:
+            line += f"; loses {', '.join(held.lost)}"
+        lines.append(line)
+    for (choice, r), held in zip(fits, held_out):
+        cost = r.information()["cost"]  # at the estimate the claims were judged at
+        if held.lost and cost < 0.5 * r.chi2_initial:
+            changes = {c.claim: c for c in held.changes}
+            lost = "; ".join(
+                f"{k} ({changes[k].before} -> {changes[k].after}: ours "
+                f"{_shown(changes[k].ours_before)} -> {_shown(changes[k].ours_after)})"
+                for k in held.lost
+            )
+            lines.append(
+                f"HELD-OUT CLAIMS LOST: {choice_label(choice)} improves its targets (cost "
+                f"{0.5 * r.chi2_initial:.4g} -> {cost:.4g}) while losing {lost}"
+            )
+    return lines
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
 def format_summary(
     fits: list[tuple[dict[str, Any], FitResult]],
     best: int,
@@ -249,22 +294,52 @@ def format_summary(
     run_dir: Path,
     written: list[Path],
     n_computed: int = 0,
+    *,
+    searches: Sequence[Search] | None = None,
+    extra: Effort | None = None,
+    equal_search: str = "",
+    held_out: Sequence[HeldOut] | None = None,
+    held_out_mode: str = "none",
+    notes: Sequence[str] = (),
+    rule: str = "",
 ) -> str:
-    """The one-screen summary: alternatives side by side, then the best one's estimates."""
+    """The one-screen summary: alternatives side by side (each at the end of its equal
+    search, with the evaluations and runs it used, and its held-out claims before and after),
+    then the best one's estimates."""
     lines = [f"calibration: {run_dir}"]
     lines.append(
-        f"{'alternative':<32} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} {'BIC':>10}"
+        f"{'alternative':<32} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} "
+        f"{'BIC':>10} {'evals':>6} {'runs':>7} {'new':>7}"
     )
     for i, (choice, r) in enumerate(fits):
-        info = r.information()
+        info = searches[i].information if searches else r.information()
+        effort = searches[i].effort if searches else Effort(len(r.evaluations))
         mark = " *" if i == best else ""
         lines.append(
             f"{choice_label(choice)[:32]:<32} {r.n_parameters:>3} {r.n_residuals:>4} "
             f"{0.5 * r.chi2_initial:>10.4g} {info['cost']:>10.4g} "
-            f"{info['aicc']:>10.4g} {info['bic']:>10.4g}{mark}"
+            f"{info['aicc']:>10.4g} {info['bic']:>10.4g} {effort.n_evaluations:>6} "
+            f"{effort.n_runs_requested:>7} {effort.n_runs_computed:>7}{mark}"
         )
+    if equal_search and len(fits) > 1:
+        lines.append(
+            f"equal search for every alternative: {equal_search}; evals = parameter vectors "
+            "evaluated, runs = model runs requested, new = runs not in the point store"
+        )
+    if extra is not None and extra.n_evaluations:
+        final = fits[best][1].information()["cost"]
+        lines.append(
+            f"then, for the chosen alternative only, profiles and refits: "
+            f"{extra.n_evaluations} more evaluations, {extra.n_runs_requested} runs "
+            f"({extra.n_runs_computed} new); its cost after them {final:.4g}"
+        )
+    if held_out:
+        lines += held_out_lines(fits, held_out, held_out_mode)
+    lines += list(notes)
     r = fits[best][1]
-    lines.append(f"best (*): {choice_label(fits[best][0])}")
+    lines.append(
+        f"best (*): {choice_label(fits[best][0])}" + (f" (chosen by {rule})" if rule else "")
+    )
     lines.append(
         f"{'parameter':<34} {'initial':>9} {'estimate':>10} {'SE':>9} {'95% profile':>21}  label"
     )

@@ -25,6 +25,17 @@ import pandas as pd
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.calibration.choice import (
+    ClaimChange,
+    Counter,
+    Effort,
+    HeldOut,
+    HeldOutJudge,
+    Search,
+    choice_notes,
+    choose,
+    compare,
+)
 from undulate.calibration.fit import (
     FitResult,
     FitSettings,
@@ -91,6 +102,8 @@ class CalibrationResult:
     n_runs_requested: int
     n_points_stored: int
     summary: str
+    searches: list[Search] | None = None
+    held_out: list[HeldOut] | None = None
 
     def report(self) -> str:
         return self.summary
@@ -122,10 +135,17 @@ def run_calibration(
     command: Sequence[str] = (),
     figures: bool = True,
     log: Callable[[str], None] | None = None,
+    held_out: HeldOutJudge | None = None,
 ) -> CalibrationResult:
     """Calibrate the free parameters of ``targets_path`` (and ``fit_options``) against its
     observations, for each discrete alternative; write the run folder. ``execution``
-    defaults to two local workers, no progress."""
+    defaults to two local workers, no progress.
+
+    Every alternative gets the same search (starts, evaluation budget, grid rounds); what
+    each used is recorded. ``held_out`` (e.g. :class:`undulate.report.heldout.ClaimJudge`)
+    judges the claims the targets do not encode, before and after each fit; the chosen
+    alternative is then the best by AICc among those that lose none
+    (:func:`undulate.calibration.choice.choose`)."""
     execution = execution or ExecutionSettings()
 
     settings = settings or FitSettings()
@@ -182,7 +202,9 @@ def run_calibration(
     claim.start()
     storage.write_json(run_dir / "problem.json", {"identity": ident, "targets_sha256": sha})
     fits = []
+    searches: list[Search] = []
     tell = _Progress(log) if log else None
+    counter = Counter(evaluator)
     for choice, problem in problems:
         if log:
             log(
@@ -197,23 +219,40 @@ def run_calibration(
             )
         if tell is not None:
             tell.start(choice_label(choice))
-        fits.append(
-            (choice, fit(problem, evaluator, replace(settings, profiles=False), on_evaluation=tell))
+        counter.start()
+        result = fit(problem, evaluator, replace(settings, profiles=False), on_evaluation=tell)
+        fits.append((choice, result))
+        searches.append(
+            Search(result.information(), counter.stop(result.evaluations), len(result.starts))
         )
-    best = _best(fits)
+    judged = _judge_held_out(held_out, fits, store, log) if held_out is not None else None
+    best, rule = choose(
+        [s.criterion for s in searches], [h.lost for h in judged] if judged else None
+    )
+    extra = Effort()
     if settings.profiles:  # the chosen alternative only: profiles cost the most runs
         if log:
             log(f"profiling {choice_label(fits[best][0])}")
-        add_profiles(fits[best][1])
+        result = fits[best][1]
+        counter.start(result.evaluations)
+        moved = False
+        add_profiles(result)
         for _ in range(settings.refits):
-            lower = lower_profile_point(fits[best][1])
+            lower = lower_profile_point(result)
             if lower is None:
                 break
             if log:
                 log("a profile point is below the fit: one more start from it, then new profiles")
-            if not refit_from(fits[best][1], lower):
+            if not refit_from(result, lower):
                 break
-            add_profiles(fits[best][1])
+            moved = True
+            add_profiles(result)
+        extra = counter.stop(result.evaluations)
+        if moved and held_out is not None and judged is not None:
+            # the estimate moved: the chosen alternative's held-out claims at the new one
+            before = held_out(result.problem, result.initial_values, store_dir=store)
+            after = held_out(result.problem, result.values, store_dir=store)
+            judged[best] = _held(before, after)
     wall = time.perf_counter() - t0
     n_points = RunCache(store).count()
     prov = describe(
@@ -228,10 +267,28 @@ def run_calibration(
         backend=execution.backend,
     )
     _write_evaluations(run_dir, fits)
+    document = _fit_document(fits, best, settings, prov, wall, evaluator.n_runs_requested, n_points)
+    notes = (
+        choice_notes(
+            [choice_label(c) for c, _ in fits], [s.criterion for s in searches], judged, best
+        )
+        if judged
+        else []
+    )
+    for i, alt in enumerate(document["alternatives"]):
+        alt["search"] = searches[i].as_dict()
+        alt["profiles_and_refits"] = extra.as_dict() if i == best else None
+        alt["held_out"] = _held_document(judged[i]) if judged else None
     storage.write_json(
         run_dir / "fit.json",
         {
-            **_fit_document(fits, best, settings, prov, wall, evaluator.n_runs_requested, n_points),
+            **document,
+            "best_by": rule,
+            "choice_notes": notes,
+            "equal_search": _equal_search(settings),
+            "held_out_mode": held_out.mode if held_out is not None else "none",
+            "held_out_claims": held_out.held_out() if held_out is not None else [],
+            "targeted_claims": held_out.targeted() if held_out is not None else [],
             "n_runs_computed": evaluator.n_runs_computed,
         },
     )
@@ -264,6 +321,13 @@ def run_calibration(
         run_dir,
         written,
         n_computed=evaluator.n_runs_computed,
+        searches=searches,
+        extra=extra,
+        equal_search=_equal_search(settings),
+        held_out=judged,
+        held_out_mode=held_out.mode if held_out is not None else "none",
+        notes=notes,
+        rule=rule if len(fits) > 1 else "",
     )
     storage.write_text(run_dir / "summary.txt", summary + "\n")
     owned = ["problem.json", "evaluations.parquet", "fit.json", "summary.txt"]
@@ -271,8 +335,60 @@ def run_calibration(
         owned.append("points")
     claim.finish([*owned, *written, *figs])  # last; removes an earlier fit's calibrated files
     return CalibrationResult(
-        run_dir, fits, best, wall, evaluator.n_runs_requested, n_points, summary
+        run_dir, fits, best, wall, evaluator.n_runs_requested, n_points, summary, searches, judged
     )
+
+
+def _equal_search(settings: FitSettings) -> str:
+    """The search every alternative gets, in words (summary.txt, fit.json)."""
+    return (
+        f"{settings.n_starts} start(s) (the initial values, then a Latin hypercube, seed "
+        f"{settings.seed}){', a global stage' if settings.global_stage else ''}, at most "
+        f"{settings.max_nfev} residual evaluations per start (each with its Jacobian), "
+        f"at most {settings.grid_rounds} whole-grid round(s)"
+    )
+
+
+def _held(before: Any, after: Any) -> HeldOut:
+    effort = Effort(
+        n_runs_requested=before.n_runs_requested + after.n_runs_requested,
+        n_runs_computed=before.n_runs_computed + after.n_runs_computed,
+    )
+    return HeldOut(compare(before, after), effort)
+
+
+def _judge_held_out(
+    judge: HeldOutJudge,
+    fits: list[tuple[dict[str, Any], FitResult]],
+    store: Path,
+    log: Callable[[str], None] | None,
+) -> list[HeldOut]:
+    """Each alternative's held-out claims at its initial values and at its fit."""
+    out = []
+    for choice, result in fits:
+        if log:
+            log(f"held-out claims ({judge.mode}) of {choice_label(choice)}: before and after")
+        t0 = time.perf_counter()
+        held = _held(
+            judge(result.problem, result.initial_values, store_dir=store),
+            judge(result.problem, result.values, store_dir=store),
+        )
+        held.effort.wall_s = time.perf_counter() - t0
+        out.append(held)
+    return out
+
+
+def _held_document(held: HeldOut) -> dict[str, Any]:
+    before, after, n = held.counts()
+    return {
+        "n_claims": n,
+        "n_holding_before": before,
+        "n_holding_after": after,
+        "lost": held.lost,
+        "gained": held.gained,
+        "claims": [c.as_dict() for c in held.changes],
+        **held.effort.as_dict(),
+    }
 
 
 class _Progress:
@@ -304,16 +420,6 @@ class _Progress:
                 f"  {self.alternative}, {evaluation.purpose}: evaluation {self.n}, cost "
                 f"{cost:.4g}, lowest so far {self.lowest:.4g}; {now - self.t0:.0f} s"
             )
-
-
-def _criterion(result: FitResult) -> float:
-    info = result.information()
-    return info["aicc"] if math.isfinite(info["aicc"]) else info["bic"]
-
-
-def _best(fits: list[tuple[dict[str, Any], FitResult]]) -> int:
-    """The alternative with the lowest AICc (BIC where AICc is undefined: n <= k + 1)."""
-    return min(range(len(fits)), key=lambda i: (_criterion(fits[i][1]), i))
 
 
 def _write_evaluations(run_dir: Path, fits: list[tuple[dict[str, Any], FitResult]]) -> None:
@@ -421,7 +527,6 @@ def _fit_document(
     return {
         "alternatives": out,
         "best": best,
-        "best_by": "AICc (BIC where AICc is undefined)",
         "settings": settings.__dict__,
         "wall_time_s": wall,
         "n_runs_requested": n_runs,
@@ -432,4 +537,11 @@ def _fit_document(
     }
 
 
-__all__ = ["CalibrationResult", "FreeParameter", "Problem", "run_calibration"]
+__all__ = [
+    "CalibrationResult",
+    "ClaimChange",
+    "FreeParameter",
+    "HeldOutJudge",
+    "Problem",
+    "run_calibration",
+]

@@ -89,10 +89,23 @@ def calibrate(
         help="Orderings against the whole grid (than: grid): refits after adding the "
         "violated ones to the active set.",
     ),
+    held_out: str = typer.Option(
+        "none",
+        "--held-out",
+        metavar="none|grid|all",
+        help="Judge the report's claims the targets do not encode, before and after each "
+        "fit, and choose the alternative on them too: grid (the single-frequency studies, "
+        "500 runs per vector, shared with the fit's whole-grid checks), all (also the "
+        "frequency sweeps, about 1,200 more runs per vector).",
+    ),
+    manifest: Path | None = typer.Option(
+        None, "--manifest", help="Study manifest of the claims (default: the paper's)."
+    ),
 ) -> None:
     """Fit free parameters to observed speeds, orders and ratios; write estimates, standard
     errors, profiles, identifiability labels and calibrated config files."""
     from undulate.calibration import FitSettings, run_calibration  # lazy: CLI start-up
+    from undulate.report.heldout import claim_judge  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale, progress=False
@@ -108,6 +121,13 @@ def calibrate(
         profile_se_multiples=_multiples(profile_se),
         grid_rounds=grid_rounds,
     )
+    judge = claim_judge(
+        targets_path=user_path(targets),
+        mode=held_out,
+        overrides=set_ or [],
+        manifest_path=user_path(manifest) if manifest else None,
+        execution=execution,
+    )
     result = run_calibration(
         targets_path=user_path(targets),
         fit_options=fit_ or [],
@@ -119,6 +139,7 @@ def calibrate(
         execution=execution,
         command=_command_line(ctx),
         log=lambda line: typer.echo(line, err=True),
+        held_out=judge,
     )
     echo(result.report())
 

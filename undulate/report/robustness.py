@@ -510,18 +510,7 @@ def _run_sample(
         label=f"sample {sample.index + 1}/{n_samples}",
         warn=warn,
     )
-    tables, i = {}, 0
-    for s in run:
-        chunk = experiments[i : i + len(s.points)]
-        pts = [point_of(p.index, e) for p, e in zip(s.points, chunk)]
-        by_key = {pt.run_key: r for pt, r in zip(pts, rows[i : i + len(s.points)])}
-        # a sweep kind's table carries the columns it owns (the stiffness law), as the study's
-        # points.parquet does; the optima runs are a plain table
-        if s.kind == OPTIMA_RUNS:
-            tables[s.id] = build_table(pts, by_key, s.sweep_hash)
-        else:
-            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash, False)
-        i += len(s.points)
+    tables = study_tables(run, experiments, rows)
     frequency_ids = {s.id for s in studies if s.frequency}
     decided = [c for c in claims if with_freq or c.study not in frequency_ids]
     for rec in evaluate_claims(claims=decided, tables=tables):
@@ -537,6 +526,28 @@ def _run_sample(
             }
         )
     return RunCache(store).count() - before
+
+
+def study_tables(
+    studies: Sequence[ClaimStudy],
+    experiments: Sequence[cfg.Experiment],
+    rows: Sequence[dict[str, Any]],
+) -> dict[str, pd.DataFrame]:
+    """Each study's table (study id -> table, as its ``points.parquet``) from the rows of its
+    points' experiments (``experiments`` and ``rows``: every study's points in order)."""
+    tables, i = {}, 0
+    for s in studies:
+        chunk = experiments[i : i + len(s.points)]
+        pts = [point_of(p.index, e) for p, e in zip(s.points, chunk)]
+        by_key = {pt.run_key: r for pt, r in zip(pts, rows[i : i + len(s.points)])}
+        # a sweep kind's table carries the columns it owns (the stiffness law), as the study's
+        # points.parquet does; the optima runs are a plain table
+        if s.kind == OPTIMA_RUNS:
+            tables[s.id] = build_table(pts, by_key, s.sweep_hash)
+        else:
+            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash, False)
+        i += len(s.points)
+    return tables
 
 
 def _running_line(done: int, total: int, records: list[dict[str, Any]]) -> str:
