@@ -182,8 +182,11 @@ nlink: $(STAMP)
 # Re-running resumes from results/make/calibrate/points.
 # Sized for about an hour on 2 cores (one start from paper-estimate's values, two rounds of
 # whole-grid checks, profiles at the bounds and at 2 standard errors): raise --n-starts,
-# --max-nfev and --profile-points for a finer search.
-CALIBRATE_FLAGS ?= --n-starts 1 --max-nfev 10 --grid-rounds 2 --profile-points 2 --profile-se 2 --profile-max-nfev 2 --n-jobs 2
+# --max-nfev and --profile-points for a finer search. Both actuation modes get the same search;
+# --held-out grid judges the report's claims the targets do not encode (the law among the
+# fastest bodies, table 1's experimental optima) before and after each fit, from the fit's own
+# whole-grid runs, and the shipped mode is the best AICc among those that lose none.
+CALIBRATE_FLAGS ?= --n-starts 1 --max-nfev 10 --grid-rounds 2 --profile-points 2 --profile-se 2 --profile-max-nfev 2 --held-out grid --n-jobs 2
 calibrate: $(STAMP)
 	$(BIN)/undulate calibrate --targets configs/targets/paper_fig10.yaml $(CALIBRATE_FLAGS) --out results/make/calibrate
 	rm -rf configs/parameter_sets/paper-calibrated
