@@ -195,3 +195,20 @@ def test_fit_option_and_inverted_bounds_on_the_command_line(tmp_path):
     assert code == 2 and output.startswith("error: --fit"), output
     code, output = run_cli("calibrate", "--targets", str(path))
     assert code == 2 and "nothing to fit" in output, output
+
+
+def test_a_bad_held_out_mode_or_manifest_is_one_error_before_any_run(tmp_path):
+    path = tmp_path / "t.yaml"
+    path.write_text(
+        "observations:\n  - {kind: speed, substrate: cardboard, joints: [3, 5, 4],"
+        " value_mm_s: 20, sigma_mm_s: 1}\nparameters:\n"
+        "  - {name: p, paths: [substrate.tangential.mu_inf], low: 0.01, high: 0.2}\n"
+    )
+    out = tmp_path / "o"
+    base = ["calibrate", "--targets", str(path), "--out", str(out)]
+    code, output = run_cli(*base, "--held-out", "some")
+    assert code == 2 and output.startswith("error: --held-out"), output
+    assert "not one of none, grid, all" in output, output
+    code, output = run_cli(*base, "--held-out", "grid", "--manifest", str(tmp_path / "no.yaml"))
+    assert code == 2 and output.startswith("error: ") and "no.yaml" in output, output
+    assert not out.exists(), "nothing is written before the held-out claims are checked"
