@@ -137,3 +137,43 @@ def test_the_shipped_alternative_follows_the_written_rule(case):
     assert doc["best"] == best and doc["best_by"] == rule
     assert "among the alternatives that lose no held-out claim" in rule
     assert f"best (*): {alts[best]['label']} (chosen by" in summary
+
+
+def test_a_contact_layout_alternative_and_a_contact_shift_are_written_to_the_body_file(tmp_path):
+    from .helpers import SHORT
+
+    targets = tmp_path / "targets.yaml"
+    targets.write_text(
+        textwrap.dedent(
+            """\
+            observations:
+              - {kind: speed, substrate: cardboard, joints: [3, 5, 4], value_mm_s: 1.0,
+                 sigma_mm_s: 1.0}
+            parameters:
+              - {name: shift, paths: [body.contacts.*.along_m], low: -0.01, high: 0.025,
+                 initial: 0.0}
+            alternatives:
+              body.contacts:
+                - [{along_m: 0.0, across_m: 0.0, share: 1.0}]
+                - [{along_m: 0.0, across_m: 0.02, share: 0.5},
+                   {along_m: 0.0, across_m: -0.02, share: 0.5}]
+            """
+        )
+    )
+    out = tmp_path / "fit"
+    code, output = run_cli(
+        "calibrate", "--targets", str(targets), *SHORT, "--n-starts", "1", "--max-nfev", "2",
+        "--no-profiles", "--n-jobs", "1", "--out", str(out),
+    )  # fmt: skip
+    assert code == 0, output
+    doc = json.loads((out / "fit.json").read_text())
+    chosen = doc["alternatives"][doc["best"]]
+    body = cfg.load_config(cfg.Body, out / "configs" / "body" / "default.yaml")
+    layout = chosen["alternative"]["body.contacts"]
+    assert [c.across_m for c in body.contacts] == [c["across_m"] for c in layout]
+    (shift,) = chosen["parameters"]
+    assert all(c.along_m == pytest.approx(shift["estimate"]) for c in body.contacts)
+    assert all(c.source == "fitted" for c in body.contacts)
+    # the two layouts stay apart in the summary's table
+    rows = {line.split(">")[0] for line in output.splitlines() if line.startswith("body.contacts=")}
+    assert rows == {"body.contacts=<list of 1 #a7ccd6", "body.contacts=<list of 2 #52fd32"}, output

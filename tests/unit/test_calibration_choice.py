@@ -84,3 +84,38 @@ def test_the_claims_the_shipped_figure_10_targets_encode():
     held = {c.id for c in claims} - encoded
     assert "fig10.law" in held and "table1.experimental-optimum.speed.pomc" in held
     assert {c.id for c in claims if c.study in ("fig12", "fig13")} <= held
+
+
+def test_the_contact_layout_targets_compare_four_alternatives_and_shift_the_contacts():
+    from pathlib import Path
+
+    from undulate import config as cfg
+    from undulate.calibration.outputs import choice_label
+    from undulate.calibration.problem import (
+        SimulationEvaluator,
+        build_problem,
+        value_in_experiment,
+    )
+    from undulate.calibration.workflow import alternatives
+
+    targets, _ = load_targets(CONFIG_ROOT / "targets" / "paper_fig10_contacts.yaml")
+    base = cfg.load_config(cfg.Experiment, CONFIG_ROOT / "experiments" / "simulate.yaml")
+    evaluator = SimulationEvaluator(base=base, store_dir=Path("unused"))
+    choices = alternatives(targets)
+    assert len({choice_label(c) for c in choices}) == 4  # told apart in the summary
+    for choice in choices:
+        problem = build_problem(
+            targets,
+            parameters=targets.parameters,
+            choice=choice,
+            initial_from=value_in_experiment(evaluator),
+        )
+        k = problem.names.index("contact_shift_m")
+        for u, shift in ((0.0, -0.01), (1.0, 0.025)):
+            unit = problem.initial_unit()
+            unit[k] = u
+            exp = evaluator.build(problem.requests(problem.values(unit), [0])[0])
+            layout = choice["body.contacts"]
+            assert len(exp.body.contacts) == len(layout)
+            assert all(c.along_m == shift for c in exp.body.contacts)
+            assert [c.across_m for c in exp.body.contacts] == [c["across_m"] for c in layout]

@@ -5,6 +5,7 @@ values, each with a provenance block) and the one-screen summary.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,11 +18,24 @@ from undulate import storage
 from undulate.calibration.choice import Effort, HeldOut, Search
 from undulate.calibration.fit import FitResult
 from undulate.calibration.problem import Request, SimulationEvaluator, Spec
+from undulate.config.assign import value_text
 from undulate.errors import ConfigError
 
 
 def choice_label(choice: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={v}" for k, v in choice.items()) or "(single model)"
+    """``path=value, ...``; a long list or mapping (a contact layout, say) by its length and
+    a digest of its text, so that two such alternatives stay apart in a table."""
+    return ", ".join(f"{k}={_value_label(v)}" for k, v in choice.items()) or "(single model)"
+
+
+def _value_label(value: Any) -> str:
+    if not isinstance(value, (list, dict)):
+        return str(value)
+    text = value_text(value)
+    if len(text) <= 24:
+        return text
+    kind = "list" if isinstance(value, list) else "mapping"
+    return f"<{kind} of {len(value)} #{hashlib.sha256(text.encode()).hexdigest()[:6]}>"
 
 
 # ------------------------------------------------------------------ calibrated config files
@@ -45,6 +59,32 @@ def _tag(doc: dict[str, Any], rest: str) -> None:
         doc[f"{head}_source"] = "fitted"
     else:
         doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
+
+
+CONTACT_FIELDS = ("contacts", "link_contacts")  # lists of contacts, each with its own source
+
+
+def _tag_in_section(doc: dict[str, Any], rest: str) -> None:
+    """Mark the value at ``rest`` (a path inside an actuation or body file) as fitted: a
+    contact's coordinate by the contact's own ``source`` (every contact a ``*`` reaches),
+    anything else in the file's ``provenance.values``."""
+    head, _, tail = rest.partition(".")
+    if head in CONTACT_FIELDS and isinstance(doc.get(head), list):
+        for contact in _contacts_at(doc[head], tail.split(".")[:-1]):
+            contact["source"] = "fitted"
+        return
+    doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
+
+
+def _contacts_at(node: Any, indices: list[str]) -> list[dict[str, Any]]:
+    """The contacts (mappings) under ``node`` that the list indices (``*`` for all) reach."""
+    if isinstance(node, dict):
+        return [node]
+    if not indices:
+        return [c for item in node for c in _contacts_at(item, [])]
+    first, rest = indices[0], indices[1:]
+    items = node if first == "*" else [node[int(first)]]
+    return [c for item in items for c in _contacts_at(item, rest)]
 
 
 def _add_uncertainty(doc: dict[str, Any], rest: str, se: float) -> None:
@@ -165,7 +205,7 @@ def write_calibrated_configs(
     def plain(spec: Spec) -> Spec:
         # a calibrated file is the experiment with the fitted values and the chosen
         # alternatives, never with one observation's own `set:` (its omega, say)
-        return Spec(spec.substrate, spec.joints, tuple(sorted(choice.items())))
+        return Spec(spec.substrate, spec.joints, Spec.frozen(choice))  # values as text
 
     se_of = {
         p.name: float(se) for p, se in zip(problem.parameters, result.uncertainty.standard_errors)
@@ -220,14 +260,12 @@ def write_calibrated_configs(
             for _, ps in paths_of:
                 for x in ps:
                     if x.startswith(prefix):
-                        doc.setdefault("provenance", {}).setdefault("values", {})[
-                            x.removeprefix(prefix)
-                        ] = "fitted"
+                        _tag_in_section(doc, x.removeprefix(prefix))
             for k in choice:
-                if k.startswith(prefix):  # a whole chosen section keeps its own tags
-                    doc.setdefault("provenance", {}).setdefault("values", {})[
-                        k.removeprefix(prefix)
-                    ] = "fitted"
+                # a chosen contact layout keeps the tags it was given; any other chosen value
+                # is tagged as the fit's
+                if k.startswith(prefix) and k.removeprefix(prefix) not in CONTACT_FIELDS:
+                    _tag_in_section(doc, k.removeprefix(prefix))
             path = folder / kind / "default.yaml"
             written.append(
                 _write_config(path, _provenance(doc, **kw), header=f"Calibrated {kind}: {note}")
@@ -307,8 +345,9 @@ def format_summary(
     search, with the evaluations and runs it used, and its held-out claims before and after),
     then the best one's estimates."""
     lines = [f"calibration: {run_dir}"]
+    w = min(72, max([32, *(len(choice_label(c)) for c, _ in fits)]))
     lines.append(
-        f"{'alternative':<32} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} "
+        f"{'alternative':<{w}} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} "
         f"{'BIC':>10} {'evals':>6} {'runs':>7} {'new':>7}"
     )
     for i, (choice, r) in enumerate(fits):
@@ -316,7 +355,7 @@ def format_summary(
         effort = searches[i].effort if searches else Effort(len(r.evaluations))
         mark = " *" if i == best else ""
         lines.append(
-            f"{choice_label(choice)[:32]:<32} {r.n_parameters:>3} {r.n_residuals:>4} "
+            f"{choice_label(choice)[:w]:<{w}} {r.n_parameters:>3} {r.n_residuals:>4} "
             f"{0.5 * r.chi2_initial:>10.4g} {info['cost']:>10.4g} "
             f"{info['aicc']:>10.4g} {info['bic']:>10.4g} {effort.n_evaluations:>6} "
             f"{effort.n_runs_requested:>7} {effort.n_runs_computed:>7}{mark}"
