@@ -86,7 +86,7 @@ def test_the_claims_the_shipped_figure_10_targets_encode():
     assert {c.id for c in claims if c.study in ("fig12", "fig13")} <= held
 
 
-def test_the_contact_layout_targets_compare_four_alternatives_and_shift_the_contacts():
+def test_the_alternatives_targets_compare_eight_alternatives_and_shift_the_contacts():
     from pathlib import Path
 
     from undulate import config as cfg
@@ -98,11 +98,11 @@ def test_the_contact_layout_targets_compare_four_alternatives_and_shift_the_cont
     )
     from undulate.calibration.workflow import alternatives
 
-    targets, _ = load_targets(CONFIG_ROOT / "targets" / "paper_fig10_contacts.yaml")
+    targets, _ = load_targets(CONFIG_ROOT / "targets" / "paper_fig10_alternatives.yaml")
     base = cfg.load_config(cfg.Experiment, CONFIG_ROOT / "experiments" / "simulate.yaml")
     evaluator = SimulationEvaluator(base=base, store_dir=Path("unused"))
     choices = alternatives(targets)
-    assert len({choice_label(c) for c in choices}) == 4  # told apart in the summary
+    assert len({choice_label(c) for c in choices}) == 8  # told apart in the summary
     for choice in choices:
         problem = build_problem(
             targets,
@@ -119,3 +119,4 @@ def test_the_contact_layout_targets_compare_four_alternatives_and_shift_the_cont
             assert len(exp.body.contacts) == len(layout)
             assert all(c.along_m == shift for c in exp.body.contacts)
             assert [c.across_m for c in exp.body.contacts] == [c["across_m"] for c in layout]
+            assert exp.actuation.servo.model == choice["actuation.servo"]["model"]

@@ -1,13 +1,15 @@
 # The paper's simulated results of figure 10 (the observations of paper_fig10.yaml, unchanged),
-# fitted with the contact layout free as well: the one contact at each link centre of the
-# paper's model, or the two wheels per module of configs/body/wheels.yaml (40 mm track), as a
-# discrete alternative beside the actuation mode (4 alternatives, each given the same search),
-# and the axle (or the single contact) shifted along the link by a free distance. Not used by
-# `make calibrate` (the shipped paper-calibrated set is fitted to paper_fig10.yaml); run it with
-# make calibrate's flags (CALIBRATE_FLAGS in the Makefile) and an --out of its own:
-#   undulate calibrate --targets configs/targets/paper_fig10_contacts.yaml <CALIBRATE_FLAGS> \
-#     --out results/make/calibrate-contacts
-# (about 2.5 hours on 2 cores from an empty point store, estimated from the shipped fit's
+# fitted with every discrete modelling choice the paper leaves open as an alternative, each
+# combination given the same search: the actuation mode (absolute, relative), the servo model
+# (ideal, or the rate-limited fit of make fit-servo) and the contact layout (one contact at each
+# link centre as in the paper's model, or the two wheels per module of configs/body/wheels.yaml,
+# 40 mm track): 8 alternatives; and the contact points shifted along the link by a free
+# distance. Not used by `make calibrate` (the shipped paper-calibrated set is fitted to
+# paper_fig10.yaml); run it with make calibrate's flags (CALIBRATE_FLAGS in the Makefile) and an
+# --out of its own:
+#   undulate calibrate --targets configs/targets/paper_fig10_alternatives.yaml <CALIBRATE_FLAGS> \
+#     --out results/make/calibrate-alternatives
+# (about 3.5 hours on 2 cores from an empty point store, estimated from the shipped fit's
 # evaluation counts, not measured: docs/calibration.md, Cost).
 #
 # The damping definition needs no parameter of its own: b = 2 zeta sqrt(k I) depends on zeta and
@@ -69,8 +71,14 @@ parameters:
   - {name: contact_shift_m, paths: [body.contacts.*.along_m], low: -0.01, high: 0.025,
      scale: linear, initial: 0.0}
 alternatives:
-  # the servo model: the paper's prescribed head angle, or the physical servo's joint angle
+  # the actuation mode: the paper's prescribed head angle (absolute), or the joint angle the
+  # physical servo sets, relative to link 4 (relative)
   actuation.mode: [absolute, relative]
+  # the servo: following the command exactly (the paper's model), or the micro servo's first-order
+  # loop with a slew-rate limit (time constant and rate fitted by make fit-servo, parameters.md §4)
+  actuation.servo:
+    - {model: ideal}
+    - {model: rate_limited, time_constant_s: 0.0093, max_rate_rad_s: 18.6}
   # the contact layout: one contact at the link centre (the paper's model), or two wheels on
   # one axle across the link, 40 mm apart, half the weight each (configs/body/wheels.yaml)
   body.contacts:
