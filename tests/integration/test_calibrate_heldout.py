@@ -123,6 +123,8 @@ def test_held_out_claims_are_judged_before_and_after_each_fit(case):
     assert default["chi2"] < default["chi2_initial"]
     assert "HELD-OUT CLAIMS LOST: body=default improves its targets" in summary
     assert "grid.factor.cardboard (holds -> fails" in summary
+    (row,) = [x for x in summary.splitlines() if x.strip().startswith("grid.factor.cardboard ")]
+    assert row.split() == ["grid.factor.cardboard", "h>f", "h>f"]  # both layouts lose it
     # the study's (5,1,5) at the initial values and at the fit is the fit's own run, found in
     # the point store: only the bodies the fit did not run are new
     assert default["held_out"]["n_runs_requested"] == 16  # 8 bodies, before and after

@@ -61,8 +61,10 @@ def test_the_summary_says_when_a_fit_improves_its_targets_while_losing_a_claim()
     held = HeldOut(compare(judged(law="holds", other="fails"), judged(law="fails", other="fails")))
     improving = SimpleNamespace(chi2_initial=10.0, information=lambda: {"cost": 1.0})
     lines = held_out_lines([({"actuation.mode": "relative"}, improving)], [held], "grid")
-    assert "actuation.mode=relative: 1 -> 0 of 2; loses law" in lines[1]
-    assert lines[2] == (
+    assert "(1) actuation.mode=relative: 1 -> 0 of 2; loses law" in lines[1]
+    # per claim, before>after
+    assert lines[3].split() == ["law", "h>f"] and lines[4].split() == ["other", "f>f"]
+    assert lines[5] == (
         "HELD-OUT CLAIMS LOST: actuation.mode=relative improves its targets (cost 5 -> 1) "
         "while losing law (holds -> fails: ours holds -> fails)"
     )

@@ -282,6 +282,9 @@ def _fmt(x: float | None) -> str:
     return f"{x:.4g}"
 
 
+VERDICT_LETTERS = {"holds": "h", "fails": "f", "inconclusive": "i", "no data": "-"}
+
+
 def held_out_lines(
     fits: Sequence[tuple[dict[str, Any], FitResult]],
     held_out: Sequence[HeldOut],
@@ -293,14 +296,32 @@ def held_out_lines(
         f"held-out claims ({mode}: the report's claims the targets do not encode), "
         "holding at the initial values -> at the fit:"
     ]
-    for (choice, _), held in zip(fits, held_out):
+    for i, ((choice, _), held) in enumerate(zip(fits, held_out)):
         before, after, n = held.counts()
-        line = f"  {choice_label(choice)}: {before} -> {after} of {n}"
+        line = f"  ({i + 1}) {choice_label(choice)}: {before} -> {after} of {n}"
         if held.gained:
             line += f"; gains {', '.join(held.gained)}"
         if held.lost:
             line += f"; loses {', '.join(held.lost)}"
         lines.append(line)
+    claims = list(dict.fromkeys(c.claim for h in held_out for c in h.changes))
+    if claims:
+        w = max(len(c) for c in claims)
+        lines.append(
+            f"  {'claim':<{w}} "
+            + " ".join(f"{f'({i + 1})':>5}" for i in range(len(held_out)))
+            + "   before>after: h holds, f fails, i inconclusive, - no data"
+        )
+        for claim in claims:
+            cells = []
+            for held in held_out:
+                change = next((c for c in held.changes if c.claim == claim), None)
+                cells.append(
+                    f"{VERDICT_LETTERS[change.before]}>{VERDICT_LETTERS[change.after]}"
+                    if change
+                    else ""
+                )
+            lines.append(f"  {claim:<{w}} " + " ".join(f"{c:>5}" for c in cells))
     for (choice, r), held in zip(fits, held_out):
         cost = r.information()["cost"]  # at the estimate the claims were judged at
         if held.lost and cost < 0.5 * r.chi2_initial:
