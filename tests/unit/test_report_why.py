@@ -101,3 +101,23 @@ def test_an_unreadable_fit_is_a_note_not_a_crash(tmp_path):
     ev = why.load_evidence(calibration_dirs=[folder], reach_dir=None)
     assert ev.fit is None and ev.problems and "cannot be read" in ev.problems[0]
     assert "make calibrate" in " ".join(why.explain(_record(), [3, 5, 4], ev))
+
+
+def test_a_failing_held_out_claim_says_what_the_calibration_did_to_it(tmp_path):
+    folder = _fit(tmp_path)
+    doc = json.loads((folder / "fit.json").read_text())
+    doc["alternatives"][0]["held_out"] = {
+        "claims": [
+            {"claim": "fig10.law", "before": "holds", "after": "fails", "lost": True,
+             "gained": False, "ours_before": "5 of 5", "ours_after": "3 of 5"},
+        ]
+    }  # fmt: skip
+    (folder / "fit.json").write_text(json.dumps(doc))
+    ev = why.load_evidence(calibration_dirs=[folder], reach_dir=None)
+    record = {"id": "fig10.law", "test": "law_top", "verdict": "fails", "substrate": None}
+    (text,) = why.explain(record, None, ev)
+    assert "holds this claim out of its targets and loses it" in text
+    assert "holds at the initial values (ours 5 of 5) and fails at the fit (ours 3 of 5)" in text
+    # a claim the calibration did not judge: as before
+    other = {"id": "fig12.x", "test": "frequency_range", "verdict": "fails", "substrate": None}
+    assert why.explain(other, None, ev)[0].startswith("No study of undulate examines")

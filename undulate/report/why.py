@@ -194,6 +194,33 @@ def _from_reach(name: str, table: Any, path: Path, label: str) -> str | None:
     )
 
 
+def _held_out(evidence: Evidence, claim_id: str) -> str | None:
+    """What the calibration's held-out judgement (``calibrate --held-out``) found about a
+    claim its targets do not encode, or None if it did not judge it."""
+    if evidence.fit is None or evidence.fit_path is None:
+        return None
+    held = evidence.fit.get("held_out") or {}
+    change = next((c for c in held.get("claims", []) if c.get("claim") == claim_id), None)
+    if change is None:
+        return None
+    before, after = change.get("before"), change.get("after")
+    if change.get("lost"):
+        what = "loses it"
+    elif change.get("gained"):
+        what = "gains it"
+    elif before == after:
+        what = f"leaves it as it was ({after})"
+    else:
+        what = "does not make it hold"
+    return (
+        f"The calibration ({display_path(evidence.fit_path)}) holds this claim out of its "
+        f"targets and {what}: it {before} at the initial values (ours "
+        f"{change.get('ours_before')}) and {after} at the fit (ours "
+        f"{change.get('ours_after')}); docs/parameters.md §8 lists the estimated values it "
+        "depends on."
+    )
+
+
 def explain(record: dict[str, Any], body: list[int] | None, evidence: Evidence) -> list[str]:
     """What the studies found about one failing claim, in sentences (empty: it does not fail).
 
@@ -205,6 +232,9 @@ def explain(record: dict[str, Any], body: list[int] | None, evidence: Evidence) 
     faster = evidence.orders.get(label or "")
     shown = cfg.body_label(body) if body else None
     if faster is None or (shown is not None and shown != faster):
+        held = _held_out(evidence, str(record.get("id", "")))
+        if held:
+            return [held]
         return [
             "No study of undulate examines this claim (make calibrate and make reach order the "
             "figure-10 optima and best uniform bodies only); docs/parameters.md §8 lists the "
