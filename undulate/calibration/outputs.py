@@ -5,7 +5,9 @@ values, each with a provenance block) and the one-screen summary.
 
 from __future__ import annotations
 
+import hashlib
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,13 +15,27 @@ import numpy as np
 
 from undulate import config as cfg
 from undulate import storage
+from undulate.calibration.choice import Effort, HeldOut, Search
 from undulate.calibration.fit import FitResult
 from undulate.calibration.problem import Request, SimulationEvaluator, Spec
+from undulate.config.assign import value_text
 from undulate.errors import ConfigError
 
 
 def choice_label(choice: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={v}" for k, v in choice.items()) or "(single model)"
+    """``path=value, ...``; a long list or mapping (a contact layout, say) by its length and
+    a digest of its text, so that two such alternatives stay apart in a table."""
+    return ", ".join(f"{k}={_value_label(v)}" for k, v in choice.items()) or "(single model)"
+
+
+def _value_label(value: Any) -> str:
+    if not isinstance(value, (list, dict)):
+        return str(value)
+    text = value_text(value)
+    if len(text) <= 24:
+        return text
+    kind = "list" if isinstance(value, list) else "mapping"
+    return f"<{kind} of {len(value)} #{hashlib.sha256(text.encode()).hexdigest()[:6]}>"
 
 
 # ------------------------------------------------------------------ calibrated config files
@@ -43,6 +59,32 @@ def _tag(doc: dict[str, Any], rest: str) -> None:
         doc[f"{head}_source"] = "fitted"
     else:
         doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
+
+
+CONTACT_FIELDS = ("contacts", "link_contacts")  # lists of contacts, each with its own source
+
+
+def _tag_in_section(doc: dict[str, Any], rest: str) -> None:
+    """Mark the value at ``rest`` (a path inside an actuation or body file) as fitted: a
+    contact's coordinate by the contact's own ``source`` (every contact a ``*`` reaches),
+    anything else in the file's ``provenance.values``."""
+    head, _, tail = rest.partition(".")
+    if head in CONTACT_FIELDS and isinstance(doc.get(head), list):
+        for contact in _contacts_at(doc[head], tail.split(".")[:-1]):
+            contact["source"] = "fitted"
+        return
+    doc.setdefault("provenance", {}).setdefault("values", {})[rest] = "fitted"
+
+
+def _contacts_at(node: Any, indices: list[str]) -> list[dict[str, Any]]:
+    """The contacts (mappings) under ``node`` that the list indices (``*`` for all) reach."""
+    if isinstance(node, dict):
+        return [node]
+    if not indices:
+        return [c for item in node for c in _contacts_at(item, [])]
+    first, rest = indices[0], indices[1:]
+    items = node if first == "*" else [node[int(first)]]
+    return [c for item in items for c in _contacts_at(item, rest)]
 
 
 def _add_uncertainty(doc: dict[str, Any], rest: str, se: float) -> None:
@@ -103,7 +145,9 @@ def _touches(problem: Any, choice: dict[str, Any], prefix: str) -> bool:
         p.specimen_inertia_kg_m2 is not None for p in problem.parameters
     )
     by_path = any(x.startswith(prefix) for p in problem.parameters for x in p.paths)
-    return damping or by_path or any(k.startswith(prefix) for k in choice)
+    # a choice of a whole section (``body: [default, wheels]``) touches it too
+    chosen = any(k.startswith(prefix) or k == prefix.rstrip(".") for k in choice)
+    return damping or by_path or chosen
 
 
 def check_calibrated_files(problem: Any, choice: dict[str, Any]) -> dict[str, str]:
@@ -161,7 +205,7 @@ def write_calibrated_configs(
     def plain(spec: Spec) -> Spec:
         # a calibrated file is the experiment with the fitted values and the chosen
         # alternatives, never with one observation's own `set:` (its omega, say)
-        return Spec(spec.substrate, spec.joints, tuple(sorted(choice.items())))
+        return Spec(spec.substrate, spec.joints, Spec.frozen(choice))  # values as text
 
     se_of = {
         p.name: float(se) for p, se in zip(problem.parameters, result.uncertainty.standard_errors)
@@ -216,14 +260,12 @@ def write_calibrated_configs(
             for _, ps in paths_of:
                 for x in ps:
                     if x.startswith(prefix):
-                        doc.setdefault("provenance", {}).setdefault("values", {})[
-                            x.removeprefix(prefix)
-                        ] = "fitted"
+                        _tag_in_section(doc, x.removeprefix(prefix))
             for k in choice:
-                if k.startswith(prefix):
-                    doc.setdefault("provenance", {}).setdefault("values", {})[
-                        k.removeprefix(prefix)
-                    ] = "fitted"
+                # a chosen contact layout keeps the tags it was given; any other chosen value
+                # is tagged as the fit's
+                if k.startswith(prefix) and k.removeprefix(prefix) not in CONTACT_FIELDS:
+                    _tag_in_section(doc, k.removeprefix(prefix))
             path = folder / kind / "default.yaml"
             written.append(
                 _write_config(path, _provenance(doc, **kw), header=f"Calibrated {kind}: {note}")
@@ -240,6 +282,68 @@ def _fmt(x: float | None) -> str:
     return f"{x:.4g}"
 
 
+VERDICT_LETTERS = {"holds": "h", "fails": "f", "inconclusive": "i", "no data": "-"}
+
+
+def held_out_lines(
+    fits: Sequence[tuple[dict[str, Any], FitResult]],
+    held_out: Sequence[HeldOut],
+    mode: str,
+) -> list[str]:
+    """Per alternative: how many held-out claims hold before and after its fit, the ones it
+    loses and gains; a fit that improves its targets while losing claims says so."""
+    lines = [
+        f"held-out claims ({mode}: the report's claims the targets do not encode), "
+        "holding at the initial values -> at the fit:"
+    ]
+    for i, ((choice, _), held) in enumerate(zip(fits, held_out)):
+        before, after, n = held.counts()
+        line = f"  ({i + 1}) {choice_label(choice)}: {before} -> {after} of {n}"
+        if held.gained:
+            line += f"; gains {', '.join(held.gained)}"
+        if held.lost:
+            line += f"; loses {', '.join(held.lost)}"
+        lines.append(line)
+    claims = list(dict.fromkeys(c.claim for h in held_out for c in h.changes))
+    if claims:
+        w = max(len(c) for c in claims)
+        lines.append(
+            f"  {'claim':<{w}} "
+            + " ".join(f"{f'({i + 1})':>5}" for i in range(len(held_out)))
+            + "   before>after: h holds, f fails, i inconclusive, - no data"
+        )
+        for claim in claims:
+            cells = []
+            for held in held_out:
+                change = next((c for c in held.changes if c.claim == claim), None)
+                cells.append(
+                    f"{VERDICT_LETTERS[change.before]}>{VERDICT_LETTERS[change.after]}"
+                    if change
+                    else ""
+                )
+            lines.append(f"  {claim:<{w}} " + " ".join(f"{c:>5}" for c in cells))
+    for (choice, r), held in zip(fits, held_out):
+        cost = r.information()["cost"]  # at the estimate the claims were judged at
+        if held.lost and cost < 0.5 * r.chi2_initial:
+            changes = {c.claim: c for c in held.changes}
+            lost = "; ".join(
+                f"{k} ({changes[k].before} -> {changes[k].after}: ours "
+                f"{_shown(changes[k].ours_before)} -> {_shown(changes[k].ours_after)})"
+                for k in held.lost
+            )
+            lines.append(
+                f"HELD-OUT CLAIMS LOST: {choice_label(choice)} improves its targets (cost "
+                f"{0.5 * r.chi2_initial:.4g} -> {cost:.4g}) while losing {lost}"
+            )
+    return lines
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
 def format_summary(
     fits: list[tuple[dict[str, Any], FitResult]],
     best: int,
@@ -249,22 +353,53 @@ def format_summary(
     run_dir: Path,
     written: list[Path],
     n_computed: int = 0,
+    *,
+    searches: Sequence[Search] | None = None,
+    extra: Effort | None = None,
+    equal_search: str = "",
+    held_out: Sequence[HeldOut] | None = None,
+    held_out_mode: str = "none",
+    notes: Sequence[str] = (),
+    rule: str = "",
 ) -> str:
-    """The one-screen summary: alternatives side by side, then the best one's estimates."""
+    """The one-screen summary: alternatives side by side (each at the end of its equal
+    search, with the evaluations and runs it used, and its held-out claims before and after),
+    then the best one's estimates."""
     lines = [f"calibration: {run_dir}"]
+    w = min(72, max([32, *(len(choice_label(c)) for c, _ in fits)]))
     lines.append(
-        f"{'alternative':<32} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} {'BIC':>10}"
+        f"{'alternative':<{w}} {'k':>3} {'n':>4} {'cost0':>10} {'cost':>10} {'AICc':>10} "
+        f"{'BIC':>10} {'evals':>6} {'runs':>7} {'new':>7}"
     )
     for i, (choice, r) in enumerate(fits):
-        info = r.information()
+        info = searches[i].information if searches else r.information()
+        effort = searches[i].effort if searches else Effort(len(r.evaluations))
         mark = " *" if i == best else ""
         lines.append(
-            f"{choice_label(choice)[:32]:<32} {r.n_parameters:>3} {r.n_residuals:>4} "
+            f"{choice_label(choice)[:w]:<{w}} {r.n_parameters:>3} {r.n_residuals:>4} "
             f"{0.5 * r.chi2_initial:>10.4g} {info['cost']:>10.4g} "
-            f"{info['aicc']:>10.4g} {info['bic']:>10.4g}{mark}"
+            f"{info['aicc']:>10.4g} {info['bic']:>10.4g} {effort.n_evaluations:>6} "
+            f"{effort.n_runs_requested:>7} {effort.n_runs_computed:>7}{mark}"
         )
+    if equal_search and len(fits) > 1:
+        lines.append(
+            f"equal search for every alternative: {equal_search}; evals = parameter vectors "
+            "evaluated, runs = model runs requested, new = runs not in the point store"
+        )
+    if extra is not None and extra.n_evaluations:
+        final = fits[best][1].information()["cost"]
+        lines.append(
+            f"then, for the chosen alternative only, profiles and refits: "
+            f"{extra.n_evaluations} more evaluations, {extra.n_runs_requested} runs "
+            f"({extra.n_runs_computed} new); its cost after them {final:.4g}"
+        )
+    if held_out:
+        lines += held_out_lines(fits, held_out, held_out_mode)
+    lines += list(notes)
     r = fits[best][1]
-    lines.append(f"best (*): {choice_label(fits[best][0])}")
+    lines.append(
+        f"best (*): {choice_label(fits[best][0])}" + (f" (chosen by {rule})" if rule else "")
+    )
     lines.append(
         f"{'parameter':<34} {'initial':>9} {'estimate':>10} {'SE':>9} {'95% profile':>21}  label"
     )
