@@ -97,7 +97,8 @@ plt.show()
 # Three uniform bodies at five drive frequencies on cardboard (the paper sweeps 75). Points
 # are stored in the sweep folder's run cache: calling again with the same `out_dir` resumes
 # and recomputes nothing. With 8 periods a few runs may not have settled (`status`
-# `not_converged`); `include_unconverged` keeps them in the summary. Two of these curves
+# `not_converged`): the summary ranks them with their estimated remaining error
+# (`steady_error_mm_s`) and says which peaks those errors leave undecided. Two of these curves
 # still rise at 30 rad/s, the grid's last point: a peak needs a wider grid.
 
 # %% tags=["frequency-table"]
@@ -112,7 +113,6 @@ frequency = undulate.sweep_frequency(
     substrates=["cardboard"],
     out_dir=OUT / "frequency",
     n_jobs=2,
-    include_unconverged=True,
     figures=False,
 )
 frequency.table[["combination", "omega_rad_s", "status", "speed_mm_s", "cost_of_transport"]]
@@ -135,14 +135,22 @@ grid = undulate.sweep_stiffness(
     substrates=["cardboard"],
     out_dir=OUT / "stiffness",
     n_jobs=2,
-    include_unconverged=True,
     figures=False,
 )
 columns = ["combination", "k1_label", "k2_label", "k3_label", "status", "speed_mm_s"]
 grid.table[columns].sort_values("speed_mm_s", ascending=False).head(10)
 
 # %%
-grid.extra[["substrate", "optimum", "optimum_speed_mm_s", "best_uniform", "gain_over_uniform_pct"]]
+grid.extra[
+    [
+        "substrate",
+        "optimum",
+        "optimum_speed_mm_s",
+        "optimum_decided",
+        "best_uniform",
+        "gain_over_uniform_pct",
+    ]
+]
 
 # %% [markdown]
 # ## Reading a folder back

@@ -270,7 +270,6 @@ def _sweep_options(
     reuse_stale: bool,
     backend: str,
     scheduler: str | None,
-    include_unconverged: bool,
     figures: bool,
 ) -> dict[str, Any]:
     return {
@@ -282,7 +281,6 @@ def _sweep_options(
             retry_failed=retry_failed,
             reuse_stale=reuse_stale,
         ),
-        "include_unconverged": include_unconverged,
         "figures": figures,
     }
 
@@ -306,8 +304,6 @@ _SWEEP_PARAMETERS = """
         points stored by other physics; column ``stale`` marks them).
     backend : {"local", "dask"}
         ``local`` (joblib processes) or ``dask`` (dask.distributed; ``scheduler`` its address).
-    include_unconverged : bool
-        Rank and summarise points whose per-period displacement had not converged too.
     figures : bool
         Write the sweep's figures.
 
@@ -342,7 +338,6 @@ def sweep_stiffness(
     reuse_stale: bool = False,
     backend: str = "local",
     scheduler: str | None = None,
-    include_unconverged: bool = False,
     figures: bool = True,
 ) -> SweepResult:
     """Every combination of joint materials over the passive joints, per substrate, as
@@ -367,7 +362,6 @@ def sweep_stiffness(
             reuse_stale=reuse_stale,
             backend=backend,
             scheduler=scheduler,
-            include_unconverged=include_unconverged,
             figures=figures,
         ),
     )
@@ -386,7 +380,6 @@ def sweep_frequency(
     reuse_stale: bool = False,
     backend: str = "local",
     scheduler: str | None = None,
-    include_unconverged: bool = False,
     figures: bool = True,
 ) -> SweepResult:
     """Speed against drive frequency for each joint set, per substrate, as
@@ -411,7 +404,6 @@ def sweep_frequency(
             reuse_stale=reuse_stale,
             backend=backend,
             scheduler=scheduler,
-            include_unconverged=include_unconverged,
             figures=figures,
         ),
     )
@@ -451,7 +443,6 @@ def sweep(
     reuse_stale: bool = False,
     backend: str = "local",
     scheduler: str | None = None,
-    include_unconverged: bool = False,
     figures: bool = True,
 ) -> SweepResult:
     """A grid over any config fields of an experiment, per substrate, as ``undulate sweep``;
@@ -480,7 +471,6 @@ def sweep(
             reuse_stale=reuse_stale,
             backend=backend,
             scheduler=scheduler,
-            include_unconverged=include_unconverged,
             figures=figures,
         ),
     )

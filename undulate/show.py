@@ -30,16 +30,16 @@ from undulate.errors import StorageError
 from undulate.paths import display_path
 from undulate.report.reproduce import RECORD
 from undulate.sweeps.cache import RunCache
-from undulate.sweeps.tables import NOT_CONVERGED_WHY, used_statuses
+from undulate.sweeps.tables import UNSETTLED_NOTE, lead, used_runs
 
 MAX_RUN_FILE = 64 * 1024 * 1024  # a summary or fit.json is KBs; the largest provenance some MB
 SIMULATE_FILES = ("summary.json", "config.resolved.yaml", "trajectory.parquet")
 SWEEP_FILES = ("points.parquet", "points", "sweep.resolved.yaml")
 
 
-def describe_run(run_dir: str | Path, include_unconverged: bool = False) -> str:
-    """A one-screen description of a folder undulate wrote (a sweep's best points are
-    converged ones unless ``include_unconverged``)."""
+def describe_run(run_dir: str | Path) -> str:
+    """A one-screen description of a folder undulate wrote (a sweep's best points are the
+    fastest finished ones, said to be undecided where the error bounds leave them open)."""
     run = Path(run_dir)
     shown = display_path(run)
     if not run.exists():
@@ -59,10 +59,10 @@ def describe_run(run_dir: str | Path, include_unconverged: bool = False) -> str:
         finished = manifest.status == "finished"
         if finished:
             _check_listed_files(run, manifest)
-        lines += _BODIES[_family(manifest.kind)](run, finished, include_unconverged)
+        lines += _BODIES[_family(manifest.kind)](run, finished)
         lines += _addition_lines(run, manifest)
     else:
-        lines = _describe_legacy(run, names, include_unconverged)
+        lines = _describe_legacy(run, names)
     files = [p.name + ("/" if p.is_dir() else "") for p in entries if not p.name.startswith(".")]
     lines.append("files        " + ", ".join(files))
     return "\n".join(lines)
@@ -130,7 +130,7 @@ def _read_text(path: Path) -> str:
         raise StorageError(f"{display_path(path)} cannot be read ({exc})") from None
 
 
-def _describe_legacy(run: Path, names: set[str], include_unconverged: bool) -> list[str]:
+def _describe_legacy(run: Path, names: set[str]) -> list[str]:
     """A folder written before manifests, described as before from its files."""
     kind = storage.legacy_kind(run)
     if kind is None:
@@ -141,12 +141,12 @@ def _describe_legacy(run: Path, names: set[str], include_unconverged: bool) -> l
     if kind == "characterize":
         return _describe_fit(run)
     if _family(kind.rstrip("?")) in ("simulate", "sweep", "points"):
-        return _describe_run_folder(run, names, include_unconverged)
+        return _describe_run_folder(run, names)
     lines = [
         f"folder       {display_path(run)}",
         f"kind         {kind} (written before manifests: its status is not recorded)",
     ]
-    return lines + _BODIES[kind](run, None, include_unconverged)
+    return lines + _BODIES[kind](run, None)
 
 
 def _result(run: Path, name: str, finished: bool | None) -> dict[str, Any] | None:
@@ -166,21 +166,21 @@ def _not_yet(what: str) -> list[str]:
     return [f"result       none yet ({what} is not written)"]
 
 
-def _body_simulate(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_simulate(run: Path, finished: bool | None) -> list[str]:
     if _result(run, "summary.json", finished) is None:
         return _not_yet("summary.json")
     prov = _read_json(run / "provenance.json") if (run / "provenance.json").is_file() else {}
     return _describe_simulation(run, prov)
 
 
-def _body_sweep(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_sweep(run: Path, finished: bool | None) -> list[str]:
     if finished and not (run / "points.parquet").is_file():
         raise StorageError(
             f"{display_path(run)} is damaged: its manifest says finished but points.parquet "
             "is missing"
         )
     try:
-        return _describe_sweep(run, include_unconverged)
+        return _describe_sweep(run)
     except (OSError, ValueError, KeyError) as exc:  # pyarrow's errors are ValueErrors
         raise StorageError(
             f"{display_path(run / 'points.parquet')} cannot be read: "
@@ -188,14 +188,14 @@ def _body_sweep(run: Path, finished: bool | None, include_unconverged: bool) -> 
         ) from None
 
 
-def _body_characterize(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_characterize(run: Path, finished: bool | None) -> list[str]:
     if _result(run, "fit.json", finished) is None:
         return _not_yet("fit.json")
     lines = _describe_fit(run)
     return [lines[1], *lines[4:]]  # its folder, command and made lines are the manifest's
 
 
-def _body_calibrate(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_calibrate(run: Path, finished: bool | None) -> list[str]:
     fit = _result(run, "fit.json", finished)
     if fit is None:
         return _not_yet("fit.json")
@@ -225,7 +225,7 @@ def _body_calibrate(run: Path, finished: bool | None, include_unconverged: bool)
     return lines
 
 
-def _body_optimize(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_optimize(run: Path, finished: bool | None) -> list[str]:
     best = _result(run, "best.json", finished)
     if best is None:
         trials = "trials.parquet" if (run / "trials.parquet").is_file() else "no trials yet"
@@ -253,7 +253,7 @@ def _body_optimize(run: Path, finished: bool | None, include_unconverged: bool) 
     return lines
 
 
-def _body_sensitivity(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_sensitivity(run: Path, finished: bool | None) -> list[str]:
     doc = _result(run, "sensitivity.json", finished)
     if doc is None:
         return _not_yet("sensitivity.json")
@@ -280,7 +280,7 @@ def _body_sensitivity(run: Path, finished: bool | None, include_unconverged: boo
     return lines
 
 
-def _body_robustness(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_robustness(run: Path, finished: bool | None) -> list[str]:
     doc = _result(run, "robustness.json", finished)
     if doc is None:
         return _not_yet("robustness.json")
@@ -309,7 +309,7 @@ def _body_robustness(run: Path, finished: bool | None, include_unconverged: bool
     return lines
 
 
-def _body_reproduce(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_reproduce(run: Path, finished: bool | None) -> list[str]:
     doc = _result(run, RECORD, finished)
     if doc is None:
         return _not_yet(RECORD)
@@ -328,7 +328,7 @@ def _body_reproduce(run: Path, finished: bool | None, include_unconverged: bool)
     return lines
 
 
-def _body_report(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_report(run: Path, finished: bool | None) -> list[str]:
     doc = _result(run, "claims.json", finished)
     if doc is None:
         return _not_yet("claims.json")
@@ -350,7 +350,7 @@ def _body_report(run: Path, finished: bool | None, include_unconverged: bool) ->
     return lines
 
 
-def _body_trial(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_trial(run: Path, finished: bool | None) -> list[str]:
     summary = _result(run, "summary.json", finished)
     if summary is None:
         return _not_yet("summary.json")
@@ -381,7 +381,7 @@ def _body_trial(run: Path, finished: bool | None, include_unconverged: bool) -> 
     return lines
 
 
-def _body_compare(run: Path, finished: bool | None, include_unconverged: bool) -> list[str]:
+def _body_compare(run: Path, finished: bool | None) -> list[str]:
     doc = _result(run, "compare.json", finished)
     if doc is None:
         return _not_yet("compare.json")
@@ -419,7 +419,7 @@ _BODIES = {
 }
 
 
-def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) -> list[str]:
+def _describe_run_folder(run: Path, names: set[str]) -> list[str]:
     is_sweep = bool(names & set(SWEEP_FILES))
     prov = _read_json(run / "provenance.json") if "provenance.json" in names else {}
     lines = [f"run folder   {display_path(run)}"]
@@ -442,7 +442,7 @@ def _describe_run_folder(run: Path, names: set[str], include_unconverged: bool) 
         )
     if is_sweep:
         try:
-            lines += _describe_sweep(run, include_unconverged)
+            lines += _describe_sweep(run)
         except (OSError, ValueError, KeyError) as exc:  # pyarrow's errors are ValueErrors
             raise StorageError(
                 f"{display_path(run / 'points.parquet')} cannot be read: "
@@ -562,7 +562,7 @@ def _describe_fit(run: Path) -> list[str]:
     return lines
 
 
-def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
+def _describe_sweep(run: Path) -> list[str]:
 
     out = []
     if (run / "points.parquet").is_file():
@@ -572,20 +572,22 @@ def _describe_sweep(run: Path, include_unconverged: bool = False) -> list[str]:
             f"sweep        {len(t)} points over {t['substrate'].nunique()} substrate(s): "
             + ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
         )
-        valid = t[t["status"].isin(used_statuses(include_unconverged))]
         n_nc = int((t["status"] == "not_converged").sum())
-        if n_nc and not include_unconverged:
-            out.append(f"best         leaves out {n_nc} not_converged points: {NOT_CONVERGED_WHY}")
-        elif n_nc:
-            out.append(f"best         includes {n_nc} not_converged points (--include-unconverged)")
-        for substrate, sub in valid.groupby("substrate", sort=False):
-            best = sub.loc[sub["speed_mm_s"].idxmax()]
+        if n_nc:
+            out.append(f"best         uses {n_nc} not_converged points: {UNSETTLED_NOTE}")
+        for substrate, sub in used_runs(t).groupby("substrate", sort=False):
+            best, ahead = sub.iloc[0], lead(sub)
             omega = (
                 f" at omega {best['omega_rad_s']:g} rad/s" if t["omega_rad_s"].nunique() > 1 else ""
             )
+            open_ = (
+                ""
+                if ahead.decided
+                else f" (not decided: {ahead.rival['combination']} may be as fast)"
+            )
             out.append(
                 f"best         {substrate}: {best['combination']}{omega} "
-                f"{best['speed_mm_s']:.2f} mm/s"
+                f"{best['speed_mm_s']:.2f} mm/s{open_}"
             )
         failed = t[t["status"] == "failed"]
         for _, row in failed.head(5).iterrows():

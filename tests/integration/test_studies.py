@@ -299,7 +299,6 @@ def test_one_free_joint_optimum_lies_in_the_bracket_of_a_fine_scan(tmp_path):
         "joints.2.stiffness_N_m_per_rad=log:1e-3:1:25",
         "--out",
         str(tmp_path / "scan"),
-        "--include-unconverged",
         "--n-jobs",
         "1",
     )

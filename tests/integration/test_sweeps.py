@@ -76,10 +76,10 @@ def test_table_schema_and_units(reference_table, reference_dir):
         assert col in t.columns, col
     assert set(t["status"]) <= {"ok", "not_converged", "failed"}
     assert t["config_hash"].is_unique
-    # ranks order the converged points; the others are left out (--include-unconverged)
-    ok = t["status"] == "ok"
-    assert sorted(t.loc[ok, "rank"]) == list(range(1, ok.sum() + 1))
-    assert t.loc[~ok, "rank"].isna().all()
+    # ranks order every finished point; failed ones get none
+    done = t["status"].isin(["ok", "not_converged"])
+    assert sorted(t.loc[done, "rank"]) == list(range(1, done.sum() + 1))
+    assert t.loc[~done, "rank"].isna().all()
     assert t.loc[t["combination"] == "(1,5,1)", "law_k1_le_k2_gt_k3"].item()
     assert not t.loc[t["combination"] == "(5,5,5)", "law_k1_le_k2_gt_k3"].item()
     from undulate.storage import read_parquet_metadata
@@ -96,7 +96,7 @@ def test_summary_table(reference_table, reference_dir):
     out = reference_dir
     summary = pd.read_parquet(out / "summary.parquet")
     t = reference_table
-    valid = t[t["status"] == "ok"]  # summaries use converged points only
+    valid = t[t["status"].isin(["ok", "not_converged"])]  # every finished point, with its bound
     best = valid.loc[valid["speed_mm_s"].idxmax()]
     row = summary.iloc[0]
     assert row["n_used"] == len(valid) and row["n_left_out"] == len(t) - len(valid)
@@ -259,14 +259,19 @@ def test_frequency_sweep_small_grid(tmp_path):
         "body_hash",
         "omega_rad_s",
         "speed_mm_s",
+        "error_mm_s",
         "prominence_mm_s",
         "is_curve_maximum",
+        "decided",
+        "maximum_decided",
         "neighbours_adjacent",
         "n_curve_points",
+        "n_unsettled",
         "n_left_out",
     ]
     for _, pk in peaks.iterrows():  # a peak is higher than both neighbours on its curve
-        on_curve = (t["body_hash"] == pk["body_hash"]) & (t["status"] == "ok")
+        finished = t["status"].isin(["ok", "not_converged"])
+        on_curve = (t["body_hash"] == pk["body_hash"]) & finished
         curve = t[on_curve].sort_values("omega_rad_s").reset_index()
         i = curve.index[curve["omega_rad_s"] == pk["omega_rad_s"]][0]
         assert curve["speed_mm_s"][i] > max(curve["speed_mm_s"][i - 1], curve["speed_mm_s"][i + 1])

@@ -141,7 +141,6 @@ def test_sweep_frequency_and_a_field_grid(tmp_path):
         substrates=["cardboard"],
         out_dir=tmp_path / "freq",
         n_jobs=1,
-        include_unconverged=True,  # 4 periods: most points have not settled
         figures=False,
     )
     assert sorted(freq.table["omega_rad_s"]) == [8.0, 12.0, 16.0]

@@ -21,7 +21,9 @@ STIFFNESS = {1: 0.0064, 2: 0.017, 3: 0.02, 4: 0.05, 5: 0.2}
 
 
 def table(entries: list[tuple], omega: float = 15.7) -> pd.DataFrame:
-    """Rows ``(substrate, (k1, k2, k3), speed[, status[, omega]])`` as a points table."""
+    """Rows ``(substrate, (k1, k2, k3), speed[, status[, omega[, steady_error_mm_s]]])`` as a
+    points table; without any error the table has no ``steady_error_mm_s`` column (as before
+    the column: an ok run's bound is 0, a not_converged one's infinite)."""
     rows = []
     for i, entry in enumerate(entries):
         substrate, body, speed = entry[:3]
@@ -40,9 +42,13 @@ def table(entries: list[tuple], omega: float = 15.7) -> pd.DataFrame:
                 **{f"k{j + 1}_label": b for j, b in enumerate(body)},
                 **{f"k{j + 1}_stiffness_N_m_per_rad": s for j, s in enumerate(k)},
                 "law_k1_le_k2_gt_k3": k[0] <= k[1] > k[2],
+                **({"steady_error_mm_s": entry[5]} if len(entry) > 5 else {}),
             }
         )
-    return pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if "steady_error_mm_s" in frame:
+        frame["steady_error_mm_s"] = frame["steady_error_mm_s"].fillna(0.0)
+    return frame
 
 
 def claim(**kw) -> Claim:
@@ -55,21 +61,39 @@ def evaluate(c: Claim, t: pd.DataFrame) -> dict:
     return record
 
 
-def test_optimum_holds_only_for_the_fastest_converged_body():
-    t = table(
-        [
-            ("panel", (3, 5, 4), 30.0),
-            ("panel", (5, 5, 4), 31.0, "not_converged"),  # faster, but not a steady speed
-            ("panel", (1, 1, 1), 10.0),
-            ("cloth", (5, 5, 4), 99.0),  # another substrate
-        ]
+def test_optimum_holds_only_where_every_rival_is_slower_by_more_than_the_bounds():
+    rows = [
+        ("panel", (3, 5, 4), 30.0),
+        ("panel", (5, 5, 4), 31.0, "not_converged"),  # faster, no estimate of its error
+        ("panel", (1, 1, 1), 10.0),
+        ("cloth", (5, 5, 4), 99.0),  # another substrate
+    ]
+    c = claim(test="optimum", substrate="panel", body=[3, 5, 4])
+    r = evaluate(c, table(rows))  # an infinite bound: it may be faster or slower
+    assert r["verdict"] == "inconclusive" and r["our_value"] == 2
+    assert "left open by: (5,5,4) 31.00" in r["detail"]
+    r = evaluate(claim(test="optimum", substrate="panel", body=[1, 1, 1]), table(rows))
+    assert r["holds"] is False and r["our_value"] == 3 and r["verdict"] == "fails"
+    assert set(r["rows"]) == {"s/1", "s/2"}
+    assert (
+        evaluate(claim(test="optimum", substrate="pomc", body=[1, 1, 1]), table(rows))["holds"]
+        is None
     )
-    r = evaluate(claim(test="optimum", substrate="panel", body=[3, 5, 4]), t)
-    assert r["holds"] is True and r["ours"].startswith("(3,5,4)") and r["our_value"] == 1
-    r = evaluate(claim(test="optimum", substrate="panel", body=[1, 1, 1]), t)
-    assert r["holds"] is False and r["our_value"] == 2 and r["verdict"] == "fails"
-    assert set(r["rows"]) == {"s/0", "s/2"}
-    assert evaluate(claim(test="optimum", substrate="pomc", body=[1, 1, 1]), t)["holds"] is None
+    # its bound reaches the optimum's speed: open; far below or far above: decided
+    rows[1] = ("panel", (5, 5, 4), 29.8, "not_converged", 15.7, 0.3)
+    assert evaluate(c, table(rows))["verdict"] == "inconclusive"
+    rows[1] = ("panel", (5, 5, 4), 20.0, "not_converged", 15.7, 0.3)
+    r = evaluate(c, table(rows))
+    assert r["holds"] is True and r["our_value"] == 1 and r["ours"].startswith("(3,5,4)")
+    rows[1] = ("panel", (5, 5, 4), 31.0, "not_converged", 15.7, 0.3)
+    assert evaluate(c, table(rows))["verdict"] == "fails"
+    # an ok run's own bound counts too
+    rows[1] = ("panel", (5, 5, 4), 29.995, "ok", 15.7, 0.004)
+    rows[0] = ("panel", (3, 5, 4), 30.0, "ok", 15.7, 0.004)
+    assert evaluate(c, table(rows))["verdict"] == "inconclusive"
+    # a failed run never takes part, however fast
+    rows[1] = ("panel", (5, 5, 4), 99.0, "failed", 15.7)
+    assert evaluate(c, table(rows))["holds"] is True
 
 
 def test_speed_within_relative_tolerance_of_the_optimum():
@@ -81,7 +105,7 @@ def test_speed_within_relative_tolerance_of_the_optimum():
     assert r["holds"] is True and r["our_value"] == 10.0 and r["rows"] == ["s/1"]
 
 
-def test_factor_of_two_both_ways_and_unconverged_is_no_data():
+def test_factor_of_two_both_ways_and_an_unsettled_run_decides_within_its_bound():
     t = table([("panel", (3, 5, 4), 20.0), ("panel", (4, 5, 2), 20.0, "not_converged")])
     c = dict(test="factor", substrate="panel", tolerance=2.0)
     assert evaluate(claim(paper_value=39.9, body=[3, 5, 4], **c), t)["holds"] is True
@@ -89,7 +113,14 @@ def test_factor_of_two_both_ways_and_unconverged_is_no_data():
     assert evaluate(claim(paper_value=10.1, body=[3, 5, 4], **c), t)["holds"] is True
     assert evaluate(claim(paper_value=9.9, body=[3, 5, 4], **c), t)["holds"] is False
     r = evaluate(claim(paper_value=20.0, body=[4, 5, 2], **c), t)
-    assert r["holds"] is None and r["verdict"] == "no data"
+    assert r["verdict"] == "inconclusive" and r["our_value"] == 20.0  # no estimate: any speed
+    settled_enough = table([("panel", (4, 5, 2), 20.0, "not_converged", 15.7, 1.0)])
+    assert evaluate(claim(paper_value=20.0, body=[4, 5, 2], **c), settled_enough)["holds"]
+    r = evaluate(claim(paper_value=10.2, body=[4, 5, 2], **c), settled_enough)
+    assert r["verdict"] == "inconclusive" and "19.00 to 21.00 mm/s" in r["detail"]
+    failed = table([("panel", (4, 5, 2), 20.0, "failed")])
+    r = evaluate(claim(paper_value=20.0, body=[4, 5, 2], **c), failed)
+    assert r["verdict"] == "no data"
     assert evaluate(claim(paper_value=20.0, body=[1, 2, 3], **c), t)["holds"] is None
 
 
@@ -164,7 +195,8 @@ def test_false_law_counts_an_unsettled_run_slower_only_beyond_its_remaining_erro
     assert r["holds"] is True and r["our_value"] == 40
     t.loc[unsettled, ["speed_mm_s", "steady_error_mm_s"]] = [24.9, 0.5]  # may be faster
     r = evaluate(c, t)
-    assert r["holds"] is None and r["verdict"] == "inconclusive" and r["our_value"] == 39
+    assert r["holds"] is None and r["verdict"] == "inconclusive" and r["our_value"] == 40
+    assert "(5,1,5) 24.90 ± 0.5" in r["detail"]
     t.loc[unsettled, "status"] = "failed"  # a failed run decides nothing either: not counted
     assert evaluate(c, t)["holds"] is False
 
@@ -227,19 +259,23 @@ def test_a_peak_at_the_edge_of_the_frequency_grid_is_inconclusive_never_holds():
     assert evaluate(height, _frequency_table(edge, heights))["verdict"] == "fails"
 
 
-def test_a_peak_with_no_converged_run_beyond_it_is_inconclusive_too():
+def test_a_peak_with_no_finished_run_beyond_it_is_inconclusive_too():
     rows = []
     for w in (1.0, 2.0, 3.0, 4.0, 5.0):
-        # (3,5,4) rises on; its runs above 3 rad/s did not converge
-        rows.append(("panel", (3, 5, 4), 10.0 * w, "ok" if w <= 3.0 else "not_converged", w))
+        # (3,5,4) rises on; its runs above 3 rad/s failed
+        rows.append(("panel", (3, 5, 4), 10.0 * w, "ok" if w <= 3.0 else "failed", w))
         rows.append(("panel", (5, 1, 5), 30.0 - 5.0 * abs(w - 2.0), "ok", w))
     c = claim(
         test="band_wider", substrate="panel", body=[3, 5, 4], against=[5, 1, 5], tolerance=0.5
     )
     r = evaluate(c, table(rows))
     assert r["verdict"] == "inconclusive" and "(3,5,4) fastest at an end" in r["detail"]
-    rows[-4] = ("panel", (3, 5, 4), 20.0, "ok", 4.0)  # converged beyond its top: bracketed
+    rows[-4] = ("panel", (3, 5, 4), 20.0, "ok", 4.0)  # finished beyond its top: bracketed
     assert evaluate(c, table(rows))["verdict"] in ("holds", "fails")
+    # unsettled beyond its top, with no estimate of its error: it may be the top
+    rows[-4] = ("panel", (3, 5, 4), 20.0, "not_converged", 4.0)
+    r = evaluate(c, table(rows))
+    assert r["verdict"] == "inconclusive" and "(3,5,4) fastest at an end" in r["detail"]
 
 
 def test_inconclusive_is_counted_apart_and_a_check_names_it():

@@ -1,5 +1,6 @@
-"""Summaries, peaks, ranks and 'best' on small hand-made tables: converged points only by
-default, bodies kept apart by content, forward-speed peaks only."""
+"""Summaries, peaks, ranks and 'best' on small hand-made tables: every finished point with its
+error bound, leads decided only beyond the bounds, bodies kept apart by content, forward-speed
+peaks only."""
 
 from __future__ import annotations
 
@@ -12,14 +13,16 @@ import pytest
 from undulate import config as cfg
 from undulate import sweeps
 from undulate.show import describe_run
+from undulate.sweeps.kinds import get_kind
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def stiffness_table(speeds: dict[tuple[int, int, int], tuple[float, str]]) -> pd.DataFrame:
-    """A stiffness table: ``(k1, k2, k3) labels -> (speed, status)``; label L has stiffness L."""
+def stiffness_table(speeds: dict[tuple[int, int, int], tuple]) -> pd.DataFrame:
+    """A stiffness table: ``(k1, k2, k3) labels -> (speed, status[, steady_error_mm_s])``;
+    label L has stiffness L. Without errors the table has no ``steady_error_mm_s`` column."""
     rows = []
-    for i, (labels, (speed, status)) in enumerate(speeds.items()):
+    for i, (labels, (speed, status, *err)) in enumerate(speeds.items()):
         row = {
             "point": i,
             "substrate": "cardboard",
@@ -36,31 +39,71 @@ def stiffness_table(speeds: dict[tuple[int, int, int], tuple[float, str]]) -> pd
             row[f"k{j}_material_hash"] = f"hash{lab}"
         k = labels
         row["law_k1_le_k2_gt_k3"] = k[0] <= k[1] > k[2]
+        if err:
+            row["steady_error_mm_s"] = err[0]
         rows.append(row)
     return pd.DataFrame(rows)
 
 
 SPEEDS = {
-    (1, 1, 1): (15.0, "ok"),
-    (5, 5, 5): (8.0, "ok"),
-    (1, 5, 1): (40.0, "not_converged"),  # fastest, but its speed is not a steady state
-    (3, 5, 4): (20.0, "ok"),
+    (1, 1, 1): (15.0, "ok", 0.004),
+    (5, 5, 5): (8.0, "ok", 0.004),
+    (1, 5, 1): (40.0, "not_converged", 0.5),  # fastest, within 0.5 mm/s of its steady state
+    (3, 5, 4): (20.0, "ok", 0.004),
     (5, 1, 5): (np.nan, "failed"),
 }
 
 
-def test_stiffness_summary_ranks_converged_points_only_and_says_how_many_it_left_out():
+def test_stiffness_summary_ranks_every_finished_point_with_its_bound():
     s = sweeps.stiffness_summary(stiffness_table(SPEEDS)).iloc[0]
-    assert s["optimum"] == "(3,5,4)" and s["optimum_speed_mm_s"] == 20.0
-    assert s["best_uniform"] == "(1,1,1)" and s["gain_over_uniform_pct"] == pytest.approx(100 / 3)
-    assert (s["n_used"], s["n_left_out"], s["n_not_converged"], s["n_failed"]) == (3, 2, 1, 1)
-    assert s["law_top5"] == 1 and not s["includes_unconverged"]
-
-
-def test_stiffness_summary_includes_unconverged_points_on_request():
-    s = sweeps.stiffness_summary(stiffness_table(SPEEDS), include_unconverged=True).iloc[0]
     assert s["optimum"] == "(1,5,1)" and s["optimum_speed_mm_s"] == 40.0
-    assert (s["n_used"], s["n_left_out"]) == (4, 1) and s["includes_unconverged"]
+    assert s["optimum_error_mm_s"] == 0.5 and s["optimum_decided"] and s["optimum_rival"] is None
+    assert s["best_uniform"] == "(1,1,1)" and s["gain_over_uniform_pct"] == pytest.approx(500 / 3)
+    assert s["best_uniform_decided"] and s["best_uniform_error_mm_s"] == 0.004
+    assert (s["n_used"], s["n_left_out"], s["n_not_converged"], s["n_failed"]) == (4, 1, 1, 1)
+    assert s["n_unsettled_used"] == 1 and s["law_top5"] == 2
+
+
+def test_an_unsettled_rival_within_its_bound_leaves_the_optimum_undecided():
+    close = {**SPEEDS, (1, 5, 1): (19.8, "not_converged", 0.5)}  # 19.3 to 20.3: may be faster
+    s = sweeps.stiffness_summary(stiffness_table(close)).iloc[0]
+    assert s["optimum"] == "(3,5,4)" and not s["optimum_decided"]
+    assert s["optimum_rival"] == "(1,5,1)" and s["best_uniform_decided"]
+    lines = get_kind("sweep-stiffness").report_lines(stiffness_table(close), pd.DataFrame([s]))
+    assert "cardboard: optimum (3,5,4) not decided: (1,5,1) may be as fast" in lines[-1]
+    far = {**SPEEDS, (1, 5, 1): (12.0, "not_converged", 0.5)}  # far below: changes nothing
+    s = sweeps.stiffness_summary(stiffness_table(far)).iloc[0]
+    assert s["optimum"] == "(3,5,4)" and s["optimum_decided"] and s["optimum_rival"] is None
+    # no estimate (NaN) is an infinite bound: it may be anything
+    unknown = {**SPEEDS, (1, 5, 1): (12.0, "not_converged", np.nan)}
+    s = sweeps.stiffness_summary(stiffness_table(unknown)).iloc[0]
+    assert s["optimum"] == "(3,5,4)" and s["optimum_rival"] == "(1,5,1)"
+    # a table from before the column: ok runs exact, unsettled ones unbounded
+    old = {k: v[:2] for k, v in far.items()}
+    s = sweeps.stiffness_summary(stiffness_table(old)).iloc[0]
+    assert s["optimum"] == "(3,5,4)" and not s["optimum_decided"]
+    assert s["best_uniform"] == "(1,1,1)" and s["best_uniform_decided"]
+
+
+def test_the_fixed_protocol_summary_ranks_its_unsettled_runs_as_before():
+    """With stop: fixed nearly every run is not_converged (20 periods are not inside the
+    budget); the summary still names the fastest body, the best uniform one and the law
+    counts by speed (as the release before the budget did), and says how sure each is."""
+    fixed = {
+        (5, 5, 4): (24.38, "not_converged", 0.02),
+        (4, 5, 4): (24.30, "not_converged", 0.08),  # within the two bounds
+        (3, 5, 4): (23.0, "not_converged", 0.02),
+        (1, 1, 1): (15.82, "not_converged", 0.03),
+        (4, 4, 4): (15.10, "ok", 0.001),
+        (5, 1, 5): (0.45, "not_converged", 0.03),
+    }
+    s = sweeps.stiffness_summary(stiffness_table(fixed)).iloc[0]
+    assert (s["optimum"], s["optimum_speed_mm_s"]) == ("(5,5,4)", 24.38)
+    assert (s["best_uniform"], s["best_uniform_speed_mm_s"]) == ("(1,1,1)", 15.82)
+    assert s["gain_over_uniform_pct"] == pytest.approx(100 * (24.38 / 15.82 - 1))
+    assert s["law_top5"] == 3 and s["n_used"] == 6 and s["n_unsettled_used"] == 5
+    assert not s["optimum_decided"] and s["optimum_rival"] == "(4,5,4)"
+    assert s["best_uniform_decided"]
 
 
 def test_uniform_means_one_material_not_one_stiffness():
@@ -104,27 +147,30 @@ def test_curves_are_keyed_by_body_not_by_name():
     assert peaks["is_curve_maximum"].all() and peaks["n_curve_points"].tolist() == [5]
 
 
-def test_peaks_leave_out_unconverged_points_and_backward_maxima():
+def test_peaks_use_unsettled_points_with_their_bounds_and_skip_backward_maxima():
     curve = [
         (10.0, 5.0, "ok"),
-        (12.0, 80.0, "not_converged"),  # a spike that is not a steady state
+        (12.0, 80.0, "not_converged"),  # a spike with no estimate of its error
         (14.0, 6.0, "ok"),
         (16.0, 9.0, "ok"),
         (18.0, 7.0, "ok"),
         (20.0, -9.0, "ok"),
         (22.0, -7.5, "ok"),  # a local maximum below zero: slowest backward motion
         (24.0, -8.0, "ok"),
+        (26.0, 1.0, "failed"),
     ]
-    peaks = sweeps.frequency_peaks(frequency_table({"A": curve}))
-    assert peaks["omega_rad_s"].tolist() == [16.0]
-    pk = peaks.iloc[0]
-    assert pk["is_curve_maximum"] and pk["neighbours_adjacent"]
-    assert (pk["n_curve_points"], pk["n_left_out"]) == (7, 1)
-    assert (peaks["speed_mm_s"] > 0).all()
-
-    with_all = sweeps.frequency_peaks(frequency_table({"A": curve}), include_unconverged=True)
-    assert with_all["omega_rad_s"].tolist() == [12.0, 16.0]
-    assert with_all.set_index("omega_rad_s").loc[12.0, "is_curve_maximum"]
+    peaks = sweeps.frequency_peaks(frequency_table({"A": curve})).set_index("omega_rad_s")
+    assert peaks.index.tolist() == [12.0, 16.0] and (peaks["speed_mm_s"] > 0).all()
+    spike, pk = peaks.loc[12.0], peaks.loc[16.0]
+    assert spike["is_curve_maximum"] and not spike["maximum_decided"]
+    assert not spike["decided"] and spike["error_mm_s"] == np.inf  # no estimate: unbounded
+    assert pk["decided"] and not pk["is_curve_maximum"] and pk["neighbours_adjacent"]
+    assert (pk["n_curve_points"], pk["n_unsettled"], pk["n_left_out"]) == (8, 1, 1)
+    # with an error bound it is a decided maximum
+    t = frequency_table({"A": curve})
+    t["steady_error_mm_s"] = [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.nan]
+    spike = sweeps.frequency_peaks(t).set_index("omega_rad_s").loc[12.0]
+    assert spike["decided"] and spike["maximum_decided"] and spike["error_mm_s"] == 2.0
 
 
 def test_a_peak_next_to_a_left_out_point_says_so():
@@ -173,20 +219,19 @@ def damped_pdms(tmp_path: Path, damping: float = 2.0e-4) -> Path:
     return path
 
 
-def test_ranks_use_converged_points_only(tmp_path):
+def test_ranks_use_every_finished_point(tmp_path):
     _, points = small_sweep(tmp_path, [1, 5])
     speed = {pt.key: float(i) for i, pt in enumerate(points)}
-    top = points[-1].key  # fastest, but not converged
+    top, broken = points[-1].key, points[0].key  # fastest, but not settled; failed
     rows = fake_rows(
         points,
         lambda pt: speed[pt.key],
-        lambda pt: "not_converged" if pt.key == top else "ok",
+        lambda pt: "not_converged" if pt.key == top else ("failed" if pt.key == broken else "ok"),
     )
     t = sweeps.build_table(points, rows, "h")
-    assert pd.isna(t.loc[t["config_hash"] == top, "rank"].item())
+    assert t.loc[t["config_hash"] == top, "rank"].item() == 1
+    assert pd.isna(t.loc[t["config_hash"] == broken, "rank"].item())
     assert sorted(t["rank"].dropna()) == list(range(1, 8))
-    t_all = sweeps.build_table(points, rows, "h", include_unconverged=True)
-    assert t_all.loc[t_all["config_hash"] == top, "rank"].item() == 1
 
 
 def test_same_name_other_damping_is_another_body(tmp_path):
@@ -210,7 +255,7 @@ def test_distinct_names_and_labels_stay_short(tmp_path):
     assert sweeps.shared_names(t) == {} and sweeps._shared_names_note(t) == ""
 
 
-def test_report_and_show_say_what_they_left_out(tmp_path):
+def test_report_and_show_say_how_they_used_the_points(tmp_path):
     t = stiffness_table(SPEEDS)
     result = sweeps.SweepResult(
         kind="sweep-stiffness",
@@ -222,13 +267,14 @@ def test_report_and_show_say_what_they_left_out(tmp_path):
         wall_time_s=1.0,
     )
     report = result.report()
-    assert "leave out 1 not_converged points" in report and "protocol.n_periods" in report
-    assert "leave out 1 failed points" in report and "(3,5,4)" in report
-    assert "(1,5,1)" not in report
+    assert "use 1 not_converged points" in report and "steady_error_mm_s" in report
+    assert "leave out 1 failed points" in report and "(1,5,1)" in report
 
     t.to_parquet(tmp_path / "points.parquet")
     shown = describe_run(tmp_path)
-    assert "best         cardboard: (3,5,4) 20.00 mm/s" in shown
-    assert "leaves out 1 not_converged points" in shown
-    shown_all = describe_run(tmp_path, include_unconverged=True)
-    assert "best         cardboard: (1,5,1) 40.00 mm/s" in shown_all
+    assert "best         cardboard: (1,5,1) 40.00 mm/s" in shown
+    assert "uses 1 not_converged points" in shown and "not decided" not in shown
+    close = stiffness_table({**SPEEDS, (1, 5, 1): (19.8, "not_converged", 0.5)})
+    close.to_parquet(tmp_path / "points.parquet")
+    shown = describe_run(tmp_path)
+    assert "cardboard: (3,5,4) 20.00 mm/s (not decided: (1,5,1) may be as fast)" in shown

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from undulate.cli.support import UnconvergedOption, echo, reports_errors
+from undulate.cli.support import echo, reports_errors
 
 
 @reports_errors
@@ -17,13 +17,12 @@ def show(
         "optimize, sensitivity, robustness, reproduce, report).",
         show_default=False,
     ),
-    include_unconverged: bool = UnconvergedOption,
 ) -> None:
     """Print what a folder is, from its manifest: kind and status, command, versions, inputs,
     its result (config summary, status counts, best point, fit or claims) and files."""
     from undulate.show import describe_run  # lazy: CLI start-up
 
-    echo(describe_run(run_dir, include_unconverged=include_unconverged))
+    echo(describe_run(run_dir))
 
 
 def register(app: typer.Typer) -> None:

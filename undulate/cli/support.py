@@ -30,11 +30,6 @@ SetOption = typer.Option(
     metavar="KEY.PATH=VALUE",
     help="Override a config field: key.path=value (YAML value). Repeatable.",
 )
-UnconvergedOption = typer.Option(
-    False,
-    "--include-unconverged",
-    help="Also rank points whose per-period displacement had not converged (left out by default).",
-)
 
 
 def echo(text: str = "") -> None:

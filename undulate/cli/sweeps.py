@@ -17,7 +17,6 @@ import typer
 from undulate.cli.support import (
     ReuseStaleOption,
     SetOption,
-    UnconvergedOption,
     config_option,
     execution_settings,
     report_points,
@@ -39,7 +38,6 @@ def run_sweep_command(
     substrate: list[str] | None,
     out: Path | None,
     execution: Any,
-    include_unconverged: bool = False,
     **what: Any,
 ) -> None:
     """The body of a sweep command: ``run`` (a sweep of the library, named by ``what``: its
@@ -52,7 +50,6 @@ def run_sweep_command(
         substrates=substrate,
         out_dir=out,
         execution=execution,
-        include_unconverged=include_unconverged,
         command=sys.argv,
     )
     report_points(result)
@@ -106,7 +103,6 @@ def _register_sweep(app: typer.Typer, kind: SweepKind) -> None:
         scheduler: str | None = SchedulerOption,
         retry_failed: bool = RetryOption,
         reuse_stale: bool = ReuseStaleOption,
-        include_unconverged: bool = UnconvergedOption,
         **kind_options: list[str] | None,
     ) -> None:
         from undulate.sweeps import sweep_from_config  # lazy: CLI start-up
@@ -125,7 +121,6 @@ def _register_sweep(app: typer.Typer, kind: SweepKind) -> None:
             substrate,
             out,
             execution,
-            include_unconverged,
             kind=kind.command,
             kind_options=kind_options,
         )

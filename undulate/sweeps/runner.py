@@ -27,7 +27,7 @@ from undulate.sweeps.execution import ExecutionSettings
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
-from undulate.sweeps.tables import NOT_CONVERGED_WHY, shared_names_note
+from undulate.sweeps.tables import ORDERING_RULE, UNSETTLED_NOTE, shared_names_note
 
 
 class PointsFailed(UndulateError):
@@ -46,7 +46,6 @@ class SweepResult:
     n_reused: int
     wall_time_s: float
     figures: list[Path] = field(default_factory=list)
-    include_unconverged: bool = False
     n_stale: int = 0
 
     @property
@@ -80,19 +79,15 @@ class SweepResult:
         return "\n".join(lines)
 
     def _left_out_lines(self) -> list[str]:
-        """How many points the summary, ranks and peaks leave out, and why."""
+        """How the summary, ranks and peaks use the unsettled points, and how many they leave
+        out (failed)."""
         t = self.table
         n_nc = int((t["status"] == "not_converged").sum())
         n_failed = int((t["status"] == "failed").sum())
         what = get_kind(self.kind).summary_users
         lines = []
-        if n_nc and self.include_unconverged:
-            lines.append(
-                f"{what} include {n_nc} not_converged points (--include-unconverged): "
-                "their speeds are not steady-state values"
-            )
-        elif n_nc:
-            lines.append(f"{what} leave out {n_nc} not_converged points: {NOT_CONVERGED_WHY}")
+        if n_nc:
+            lines.append(f"{what} use {n_nc} not_converged points: {UNSETTLED_NOTE}")
         if n_failed:
             lines.append(f"{what} leave out {n_failed} failed points (reason in 'message')")
         return lines
@@ -107,12 +102,11 @@ def run_sweep(
     execution: ExecutionSettings | None = None,
     figures: bool = True,
     command: list[str] | None = None,
-    include_unconverged: bool = False,
     warn: Callable[[str], None] = stderr_warning,
 ) -> SweepResult:
     """Run (or resume) a sweep into ``out_dir`` and write its tables and figures.
 
-    Summaries, peaks and ranks use converged points only unless ``include_unconverged``.
+    Summaries, peaks and ranks use every finished point with its error bound.
     Stored runs are checked first (:meth:`RunCache.load`); ``warn`` receives one line per
     file moved to quarantine or table rebuilt. ``execution`` defaults to two local workers
     with progress on stderr.
@@ -163,7 +157,6 @@ def run_sweep(
                 digest,
                 figures,
                 warn,
-                include_unconverged,
             )
             if not n_computed
             else None
@@ -171,14 +164,14 @@ def run_sweep(
         if current is not None:  # nothing new: the tables and figures on disk are these points'
             table, extra, figs = current
         else:
-            table = sweep_kind.table(points, rows, sweep_hash, include_unconverged)
-            extra = sweep_kind.summarise(table, include_unconverged)
+            table = sweep_kind.table(points, rows, sweep_hash)
+            extra = sweep_kind.summarise(table)
             figs = sweep_kind.figures(table, extra, out_dir) if figures else []
             meta = {
                 "sweep_hash": sweep_hash,
                 "points_digest": digest,
                 "kind": kind,
-                "include_unconverged": include_unconverged,
+                "ordering": ORDERING_RULE,
                 "undulate_version": __version__,
                 "figures": [f.name for f in figs],
             }
@@ -221,7 +214,6 @@ def run_sweep(
         n_reused=n_reused,
         wall_time_s=wall,
         figures=figs,
-        include_unconverged=include_unconverged,
         n_stale=computed.n_stale,
     )
 
@@ -249,11 +241,10 @@ def _current_outputs(
     digest: str,
     figures: bool,
     warn: Callable[[str], None],
-    include_unconverged: bool = False,
 ) -> tuple[pd.DataFrame, pd.DataFrame, list[Path]] | None:
     """The tables and figures on disk, if they were made from exactly these stored points (and
-    with the same choice of whether unconverged points are used); None (rebuild them)
-    otherwise, with a warning if a table cannot be read."""
+    by today's rule of which points an ordering uses); None (rebuild them) otherwise, with a
+    warning if a table cannot be read."""
     table_path, extra_path = out_dir / "points.parquet", out_dir / extra_name
     if not (table_path.is_file() and extra_path.is_file()):
         return None
@@ -264,7 +255,7 @@ def _current_outputs(
         return None
     if meta.get("sweep_hash") != sweep_hash or meta.get("points_digest") != digest:
         return None
-    if meta.get("include_unconverged") is not include_unconverged:
+    if meta.get("ordering") != ORDERING_RULE:  # made by an older rule: rebuilt once
         return None
     figs = [out_dir / name for name in meta.get("figures", [])]
     if figures and (not figs or not all(f.is_file() for f in figs)):

@@ -1,11 +1,12 @@
 """The tables of a sweep: one row per point in grid order, its columns and their order, how
 materials and bodies are named and identified (by content, never by labels), and which
-statuses the summaries use."""
+runs an ordering uses: every finished run, with the bound of its speed's remaining error."""
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -23,36 +24,110 @@ TIMING_COLUMNS = (
     "wall_time_s",
     "integration_wall_s",
 )  # measured: left out of comparisons and hashes
-# Statuses a summary, a peak table or a rank uses: converged points only, unless asked.
-USED_DEFAULT = ("ok",)
-USED_WITH_UNCONVERGED = ("ok", "not_converged")
-NOT_CONVERGED_WHY = (
-    "the estimated remaining error of their window speed is over the budget "
-    "(protocol.steady_rtol, protocol.steady_atol_mm_s); allow more periods (protocol."
-    "max_periods and max_time_s; with stop: fixed, protocol.n_periods) or pass "
-    "--include-unconverged to use them anyway"
+# The one rule for which runs an ordering (a rank, a summary's optimum, a peak, a claim) uses:
+# every finished run, each with the bound of its speed's remaining error. failed and
+# metric_error runs have no speed and never take part.
+USED = ("ok", "not_converged")
+BOUND_COLUMN = "error_bound_mm_s"
+ORDERING_RULE = "finished-runs-with-error-bounds"  # in a table's metadata: the rule it was made by
+UNSETTLED_NOTE = (
+    "their window speed is not inside the budget (protocol.steady_rtol, "
+    "protocol.steady_atol_mm_s): they are ranked by their speed and decide an ordering only "
+    "where they are further from their rivals than their estimated remaining error "
+    "(steady_error_mm_s); allow more periods (protocol.max_periods and max_time_s; with "
+    "stop: fixed, protocol.n_periods) to settle them"
 )
 
 
+def error_bound_mm_s(points: pd.DataFrame) -> pd.Series:
+    """Per row, how far its speed may be from its steady value [mm/s]: an ``ok`` run its
+    recorded ``steady_error_mm_s`` (inside the budget), a ``not_converged`` one its recorded
+    error, infinite when it has none (no estimate); in a table from before the column, 0 and
+    infinite. NaN for runs that take no part (``failed``, ``metric_error``)."""
+    status = points["status"]
+    if "steady_error_mm_s" in points:
+        err = pd.to_numeric(points["steady_error_mm_s"], errors="coerce").astype(float).abs()
+    else:
+        err = pd.Series(np.nan, index=points.index)
+    bound = pd.Series(np.nan, index=points.index, dtype=float)
+    ok, nc = status == "ok", status == "not_converged"
+    bound[ok] = err[ok].fillna(0.0)
+    bound[nc] = err[nc].fillna(np.inf)
+    return bound
+
+
+def used_runs(points: pd.DataFrame) -> pd.DataFrame:
+    """The rows of ``points`` an ordering uses (:data:`USED`), fastest first (ties by point),
+    with their bound in :data:`BOUND_COLUMN`."""
+    used = points[points["status"].isin(USED)]
+    used = used.assign(**{BOUND_COLUMN: error_bound_mm_s(used)})
+    return used.sort_values(["speed_mm_s", "point"], ascending=[False, True])
+
+
+def speed_range(rows: pd.DataFrame) -> tuple[float, float]:
+    """The lowest and highest value the fastest steady speed of ``rows`` (used runs with their
+    bounds) may have [mm/s]: ``(max(v - e), max(v + e))``; ``(-inf, -inf)`` for no rows."""
+    if not len(rows):
+        return -math.inf, -math.inf
+    v, e = rows["speed_mm_s"].to_numpy(float), rows[BOUND_COLUMN].to_numpy(float)
+    return float(np.max(v - e)), float(np.max(v + e))
+
+
+def faster(fast: pd.DataFrame, slow: pd.DataFrame) -> tuple[bool | None, pd.DataFrame]:
+    """Is the fastest of ``fast`` faster than the fastest of ``slow``, for every steady speed
+    inside the runs' bounds (True), for none (False), or for some only (None)? Also the rows
+    of ``slow`` that may be as fast as the fastest of ``fast`` (they keep the ordering from
+    being decided), fastest first. Both are :func:`used_runs` rows."""
+    lo_fast, hi_fast = speed_range(fast)
+    lo_slow, hi_slow = speed_range(slow)
+    rivals = slow[slow["speed_mm_s"] + slow[BOUND_COLUMN] >= lo_fast]
+    if lo_fast > hi_slow:
+        return True, rivals
+    if hi_fast <= lo_slow:
+        return False, rivals
+    return None, rivals
+
+
+@dataclass(frozen=True)
+class Lead:
+    """Whether the fastest of some used runs is decided: faster than every other by more than
+    the two error bounds; ``rival`` the fastest other run that may be as fast (None if
+    decided)."""
+
+    decided: bool
+    rival: pd.Series | None
+
+
+def lead(used: pd.DataFrame) -> Lead:
+    """:class:`Lead` of the first row of ``used`` (:func:`used_runs`, fastest first) over
+    the others; decided for a single run, undecided for none."""
+    if len(used) < 2:
+        return Lead(len(used) == 1, None)
+    holds, rivals = faster(used.iloc[:1], used.iloc[1:])
+    return Lead(bool(holds), None if holds else rivals.iloc[0])
+
+
+# What `undulate reach` and the servo comparison still use (converged runs, or all finished ones
+# when asked); every sweep table, summary and claim uses USED with the bounds.
+USED_DEFAULT = ("ok",)
+USED_WITH_UNCONVERGED = USED
+
+
 def used_statuses(include_unconverged: bool) -> tuple[str, ...]:
-    """The statuses a summary, peak table, rank or 'best' uses."""
+    """The statuses ``undulate reach`` uses (``--include-unconverged`` adds not_converged)."""
     return USED_WITH_UNCONVERGED if include_unconverged else USED_DEFAULT
 
 
-def fastest_used(points: pd.DataFrame, used: tuple[str, ...]) -> pd.DataFrame:
-    """The rows of ``points`` whose status is in ``used``, fastest first (ties by point)."""
-    valid = points[points["status"].isin(used)]
-    return valid.sort_values(["speed_mm_s", "point"], ascending=[False, True])
-
-
 def point_counts(points: pd.DataFrame, valid: pd.DataFrame) -> dict[str, int]:
-    """A summary row's counts: points, by status, and those used (``valid``)."""
+    """A summary row's counts: points, by status, those used (``valid``) and the unsettled
+    (``not_converged``) runs among them."""
     return {
         "n_points": len(points),
         "n_ok": int((points["status"] == "ok").sum()),
         "n_not_converged": int((points["status"] == "not_converged").sum()),
         "n_failed": int((points["status"] == "failed").sum()),
         "n_used": len(valid),
+        "n_unsettled_used": int((valid["status"] == "not_converged").sum()),
     }
 
 
@@ -138,12 +213,12 @@ def build_table(
     points: list[Point],
     rows: dict[str, dict[str, Any]],
     sweep_hash: str,
-    include_unconverged: bool = False,
 ) -> pd.DataFrame:
     """One row per point in grid order; failed points keep their row with NaN metrics.
 
-    ``rank`` orders the points of one substrate and drive frequency by speed, among converged
-    points only (``include_unconverged`` ranks ``not_converged`` points too); others get none.
+    ``rank`` orders the finished points (:data:`USED`) of one substrate and drive frequency by
+    speed; failed ones get none. A rank is only as sure as the points' error bounds
+    (``steady_error_mm_s``): the summaries say which leads are decided.
     """
     names = MaterialNames.of(points)
     records = []
@@ -171,7 +246,7 @@ def build_table(
     if "speed_mm_s" not in frame:  # every point failed
         frame["speed_mm_s"] = np.nan
     frame["speed_mm_s"] = frame["speed_mm_s"].astype(float)
-    ranked = frame["status"].isin(used_statuses(include_unconverged))
+    ranked = frame["status"].isin(USED)
     frame["rank"] = (
         frame["speed_mm_s"]
         .where(ranked)

@@ -65,9 +65,11 @@ class SweepKind(ABC):
     5. ``own_columns(table)`` appends the columns the kind owns (the stiffness kind's law
        column) to the generic points table of :func:`~undulate.sweeps.tables.build_table`,
        whose columns and order it keeps; it is a pure function of the table.
-    6. ``summarise(table, include_unconverged)`` is a pure function of the points table: it
-       uses converged points only unless ``include_unconverged`` (``summary_users`` says what
-       leaves the others out), and its columns carry their units in their names;
+    6. ``summarise(table)`` is a pure function of the points table: whatever it ranks (an
+       optimum, a peak) it ranks over the finished points with their error bounds
+       (:func:`~undulate.sweeps.tables.used_runs`) and says whether the lead is decided
+       (:func:`~undulate.sweeps.tables.lead`); ``summary_users`` names what uses the points
+       (e.g. "ranks and peaks"); its columns carry their units in their names;
        ``summary_file`` names the file it is written to.
     7. ``figures`` writes only into ``out_dir`` and returns every path it wrote (the folder's
        manifest owns them); ``report_lines`` returns text only, none for an empty summary.
@@ -84,7 +86,7 @@ class SweepKind(ABC):
     default_config: ClassVar[str]  # the shipped experiment YAML (configs/experiments/)
     help: ClassVar[str]  # one line for ``undulate --help``
     summary_file: ClassVar[str]  # the summary table, next to points.parquet
-    summary_users: ClassVar[str]  # what leaves out unconverged points, e.g. "ranks and peaks"
+    summary_users: ClassVar[str]  # what orders the points, e.g. "ranks and peaks"
     # options of the kind's own, before the shared ones; load() takes each as a keyword
     options: ClassVar[tuple[KindOption, ...]] = ()
     # the help of --config, --substrate ({shipped}: the shipped substrate names) and --out
@@ -127,21 +129,20 @@ class SweepKind(ABC):
         points: list[Point],
         rows: dict[str, dict[str, Any]],
         sweep_hash: str,
-        include_unconverged: bool,
     ) -> pd.DataFrame:
         """The points table (``points.parquet``): the generic columns of every point
         (:func:`~undulate.sweeps.tables.build_table`), then the kind's own
         (:meth:`own_columns`)."""
         from undulate.sweeps.tables import build_table  # lazy: CLI start-up
 
-        return self.own_columns(build_table(points, rows, sweep_hash, include_unconverged))
+        return self.own_columns(build_table(points, rows, sweep_hash))
 
     def own_columns(self, table: pd.DataFrame) -> pd.DataFrame:
         """``table`` with the columns this kind owns appended (none by default)."""
         return table
 
     @abstractmethod
-    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
+    def summarise(self, table: pd.DataFrame) -> pd.DataFrame:
         """The summary table (``summary_file``) of a points table."""
 
     @abstractmethod

@@ -68,8 +68,8 @@ class FieldsKind(SweepKind):
     def points(self, sweep: cfg.FieldSweep) -> list[Point]:
         return field_points(sweep)
 
-    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
-        return fields_summary(table, include_unconverged)
+    def summarise(self, table: pd.DataFrame) -> pd.DataFrame:
+        return fields_summary(table)
 
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Speed against the one varied field (a line per substrate), or heat maps of speed
@@ -147,28 +147,33 @@ def field_points(sweep: cfg.FieldSweep) -> list[Point]:
     return [point(i, s, combo) for i, (s, combo) in enumerate(grid)]
 
 
-def fields_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
-    """Per substrate: counts and the fastest used point with its axis values."""
+def fields_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Per substrate: counts and the fastest finished point with its axis values, whether it
+    is decided (faster than every other point by more than the two error bounds) and, if not,
+    the fastest point that may be as fast (``best_rival_point``, -1 when decided)."""
     import pandas as pd  # lazy: CLI start-up
 
     from undulate.sweeps.tables import (  # lazy: CLI start-up
-        fastest_used,
+        BOUND_COLUMN,
+        lead,
         point_counts,
-        used_statuses,
+        used_runs,
     )
 
     axes = grid_columns(table)
-    used = used_statuses(include_unconverged)
     out = []
     for substrate, sub in table.groupby("substrate", sort=False):
-        valid = fastest_used(sub, used)
+        valid = used_runs(sub)
         best = valid.iloc[0] if len(valid) else None
+        ahead = lead(valid)
         rec: dict[str, Any] = {
             "substrate": substrate,
             **point_counts(sub, valid),
-            "includes_unconverged": include_unconverged,
             "best_point": int(best["point"]) if best is not None else -1,
             "best_speed_mm_s": float(best["speed_mm_s"]) if best is not None else math.nan,
+            "best_error_mm_s": float(best[BOUND_COLUMN]) if best is not None else math.nan,
+            "best_decided": ahead.decided,
+            "best_rival_point": int(ahead.rival["point"]) if ahead.rival is not None else -1,
             "best_cost_of_transport": float(best["cost_of_transport"])
             if best is not None
             else math.nan,

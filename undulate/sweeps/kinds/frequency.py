@@ -31,8 +31,8 @@ class FrequencyKind(SweepKind):
 
         return frequency_points(sweep)
 
-    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
-        return frequency_peaks(table, include_unconverged)
+    def summarise(self, table: pd.DataFrame) -> pd.DataFrame:
+        return frequency_peaks(table)
 
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Speed against omega, one curve per substrate and body, peaks marked."""
@@ -56,6 +56,8 @@ class FrequencyKind(SweepKind):
                 continue
             best = peaks.loc[peaks["speed_mm_s"].idxmax()]
             note = "" if best["is_curve_maximum"] else "  (the curve is higher at an end)"
+            if best["is_curve_maximum"] and not best.get("maximum_decided", True):
+                note += "  (not decided: another point may be as fast within the error bounds)"
             lines.append(name + f"{best['omega_rad_s']:6.2f}: {best['speed_mm_s']:.2f}{note}")
         return lines
 
@@ -66,42 +68,53 @@ PEAK_COLUMNS = [
     "body_hash",
     "omega_rad_s",
     "speed_mm_s",
+    "error_mm_s",
     "prominence_mm_s",
     "is_curve_maximum",
+    "decided",
+    "maximum_decided",
     "neighbours_adjacent",
     "n_curve_points",
+    "n_unsettled",
     "n_left_out",
 ]
 
 
-def frequency_peaks(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+def frequency_peaks(table: pd.DataFrame) -> pd.DataFrame:
     """Every local maximum of forward speed against omega, one curve per substrate and body.
 
     A curve is one body (``body_hash``, its content: never a label or name) on one substrate,
-    through its converged points (``include_unconverged`` adds the ``not_converged`` ones).
-    A local maximum at a speed <= 0 is not listed: it is the slowest backward motion, not a
-    peak of forward speed. ``is_curve_maximum`` marks the peak at the curve's highest point;
-    ``neighbours_adjacent`` is False when points left out of the curve lie between the peak
-    and a neighbour it was compared with; ``n_left_out`` counts the curve's unused points.
+    through its finished points (:func:`~undulate.sweeps.tables.used_runs`), each with the
+    bound of its speed's remaining error (``error_mm_s``); ``n_unsettled`` counts the curve's
+    ``not_converged`` points. A local maximum at a speed <= 0 is not listed: it is the slowest
+    backward motion, not a peak of forward speed. ``decided`` says whether it is a local
+    maximum for every speed inside the bounds (faster than both neighbours by more than the
+    two bounds); ``is_curve_maximum`` marks the peak at the curve's highest point and
+    ``maximum_decided`` whether that point is faster than every other of the curve by more
+    than the bounds; ``neighbours_adjacent`` is False when points left out of the curve
+    (failed) lie between the peak and a neighbour it was compared with; ``n_left_out`` counts
+    them.
     """
     import numpy as np  # lazy: CLI start-up
     import pandas as pd  # lazy: CLI start-up
     from scipy.signal import find_peaks  # lazy: scipy, slow to import
 
-    from undulate.sweeps.tables import used_statuses  # lazy: CLI start-up
+    from undulate.sweeps.tables import BOUND_COLUMN, USED, lead, used_runs  # lazy: CLI start-up
 
-    used = used_statuses(include_unconverged)
     key = "body_hash" if "body_hash" in table else "combination"
     out = []
     for (substrate, _), group in table.groupby(["substrate", key], sort=False):
         grid = group.sort_values("omega_rad_s").reset_index(drop=True)
-        keep = grid["status"].isin(used).to_numpy()
-        curve = grid[keep]
+        keep = grid["status"].isin(USED).to_numpy()
+        curve = used_runs(grid).sort_values("omega_rad_s")
         speed = curve["speed_mm_s"].to_numpy()
         if speed.size < 3:
             continue
+        err = curve[BOUND_COLUMN].to_numpy()
+        lo, hi = speed - err, speed + err
         idx, props = find_peaks(speed, prominence=0.0)
         top = int(np.argmax(speed))
+        top_decided = lead(used_runs(curve)).decided
         at = curve.index.to_numpy()  # positions on the full grid
         for i, prom in zip(idx, props["prominences"]):
             if speed[i] <= 0.0:
@@ -113,10 +126,14 @@ def frequency_peaks(table: pd.DataFrame, include_unconverged: bool = False) -> p
                     "body_hash": curve[key].iloc[i],
                     "omega_rad_s": float(curve["omega_rad_s"].iloc[i]),
                     "speed_mm_s": float(speed[i]),
+                    "error_mm_s": float(err[i]),
                     "prominence_mm_s": float(prom),
                     "is_curve_maximum": bool(i == top),
+                    "decided": bool(lo[i] > hi[i - 1] and lo[i] > hi[i + 1]),
+                    "maximum_decided": bool(i == top and top_decided),
                     "neighbours_adjacent": bool(at[i + 1] - at[i - 1] == 2),
                     "n_curve_points": int(speed.size),
+                    "n_unsettled": int((curve["status"] == "not_converged").sum()),
                     "n_left_out": int((~keep).sum()),
                 }
             )

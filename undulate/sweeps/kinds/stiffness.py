@@ -36,8 +36,8 @@ class StiffnessKind(SweepKind):
         """The paper's law column (bodies of three passive joints)."""
         return with_law_columns(table)
 
-    def summarise(self, table: pd.DataFrame, include_unconverged: bool) -> pd.DataFrame:
-        return stiffness_summary(table, include_unconverged)
+    def summarise(self, table: pd.DataFrame) -> pd.DataFrame:
+        return stiffness_summary(table)
 
     def figures(self, table: pd.DataFrame, summary: pd.DataFrame, out_dir: Path) -> list[Path]:
         """Per substrate a ranking and heatmaps (three joints only), and the uniform bodies."""
@@ -74,7 +74,24 @@ class StiffnessKind(SweepKind):
                 f"{r['gain_over_uniform_pct']:6.1f}%  {law}"
             )
         lines.append("(speeds in mm/s)")
+        lines += undecided_lines(summary)
         return lines
+
+
+def undecided_lines(summary: pd.DataFrame) -> list[str]:
+    """A line per optimum or best uniform body of ``summary`` that its error bounds leave
+    undecided, naming its closest rival (summaries from before the columns: none)."""
+    lines = []
+    for _, r in summary.iterrows():
+        for name, shown in (("optimum", "optimum"), ("best_uniform", "best uniform")):
+            if r.get(f"{name}_decided", True) or r.get(name) is None:
+                continue
+            lines.append(
+                f"{r['substrate']}: {shown} {r[name]} not decided: {r[f'{name}_rival']} may be "
+                f"as fast within their estimated remaining errors "
+                f"(unsettled runs ranked: {r['n_unsettled_used']})"
+            )
+    return lines
 
 
 LAW_COLUMN = "law_k1_le_k2_gt_k3"
@@ -93,47 +110,50 @@ def with_law_columns(table: pd.DataFrame) -> pd.DataFrame:
     return table.assign(**{LAW_COLUMN: (k[0] <= k[1]) & (k[1] > k[2])})
 
 
-def stiffness_summary(table: pd.DataFrame, include_unconverged: bool = False) -> pd.DataFrame:
+def stiffness_summary(table: pd.DataFrame) -> pd.DataFrame:
     """Per substrate: optimum, best uniform body, gain, how the top 5/10 obey ``k1 <= k2 > k3``.
 
-    Only converged points are ranked unless ``include_unconverged``; ``n_left_out`` says how
-    many points of the substrate were not (failed ones never are). A uniform body has the same
-    material (by content hash) on every joint.
+    Every finished point is ranked by its speed (:func:`~undulate.sweeps.tables.used_runs`);
+    ``n_unsettled_used`` counts the ``not_converged`` ones among them, ``n_left_out`` the
+    points that take no part (failed, metric error). ``optimum_decided`` says whether the
+    optimum is faster than every other point by more than the two error bounds; if not,
+    ``optimum_rival`` names the fastest point that may be as fast (the same for the best
+    uniform body among the uniform ones). A uniform body has the same material (by content
+    hash) on every joint.
     """
     import pandas as pd  # lazy: CLI start-up
 
     from undulate.sweeps.tables import (  # lazy: CLI start-up
-        fastest_used,
+        BOUND_COLUMN,
+        lead,
         n_joints_of,
         point_counts,
         shared_names_note,
-        used_statuses,
+        used_runs,
     )
 
     out = []
     n_joints = n_joints_of(table)
-    used = used_statuses(include_unconverged)
     note = shared_names_note(table)
     for substrate, sub in table.groupby("substrate", sort=False):
-        valid = fastest_used(sub, used)
+        valid = used_runs(sub)
         same = [f"k{j}_material_hash" for j in range(1, n_joints + 1)]
         if not all(c in valid for c in same):  # a table from before material hashes
             same = [f"k{j}_stiffness_N_m_per_rad" for j in range(1, n_joints + 1)]
         uniform = valid[valid[same].nunique(axis=1) == 1]
-        best = valid.iloc[0] if len(valid) else None
-        best_u = uniform.iloc[0] if len(uniform) else None
         rec: dict[str, Any] = {
             "substrate": substrate,
             **point_counts(sub, valid),
             "n_left_out": len(sub) - len(valid),
-            "includes_unconverged": include_unconverged,
-            "optimum": best["combination"] if best is not None else None,
-            "optimum_speed_mm_s": float(best["speed_mm_s"]) if best is not None else math.nan,
-            "best_uniform": best_u["combination"] if best_u is not None else None,
-            "best_uniform_speed_mm_s": float(best_u["speed_mm_s"])
-            if best_u is not None
-            else math.nan,
         }
+        for name, rows in (("optimum", valid), ("best_uniform", uniform)):
+            best = rows.iloc[0] if len(rows) else None
+            ahead = lead(rows)
+            rec[name] = best["combination"] if best is not None else None
+            rec[f"{name}_speed_mm_s"] = float(best["speed_mm_s"]) if best is not None else math.nan
+            rec[f"{name}_error_mm_s"] = float(best[BOUND_COLUMN]) if best is not None else math.nan
+            rec[f"{name}_decided"] = ahead.decided
+            rec[f"{name}_rival"] = ahead.rival["combination"] if ahead.rival is not None else None
         rec["gain_over_uniform_pct"] = 100.0 * (
             rec["optimum_speed_mm_s"] / rec["best_uniform_speed_mm_s"] - 1.0
         )
