@@ -181,13 +181,13 @@ def test_ranking_of_a_sweep_where_every_point_failed():
     assert "no combination computed successfully" in [t.get_text() for t in fig.axes[0].texts]
 
 
-def test_heatmaps_hatch_unconverged_cells_and_box_the_converged_optimum():
+def test_heatmaps_hatch_unconverged_cells_and_box_the_summary_optimum():
     table = _stiffness_table()
     fig, info = sweep_plots.figure_stiffness_heatmaps(table, "cardboard")
-    assert info.legend == ["converged optimum", "not converged (hatched)"]
-    ok = table[table["status"] == "ok"]
-    best = ok.loc[ok["speed_mm_s"].idxmax(), "combination"]
-    assert f"converged optimum {best}" in fig._suptitle.get_text()
+    assert info.legend == ["optimum", "not converged (hatched)"]
+    finished = table[table["status"] != "failed"]  # the summary's optimum: every finished point
+    best = finished.loc[finished["speed_mm_s"].idxmax(), "combination"]
+    assert f"optimum {best} =" in fig._suptitle.get_text()
     assert np.isnan(info.data["grids"]["1"][0, 0])  # (1,1,1) failed
     assert info.data["grids"]["5"][2, 2] == table.loc[26, "speed_mm_s"]
 

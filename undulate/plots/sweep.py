@@ -38,8 +38,8 @@ def _tick_labels(sub: pd.DataFrame, j: int) -> list[str]:
 
 
 def _best(sub: pd.DataFrame) -> pd.Series | None:
-    """The fastest converged point (``status == "ok"``), if any."""
-    valid = sub[sub["status"] == "ok"]
+    """The fastest finished point (``ok`` or ``not_converged``: the summary's optimum), if any."""
+    valid = sub[sub["status"].isin(("ok", "not_converged"))]
     return valid.loc[valid["speed_mm_s"].idxmax()] if len(valid) else None
 
 
@@ -126,7 +126,7 @@ def plot_stiffness_ranking(sub: pd.DataFrame, path: Path, substrate: str, top: i
 
 
 def figure_stiffness_heatmaps(sub: pd.DataFrame, substrate: str) -> tuple[Any, FigureInfo]:
-    """One k1 x k2 heat map of speed per k3 level, shared colour scale, the converged optimum
+    """One k1 x k2 heat map of speed per k3 level, shared colour scale, the optimum
     boxed, non-converged cells hatched."""
     plt = pyplot()
     levels = [_levels(sub, j) for j in (1, 2, 3)]
@@ -199,10 +199,8 @@ def figure_stiffness_heatmaps(sub: pd.DataFrame, substrate: str) -> tuple[Any, F
     title = f"{substrate}: speed [mm/s] by k1 x k2 for each k3"
     handles = []
     if best is not None:
-        title += f"; converged optimum {best['combination']} = {best['speed_mm_s']:.1f} mm/s"
-        handles.append(
-            plt.Rectangle((0, 0), 1, 1, fill=False, ec="red", lw=2.5, label="converged optimum")
-        )
+        title += f"; optimum {best['combination']} = {best['speed_mm_s']:.1f} mm/s"
+        handles.append(plt.Rectangle((0, 0), 1, 1, fill=False, ec="red", lw=2.5, label="optimum"))
     if n_hatched:
         handles.append(
             plt.Rectangle(

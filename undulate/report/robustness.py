@@ -520,7 +520,7 @@ def _run_sample(
         if s.kind == OPTIMA_RUNS:
             tables[s.id] = build_table(pts, by_key, s.sweep_hash)
         else:
-            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash, False)
+            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash)
         i += len(s.points)
     frequency_ids = {s.id for s in studies if s.frequency}
     decided = [c for c in claims if with_freq or c.study not in frequency_ids]
