@@ -166,6 +166,55 @@ def test_best_uniform_accepts_the_listed_labels():
     assert r["holds"] is False and r["our_value"] == 4 and r["ours"].startswith("(4,4,4)")
 
 
+def test_orderings_of_many_bodies_are_open_only_where_a_bound_reaches_the_leader():
+    obey = [(1, 2, 1), (2, 3, 1), (3, 5, 4), (1, 5, 4), (2, 2, 1)]
+    rows = [("panel", b, 30.0 - i, "ok", 15.7, 0.004) for i, b in enumerate(obey)]
+    rows += [("panel", (3, 3, 3), 20.0, "ok", 15.7, 0.004)]  # uniform, label 3
+    rows += [("panel", (4, 4, 4), 10.0, "not_converged", 15.7, 0.5)]  # uniform, label 4
+    rows += [("panel", (5, 1, 5), 1.0, "not_converged", 15.7, 0.5)]  # a law breaker
+    law = claim(test="law_top", top=5)
+    best_u = claim(test="best_uniform", substrate="panel", accepted=[3])
+    gain = claim(test="gain_positive", substrate="panel", body=[3, 5, 4])
+    assert [evaluate(c, table(rows))["verdict"] for c in (law, best_u, gain)] == ["holds"] * 3
+    # the unsettled law breaker may be in the top 5 (25.5 to 26.5 against the 5th's 26.0)
+    rows[-1] = ("panel", (5, 1, 5), 26.0, "not_converged", 15.7, 0.5)
+    r = evaluate(law, table(rows))
+    assert r["verdict"] == "inconclusive" and r["our_value"] == 5  # 5th by speed: a tie, by point
+    assert "law breakers that may be in them: (5,1,5) 26.00 ± 0.5" in r["detail"]
+    rows[-1] = ("panel", (5, 1, 5), 29.0, "not_converged", 15.7, 0.5)  # surely among them
+    assert evaluate(law, table(rows))["verdict"] == "fails"
+    # the unsettled uniform body may be faster than (3,3,3): open; surely faster: fails
+    rows[-2] = ("panel", (4, 4, 4), 19.8, "not_converged", 15.7, 0.5)
+    r = evaluate(best_u, table(rows))
+    assert r["verdict"] == "inconclusive" and r["our_value"] == 3
+    assert "left open by: (4,4,4) 19.80 ± 0.5" in r["detail"]
+    rows[-2] = ("panel", (4, 4, 4), 21.0, "not_converged", 15.7, 0.5)
+    assert evaluate(best_u, table(rows))["verdict"] == "fails"
+    # the gain of (3,5,4) over the best uniform body: decided unless a bound reaches 28 mm/s
+    assert evaluate(gain, table(rows))["verdict"] == "holds"
+    rows[-2] = ("panel", (4, 4, 4), 27.9, "not_converged", 15.7, 0.5)
+    assert evaluate(gain, table(rows))["verdict"] == "inconclusive"
+    rows[-2] = ("panel", (4, 4, 4), 40.0, "failed", 15.7)  # a failed run never takes part
+    assert [evaluate(c, table(rows))["verdict"] for c in (best_u, gain)] == ["holds"] * 2
+
+
+def test_a_frequency_peak_is_open_where_a_bound_reaches_it():
+    def curves(err: float) -> pd.DataFrame:
+        rows = []
+        for substrate in ("cardboard", "panel"):
+            for w, v in ((5.0, 10.0), (10.0, 20.0), (15.0, 19.0), (20.0, 10.0), (25.0, 5.0)):
+                status = "not_converged" if (substrate, w) == ("panel", 15.0) else "ok"
+                rows.append((substrate, (1, 1, 1), v, status, w, err if status != "ok" else 0.0))
+        return table(rows)
+
+    spread = claim(test="frequency_spread", tolerance=1.0)
+    r = evaluate(spread, curves(0.1))  # 18.9 to 19.1 cannot reach 20: peak at 10 on both
+    assert r["verdict"] == "holds" and r["our_value"] == 0
+    r = evaluate(spread, curves(2.0))  # it may be the panel's peak: 10 or 15 rad/s
+    assert r["verdict"] == "inconclusive" and r["our_value"] == 0
+    assert "(1,1,1) on panel 10.00-15.00" in r["detail"]
+
+
 def _false_law_table(slow: bool) -> pd.DataFrame:
     false = [c for c in itertools.product(range(1, 6), repeat=3) if c[0] > c[1] <= c[2]]
     rows = [("panel", (3, 5, 4), 25.0)]
