@@ -72,10 +72,10 @@ def test_sweep_matches_sweep_frequency_on_shared_points(tmp_path):
     pd.testing.assert_frame_equal(_metrics(freq), _metrics(fields[list(freq.columns)]))
     assert (tmp_path / "fields" / "heatmap_cardboard.png").is_file()
     summary = pd.read_parquet(tmp_path / "fields" / "summary.parquet")
-    ok = fields[fields["status"] == "ok"]
-    assert summary["n_used"].iloc[0] == len(ok)
-    if len(ok):
-        assert summary["best_speed_mm_s"].iloc[0] == ok["speed_mm_s"].max()
+    used = fields[fields["status"].isin(["ok", "not_converged"])]  # with their error bounds
+    assert summary["n_used"].iloc[0] == len(used)
+    if len(used):
+        assert summary["best_speed_mm_s"].iloc[0] == used["speed_mm_s"].max()
 
 
 def test_sweep_matches_sweep_stiffness_on_shared_points(tmp_path):

@@ -96,7 +96,13 @@ class FieldsKind(SweepKind):
                 lines.append(f"  {r['substrate']:<10} no used points")
                 continue
             at = ", ".join(f"{a}={r[a]}" for a in axes)
-            lines.append(f"  {r['substrate']:<10} {r['best_speed_mm_s']:8.2f}  at {at}")
+            open_ = (
+                ""
+                if r.get("best_decided", True)
+                else f"  (not decided: point {r['best_rival_point']} may be as fast within the "
+                "error bounds)"
+            )
+            lines.append(f"  {r['substrate']:<10} {r['best_speed_mm_s']:8.2f}  at {at}{open_}")
         return lines
 
 
