@@ -271,7 +271,6 @@ def _sweep_options(
     reuse_stale: bool,
     backend: str,
     scheduler: str | None,
-    include_unconverged: bool,
     figures: bool,
 ) -> dict[str, Any]:
     return {
@@ -283,7 +282,6 @@ def _sweep_options(
             retry_failed=retry_failed,
             reuse_stale=reuse_stale,
         ),
-        "include_unconverged": include_unconverged,
         "figures": figures,
     }
 
@@ -307,8 +305,6 @@ _SWEEP_PARAMETERS = """
         points stored by other physics; column ``stale`` marks them).
     backend : {"local", "dask"}
         ``local`` (joblib processes) or ``dask`` (dask.distributed; ``scheduler`` its address).
-    include_unconverged : bool
-        Rank and summarise points whose per-period displacement had not converged too.
     figures : bool
         Write the sweep's figures.
 
@@ -343,7 +339,6 @@ def sweep_stiffness(
     reuse_stale: bool = False,
     backend: str = "local",
     scheduler: str | None = None,
-    include_unconverged: bool = False,
     figures: bool = True,
 ) -> SweepResult:
     """Every combination of joint materials over the passive joints, per substrate, as
@@ -368,7 +363,6 @@ def sweep_stiffness(
             reuse_stale=reuse_stale,
             backend=backend,
             scheduler=scheduler,
-            include_unconverged=include_unconverged,
             figures=figures,
         ),
     )
@@ -387,7 +381,6 @@ def sweep_frequency(
     reuse_stale: bool = False,
     backend: str = "local",
     scheduler: str | None = None,
-    include_unconverged: bool = False,
     figures: bool = True,
 ) -> SweepResult:
     """Speed against drive frequency for each joint set, per substrate, as
@@ -412,7 +405,6 @@ def sweep_frequency(
             reuse_stale=reuse_stale,
             backend=backend,
             scheduler=scheduler,
-            include_unconverged=include_unconverged,
             figures=figures,
         ),
     )
@@ -452,7 +444,6 @@ def sweep(
     reuse_stale: bool = False,
     backend: str = "local",
     scheduler: str | None = None,
-    include_unconverged: bool = False,
     figures: bool = True,
 ) -> SweepResult:
     """A grid over any config fields of an experiment, per substrate, as ``undulate sweep``;
@@ -481,7 +472,6 @@ def sweep(
             reuse_stale=reuse_stale,
             backend=backend,
             scheduler=scheduler,
-            include_unconverged=include_unconverged,
             figures=figures,
         ),
     )

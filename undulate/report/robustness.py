@@ -545,7 +545,7 @@ def study_tables(
         if s.kind == OPTIMA_RUNS:
             tables[s.id] = build_table(pts, by_key, s.sweep_hash)
         else:
-            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash, False)
+            tables[s.id] = get_kind(s.kind).table(pts, by_key, s.sweep_hash)
         i += len(s.points)
     return tables
 
