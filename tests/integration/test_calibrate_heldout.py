@@ -62,7 +62,7 @@ def case(tmp_path_factory):
          "tolerance": 0.25},
         {"id": "grid.factor.cardboard", "study": "grid", "source": "s", "statement": "s",
          "test": "factor", "paper": "x", "paper_value": v_111, "substrate": "cardboard",
-         "body": [1, 1, 1], "tolerance": 1.02},
+         "body": [1, 1, 1], "tolerance": 1.3},
         {"id": "grid.optimum.cardboard", "study": "grid", "source": "s", "statement": "s",
          "test": "optimum", "paper": "x", "substrate": "cardboard", "body": [5, 1, 5]},
     ]  # fmt: skip
@@ -116,7 +116,8 @@ def test_held_out_claims_are_judged_before_and_after_each_fit(case):
     assert set(claims) == {"grid.factor.cardboard", "grid.optimum.cardboard"}
     factor = claims["grid.factor.cardboard"]
     # at the initial values (1,1,1) runs at the speed the claim states: it holds; at the fit
-    # the doubled tangential friction changes that speed by more than 2 %: it is lost
+    # the doubled tangential friction changes that speed by more than 30 %: it is lost (the
+    # tolerance is wider than the short protocol's error bounds, 10 %, so "holds" is decided)
     assert factor["before"] == "holds" and factor["after"] == "fails" and factor["lost"]
     assert factor["ours_before"] != factor["ours_after"]
     assert "grid.factor.cardboard" in default["held_out"]["lost"]
