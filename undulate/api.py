@@ -29,8 +29,8 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
+from undulate import _API, storage
 from undulate import config as cfg
-from undulate import storage
 from undulate.calibration import FitSettings, run_calibration
 from undulate.config.assign import parse_assignment, value_text
 from undulate.config.loader import read_bytes, read_text
@@ -55,18 +55,8 @@ if TYPE_CHECKING:
     from undulate.studies.optimize import OptimizationResult
     from undulate.sweeps import SweepResult
 
-__all__ = [
-    "Results",
-    "Simulation",
-    "calibrate",
-    "load_experiment",
-    "optimize",
-    "read_results",
-    "simulate",
-    "sweep",
-    "sweep_frequency",
-    "sweep_stiffness",
-]
+# the names the root package re-exports on first use: one list, kept there
+__all__ = list(_API)
 
 Overrides = Mapping[str, Any] | Sequence[str] | None
 ConfigSource = str | Path | None

@@ -15,7 +15,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from undulate import config as cfg
-from undulate.config.schema.base import Model
+from undulate.config.schema.base import Model, check_unique
 from undulate.errors import ConfigError
 from undulate.sweeps.kinds import KINDS
 
@@ -136,10 +136,7 @@ class ClaimsFile(Model):
 
     @model_validator(mode="after")
     def _check_ids(self) -> ClaimsFile:
-        ids = [c.id for c in self.claims]
-        repeated = sorted({i for i in ids if ids.count(i) > 1})
-        if repeated:
-            raise ValueError(f"claim ids given more than once: {', '.join(repeated)}")
+        check_unique([c.id for c in self.claims], "claim ids given more than once: {}")
         return self
 
 

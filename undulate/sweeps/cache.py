@@ -179,6 +179,20 @@ def encode_arrays(arrays: Mapping[str, np.ndarray]) -> tuple[list[list[Any]], by
     return layout, zlib.compress(b"".join(parts), ZLIB_LEVEL)
 
 
+def _array_header(dtype_str: Any, shape: Any) -> np.dtype:
+    """The dtype of an array's stored (dtype name, shape); ValueError if the name is not one of
+    :data:`_DTYPES` or the shape is not a list of sizes."""
+    dtype = _DTYPES.get(dtype_str) if isinstance(dtype_str, str) else None
+    if dtype is None:
+        raise ValueError(f"array dtype {dtype_str!r} is not one of {', '.join(_DTYPES)}")
+    if not (
+        isinstance(shape, list)
+        and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)
+    ):
+        raise ValueError(f"array shape {shape!r} is not a list of sizes")
+    return dtype
+
+
 def decode_arrays(layout: Any, payload: bytes) -> dict[str, np.ndarray]:
     """The arrays of :func:`encode_arrays`; ValueError if ``layout`` is not one or the payload
     does not hold exactly its bytes (never decompressed past :data:`MAX_ARRAY_BYTES`)."""
@@ -189,14 +203,7 @@ def decode_arrays(layout: Any, payload: bytes) -> dict[str, np.ndarray]:
         if not (isinstance(entry, list) and len(entry) == 3 and isinstance(entry[0], str)):
             raise ValueError("an array is not [name, dtype, shape]")
         name, dtype_str, shape = entry
-        dtype = _DTYPES.get(dtype_str) if isinstance(dtype_str, str) else None
-        if dtype is None:
-            raise ValueError(f"array dtype {dtype_str!r} is not one of {', '.join(_DTYPES)}")
-        if not (
-            isinstance(shape, list)
-            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)
-        ):
-            raise ValueError(f"array shape {shape!r} is not a list of sizes")
+        dtype = _array_header(dtype_str, shape)
         specs.append((name, dtype, tuple(shape), math.prod(shape) * dtype.itemsize))
     names = [s[0] for s in specs]
     if len(set(names)) != len(names):
@@ -263,15 +270,8 @@ def decode_array_v2(doc: Any) -> np.ndarray:
     zlib bytes as base64 text); ValueError if ``doc`` is not one."""
     if not isinstance(doc, dict) or set(doc) != {"dtype", "shape", "zlib_b64"}:
         raise ValueError("an array is not {dtype, shape, zlib_b64}")
-    dtype = _DTYPES.get(doc["dtype"]) if isinstance(doc["dtype"], str) else None
     shape = doc["shape"]
-    if dtype is None:
-        raise ValueError(f"array dtype {doc['dtype']!r} is not one of {', '.join(_DTYPES)}")
-    if not (
-        isinstance(shape, list)
-        and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)
-    ):
-        raise ValueError(f"array shape {shape!r} is not a list of sizes")
+    dtype = _array_header(doc["dtype"], shape)
     n_bytes = math.prod(shape) * dtype.itemsize
     if n_bytes > MAX_ARRAY_BYTES:
         raise ValueError(f"array of {n_bytes} bytes exceeds {MAX_ARRAY_BYTES}")

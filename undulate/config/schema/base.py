@@ -21,6 +21,14 @@ Tag = Literal["published", "derived", "estimated", "measured", "fitted"]
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 
 
+def check_unique(names: list[str], message: str) -> None:
+    """ValueError ``message`` (its ``{}`` the names, sorted) if a name stands more than once
+    in ``names``: a model validator's check of its items' names."""
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(message.format(", ".join(twice)))
+
+
 def check_name(value: str) -> str:
     """``value`` if it is a safe name (:data:`NAME_PATTERN`, no ``..``), else a ValueError."""
     if re.fullmatch(NAME_PATTERN[1:-1], value) is None or ".." in value:

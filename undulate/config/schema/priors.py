@@ -21,7 +21,7 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from undulate.config.assign import parse_path
-from undulate.config.schema.base import Model, SafeName
+from undulate.config.schema.base import Model, SafeName, check_unique
 from undulate.errors import ConfigError
 
 Distribution = Literal["uniform", "log-uniform"]
@@ -125,10 +125,7 @@ class Choice(Model):
 
     @model_validator(mode="after")
     def _check(self) -> Choice:
-        names = [o.name for o in self.options]
-        twice = sorted({n for n in names if names.count(n) > 1})
-        if twice:
-            raise ValueError(f"options: {', '.join(twice)} given more than once")
+        check_unique([o.name for o in self.options], "options: {} given more than once")
         return self
 
     def option(self, u: float) -> Option:
@@ -158,9 +155,7 @@ class Priors(Model):
     @model_validator(mode="after")
     def _check(self) -> Priors:
         names = [p.name for p in self.parameters] + [c.name for c in self.choices]
-        twice = sorted({n for n in names if names.count(n) > 1})
-        if twice:
-            raise ValueError(f"names given more than once: {', '.join(twice)}")
+        check_unique(names, "names given more than once: {}")
         if not names:
             raise ValueError("parameters, choices: give at least one parameter or choice")
         for rule in ("damping_ratio", "damping_inertia", "head_mass_share"):
