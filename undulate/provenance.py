@@ -183,9 +183,10 @@ def git_commit() -> str | None:
 
 
 def describe(
-    *, command: list[str], config_hash: str, integrator: str, started: str, **extra: Any
+    *, command: list[str], started: str, config_hash: str = "", integrator: str = "", **extra: Any
 ) -> dict[str, Any]:
-    """The provenance record written to every run folder."""
+    """The provenance record written to every run folder (a folder that no simulation made,
+    such as a trial or a comparison, has an empty ``config_hash`` and ``integrator``)."""
     return {
         "command": command,
         "config_hash": config_hash,

@@ -13,7 +13,9 @@ folder, a damaged manifest or a result file that does not parse is a
 
 from __future__ import annotations
 
+import functools
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -166,6 +168,37 @@ def _not_yet(what: str) -> list[str]:
     return [f"result       none yet ({what} is not written)"]
 
 
+_Body = Callable[[Path, bool | None], list[str]]
+
+
+def _reads(
+    name: str,
+    what: str,
+    errors: tuple[type[Exception], ...],
+    pending: Callable[[Path], list[str]] | None = None,
+) -> Callable[[Callable[[Path, dict[str, Any]], list[str]]], _Body]:
+    """A kind's body over its JSON result ``name``: none yet (``pending``'s lines, or
+    :func:`_not_yet`) until it is written, else the decorated function's lines of it; a
+    result that lacks what they read (``errors``) is not ``what``, a StorageError."""
+
+    def wrap(lines_of: Callable[[Path, dict[str, Any]], list[str]]) -> _Body:
+        @functools.wraps(lines_of)
+        def body(run: Path, finished: bool | None) -> list[str]:
+            doc = _result(run, name, finished)
+            if doc is None:
+                return pending(run) if pending else _not_yet(name)
+            try:
+                return lines_of(run, doc)
+            except errors as exc:
+                raise StorageError(
+                    f"{display_path(run / name)} is not {what} (bad or missing {exc})"
+                ) from None
+
+        return body
+
+    return wrap
+
+
 def _body_simulate(run: Path, finished: bool | None) -> list[str]:
     if _result(run, "summary.json", finished) is None:
         return _not_yet("summary.json")
@@ -195,212 +228,157 @@ def _body_characterize(run: Path, finished: bool | None) -> list[str]:
     return [lines[1], *lines[4:]]  # its folder, command and made lines are the manifest's
 
 
-def _body_calibrate(run: Path, finished: bool | None) -> list[str]:
-    fit = _result(run, "fit.json", finished)
-    if fit is None:
-        return _not_yet("fit.json")
-    shown = display_path(run / "fit.json")
-    try:
-        alternatives = fit["alternatives"]
-        best = alternatives[fit["best"]]
-        lines = [
-            f"calibrated   {best['label']} (best of {len(alternatives)} by {fit['best_by']}): "
-            f"chi2 {_num(best['chi2'], '.4g')} over {best['n_residuals']} residuals, "
-            f"{best['n_parameters']} parameters"
-        ]
-        for p in best["parameters"]:
-            se = _num(p.get("standard_error"), ".2g")
-            lines.append(
-                f"parameter    {p['name']} = {_num(p['estimate'])}"
-                + (f" ± {se}" if se != "n/a" else "")
-                + f" ({p.get('label') or 'no label'})"
-            )
+@_reads("fit.json", "a calibrate fit", (KeyError, IndexError, TypeError))
+def _body_calibrate(run: Path, fit: dict[str, Any]) -> list[str]:
+    alternatives = fit["alternatives"]
+    best = alternatives[fit["best"]]
+    lines = [
+        f"calibrated   {best['label']} (best of {len(alternatives)} by {fit['best_by']}): "
+        f"chi2 {_num(best['chi2'], '.4g')} over {best['n_residuals']} residuals, "
+        f"{best['n_parameters']} parameters"
+    ]
+    for p in best["parameters"]:
+        se = _num(p.get("standard_error"), ".2g")
         lines.append(
-            f"runs         {fit['n_runs_requested']} requested, {fit['n_points_stored']} stored"
+            f"parameter    {p['name']} = {_num(p['estimate'])}"
+            + (f" ± {se}" if se != "n/a" else "")
+            + f" ({p.get('label') or 'no label'})"
         )
-    except (KeyError, IndexError, TypeError) as exc:
-        raise StorageError(f"{shown} is not a calibrate fit (bad or missing {exc})") from None
+    lines.append(
+        f"runs         {fit['n_runs_requested']} requested, {fit['n_points_stored']} stored"
+    )
     written = sorted(p.relative_to(run).as_posix() for p in run.glob("configs/*/*.yaml"))
     lines.append(f"wrote        {', '.join(written) if written else '(no calibrated file)'}")
     return lines
 
 
-def _body_optimize(run: Path, finished: bool | None) -> list[str]:
-    best = _result(run, "best.json", finished)
-    if best is None:
-        trials = "trials.parquet" if (run / "trials.parquet").is_file() else "no trials yet"
-        return [f"result       none yet (best.json is not written; {trials})"]
-    try:
-        lines = [
-            f"optimize     {best['objective']}: {best['n_evaluations']} evaluations in "
-            f"{best['n_generations']} generations (seed {best['seed']}, population "
-            f"{best['popsize']})"
-        ]
-        items = [*best["optima"], *([best["snapped"]] if best.get("snapped") else [])]
-        for item in items[:6]:
-            values = ", ".join(
-                f"{k}={_num(v) if isinstance(v, float) else v}" for k, v in item["values"].items()
-            )
-            lines.append(
-                f"optimum      {item.get('name', 'snapped to materials')}: {values}; "
-                f"{_num(item.get('speed_mm_s'), '.3f')} mm/s, cost of transport "
-                f"{_num(item.get('cost_of_transport'), '.3g')}"
-            )
-    except (KeyError, TypeError, AttributeError) as exc:
-        raise StorageError(
-            f"{display_path(run / 'best.json')} is not an optimize result (bad or missing {exc})"
-        ) from None
+def _optimize_pending(run: Path) -> list[str]:
+    trials = "trials.parquet" if (run / "trials.parquet").is_file() else "no trials yet"
+    return [f"result       none yet (best.json is not written; {trials})"]
+
+
+@_reads("best.json", "an optimize result", (KeyError, TypeError, AttributeError), _optimize_pending)
+def _body_optimize(run: Path, best: dict[str, Any]) -> list[str]:
+    lines = [
+        f"optimize     {best['objective']}: {best['n_evaluations']} evaluations in "
+        f"{best['n_generations']} generations (seed {best['seed']}, population "
+        f"{best['popsize']})"
+    ]
+    items = [*best["optima"], *([best["snapped"]] if best.get("snapped") else [])]
+    for item in items[:6]:
+        values = ", ".join(
+            f"{k}={_num(v) if isinstance(v, float) else v}" for k, v in item["values"].items()
+        )
+        lines.append(
+            f"optimum      {item.get('name', 'snapped to materials')}: {values}; "
+            f"{_num(item.get('speed_mm_s'), '.3f')} mm/s, cost of transport "
+            f"{_num(item.get('cost_of_transport'), '.3g')}"
+        )
     return lines
 
 
-def _body_sensitivity(run: Path, finished: bool | None) -> list[str]:
-    doc = _result(run, "sensitivity.json", finished)
-    if doc is None:
-        return _not_yet("sensitivity.json")
-    try:
-        lines = [
-            f"sensitivity  {doc['method']}: {doc['n_runs']} runs ({doc['samples']} samples, "
-            f"seed {doc['seed']}) of {len(doc['variables'])} inputs"
-        ]
-        for output in doc["outputs"]:
-            rows = sorted(
-                (r for r in doc["indices"] if r["output"] == output), key=lambda r: r["rank"]
-            )
-            ranked = ", ".join(r["parameter"] for r in rows[:3])
-            lines.append(
-                f"ranking      {output}: {ranked or 'not computed (see notes)'}"
-                + (" ..." if len(rows) > 3 else "")
-            )
-        lines += [f"note         {n}" for n in doc["notes"]]
-    except (KeyError, TypeError) as exc:
-        raise StorageError(
-            f"{display_path(run / 'sensitivity.json')} is not a sensitivity result "
-            f"(bad or missing {exc})"
-        ) from None
+@_reads("sensitivity.json", "a sensitivity result", (KeyError, TypeError))
+def _body_sensitivity(run: Path, doc: dict[str, Any]) -> list[str]:
+    lines = [
+        f"sensitivity  {doc['method']}: {doc['n_runs']} runs ({doc['samples']} samples, "
+        f"seed {doc['seed']}) of {len(doc['variables'])} inputs"
+    ]
+    for output in doc["outputs"]:
+        rows = sorted((r for r in doc["indices"] if r["output"] == output), key=lambda r: r["rank"])
+        ranked = ", ".join(r["parameter"] for r in rows[:3])
+        lines.append(
+            f"ranking      {output}: {ranked or 'not computed (see notes)'}"
+            + (" ..." if len(rows) > 3 else "")
+        )
+    lines += [f"note         {n}" for n in doc["notes"]]
     return lines
 
 
-def _body_robustness(run: Path, finished: bool | None) -> list[str]:
-    doc = _result(run, "robustness.json", finished)
-    if doc is None:
-        return _not_yet("robustness.json")
-    try:
-        lines = [
-            f"robustness   {doc['n_samples']} samples ({doc['design']}, seed {doc['seed']}; "
-            f"{doc['n_frequency_samples']} for the frequency studies), {doc['n_runs']} runs, "
-            f"{len(doc['dimensions'])} parameters and choices",
-            f"priors       {doc['priors']}",
-        ]
-        for c in doc["claims"]:
-            if not c["n_samples"]:
-                lines.append(f"claim        {c['claim']}: not judged (no sample ran its study)")
-                continue
-            lines.append(
-                f"claim        {c['claim']}: holds in {100 * c['share_holds']:.0f} % "
-                f"[{100 * c['share_low']:.0f}, {100 * c['share_high']:.0f}] of "
-                f"{c['n_samples']}; decided by {c['decided_by'] or '-'}"
-            )
-        lines += [f"note         {n}" for n in doc["notes"]]
-    except (KeyError, TypeError, ValueError) as exc:
-        raise StorageError(
-            f"{display_path(run / 'robustness.json')} is not a robustness result "
-            f"(bad or missing {exc})"
-        ) from None
+@_reads("robustness.json", "a robustness result", (KeyError, TypeError, ValueError))
+def _body_robustness(run: Path, doc: dict[str, Any]) -> list[str]:
+    lines = [
+        f"robustness   {doc['n_samples']} samples ({doc['design']}, seed {doc['seed']}; "
+        f"{doc['n_frequency_samples']} for the frequency studies), {doc['n_runs']} runs, "
+        f"{len(doc['dimensions'])} parameters and choices",
+        f"priors       {doc['priors']}",
+    ]
+    for c in doc["claims"]:
+        if not c["n_samples"]:
+            lines.append(f"claim        {c['claim']}: not judged (no sample ran its study)")
+            continue
+        lines.append(
+            f"claim        {c['claim']}: holds in {100 * c['share_holds']:.0f} % "
+            f"[{100 * c['share_low']:.0f}, {100 * c['share_high']:.0f}] of "
+            f"{c['n_samples']}; decided by {c['decided_by'] or '-'}"
+        )
+    lines += [f"note         {n}" for n in doc["notes"]]
     return lines
 
 
-def _body_reproduce(run: Path, finished: bool | None) -> list[str]:
-    doc = _result(run, RECORD, finished)
-    if doc is None:
-        return _not_yet(RECORD)
-    try:
-        lines = [f"reproduce    {len(doc['studies'])} studies of {doc['paper']}"]
-        for st in doc["studies"]:
-            counts = ", ".join(f"{n} {k}" for k, n in st["statuses"].items() if n)
-            lines.append(
-                f"study        {st['id']} ({st['kind']}): {st['n_points']} points ({counts}); "
-                f"computed {st['n_computed']}, reused {st['n_reused']}"
-            )
-    except (KeyError, TypeError, AttributeError) as exc:
-        raise StorageError(
-            f"{display_path(run / RECORD)} is not a reproduce record (bad or missing {exc})"
-        ) from None
+@_reads(RECORD, "a reproduce record", (KeyError, TypeError, AttributeError))
+def _body_reproduce(run: Path, doc: dict[str, Any]) -> list[str]:
+    lines = [f"reproduce    {len(doc['studies'])} studies of {doc['paper']}"]
+    for st in doc["studies"]:
+        counts = ", ".join(f"{n} {k}" for k, n in st["statuses"].items() if n)
+        lines.append(
+            f"study        {st['id']} ({st['kind']}): {st['n_points']} points ({counts}); "
+            f"computed {st['n_computed']}, reused {st['n_reused']}"
+        )
     return lines
 
 
-def _body_report(run: Path, finished: bool | None) -> list[str]:
-    doc = _result(run, "claims.json", finished)
-    if doc is None:
-        return _not_yet("claims.json")
-    try:
-        s = doc["summary"]
-        lines = [
-            f"report       {doc['paper']}: {s['n_claims']} claims, {s['n_hold']} hold, "
-            f"{s['n_fail']} fail, {s['n_no_data']} without data"
-        ]
-        lines += [
-            f"fails        {c['id']}: {c.get('statement', '')}".rstrip(": ")
-            for c in doc["claims"]
-            if c.get("holds") is False
-        ][:5]
-    except (KeyError, TypeError, AttributeError) as exc:
-        raise StorageError(
-            f"{display_path(run / 'claims.json')} is not a report's claims (bad or missing {exc})"
-        ) from None
+@_reads("claims.json", "a report's claims", (KeyError, TypeError, AttributeError))
+def _body_report(run: Path, doc: dict[str, Any]) -> list[str]:
+    s = doc["summary"]
+    lines = [
+        f"report       {doc['paper']}: {s['n_claims']} claims, {s['n_hold']} hold, "
+        f"{s['n_fail']} fail, {s['n_no_data']} without data"
+    ]
+    lines += [
+        f"fails        {c['id']}: {c.get('statement', '')}".rstrip(": ")
+        for c in doc["claims"]
+        if c.get("holds") is False
+    ][:5]
     return lines
 
 
-def _body_trial(run: Path, finished: bool | None) -> list[str]:
-    summary = _result(run, "summary.json", finished)
-    if summary is None:
-        return _not_yet("summary.json")
+@_reads("summary.json", "a trial summary", (KeyError, TypeError))
+def _body_trial(run: Path, summary: dict[str, Any]) -> list[str]:
     prov = _read_json(run / "provenance.json") if (run / "provenance.json").is_file() else {}
-    try:
-        c, m = summary["cleaning"], summary["metrics"]
-        markers = ", ".join(f"{k['name']} ({k['place']})" for k in summary["markers"])
-        amplitudes = ", ".join(
-            f"{k} {_pm(m[f'amplitude_{k}_mm'], m[f'amplitude_{k}_se_mm'], '.3g')}"
-            for k in m["marker_places"]
-        )
-        lines = [
-            f"trial        {prov.get('source_file', 'unknown export')} ({c['format']} export, "
-            f"sha256 {str(prov.get('source_sha256'))[:12]})",
-            f"markers      {len(summary['markers'])} tail to head: {markers}",
-            f"frames       {c['n_frames']} at {_num(c['frame_rate_hz'])} Hz "
-            f"({c['frame_rate_source']}); {c['n_points_filled']} points filled",
-            f"speed        {_pm(m['speed_mm_s'], m['speed_se_mm_s'])} mm/s over "
-            f"{m['n_periods']} periods of {_num(m['period_s'])} s",
-            f"stride       {_pm(m['stride_length_mm'], m['stride_length_se_mm'])} mm, Froude "
-            f"{_pm(m['froude'], m['froude_se'])}",
-            f"amplitudes   {amplitudes} mm",
-        ]
-    except (KeyError, TypeError) as exc:
-        raise StorageError(
-            f"{display_path(run / 'summary.json')} is not a trial summary (bad or missing {exc})"
-        ) from None
+    c, m = summary["cleaning"], summary["metrics"]
+    markers = ", ".join(f"{k['name']} ({k['place']})" for k in summary["markers"])
+    amplitudes = ", ".join(
+        f"{k} {_pm(m[f'amplitude_{k}_mm'], m[f'amplitude_{k}_se_mm'], '.3g')}"
+        for k in m["marker_places"]
+    )
+    lines = [
+        f"trial        {prov.get('source_file', 'unknown export')} ({c['format']} export, "
+        f"sha256 {str(prov.get('source_sha256'))[:12]})",
+        f"markers      {len(summary['markers'])} tail to head: {markers}",
+        f"frames       {c['n_frames']} at {_num(c['frame_rate_hz'])} Hz "
+        f"({c['frame_rate_source']}); {c['n_points_filled']} points filled",
+        f"speed        {_pm(m['speed_mm_s'], m['speed_se_mm_s'])} mm/s over "
+        f"{m['n_periods']} periods of {_num(m['period_s'])} s",
+        f"stride       {_pm(m['stride_length_mm'], m['stride_length_se_mm'])} mm, Froude "
+        f"{_pm(m['froude'], m['froude_se'])}",
+        f"amplitudes   {amplitudes} mm",
+    ]
     return lines
 
 
-def _body_compare(run: Path, finished: bool | None) -> list[str]:
-    doc = _result(run, "compare.json", finished)
-    if doc is None:
-        return _not_yet("compare.json")
-    try:
-        rows = sorted(
-            (r for r in doc["rows"] if isinstance(r["z"], (int, float))),
-            key=lambda r: -abs(r["z"]),
-        )
-        lines = [f"compares     trial {doc['trial_dir']} with run {doc['run_dir']}"]
-        lines += [
-            f"largest |z|  {r['metric']}: trial {_pm(r['trial'], r['trial_se'])}, run "
-            f"{_pm(r['run'], r['run_se'])}, z {_num(r['z'], '.1f')}"
-            for r in rows[:3]
-        ]
-        lines += [f"note         {n}" for n in doc["notes"]]
-    except (KeyError, TypeError) as exc:
-        raise StorageError(
-            f"{display_path(run / 'compare.json')} is not a comparison (bad or missing {exc})"
-        ) from None
+@_reads("compare.json", "a comparison", (KeyError, TypeError))
+def _body_compare(run: Path, doc: dict[str, Any]) -> list[str]:
+    rows = sorted(
+        (r for r in doc["rows"] if isinstance(r["z"], (int, float))),
+        key=lambda r: -abs(r["z"]),
+    )
+    lines = [f"compares     trial {doc['trial_dir']} with run {doc['run_dir']}"]
+    lines += [
+        f"largest |z|  {r['metric']}: trial {_pm(r['trial'], r['trial_se'])}, run "
+        f"{_pm(r['run'], r['run_se'])}, z {_num(r['z'], '.1f')}"
+        for r in rows[:3]
+    ]
+    lines += [f"note         {n}" for n in doc["notes"]]
     return lines
 
 

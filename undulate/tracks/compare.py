@@ -320,13 +320,7 @@ def compare_trial_run(
         ),
         storage.write_json(
             out / "provenance.json",
-            describe(
-                command=list(command or []),
-                config_hash="",
-                integrator="",
-                started=started,
-                kind="compare",
-            ),
+            describe(command=list(command or []), started=started, kind="compare"),
         ),
     ]
     claim.finish(written)  # the last file

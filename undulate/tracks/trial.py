@@ -339,8 +339,6 @@ def import_trial(
             out / PROVENANCE,
             describe(
                 command=list(command or []),
-                config_hash="",
-                integrator="",
                 started=started,
                 kind="trial",
                 source_file=tracks_path.name,
