@@ -2,8 +2,8 @@
 
 Each function is a thin wrapper over the keyword-only library function its command calls
 (``undulate simulate`` -> :func:`undulate.runs.run_simulation`, the sweeps ->
-:func:`undulate.sweeps.sweep_from_config` and :func:`undulate.studies.fields.field_sweep`,
-``undulate optimize`` -> :func:`undulate.studies.optimize.optimize`, ``undulate calibrate`` ->
+:func:`undulate.sweeps.sweep_from_config`, ``undulate optimize`` ->
+:func:`undulate.studies.optimize.optimize`, ``undulate calibrate`` ->
 :func:`undulate.calibration.run_calibration`), so a call gives what the command gives: the same
 config rules, the same folders, the same run cache and the same errors (the exceptions of
 :mod:`undulate.errors`; a bad value is a :class:`~undulate.errors.ConfigError` naming the field,
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import io
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -42,7 +42,6 @@ from undulate.runs import run_simulation, trajectory_frame
 from undulate.simulation import simulate as integrate
 from undulate.storage import claims_settled
 from undulate.studies.design import parse_design_variable
-from undulate.studies.fields import field_sweep
 from undulate.studies.optimize import Constraints, checked_design, default_study_dir
 from undulate.studies.optimize import optimize as run_optimize
 from undulate.sweeps import get_kind, sweep_from_config
@@ -253,29 +252,6 @@ def _experiment(config: ConfigSource | Experiment, overrides: Overrides) -> Expe
     return experiment_at(config, [parse_assignment(t) for t in _override_texts(overrides)])
 
 
-def _sweep_options(
-    *,
-    n_jobs: int,
-    progress: bool,
-    retry_failed: bool,
-    reuse_stale: bool,
-    backend: str,
-    scheduler: str | None,
-    figures: bool,
-) -> dict[str, Any]:
-    return {
-        "execution": _execution(
-            n_jobs=n_jobs,
-            backend=backend,
-            scheduler=scheduler,
-            progress=progress,
-            retry_failed=retry_failed,
-            reuse_stale=reuse_stale,
-        ),
-        "figures": figures,
-    }
-
-
 _SWEEP_PARAMETERS = """
     overrides : mapping or list of str, optional
         ``--set`` assignments applied to the config.
@@ -316,21 +292,52 @@ _SWEEP_PARAMETERS = """
 """
 
 
-@claims_settled()
-def sweep_stiffness(
-    config: ConfigSource = None,
-    *,
-    overrides: Overrides = None,
-    substrates: Sequence[str] | None = None,
-    out_dir: str | Path | None = None,
-    n_jobs: int = 2,
-    progress: bool = False,
-    retry_failed: bool = False,
-    reuse_stale: bool = False,
-    backend: str = "local",
-    scheduler: str | None = None,
-    figures: bool = True,
-) -> SweepResult:
+def _sweep_function(kind: str, about: str) -> Callable[..., SweepResult]:
+    """The API function of a sweep kind through :func:`undulate.sweeps.sweep_from_config`:
+    every kind takes the same options (and its own, such as the field grid's ``grid``, as
+    keywords); ``about`` begins its docstring, the shared parameters end it."""
+
+    @claims_settled()
+    def run(
+        config: ConfigSource = None,
+        *,
+        overrides: Overrides = None,
+        substrates: Sequence[str] | None = None,
+        out_dir: str | Path | None = None,
+        n_jobs: int = 2,
+        progress: bool = False,
+        retry_failed: bool = False,
+        reuse_stale: bool = False,
+        backend: str = "local",
+        scheduler: str | None = None,
+        figures: bool = True,
+        **kind_options: Any,
+    ) -> SweepResult:
+        return sweep_from_config(
+            kind=kind,
+            config_path=_config_path(config, get_kind(kind).default_config),
+            overrides=_override_texts(overrides),
+            substrates=list(substrates) if substrates is not None else None,
+            out_dir=out_dir,
+            kind_options=kind_options,
+            execution=_execution(
+                n_jobs=n_jobs,
+                backend=backend,
+                scheduler=scheduler,
+                progress=progress,
+                retry_failed=retry_failed,
+                reuse_stale=reuse_stale,
+            ),
+            figures=figures,
+        )
+
+    run.__name__ = run.__qualname__ = kind.replace("-", "_")
+    run.__doc__ = about + _SWEEP_PARAMETERS
+    return run
+
+
+sweep_stiffness = _sweep_function(
+    "sweep-stiffness",
     """Every combination of joint materials over the passive joints, per substrate, as
     ``undulate sweep-stiffness``; ``extra`` is the summary (each substrate's optimum
     against its best uniform body).
@@ -339,40 +346,10 @@ def sweep_stiffness(
     ----------
     config : str or Path, optional
         Stiffness sweep YAML (default the shipped ``sweep_stiffness.yaml``: 125 bodies on
-        each of four substrates)."""
-    return _kind_sweep(
-        "sweep-stiffness",
-        config,
-        overrides,
-        substrates,
-        out_dir,
-        _sweep_options(
-            n_jobs=n_jobs,
-            progress=progress,
-            retry_failed=retry_failed,
-            reuse_stale=reuse_stale,
-            backend=backend,
-            scheduler=scheduler,
-            figures=figures,
-        ),
-    )
-
-
-@claims_settled()
-def sweep_frequency(
-    config: ConfigSource = None,
-    *,
-    overrides: Overrides = None,
-    substrates: Sequence[str] | None = None,
-    out_dir: str | Path | None = None,
-    n_jobs: int = 2,
-    progress: bool = False,
-    retry_failed: bool = False,
-    reuse_stale: bool = False,
-    backend: str = "local",
-    scheduler: str | None = None,
-    figures: bool = True,
-) -> SweepResult:
+        each of four substrates).""",
+)
+sweep_frequency = _sweep_function(
+    "sweep-frequency",
     """Speed against drive frequency for each joint set, per substrate, as
     ``undulate sweep-frequency``; ``extra`` is the peaks table (the fastest frequency of
     each body and substrate).
@@ -381,63 +358,15 @@ def sweep_frequency(
     ----------
     config : str or Path, optional
         Frequency sweep YAML (default the shipped ``sweep_frequency.yaml``: 75 frequencies
-        from 1 to 50 rad/s, five uniform bodies, cardboard and panel)."""
-    return _kind_sweep(
-        "sweep-frequency",
-        config,
-        overrides,
-        substrates,
-        out_dir,
-        _sweep_options(
-            n_jobs=n_jobs,
-            progress=progress,
-            retry_failed=retry_failed,
-            reuse_stale=reuse_stale,
-            backend=backend,
-            scheduler=scheduler,
-            figures=figures,
-        ),
-    )
+        from 1 to 50 rad/s, five uniform bodies, cardboard and panel).""",
+)
+_field_sweep = _sweep_function("sweep", "")
 
 
-def _kind_sweep(
-    kind: str,
-    config: ConfigSource,
-    overrides: Overrides,
-    substrates: Sequence[str] | None,
-    out_dir: str | Path | None,
-    options: dict[str, Any],
-) -> SweepResult:
-    """A sweep of a shipped kind through :func:`undulate.sweeps.sweep_from_config`."""
-
-    return sweep_from_config(
-        kind=kind,
-        config_path=_config_path(config, get_kind(kind).default_config),
-        overrides=_override_texts(overrides),
-        substrates=list(substrates) if substrates is not None else None,
-        out_dir=out_dir,
-        **options,
-    )
-
-
-@claims_settled()
-def sweep(
-    grid: Sequence[str],
-    config: ConfigSource = None,
-    *,
-    overrides: Overrides = None,
-    substrates: Sequence[str] | None = None,
-    out_dir: str | Path | None = None,
-    n_jobs: int = 2,
-    progress: bool = False,
-    retry_failed: bool = False,
-    reuse_stale: bool = False,
-    backend: str = "local",
-    scheduler: str | None = None,
-    figures: bool = True,
-) -> SweepResult:
+def sweep(grid: Sequence[str], config: ConfigSource = None, **options: Any) -> SweepResult:
     """A grid over any config fields of an experiment, per substrate, as ``undulate sweep``;
-    ``extra`` is the summary (the fastest point per substrate).
+    ``extra`` is the summary (the fastest point per substrate). The other keywords are those
+    of :func:`sweep_stiffness`.
 
     Parameters
     ----------
@@ -447,28 +376,10 @@ def sweep(
     config : str or Path, optional
         Experiment YAML (default the shipped ``simulate.yaml``)."""
 
-    if isinstance(grid, str):
-        grid = [grid]
-    return field_sweep(
-        config_path=_config_path(config, "simulate.yaml"),
-        overrides=_override_texts(overrides),
-        grid=list(grid),
-        substrates=list(substrates) if substrates is not None else None,
-        out_dir=out_dir,
-        **_sweep_options(
-            n_jobs=n_jobs,
-            progress=progress,
-            retry_failed=retry_failed,
-            reuse_stale=reuse_stale,
-            backend=backend,
-            scheduler=scheduler,
-            figures=figures,
-        ),
-    )
+    return _field_sweep(config, grid=[grid] if isinstance(grid, str) else list(grid), **options)
 
 
-for _function in (sweep_stiffness, sweep_frequency, sweep):
-    _function.__doc__ = (_function.__doc__ or "") + _SWEEP_PARAMETERS
+sweep.__doc__ = (sweep.__doc__ or "") + _SWEEP_PARAMETERS
 
 
 @claims_settled()

@@ -109,30 +109,16 @@ def analyse(
 ) -> dict[str, np.ndarray]:
     """The indices of one output ``y`` (one value per sample) with bootstrap intervals."""
     problem = _problem(variables)
+    bootstrap = {"num_resamples": resamples, "conf_level": CONF_LEVEL, "seed": seed}
     if method == "morris":
         from SALib.analyze import morris  # lazy: SALib, only for sensitivity
 
-        res = morris.analyze(
-            problem,
-            unit,
-            y,
-            num_resamples=resamples,
-            conf_level=CONF_LEVEL,
-            num_levels=MORRIS_LEVELS,
-            seed=seed,
-        )
+        res = morris.analyze(problem, unit, y, num_levels=MORRIS_LEVELS, **bootstrap)
         keys = ("mu", "mu_star", "sigma", "mu_star_conf")
     else:
         from SALib.analyze import sobol  # lazy: SALib, only for sensitivity
 
-        res = sobol.analyze(
-            problem,
-            y,
-            calc_second_order=False,
-            num_resamples=resamples,
-            conf_level=CONF_LEVEL,
-            seed=seed,
-        )
+        res = sobol.analyze(problem, y, calc_second_order=False, **bootstrap)
         keys = ("S1", "S1_conf", "ST", "ST_conf")
     return {k: np.asarray(res[k], dtype=float) for k in keys}
 
