@@ -338,15 +338,11 @@ def _run(
         if execution.progress:
             print(_generation_line(state, n_generations, objective, gen_wall), file=sys.stderr)
     trials = trials_frame(state["records"], variables)
+    # what the result and best.json say of the search
+    counts = {"n_evaluations": len(trials), "n_generations": state["generation"]}
     if state["generation"] < n_generations:  # stopped early on purpose: no best yet
         return OptimizationResult(
-            out_dir,
-            objective,
-            trials,
-            {},
-            len(trials),
-            state["generation"],
-            time.perf_counter() - t0,
+            out_dir, objective, trials, {}, wall_time_s=time.perf_counter() - t0, **counts
         )
     t_close = time.perf_counter()
 
@@ -366,8 +362,7 @@ def _run(
         seed=seed,
         budget=budget,
         popsize=popsize,
-        n_evaluations=len(trials),
-        n_generations=state["generation"],
+        **counts,
         search_wall_time_s=state["wall_time_s"],
         closing_wall_time_s=time.perf_counter() - t_close,
         n_jobs=execution.n_jobs,
@@ -392,8 +387,7 @@ def _run(
         objective=objective,
         trials=trials,
         best=best,
-        n_evaluations=len(trials),
-        n_generations=state["generation"],
+        **counts,
         wall_time_s=wall,
         figures=figs,
     )
