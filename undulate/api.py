@@ -44,6 +44,7 @@ from undulate.storage import claims_settled
 from undulate.studies.design import parse_design_variable
 from undulate.studies.optimize import Constraints, checked_design, default_study_dir
 from undulate.studies.optimize import optimize as run_optimize
+from undulate.studies.trials import check_bounds
 from undulate.sweeps import get_kind, sweep_from_config
 from undulate.sweeps.execution import ExecutionSettings
 
@@ -456,13 +457,13 @@ def optimize(
 
     if isinstance(vary, str):
         vary = [vary]
-    for name, bound in (
-        ("max_torque_N_m", max_torque_N_m),
-        ("max_power_W", max_power_W),
-        ("max_drift_rad", max_drift_rad),
-    ):
-        if bound is not None and not bound > 0:
-            raise ConfigError(f"{name}: must be positive (got {bound:g})")
+    check_bounds(
+        {
+            "max_torque_N_m": max_torque_N_m,
+            "max_power_W": max_power_W,
+            "max_drift_rad": max_drift_rad,
+        }
+    )
     execution = _execution(
         n_jobs=n_jobs,
         backend=backend,

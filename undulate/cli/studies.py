@@ -118,17 +118,12 @@ def optimize(
     """Search config fields for the fastest design, the cheapest (cost of transport), or the
     speed-cost Pareto front; checkpointed after every generation (re-running resumes)."""
     from undulate.studies.optimize import Constraints, optimize  # lazy: CLI start-up
+    from undulate.studies.trials import check_bounds  # lazy: CLI start-up
 
     execution = execution_settings(
         n_jobs=n_jobs, backend=backend, scheduler=scheduler, reuse_stale=reuse_stale
     )
-    for name, bound in (
-        ("--max-torque", max_torque),
-        ("--max-power", max_power),
-        ("--max-drift", max_drift),
-    ):
-        if bound is not None and not bound > 0:
-            raise ConfigError(f"{name}: must be positive (got {bound:g})")
+    check_bounds({"--max-torque": max_torque, "--max-power": max_power, "--max-drift": max_drift})
     parts = {"objective": objective, "seed": seed, "popsize": popsize, "budget": budget}
     base, variables, out = _design_study("optimize", config, set_, vary, out, **parts)
     result = optimize(

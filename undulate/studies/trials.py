@@ -15,9 +15,18 @@ import numpy as np
 import pandas as pd
 
 from undulate import storage
+from undulate.errors import ConfigError
 from undulate.studies.design import Choice, DesignVariable
 
 PENALTY = 1e6  # objective value of an infeasible design (plus its violation), to be minimised
+
+
+def check_bounds(bounds: dict[str, float | None]) -> None:
+    """ConfigError for the first of ``bounds`` (the caller's name of each: ``--max-torque``,
+    ``max_torque_N_m``) that is given and not positive."""
+    for name, bound in bounds.items():
+        if bound is not None and not bound > 0:
+            raise ConfigError(f"{name}: must be positive (got {bound:g})")
 
 
 @dataclass(frozen=True)
