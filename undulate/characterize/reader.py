@@ -11,14 +11,13 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
-from undulate.config.loader import decode_text, read_bytes
+from undulate.config.loader import decode_text, finite_number, read_bytes
 from undulate.errors import DataError
 
 Kind = Literal["stiffness", "damping", "friction"]
@@ -178,12 +177,9 @@ def _number(path: Path, line: int, col: str, cell: str) -> float:
     if not text:
         raise DataError(f"{path}, line {line}, column {col}: empty cell")
     try:
-        value = float(text)
-    except ValueError:
-        shown = text if len(text) <= 30 else text[:27] + "..."
-        raise DataError(f"{path}, line {line}, column {col}: {shown!r} is not a number") from None
-    if not math.isfinite(value):
-        raise DataError(f"{path}, line {line}, column {col}: non-finite value {text!r}")
+        value = finite_number(text, "non-finite value {}")
+    except ValueError as why:
+        raise DataError(f"{path}, line {line}, column {col}: {why}") from None
     if abs(value) > MAX_ABS_VALUE:
         raise DataError(
             f"{path}, line {line}, column {col}: {text} is out of range (|value| > 1e12)"

@@ -9,6 +9,7 @@ document or file larger than ``MAX_DOCUMENT_BYTES``. Every refusal is a :class:`
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import stat
@@ -241,3 +242,17 @@ def short_repr(value: Any) -> str:
     """A value as an error message shows it: its repr, cut to 60 characters."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def finite_number(text: str, non_finite: str) -> float:
+    """A data file's cell ``text`` as a finite float; else a ValueError saying why, for the
+    reader to prefix with the file, line and column: ``'abc' is not a number`` (the text cut
+    to 30 characters), or ``non_finite`` with the text's repr for its ``{}``."""
+    try:
+        value = float(text)
+    except ValueError:
+        shown = text if len(text) <= 30 else text[:27] + "..."
+        raise ValueError(f"{shown!r} is not a number") from None
+    if not math.isfinite(value):
+        raise ValueError(non_finite.format(repr(text)))
+    return value

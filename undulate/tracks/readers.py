@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from undulate.config.loader import decode_text
+from undulate.config.loader import decode_text, finite_number
 from undulate.errors import DataError
 
 MAX_TRACK_BYTES = 64_000_000
@@ -103,13 +103,9 @@ def _number(cell: str, path: Path, row: int, column: str, decimal_comma: bool = 
     if decimal_comma:
         cell = cell.replace(",", ".")
     try:
-        value = float(cell)
-    except ValueError:
-        shown = cell if len(cell) <= 30 else cell[:27] + "..."
-        raise DataError(f"{path}: line {row}, column {column}: {shown!r} is not a number") from None
-    if not math.isfinite(value):
-        raise DataError(f"{path}: line {row}, column {column}: {cell!r} is not finite")
-    return value
+        return finite_number(cell, "{} is not finite")
+    except ValueError as why:
+        raise DataError(f"{path}: line {row}, column {column}: {why}") from None
 
 
 def _strictly_increasing(stamps: np.ndarray, path: Path, what: str, lines: list[int]) -> None:
