@@ -314,9 +314,13 @@ def _sweep_function(kind: str, about: str) -> Callable[..., SweepResult]:
         figures: bool = True,
         **kind_options: Any,
     ) -> SweepResult:
+        sweep_kind = get_kind(kind)
+        unknown = sorted(set(kind_options) - {option.name for option in sweep_kind.options})
+        if unknown:  # as Python says it of a keyword-only signature
+            raise TypeError(f"{run.__name__}() got an unexpected keyword argument {unknown[0]!r}")
         return sweep_from_config(
             kind=kind,
-            config_path=_config_path(config, get_kind(kind).default_config),
+            config_path=_config_path(config, sweep_kind.default_config),
             overrides=_override_texts(overrides),
             substrates=list(substrates) if substrates is not None else None,
             out_dir=out_dir,
