@@ -16,6 +16,8 @@
 # the inertia I only through zeta sqrt(I), so the free damping ratio (0.01-2 at I = 6e-7 kg m^2)
 # already spans the link-inertia definition (I = 7.25e-6 kg m^2: the paper-estimate ratio 0.1
 # there is 0.35 at 6e-7); a free inertia beside it would be a null direction of the fit.
+description: "Figure 10's simulated grid optima and best uniform bodies, fitted over every open modelling choice (actuation mode, servo model, contact layout)"
+source: "Yaqoob et al. 2023, J. R. Soc. Interface 20: 20230330, figure 10 and its caption"
 observations:
   # cardboard: optimum (3, 5, 4), 23.78 mm/s; best uniform (4, 4, 4)
   - {kind: speed, substrate: cardboard, joints: [3, 5, 4], value_mm_s: 23.78, sigma_mm_s: 1.0,
