@@ -55,6 +55,9 @@ def summary(rows) -> dict:
         "periods_median": float(periods.median()) if n else 0.0,
         "periods_p90": float(periods.quantile(0.9)) if n else 0.0,
         "periods_max": int(periods.max()) if n else 0,
+        # the work against the fixed 20 periods of before, in periods (evaluations per period
+        # differ between runs, so this is a guide, not the evaluations' ratio)
+        "periods_per_fixed_20": float(periods.sum()) / (20 * n) if n else 0.0,
         "rhs_evals_total": evals,
         "rhs_evals_not_converged_share": float(rows.loc[nc, "n_rhs_evals"].sum()) / evals
         if evals
@@ -95,14 +98,15 @@ def markdown(result: dict) -> str:
         f"### {result['folder']}",
         "",
         "| study | runs | converged | not_converged | periods median / 90 % / max "
-        "| rhs evals | on not_converged | wall [s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| periods / 20 | rhs evals | on not_converged | wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in [*result["studies"].items(), ("all", result["all"])]:
         lines.append(
             f"| {name} | {s['runs']} | {s['converged_share']:.0%} | {s['not_converged_share']:.0%}"
             f" | {s['periods_median']:.0f} / {s['periods_p90']:.0f} / {s['periods_max']}"
-            f" | {s['rhs_evals_total'] / 1e6:.1f} M | {s['rhs_evals_not_converged_share']:.0%}"
+            f" | {s['periods_per_fixed_20']:.1f} | {s['rhs_evals_total'] / 1e6:.1f} M"
+            f" | {s['rhs_evals_not_converged_share']:.0%}"
             f" | {s['wall_s']:.0f} |"
         )
     lines += ["", "| run class | runs | not_converged | periods median / max | share of evals |"]
