@@ -166,28 +166,29 @@ def test_stop_fixed_leaves_its_stop_fields_out_of_the_dump():
 
 
 def test_the_solver_tolerances_follow_the_stop_unless_set():
-    # the shipped configs leave rtol and atol out: converged runs at rtol 1e-6 (the integrator
-    # study's choice), a fixed run at the field defaults of before (its hash is checked above)
+    # the shipped configs leave rtol and atol out: converged runs at rtol 1e-7 (validated with
+    # the stop, docs/model.md §6), a fixed run at the field defaults of before (its hash is
+    # checked above)
     converged = load_experiment().solver
-    assert cfg.CONVERGED_TOLERANCES == {"rtol": 1e-6, "atol": 1e-8}
-    assert (converged.rtol, converged.atol) == (1e-6, 1e-8)
+    assert cfg.CONVERGED_TOLERANCES == {"rtol": 1e-7, "atol": 1e-9}
+    assert (converged.rtol, converged.atol) == (1e-7, 1e-9)
     fixed = load_experiment("protocol.stop=fixed").solver
     assert (fixed.rtol, fixed.atol) == (1e-8, 1e-10)
     # a config that sets them keeps them, whatever the stop; the other one follows the stop
     assert load_experiment("solver.rtol=1e-9").solver.rtol == 1e-9
-    assert load_experiment("solver.rtol=1e-9").solver.atol == 1e-8
+    assert load_experiment("solver.rtol=1e-9").solver.atol == 1e-9
     assert load_experiment("protocol.stop=fixed", "solver.atol=1e-12").solver.atol == 1e-12
     # a stored (dumped) config keeps the tolerances it ran at, whatever the defaults become
     doc = load_experiment().model_dump(mode="json")
-    assert (doc["solver"]["rtol"], doc["solver"]["atol"]) == (1e-6, 1e-8)
+    assert (doc["solver"]["rtol"], doc["solver"]["atol"]) == (1e-7, 1e-9)
     doc["protocol"]["stop"] = "fixed"
     doc["protocol"]["n_periods"] = 20
-    assert cfg.Experiment.model_validate(doc).solver.rtol == 1e-6
+    assert cfg.Experiment.model_validate(doc).solver.rtol == 1e-7
     # the config model alone, without the shipped file: the stop decides there too
     bare = load_experiment("protocol.stop=fixed").model_dump(mode="json")
     del bare["solver"]
     bare["protocol"] = {"stop": "converged"}
-    assert cfg.Experiment.model_validate(bare).solver.rtol == 1e-6
+    assert cfg.Experiment.model_validate(bare).solver.rtol == 1e-7
 
 
 # ---------------------------------------------------------------- the table
@@ -209,8 +210,8 @@ TABLE = {
 @pytest.mark.parametrize("case", list(TABLE))
 def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
     overrides, long_periods = TABLE[case]
-    # the shipped converged stop, at its tolerances (rtol 1e-6, atol 1e-8)
-    assert load_experiment(*overrides).solver.rtol == 1e-6
+    # the shipped converged stop, at its tolerances (rtol 1e-7, atol 1e-9)
+    assert load_experiment(*overrides).solver.rtol == 1e-7
     speed, m = _speed(*overrides, "protocol.stop=converged")
     reference, _ = _speed(
         *overrides,

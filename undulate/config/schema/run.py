@@ -160,12 +160,14 @@ class Protocol(Model):
         return self.period_bound() * self.samples_per_period + 1
 
 
-CONVERGED_TOLERANCES = {"rtol": 1e-6, "atol": 1e-8}
+CONVERGED_TOLERANCES = {"rtol": 1e-7, "atol": 1e-9}
 """The solver tolerances of a run with ``protocol.stop: converged`` that does not set its own:
-DOP853 at these keeps the integrator's share of the error under a quarter of every metric
-column's tolerance at 0.6x the evaluations of rtol 1e-8, and every run the stop labels converged
-inside the budget on the quick validation set (docs/model.md §6, *Integrator study*). A fixed run
-keeps the field defaults (1e-8, 1e-10), so that its numbers and config hash stay as they were."""
+DOP853 at these takes 0.80x the evaluations of rtol 1e-8 on the quick validation set, and every
+run the stop labels converged is inside the budget there, also when the same runs are
+integrated in one piece instead of period by period (rtol 1e-6, 0.60x, labelled a slow body
+converged 9 budgets off in that check: its estimate sits at the absolute floor, where the
+integrator's noise decides). A fixed run keeps the field defaults (1e-8, 1e-10), so that its
+numbers and config hash stay as they were (docs/model.md §6, *A cheaper converged protocol*)."""
 
 
 class Solver(Model):
