@@ -258,6 +258,44 @@ def test_a_slow_drift_after_period_20_is_not_taken_for_a_steady_state(substrate)
         assert m.periods_integrated == exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
 
 
+def _replayed_stops(exp, n_periods):
+    """The marks where the stop would say settled, and the window speeds there [mm/s], on the
+    run ``exp`` integrated in one piece for ``n_periods`` (the stop's runs step to every mark:
+    another step sequence at the same tolerances)."""
+    doc = exp.model_dump(mode="json")
+    kept = {k: v for k, v in doc["protocol"].items() if k not in exp.protocol.stop_fields}
+    doc["protocol"] = {**kept, "stop": "fixed", "n_periods": n_periods}
+    q = simulate(cfg.Experiment.model_validate(doc)).q
+    lengths, masses = np.asarray(exp.body.lengths_m()), np.asarray(exp.body.masses_kg())
+    spp = exp.protocol.samples_per_period
+    out = []
+    for k in range(exp.protocol.min_periods, n_periods + 1):
+        est = steady.steady_of_samples(q[: k * spp + 1], lengths, masses, exp)
+        if est.settled:
+            out.append((k, 1e3 * est.window_m_s))
+    return out
+
+
+def test_a_slow_body_at_the_floor_is_not_labelled_by_the_integrators_noise():
+    # PoMC (5, 1, 5) moves at 0.05 mm/s, so its budget is the 0.005 mm/s floor; integrated in
+    # one piece at rtol 1e-6 its estimate dips under the floor at periods 24-27 while the window
+    # is 0.045 mm/s off a 300-period rtol-1e-12 reference: the converged stop's tolerances
+    # (1e-7) must not let that happen
+    overrides = ("substrate=pomc", "joints=[5, 1, 5]")
+    exp = load_experiment(*overrides)
+    stops = _replayed_stops(exp, 60)
+    reference, _ = _speed(
+        *overrides,
+        "protocol.stop=fixed",
+        "protocol.n_periods=150",
+        "solver.rtol=1e-10",
+        "solver.atol=1e-12",
+    )
+    budget = max(1e-4 * abs(reference), 0.005)
+    off = [(k, v) for k, v in stops if abs(v - reference) > budget]
+    assert not off, (off, reference)
+
+
 def test_the_old_fixed_run_of_515_is_not_labelled_converged():
     _, m = _speed("joints=[5, 1, 5]", "protocol.stop=fixed")
     assert m.periods_integrated == 20
