@@ -12,8 +12,8 @@ protocol:
 solver:
   integrator: compiled    # compiled (numba loop) | solve_ivp (reference; LSODA, Radau, BDF)
   method: DOP853
-  # rtol, atol unset: the stop's (converged 1e-7 and 1e-9 on the SI state; fixed, as with
-  # --set protocol.stop=fixed, 1e-8 and 1e-10: docs/model.md §6)
+  rtol: 1.0e-8
+  atol: 1.0e-10           # on the SI state (m, rad, m/s, rad/s)
   max_wall_s: 120         # [s] time limit per run
 provenance:
   source: estimated       # the run protocol and tolerances are our choices

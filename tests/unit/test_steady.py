@@ -165,32 +165,6 @@ def test_stop_fixed_leaves_its_stop_fields_out_of_the_dump():
     assert budget.protocol.model_dump(mode="json")["steady_rtol"] == 0.001  # it changes labels
 
 
-def test_the_solver_tolerances_follow_the_stop_unless_set():
-    # the shipped configs leave rtol and atol out: converged runs at rtol 1e-7 (validated with
-    # the stop, docs/model.md §6), a fixed run at the field defaults of before (its hash is
-    # checked above)
-    converged = load_experiment().solver
-    assert cfg.CONVERGED_TOLERANCES == {"rtol": 1e-7, "atol": 1e-9}
-    assert (converged.rtol, converged.atol) == (1e-7, 1e-9)
-    fixed = load_experiment("protocol.stop=fixed").solver
-    assert (fixed.rtol, fixed.atol) == (1e-8, 1e-10)
-    # a config that sets them keeps them, whatever the stop; the other one follows the stop
-    assert load_experiment("solver.rtol=1e-9").solver.rtol == 1e-9
-    assert load_experiment("solver.rtol=1e-9").solver.atol == 1e-9
-    assert load_experiment("protocol.stop=fixed", "solver.atol=1e-12").solver.atol == 1e-12
-    # a stored (dumped) config keeps the tolerances it ran at, whatever the defaults become
-    doc = load_experiment().model_dump(mode="json")
-    assert (doc["solver"]["rtol"], doc["solver"]["atol"]) == (1e-7, 1e-9)
-    doc["protocol"]["stop"] = "fixed"
-    doc["protocol"]["n_periods"] = 20
-    assert cfg.Experiment.model_validate(doc).solver.rtol == 1e-7
-    # the config model alone, without the shipped file: the stop decides there too
-    bare = load_experiment("protocol.stop=fixed").model_dump(mode="json")
-    del bare["solver"]
-    bare["protocol"] = {"stop": "converged"}
-    assert cfg.Experiment.model_validate(bare).solver.rtol == 1e-7
-
-
 # ---------------------------------------------------------------- the table
 def _speed(*overrides: str) -> tuple[float, object]:
     exp = load_experiment(*overrides)
@@ -210,8 +184,6 @@ TABLE = {
 @pytest.mark.parametrize("case", list(TABLE))
 def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
     overrides, long_periods = TABLE[case]
-    # the shipped converged stop, at its tolerances (rtol 1e-7, atol 1e-9)
-    assert load_experiment(*overrides).solver.rtol == 1e-7
     speed, m = _speed(*overrides, "protocol.stop=converged")
     reference, _ = _speed(
         *overrides,
@@ -279,8 +251,8 @@ def _replayed_stops(exp, n_periods):
 def test_a_slow_body_at_the_floor_is_not_labelled_by_the_integrators_noise():
     # PoMC (5, 1, 5) moves at 0.05 mm/s, so its budget is the 0.005 mm/s floor; integrated in
     # one piece at rtol 1e-6 its estimate dips under the floor at periods 24-27 while the window
-    # is 0.045 mm/s off a 300-period rtol-1e-12 reference: the converged stop's tolerances
-    # (1e-7) must not let that happen
+    # is 0.045 mm/s off a 300-period rtol-1e-12 reference (docs/model.md §6): the shipped
+    # tolerances of the converged stop must not let that happen
     overrides = ("substrate=pomc", "joints=[5, 1, 5]")
     exp = load_experiment(*overrides)
     stops = _replayed_stops(exp, 60)

@@ -75,7 +75,6 @@ from undulate.config.schema.friction import (
 )
 from undulate.config.schema.material import Material
 from undulate.config.schema.run import (
-    CONVERGED_TOLERANCES,
     ActuationRef,
     BodyRef,
     Experiment,
@@ -99,7 +98,6 @@ from undulate.labels import body_label  # the one spelling of a body, re-exporte
 
 __all__ = [
     "CONFIG_ROOT",
-    "CONVERGED_TOLERANCES",
     "COST_REFUSAL_FACTOR",
     "LAW_MODELS",
     "MAX_DOCUMENT_BYTES",

@@ -160,21 +160,8 @@ class Protocol(Model):
         return self.period_bound() * self.samples_per_period + 1
 
 
-CONVERGED_TOLERANCES = {"rtol": 1e-7, "atol": 1e-9}
-"""The solver tolerances of a run with ``protocol.stop: converged`` that does not set its own:
-DOP853 at these takes 0.80x the evaluations of rtol 1e-8 on the quick validation set, and every
-run the stop labels converged is inside the budget there, also when the same runs are
-integrated in one piece instead of period by period (rtol 1e-6, 0.60x, labelled a slow body
-converged 9 budgets off in that check: its estimate sits at the absolute floor, where the
-integrator's noise decides). A fixed run keeps the field defaults (1e-8, 1e-10), so that its
-numbers and config hash stay as they were (docs/model.md §6, *A cheaper converged protocol*)."""
-
-
 class Solver(Model):
     """Integrator settings. ``rtol``/``atol`` have solve_ivp's meaning on the SI state.
-
-    Unset, they follow the protocol's stop (:data:`CONVERGED_TOLERANCES` with ``stop:
-    converged``, the field defaults with ``stop: fixed``); a config that sets them keeps them.
 
     ``compiled`` (the default) is a numba Runge-Kutta loop that follows solve_ivp's explicit
     methods step for step, about 15x faster per run than solve_ivp around the same jitted kernel
@@ -265,23 +252,6 @@ class RunSettings(Model):
     @classmethod
     def _check_parameter_set(cls, name: str) -> str:
         return check_parameter_set(name)
-
-    @field_validator("solver", mode="before")
-    @classmethod
-    def _tolerances_of_the_stop(cls, solver: Any, info: ValidationInfo) -> Any:
-        # the converged stop's tolerances where the config leaves them out (a dump always
-        # writes them, so a stored config keeps the tolerances it ran at)
-        protocol = info.data.get("protocol")
-        if not isinstance(protocol, Protocol) or protocol.stop != "converged":
-            return solver
-        if isinstance(solver, Solver):
-            unset = {
-                k: v for k, v in CONVERGED_TOLERANCES.items() if k not in solver.model_fields_set
-            }
-            return solver.model_copy(update=unset) if unset else solver
-        if isinstance(solver, dict):
-            return {**CONVERGED_TOLERANCES, **solver}
-        return solver
 
     @field_validator("solver")
     @classmethod
