@@ -205,6 +205,18 @@ def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
         assert not m.converged  # it has no steady state within hundreds of periods
 
 
+def _long_reference(*overrides):
+    """The speed of a 150-period rtol-1e-10 run [mm/s] and the budget around it [mm/s]."""
+    reference, _ = _speed(
+        *overrides,
+        "protocol.stop=fixed",
+        "protocol.n_periods=150",
+        "solver.rtol=1e-10",
+        "solver.atol=1e-12",
+    )
+    return reference, max(1e-4 * abs(reference), 0.005)
+
+
 @pytest.mark.parametrize("substrate", ["cloth", "panel"])
 def test_a_slow_drift_after_period_20_is_not_taken_for_a_steady_state(substrate):
     # (5, 1, 5) on cloth and panel settles to 1e-3 mm/s around period 20, then drifts by about
@@ -213,14 +225,7 @@ def test_a_slow_drift_after_period_20_is_not_taken_for_a_steady_state(substrate)
     overrides = (f"substrate={substrate}", "joints=[5, 1, 5]")
     speed, m = _speed(*overrides, "protocol.stop=converged")
     at_20, m20 = _speed(*overrides, "protocol.stop=fixed")
-    reference, _ = _speed(
-        *overrides,
-        "protocol.stop=fixed",
-        "protocol.n_periods=150",
-        "solver.rtol=1e-10",
-        "solver.atol=1e-12",
-    )
-    budget = max(1e-4 * abs(reference), 0.005)
+    reference, budget = _long_reference(*overrides)
     assert abs(at_20 - reference) > budget  # a stop at period 20 would be a wrong label
     assert not m20.converged and m20.steady_error_mm_s > budget
     if m.converged:
@@ -256,14 +261,7 @@ def test_a_slow_body_at_the_floor_is_not_labelled_by_the_integrators_noise():
     overrides = ("substrate=pomc", "joints=[5, 1, 5]")
     exp = load_experiment(*overrides)
     stops = _replayed_stops(exp, 60)
-    reference, _ = _speed(
-        *overrides,
-        "protocol.stop=fixed",
-        "protocol.n_periods=150",
-        "solver.rtol=1e-10",
-        "solver.atol=1e-12",
-    )
-    budget = max(1e-4 * abs(reference), 0.005)
+    reference, budget = _long_reference(*overrides)
     off = [(k, v) for k, v in stops if abs(v - reference) > budget]
     assert not off, (off, reference)
 
