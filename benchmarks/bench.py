@@ -105,14 +105,17 @@ print(json.dumps({"import_rhs_s": t_import - t0, "config_s": t_config - t_import
 
 # --------------------------------------------------------------------------- helpers
 def _experiment(n_periods: int | None = None, overrides: tuple[str, ...] = ()) -> Any:
+    """The default run with the fixed protocol (its 20 periods, or ``n_periods``): the
+    integrator paths, methods and servos are timed on the same fixed amount of simulated time.
+    The shipped converged stop integrates a varying number of periods (up to its
+    ``max_time_s``); what it costs against the fixed protocol is :func:`section_defaults`'s."""
     from undulate import config as cfg
 
-    extra = list(overrides)
+    extra = ["protocol.stop=fixed", *overrides]
     if n_periods is not None:
         exp = cfg.load_config(cfg.Experiment, cfg.CONFIG_ROOT / "experiments" / "simulate.yaml")
         n_avg = min(exp.protocol.n_avg, max(2, n_periods // 2))  # n_avg >= 2
         extra += [
-            "protocol.stop=fixed",
             f"protocol.n_periods={n_periods}",
             f"protocol.n_avg={n_avg}",
         ]
