@@ -8,19 +8,10 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
+from tests.integration.helpers import SHORT  # the shortest protocol (re-exported)
 from undulate.cli import app
 
-# the shortest protocol the integration tests use (few periods, few samples)
-SHORT = [
-    "--set",
-    "protocol.stop=fixed",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-    "--set",
-    "protocol.samples_per_period=25",
-]
+__all__ = ["SHORT", "files", "new_files_outside", "refused", "run"]
 
 
 def run(*args: str) -> tuple[int, str]:

@@ -88,15 +88,7 @@ def test_config_errors_name_the_default_config_relative_to_the_working_directory
 def test_simulate_prints_its_folder_relative_to_the_working_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "deep" / "run"
-    short = [
-        "--set",
-        "protocol.stop=fixed",
-        "--set",
-        "protocol.n_periods=4",
-        "--set",
-        "protocol.n_avg=2",
-    ]
-    result = invoke("simulate", *short, "--out", out)
+    result = invoke("simulate", *FEW_PERIODS, "--out", out)
     assert result.exit_code == 0, result.output
     assert "files            deep/run\n" in result.output and str(tmp_path) not in result.output
 

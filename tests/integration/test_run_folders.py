@@ -14,16 +14,11 @@ from typer.testing import CliRunner
 
 from undulate.cli import app
 
+from .helpers import FEW_PERIODS
+
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "examples" / "bench-data"
-SHORT = [
-    "--set",
-    "protocol.stop=fixed",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-]
+SHORT = FEW_PERIODS
 TINY = {
     "sweep-stiffness": ["--set", "materials=[1, 5]"],
     "sweep-frequency": ["--set", "joint_sets=[[1, 1, 1]]", "--set", "omega.stop_rad_s=2"],

@@ -10,6 +10,8 @@ from typer.testing import CliRunner
 from undulate.cli import app
 from undulate.storage import read_parquet_metadata
 
+from .helpers import FEW_PERIODS
+
 EXPECTED_FILES = {
     "trajectory.parquet",
     "summary.json",
@@ -91,12 +93,7 @@ def test_shipped_example_experiment_runs(tmp_path):
             "simulate",
             "--config",
             str(example),
-            "--set",
-            "protocol.stop=fixed",
-            "--set",
-            "protocol.n_periods=4",
-            "--set",
-            "protocol.n_avg=2",
+            *FEW_PERIODS,
             "--out",
             str(tmp_path / "seven"),
         ],
@@ -106,14 +103,7 @@ def test_shipped_example_experiment_runs(tmp_path):
     assert "theta7_rad" in frame.columns and "x_p7_m" in frame.columns
 
 
-SHORT = [
-    "--set",
-    "protocol.stop=fixed",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-]
+SHORT = FEW_PERIODS
 
 
 def test_simulate_names_the_compile_only_when_the_kernel_cache_is_cold(tmp_path, monkeypatch):
