@@ -14,6 +14,7 @@ Hypothesis profiles (``UNDULATE_HYPOTHESIS_PROFILE``, default ``ci``):
 from __future__ import annotations
 
 import os
+import platform
 from pathlib import Path
 
 import numpy as np
@@ -86,3 +87,16 @@ def packed(exp: cfg.Experiment) -> np.ndarray:
         substrate=exp.substrate,
         gravity_m_s2=exp.gravity_m_s2,
     )
+
+
+def build_fingerprint() -> dict[str, str]:
+    """What decides the last bit of a compiled run: the machine, numba, numpy and Python (numba
+    compiles for the host and calls its libm). Stored baselines record it."""
+    import numba  # lazy: only the baseline tests need it
+
+    return {
+        "machine": platform.machine(),
+        "numba": numba.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }

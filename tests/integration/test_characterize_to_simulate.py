@@ -9,6 +9,8 @@ from typer.testing import CliRunner
 
 from undulate.cli import app
 
+from .helpers import FEW_PERIODS
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "bench-data"
 
 
@@ -54,12 +56,7 @@ def test_fitted_files_plug_into_simulate(tmp_path):
             f"substrate={tmp_path / 'n' / 'mat.yaml'}",
             "--set",
             f"joints.1={tmp_path / 'k' / 'joint.yaml'}",
-            "--set",
-            "protocol.stop=fixed",
-            "--set",
-            "protocol.n_periods=4",
-            "--set",
-            "protocol.n_avg=2",
+            *FEW_PERIODS,
             "--out",
             str(tmp_path / "sim"),
         ],

@@ -21,13 +21,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import platform
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.conftest import load_experiment, packed
+from tests.conftest import build_fingerprint, load_experiment, packed
 from undulate import config as cfg
 from undulate.errors import ConfigError
 from undulate.physics import layout as L
@@ -51,15 +50,7 @@ def _same_build() -> bool:
     host and calls its libm, so another machine or library version may differ in the last bit;
     there the stored numbers are compared to 1e-12 instead (the in-process comparisons of
     this file stay exact everywhere)."""
-    import numba
-
-    here = {
-        "machine": platform.machine(),
-        "numba": numba.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-    }
-    return here == BASELINE["fingerprint"]
+    return build_fingerprint() == BASELINE["fingerprint"]
 
 
 def _assert_stored(values: list[float], stored_hex: list[str]) -> None:
@@ -381,8 +372,6 @@ def test_a_bad_layout_is_one_line_naming_field_value_and_range(value, shown):
 
 
 if __name__ == "__main__":  # print the numbers the stored baseline holds
-    import numba
-
     rows = {
         c: [[v.hex() for v in r] for r in _dynamics_rows(*o)] for c, o in DYNAMICS_CASES.items()
     }
@@ -395,12 +384,7 @@ if __name__ == "__main__":  # print the numbers the stored baseline holds
             "tau_sha256": run["tau_sha256"],
             "speed_mm_s": run["speed_mm_s"].hex(),
         }
-    fingerprint = {
-        "machine": platform.machine(),
-        "numba": numba.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-    }
+    fingerprint = build_fingerprint()
     print(
         json.dumps(
             {

@@ -20,13 +20,12 @@ import hashlib
 import itertools
 import json
 import math
-import platform
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.conftest import load_experiment
+from tests.conftest import build_fingerprint, load_experiment
 from undulate import config as cfg
 from undulate import steady
 from undulate.errors import ConfigError
@@ -101,15 +100,7 @@ def test_too_few_periods_give_no_estimate():
 
 # ---------------------------------------------------------------- stop: fixed is main's
 def _same_build() -> bool:
-    import numba
-
-    here = {
-        "machine": platform.machine(),
-        "numba": numba.__version__,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-    }
-    return here == BASELINE["fingerprint"]
+    return build_fingerprint() == BASELINE["fingerprint"]
 
 
 def _baseline_run(*overrides: str) -> dict:
@@ -345,4 +336,5 @@ def test_min_above_max_and_too_many_samples_are_refused():
 
 
 if __name__ == "__main__":  # print the numbers the stored baseline holds
-    print(json.dumps({c: _baseline_run(*r["overrides"]) for c, r in BASELINE["runs"].items()}))
+    runs = BASELINE["runs"].items()
+    print(json.dumps({c: _baseline_run("protocol.stop=fixed", *r["overrides"]) for c, r in runs}))

@@ -10,21 +10,13 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from tests.integration.helpers import FEW_PERIODS
 from undulate import config as cfg
 from undulate.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = ROOT / "configs" / "experiments"
-SMALL = [
-    "--set",
-    "materials=[1,5]",
-    "--set",
-    "protocol.stop=fixed",
-    "--set",
-    "protocol.n_periods=4",
-    "--set",
-    "protocol.n_avg=2",
-]
+SMALL = ["--set", "materials=[1,5]", *FEW_PERIODS]
 
 
 def _invoke(*args: str) -> tuple[int, str]:
