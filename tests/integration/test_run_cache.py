@@ -111,8 +111,8 @@ def test_without_reuse_stale_evaluate_recomputes_a_stale_run(reference, tmp_path
 # ------------------------------------------------------------------ one key per physics
 def test_the_same_physics_has_one_key_whichever_command_built_it(reference, tmp_path):
     from undulate.calibration.problem import SimulationEvaluator, Spec
-    from undulate.studies.fields import field_sweep_config
     from undulate.sweeps.kinds import get_kind
+    from undulate.sweeps.kinds.fields import field_sweep_config
 
     kind = get_kind("sweep-stiffness")
     texts = [t for t in TINY if t != "--set"]

@@ -32,9 +32,8 @@ from undulate.config.schema.body import Body
 from undulate.config.space import parse_variable
 from undulate.errors import ConfigError
 from undulate.studies.design import parse_design_variable
-from undulate.studies.fields import field_sweep_config
 from undulate.studies.optimize import checked_design, decode
-from undulate.sweeps.kinds.fields import field_points
+from undulate.sweeps.kinds.fields import field_points, field_sweep_config
 
 SIMULATE = cfg.CONFIG_ROOT / "experiments" / "simulate.yaml"
 K = "stiffness_N_m_per_rad"
