@@ -95,6 +95,7 @@ class Metrics:
     steady_speed_mm_s: float
     steady_error_mm_s: float
     steady_rel_change: float
+    gait_multiplier: float
     period_s: float
     point_arc_length_mm: tuple[float, ...]
 
@@ -187,11 +188,22 @@ def body_wave(
 
 
 def not_converged_message(
-    error_mm_s: float | None, periods: int | None, experiment: Experiment
+    error_mm_s: float | None,
+    periods: int | None,
+    experiment: Experiment,
+    multiplier: float | None = None,
 ) -> str:
-    """Why a run is not ``converged``: its estimated remaining error against the budget, and
+    """Why a run is not ``converged``: the gait it settled on is unstable (its largest Floquet
+    multiplier ``multiplier``), or its estimated remaining error against the budget, and
     whether the ``converged`` stop gave up at its most periods."""
     proto = experiment.protocol
+    if multiplier is not None and multiplier > steady.UNSTABLE_MULTIPLIER:
+        return (
+            f"unstable gait: the run settled after {periods} periods on a periodic gait whose "
+            f"largest Floquet multiplier is {multiplier:.4f} (a deviation grows e-fold in about "
+            f"{1.0 / math.log(multiplier):.0f} periods), so a body started from rest leaves it; "
+            "the metrics are the gait's"
+        )
     budget = (
         f"the budget max({proto.steady_rtol:g} x speed, {proto.steady_atol_mm_s:g} mm/s) "
         "(protocol.steady_rtol, protocol.steady_atol_mm_s)"
@@ -305,7 +317,10 @@ class RawWindow:
 
     ``t_s``, ``tau_N_m`` (W,), ``q``, ``dq`` (W, N + 2), ``period_com_m`` (periods + 1, 2),
     ``lengths_m``, ``masses_kg`` (N,); the servo command ``phi_cmd_rad`` and ``servo_saturated``
-    (W,) or None for the ideal servo.
+    (W,) or None for the ideal servo; ``extrapolated_at`` (J,) the period marks where ``stop:
+    converged`` continued from an extrapolated state, or None when it never did (the steady
+    state is estimated from the periods after the last one); ``gait_multiplier`` (1,) the
+    largest Floquet multiplier of the gait such a run settled on, or None where not measured.
     """
 
     t_s: np.ndarray
@@ -317,6 +332,8 @@ class RawWindow:
     masses_kg: np.ndarray
     phi_cmd_rad: np.ndarray | None = None
     servo_saturated: np.ndarray | None = None
+    extrapolated_at: np.ndarray | None = None
+    gait_multiplier: np.ndarray | None = None
 
     ARRAYS: ClassVar[tuple[str, ...]] = (
         "t_s",
@@ -328,6 +345,8 @@ class RawWindow:
         "masses_kg",
         "phi_cmd_rad",
         "servo_saturated",
+        "extrapolated_at",
+        "gait_multiplier",
     )
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -363,6 +382,12 @@ def window_of(traj: Trajectory, experiment: Experiment) -> RawWindow:
         masses_kg=np.asarray(traj.masses_kg, dtype=float),
         phi_cmd_rad=cut(traj.phi_cmd_rad),
         servo_saturated=cut(traj.servo_saturated),
+        extrapolated_at=(
+            np.asarray(traj.extrapolated_at, dtype=np.int64) if traj.extrapolated_at else None
+        ),
+        gait_multiplier=(
+            None if math.isnan(traj.gait_multiplier) else np.array([traj.gait_multiplier])
+        ),
     )
 
 
@@ -436,8 +461,13 @@ def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
     per_period = np.diff(_period_marks(raw.period_com_m, spp), axis=0) @ h
     last, prev = per_period[-1], per_period[-2]
     rel_change = float(abs(last - prev) / max(abs(last), CONVERGENCE_FLOOR_M))
-    # converged: the estimated remaining error of the window speed is inside the budget
-    est = steady_state(per_period, experiment)
+    # converged: the estimated remaining error of the window speed is inside the budget, from
+    # the periods integrated since the last extrapolation (the one before it ends on a jump)
+    jumps = raw.extrapolated_at
+    since = int(jumps[-1]) if jumps is not None and jumps.size else 0
+    est = steady_state(per_period[since:], experiment)
+    multiplier = float(raw.gait_multiplier[0]) if raw.gait_multiplier is not None else math.nan
+    unstable = multiplier > steady.UNSTABLE_MULTIPLIER  # False for NaN
 
     return Metrics(
         speed_mm_s=1e3 * speed,
@@ -463,11 +493,12 @@ def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
         **servo,
         period_displacement_mm=tuple(float(d) for d in 1e3 * per_period),
         convergence_rel_change=rel_change,
-        converged=est.settled,
+        converged=est.settled and not unstable,
         periods_integrated=int(per_period.size),
         steady_speed_mm_s=1e3 * est.limit_m_s,
         steady_error_mm_s=1e3 * est.error_m_s if math.isfinite(est.error_m_s) else math.nan,
         steady_rel_change=est.rel_error,
+        gait_multiplier=multiplier,
         period_s=period,
         point_arc_length_mm=tuple(
             float(v) for v in 1e3 * np.concatenate([[0.0], np.cumsum(lengths)])

@@ -21,6 +21,7 @@ from undulate.physics.kinematics import centre_of_mass, centres, joint_points
 from undulate.plots.run import plot_run_figures, run_title
 from undulate.provenance import describe, now_iso
 from undulate.simulation import Trajectory, simulate, warm_up
+from undulate.steady import UNSTABLE_MULTIPLIER
 
 RESULTS_ROOT = Path("results")
 COMPILE_MESSAGE = "compiling the kernel once, ~30 s (numba; later runs load it from the cache)"
@@ -145,7 +146,13 @@ class SimulationResult:
                 *self._servo_lines(),
                 f"steady state     {status} after {m.periods_integrated} periods: estimated "
                 f"remaining error {m.steady_error_mm_s:.2g} mm/s ({m.steady_rel_change:.1e} "
-                f"relative) of a steady {m.steady_speed_mm_s:.3f} mm/s",
+                f"relative) of a steady {m.steady_speed_mm_s:.3f} mm/s"
+                + (
+                    f"; gait's largest Floquet multiplier {m.gait_multiplier:.4f}"
+                    + (" (unstable)" if m.gait_multiplier > UNSTABLE_MULTIPLIER else "")
+                    if math.isfinite(m.gait_multiplier)
+                    else ""
+                ),
                 f"run              {self.wall_time_s:.2f} s wall, {self.n_rhs_evals} rhs "
                 f"evaluations ({self.integrator})"
                 + (

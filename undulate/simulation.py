@@ -14,7 +14,7 @@ from undulate.errors import IntegrationError
 from undulate.physics import layout
 from undulate.physics.integrator import CompiledRun, integrate_compiled
 from undulate.physics.rhs import rhs, sample_outputs, servo_samples
-from undulate.steady import steady_of_samples
+from undulate.steady import expand_state, limit_state, reduce_state, steady_of_samples
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,10 @@ class Trajectory:
     integrator that made it; the servo (samples,): its command ``phi_cmd_rad``, the achieved
     angle ``phi_rad`` and rate ``dphi_rad_s`` (docs/model.md §3.1), ``servo_saturated`` (bool).
     ``None`` for the servo arrays means the ideal servo, which follows its command exactly.
+    ``extrapolated_at`` the period marks at which ``stop: converged`` continued the run from its
+    extrapolated periodic state (:func:`simulate_to_steady`); the sample at such a mark is the
+    state it continued from. ``gait_multiplier`` the largest Floquet multiplier of the periodic
+    gait a run settled on (:func:`gait_multiplier`; NaN where it was not measured).
     """
 
     t_s: np.ndarray
@@ -43,6 +47,8 @@ class Trajectory:
     phi_rad: np.ndarray | None = None
     dphi_rad_s: np.ndarray | None = None
     servo_saturated: np.ndarray | None = None
+    extrapolated_at: tuple[int, ...] = ()
+    gait_multiplier: float = math.nan
 
     @property
     def n_links(self) -> int:
@@ -159,6 +165,8 @@ def trajectory(
     integrator: str,
     integration_wall_s: float,
     outputs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
+    extrapolated_at: tuple[int, ...] = (),
+    multiplier: float = math.nan,
 ) -> Trajectory:
     """The Trajectory of sampled states: full coordinates, accelerations, servo couple and, for
     a physical servo, its command, achieved angle and saturation. ``outputs`` are the first
@@ -185,6 +193,8 @@ def trajectory(
         n_rhs_evals=n_rhs_evals,
         integrator=integrator,
         integration_wall_s=integration_wall_s,
+        extrapolated_at=extrapolated_at,
+        gait_multiplier=multiplier,
         **servo,
     )
 
@@ -250,28 +260,117 @@ class _SegmentedSolveIvp:
         self.filled = last
         self.nfev += nfev
 
+    def restart(self, mark: int, y: np.ndarray) -> None:
+        """Continue from state ``y`` at sample ``mark`` (the last one filled)."""
+        self.ys[mark] = y
+
+
+class _RestartableCompiled:
+    """The compiled integrator for ``stop: converged``: one :class:`CompiledRun` per segment
+    between extrapolations, into one array of samples, under the whole run's time limit."""
+
+    def __init__(self, p: np.ndarray, y0: np.ndarray, t_eval: np.ndarray, solver: Solver):
+        self.p, self.t_eval, self.solver = p, t_eval, solver
+        self.ys = np.empty((t_eval.size, y0.size))
+        self.deadline = time.perf_counter() + solver.max_wall_s
+        self.nfev_done = 0
+        self._start(0, y0)
+
+    def _start(self, mark: int, y: np.ndarray) -> None:
+        self.offset = self.filled = mark
+        self.run = CompiledRun(
+            self.p,
+            y,
+            self.t_eval[mark:],
+            method=self.solver.method,
+            rtol=self.solver.rtol,
+            atol=self.solver.atol,
+            max_wall_s=max(self.deadline - time.perf_counter(), 1e-9),
+        )
+        self.ys[mark] = self.run.ys[0]
+
+    @property
+    def nfev(self) -> int:
+        return self.nfev_done + self.run.nfev
+
+    def advance_to(self, last: int) -> None:
+        first = self.offset
+        self.run.advance_to(last - first)
+        self.ys[self.filled : last + 1] = self.run.ys[self.filled - first : last - first + 1]
+        self.filled = last
+
+    def restart(self, mark: int, y: np.ndarray) -> None:
+        """Continue from state ``y`` at sample ``mark`` (the last one filled)."""
+        self.nfev_done += self.run.nfev
+        self._start(mark, y)
+
+
+# relative step of the finite-difference period map (gait_multiplier): large against the
+# integration error of a period at the default rtol (1e-8), small against the gait's own scale
+MULTIPLIER_STEP = 1e-4
+
+
+def gait_multiplier(
+    p: np.ndarray, y: np.ndarray, t_s: tuple[float, float], experiment: Experiment
+) -> tuple[float, int]:
+    """The largest Floquet multiplier (modulus) of the periodic gait through state ``y`` at
+    time ``t_s[0]``, one drive period ``t_s`` long, and the evaluations it took.
+
+    The period map is differentiated by forward differences on the state a gait returns to
+    (:func:`undulate.steady.reduce_state`): one period from ``y`` and one from each coordinate
+    moved by ``MULTIPLIER_STEP (1 + |z_i|)``, every one integrated from a fresh start with the
+    run's solver, so that their integration errors are alike and largely cancel. Above 1 (by
+    :data:`undulate.steady.UNSTABLE_MULTIPLIER`), a small deviation from the gait grows from one
+    period to the next: the gait exists, but a body does not stay on it.
+    """
+    n_links = experiment.body.n_links
+    relative = experiment.actuation.mode == "relative"
+    t_pair = np.array(t_s, dtype=float)
+    z0, ref = reduce_state(y, n_links, relative=relative)
+    z0 = z0[0]
+    nfev = 0
+
+    def period(z: np.ndarray) -> np.ndarray:
+        nonlocal nfev
+        y_start = expand_state(z, y, float(ref[0]), n_links, relative=relative)
+        ys, n, _ = integrate(p, y_start, t_pair, experiment.solver)
+        nfev += n
+        return reduce_state(ys[-1], n_links, relative=relative)[0][0]
+
+    f0 = period(z0)
+    jac = np.empty((z0.size, z0.size))
+    for i in range(z0.size):
+        h = MULTIPLIER_STEP * (1.0 + abs(z0[i]))
+        z = z0.copy()
+        z[i] += h
+        jac[:, i] = (period(z) - f0) / h
+    return float(np.max(np.abs(np.linalg.eigvals(jac)))), nfev
+
 
 def simulate_to_steady(experiment: Experiment) -> Trajectory:
     """Integrate period by period and stop at the first period mark, after ``min_periods``,
     where the estimated remaining error of the window speed is inside the budget
     (:func:`undulate.steady.steady_of_samples`), or at the most periods
     (:meth:`Protocol.max_periods_at`) unsettled. The trajectory ends at that mark; its metrics
-    say whether it settled (``converged``)."""
+    say whether it settled (``converged``).
+
+    Every ``jump_periods`` periods of a segment, the run continues from the periodic state its
+    period marks approach (:func:`undulate.steady.limit_state`) instead of integrating the
+    transient out; the estimate is then taken on the periods since the last such jump, once
+    there are ``settle_periods`` of them, so a run is judged by what it integrated from there.
+    No jump is made that would leave fewer than ``settle_periods`` before the most periods, so
+    the averaging window never straddles one, and at most ``max_jumps``: a run whose marks
+    approach no periodic state (an irregular gait) integrates on plainly from the last one.
+    A run that settles after a jump has its gait's stability measured (:func:`gait_multiplier`):
+    the jump finds a periodic gait whether or not a body started from rest would stay on it.
+    """
     proto, solver = experiment.protocol, experiment.solver
     p, y0, t_eval = prepare(experiment)
     spp = proto.samples_per_period
     n_max = (t_eval.size - 1) // spp
     start = time.perf_counter()
     if solver.integrator == "compiled":
-        run: CompiledRun | _SegmentedSolveIvp = CompiledRun(
-            p,
-            y0,
-            t_eval,
-            method=solver.method,
-            rtol=solver.rtol,
-            atol=solver.atol,
-            max_wall_s=solver.max_wall_s,
-        )
+        run: _RestartableCompiled | _SegmentedSolveIvp = _RestartableCompiled(p, y0, t_eval, solver)
     else:
         run = _SegmentedSolveIvp(p, y0, t_eval, solver)
     n_q = experiment.body.n_links + 2
@@ -279,8 +378,11 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     tau = np.empty(t_eval.size)
     lengths = np.asarray(experiment.body.lengths_m())
     masses = np.asarray(experiment.body.masses_kg())
+    relative = experiment.actuation.mode == "relative"
     done = 0  # samples whose outputs are computed: 0 .. done - 1
-    periods = n_max
+    periods, settled = n_max, False
+    segment = 0  # the period mark the current segment started from
+    jumps: list[int] = []
     for k in range(1, n_max + 1):
         end = k * spp
         run.advance_to(end)
@@ -291,11 +393,34 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
             t_eval[chunk], np.ascontiguousarray(run.ys[chunk]), p
         )
         done = end + 1
-        if k >= proto.min_periods:
-            settled = steady_of_samples(q[:done], lengths, masses, experiment).settled
-            if settled:
-                periods = k
-                break
+        length = k - segment
+        checked = k >= proto.min_periods and (not jumps or length >= proto.settle_periods)
+        since = q[segment * spp : done]  # the periods since the last jump
+        if checked and steady_of_samples(since, lengths, masses, experiment).settled:
+            periods, settled = k, True
+            break
+        if (
+            0 < proto.jump_periods <= length
+            and len(jumps) < proto.max_jumps
+            and k + proto.settle_periods <= n_max
+        ):
+            marks = run.ys[(k - proto.jump_periods) * spp : done : spp]
+            y_star = limit_state(marks, experiment.body.n_links, relative=relative)
+            if y_star is not None:
+                run.restart(end, y_star)
+                q[end : end + 1], dq[end : end + 1], ddq[end : end + 1], tau[end : end + 1] = (
+                    sample_outputs(t_eval[end : end + 1], run.ys[end : end + 1].copy(), p)
+                )
+                segment = k
+                jumps.append(k)
+    nfev = run.nfev
+    multiplier = math.nan
+    if jumps and settled:  # settled on a gait it was sent to: is the gait stable?
+        last = periods * spp
+        multiplier, n = gait_multiplier(
+            p, run.ys[last - spp], (t_eval[last - spp], t_eval[last]), experiment
+        )
+        nfev += n
     wall = time.perf_counter() - start
     n = periods * spp + 1
     return trajectory(
@@ -303,8 +428,10 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
         p,
         t_eval[:n],
         run.ys[:n],
-        n_rhs_evals=run.nfev,
+        n_rhs_evals=nfev,
         integrator=f"{solver.integrator}:{solver.method}",
         integration_wall_s=wall,
         outputs=(q[:n], dq[:n], ddq[:n], tau[:n]),
+        extrapolated_at=tuple(jumps),
+        multiplier=multiplier,
     )

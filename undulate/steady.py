@@ -164,3 +164,77 @@ def steady_of_samples(
     h = np.array([math.cos(heading), math.sin(heading)])
     marks = centre_of_mass(q[::spp], lengths_m, masses_kg)
     return steady_state(np.diff(marks, axis=0) @ h, experiment)
+
+
+UNSTABLE_MULTIPLIER = 1.0005
+"""A periodic gait whose largest Floquet multiplier (:func:`undulate.simulation.gait_multiplier`)
+is above this is unstable: a deviation grows e-fold within about 1,000 periods. The margin over
+1 is what a finite-difference period map resolves at the default tolerances; the unstable gaits
+of the figure-10 grid measure 1.002 to 1.005 (docs/model.md §7)."""
+
+
+def reduce_state(y: np.ndarray, n_links: int, *, relative: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The part of integrated states ``y`` (M, state size) that a periodic gait returns to, and
+    the frame angle it was taken in (M,): the position on the ground (``x``, ``y``) is left
+    out; in relative mode, where the whole body may turn freely, the angles are taken from their
+    mean and the tail tip's velocity in that frame (the frame angle is 0 in absolute mode)."""
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    nf = n_links + 1
+    z = y[:, 2:].copy()
+    ref = np.zeros(y.shape[0])
+    if relative:
+        ref = np.mean(y[:, 2:nf], axis=1)
+        z[:, : nf - 2] -= ref[:, None]
+        c, s = np.cos(ref), np.sin(ref)
+        vx, vy = y[:, nf], y[:, nf + 1]
+        z[:, nf - 2], z[:, nf - 1] = c * vx + s * vy, -s * vx + c * vy
+    return z, ref
+
+
+def expand_state(
+    z: np.ndarray, like: np.ndarray, ref: float, n_links: int, *, relative: bool
+) -> np.ndarray:
+    """The integrated state of the reduced state ``z`` (:func:`reduce_state`) in the frame of
+    angle ``ref``, at the position on the ground of the state ``like``."""
+    nf = n_links + 1
+    out = np.array(like, dtype=float)
+    out[2:] = z
+    if relative:
+        out[2:nf] += ref
+        c, s = math.cos(ref), math.sin(ref)
+        u, w = z[nf - 2], z[nf - 1]
+        out[nf], out[nf + 1] = c * u - s * w, s * u + c * w
+    return out
+
+
+def limit_state(marks: np.ndarray, n_links: int, *, relative: bool) -> np.ndarray | None:
+    """The periodic state a run's period marks approach: reduced-rank extrapolation (RRE) of the
+    drive-period map, or None when there is no finite estimate.
+
+    ``marks`` (M, state size) are the integrated states at M >= 3 successive period marks (the
+    free coordinates and rates, then the servo's own states, as the kernels lay them out). The
+    period map ``F`` takes the state at one mark to the next; the run's steady state is its
+    fixed point ``z* = F(z*)``. Near it, ``z_{k+1} - z* ~ A (z_k - z*)``, and RRE takes the
+    combination ``z* = sum_j g_j z_j`` (``sum_j g_j = 1``) whose differences cancel best, the
+    ``g`` that minimises ``|sum_j g_j (z_{j+1} - z_j)|``: exact once the marks span the modes
+    that are left, and a Krylov estimate dominated by the slow ones before that. A slow mode is
+    what makes a run long, and is what this removes.
+
+    The state is the part a gait returns to (:func:`reduce_state`); the result is at the last
+    mark's position on the ground and in its frame. The caller integrates on from the returned
+    state and judges the run by what it integrates (:func:`estimate`), never by the
+    extrapolation itself.
+    """
+    y = np.asarray(marks, dtype=float)
+    z, ref = reduce_state(y, n_links, relative=relative)
+    d = np.diff(z, axis=0)
+    # minimise |d^T g| subject to sum(g) = 1: with g_last = 1 - sum(c), a least-squares problem
+    # in c on the differences themselves (not their normal equations, whose conditioning is
+    # the square of theirs: the differences of a nearly settled run are nearly dependent)
+    basis = (d[:-1] - d[-1]).T
+    c = np.linalg.lstsq(basis, -d[-1], rcond=None)[0]
+    g = np.append(c, 1.0 - c.sum())
+    z_star = g @ z[:-1]
+    if not np.all(np.isfinite(z_star)):
+        return None
+    return expand_state(z_star, y[-1], float(ref[-1]), n_links, relative=relative)

@@ -179,6 +179,7 @@ DIMENSIONLESS = {
     "mu_n_max",
     "convergence_rel_change",
     "steady_rel_change",
+    "gait_multiplier",
     "periods_integrated",
     "waves_on_body",
     "law_top5",

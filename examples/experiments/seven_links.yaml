@@ -17,12 +17,12 @@ body:
       link_masses_kg: estimated
       link_inertias_kg_m2: estimated  # filled in: uniform rod
 protocol:
-  n_periods: 20
+  stop: converged         # until the window speed is inside the budget (docs/model.md §7)
   n_avg: 5
   samples_per_period: 100
 provenance:
   source: estimated
   values:
-    protocol.n_periods: estimated
+    protocol.stop: estimated
     protocol.n_avg: estimated
     protocol.samples_per_period: estimated

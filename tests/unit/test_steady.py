@@ -31,6 +31,7 @@ from undulate import steady
 from undulate.errors import ConfigError
 from undulate.metrics import compute_metrics, not_converged_message
 from undulate.simulation import simulate
+from undulate.steady import UNSTABLE_MULTIPLIER
 
 BASELINE = json.loads((Path(__file__).parent / "data" / "stop_fixed_baseline.json").read_text())
 T = 0.4  # a drive period [s]
@@ -189,11 +190,14 @@ def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
         assert m.periods_integrated < long_periods
         # the estimate said so, and it was not far off the true error
         assert m.steady_error_mm_s <= budget
-    else:  # unsettled: it ran to its most periods
+    else:  # unsettled: it ran to its most periods, or found a gait a body does not stay on
         exp = load_experiment(*overrides, "protocol.stop=converged")
-        assert m.periods_integrated == exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
+        most = exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
+        assert m.periods_integrated == most or m.gait_multiplier > UNSTABLE_MULTIPLIER
     if case == "(5,1,5) cardboard":
-        assert not m.converged  # it has no steady state within hundreds of periods
+        # it has no steady state within hundreds of periods: the straight gait the stop finds
+        # is unstable, and a run from rest drifts away from it
+        assert not m.converged and m.gait_multiplier > UNSTABLE_MULTIPLIER
 
 
 def _long_reference(*overrides):
@@ -221,9 +225,17 @@ def test_a_slow_drift_after_period_20_is_not_taken_for_a_steady_state(substrate)
     assert not m20.converged and m20.steady_error_mm_s > budget
     if m.converged:
         assert abs(speed - reference) <= budget, (speed, reference, m.periods_integrated)
-    else:  # unsettled: it ran to its most periods
+    else:  # unsettled: it ran to its most periods, or the gait it jumped to is unstable
         exp = load_experiment(*overrides, "protocol.stop=converged")
-        assert m.periods_integrated == exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
+        most = exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
+        assert m.periods_integrated == most or m.gait_multiplier > UNSTABLE_MULTIPLIER
+    # the plain stop (no jump) integrates the drift out and gives up at its most periods
+    plain = load_experiment(*overrides, "protocol.stop=converged", "protocol.jump_periods=0")
+    m_plain = compute_metrics(simulate(plain), plain)
+    if not m_plain.converged:
+        assert m_plain.periods_integrated == plain.protocol.max_periods_at(15.7)
+    else:
+        assert abs(m_plain.speed_mm_s - reference) <= budget
 
 
 def _replayed_stops(exp, n_periods):
@@ -288,13 +300,15 @@ def test_at_least_min_periods():
 
 
 def test_at_most_max_periods_and_max_time_unsettled_with_a_message():
-    exp = load_experiment("joints=[5, 1, 5]", "protocol.stop=converged", "protocol.max_periods=30")
+    # the plain stop (no jump to the gait, which would find (5, 1, 5)'s unstable one at once)
+    plain = ("joints=[5, 1, 5]", "protocol.stop=converged", "protocol.jump_periods=0")
+    exp = load_experiment(*plain, "protocol.max_periods=30")
     m = compute_metrics(simulate(exp), exp)
     assert m.periods_integrated == 30 and not m.converged
     message = not_converged_message(m.steady_error_mm_s, m.periods_integrated, exp)
     assert "stopped at its most periods" in message and "after 30 periods" in message
     # 10 s of simulated time at 15.7 rad/s are 24 whole periods
-    exp = load_experiment("joints=[5, 1, 5]", "protocol.stop=converged", "protocol.max_time_s=10")
+    exp = load_experiment(*plain, "protocol.max_time_s=10")
     assert exp.protocol.max_periods_at(15.7) == 24
     assert compute_metrics(simulate(exp), exp).periods_integrated == 24
     # never fewer than min_periods

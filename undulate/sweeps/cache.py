@@ -238,7 +238,7 @@ def check_raw(arrays: dict[str, np.ndarray], n_links: int) -> RawWindow:
     ``n_links``."""
 
     names = set(RawWindow.ARRAYS)
-    required = names - {"phi_cmd_rad", "servo_saturated"}
+    required = names - {"phi_cmd_rad", "servo_saturated", "extrapolated_at", "gait_multiplier"}
     if not required <= set(arrays) <= names:
         raise ValueError(f"raw results hold {sorted(arrays)}, not {sorted(required)} (+ servo)")
     n_samples = arrays["t_s"].shape[0] if arrays["t_s"].ndim == 1 else -1
@@ -256,6 +256,16 @@ def check_raw(arrays: dict[str, np.ndarray], n_links: int) -> RawWindow:
         shape = expected.get(name)
         if name == "period_com_m":
             ok = a.ndim == 2 and a.shape[1] == 2 and a.shape[0] >= 3
+        elif name == "gait_multiplier":
+            ok = a.shape == (1,) and a.dtype.kind == "f"
+        elif name == "extrapolated_at":
+            n_periods = arrays["period_com_m"].shape[0] - 1 if "period_com_m" in arrays else 0
+            ok = (
+                a.ndim == 1
+                and a.dtype.kind == "i"
+                and bool(np.all((a >= 1) & (a < n_periods)))
+                and bool(np.all(np.diff(a) > 0))
+            )
         else:
             ok = a.shape == shape
         if not ok or n_samples < 2:
@@ -717,7 +727,10 @@ def _row(
             row.update(
                 status="not_converged",
                 message=not_converged_message(
-                    metrics.get("steady_error_mm_s"), metrics.get("periods_integrated"), experiment
+                    metrics.get("steady_error_mm_s"),
+                    metrics.get("periods_integrated"),
+                    experiment,
+                    metrics.get("gait_multiplier"),
                 ),
             )
     row["wall_time_s"] = run["wall_time_s"]

@@ -47,7 +47,15 @@ class Protocol(Model):
     |v|, steady_atol_mm_s)``. ``convergence_tol`` no longer decides it (docs/model.md §7).
     """
 
-    stop_fields: ClassVar[tuple[str, ...]] = ("stop", "min_periods", "max_periods", "max_time_s")
+    stop_fields: ClassVar[tuple[str, ...]] = (
+        "stop",
+        "min_periods",
+        "max_periods",
+        "max_time_s",
+        "jump_periods",
+        "max_jumps",
+        "settle_periods",
+    )
     budget_fields: ClassVar[tuple[str, ...]] = ("steady_rtol", "steady_atol_mm_s")
 
     n_periods: int = Field(
@@ -82,6 +90,30 @@ class Protocol(Model):
         le=1e6,
         description="stop: converged: simulated time after which an unsettled run stops [s]",
     )
+    jump_periods: int = Field(
+        12,
+        ge=0,
+        le=100_000,
+        description=(
+            "stop: converged: periods of a segment after which the run continues from the "
+            "extrapolated periodic state (0: never extrapolate)"
+        ),
+    )
+    max_jumps: int = Field(
+        4,
+        ge=0,
+        le=10_000,
+        description=(
+            "stop: converged: extrapolations per run at most (a run with no periodic state to "
+            "find integrates on plainly after them)"
+        ),
+    )
+    settle_periods: int = Field(
+        8,
+        ge=MIN_ESTIMATE_PERIODS,
+        le=100_000,
+        description="stop: converged: periods after an extrapolation before the run is checked",
+    )
     steady_rtol: float = Field(
         1e-4, ge=1e-9, le=1.0, description="budget on the window speed, relative [-]"
     )
@@ -106,6 +138,16 @@ class Protocol(Model):
             if self.n_avg > self.min_periods:
                 raise ValueError(
                     f"n_avg ({self.n_avg}) must not exceed min_periods ({self.min_periods})"
+                )
+            if self.n_avg > self.settle_periods:
+                raise ValueError(
+                    f"n_avg ({self.n_avg}) must not exceed settle_periods ({self.settle_periods}):"
+                    " the averaging window must lie after the last extrapolation"
+                )
+            if 0 < self.jump_periods <= self.settle_periods:
+                raise ValueError(
+                    f"jump_periods ({self.jump_periods}) must exceed settle_periods "
+                    f"({self.settle_periods}), or be 0: a run is checked between extrapolations"
                 )
             if self.min_periods > self.max_periods:
                 raise ValueError(
