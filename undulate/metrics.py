@@ -382,8 +382,9 @@ def window_of(traj: Trajectory, experiment: Experiment) -> RawWindow:
         masses_kg=np.asarray(traj.masses_kg, dtype=float),
         phi_cmd_rad=cut(traj.phi_cmd_rad),
         servo_saturated=cut(traj.servo_saturated),
+        # stored as floats (the run cache keeps float and bool arrays): whole period marks
         extrapolated_at=(
-            np.asarray(traj.extrapolated_at, dtype=np.int64) if traj.extrapolated_at else None
+            np.asarray(traj.extrapolated_at, dtype=float) if traj.extrapolated_at else None
         ),
         gait_multiplier=(
             None if math.isnan(traj.gait_multiplier) else np.array([traj.gait_multiplier])

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.conftest import load_experiment
@@ -188,3 +189,25 @@ def test_jump_settings_are_checked():
     assert load_experiment("protocol.jump_periods=0").protocol.jump_periods == 0
     fixed = load_experiment("protocol.stop=fixed").protocol.model_dump(mode="json")
     assert not {"jump_periods", "max_jumps", "settle_periods"} & set(fixed)
+
+
+def test_a_jumped_run_is_stored_and_read_back_as_it_was_measured(tmp_path):
+    import undulate
+
+    overrides = {"materials": [1, 5]}
+    out = tmp_path / "grid"
+    first = undulate.sweep_stiffness(
+        overrides=overrides, substrates=["cardboard"], out_dir=out, n_jobs=1, figures=False
+    )
+    t = first.table
+    assert first.n_failed == 0 and (t["periods_integrated"] < 60).all()
+    unstable = t[t["combination"] == "(5,1,5)"].iloc[0]
+    assert unstable["status"] == "not_converged" and "unstable gait" in unstable["message"]
+    stable = t[t["status"] == "ok"]
+    assert len(stable) >= 4 and (stable["gait_multiplier"] < 1.0).all()
+    again = undulate.sweep_stiffness(
+        overrides=overrides, substrates=["cardboard"], out_dir=out, n_jobs=1, figures=False
+    )
+    assert again.n_computed == 0
+    columns = [c for c in t.columns if c != "wall_time_s"]
+    pd.testing.assert_frame_equal(again.table[columns], t[columns])

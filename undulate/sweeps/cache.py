@@ -262,7 +262,8 @@ def check_raw(arrays: dict[str, np.ndarray], n_links: int) -> RawWindow:
             n_periods = arrays["period_com_m"].shape[0] - 1 if "period_com_m" in arrays else 0
             ok = (
                 a.ndim == 1
-                and a.dtype.kind == "i"
+                and a.dtype.kind == "f"
+                and bool(np.all(a == np.round(a)))
                 and bool(np.all((a >= 1) & (a < n_periods)))
                 and bool(np.all(np.diff(a) > 0))
             )
