@@ -14,7 +14,7 @@ from undulate.errors import IntegrationError
 from undulate.physics import layout
 from undulate.physics.integrator import CompiledRun, integrate_compiled
 from undulate.physics.rhs import rhs, sample_outputs, servo_samples
-from undulate.steady import expand_state, limit_state, reduce_state, steady_of_samples
+from undulate.steady import agreed_limit_state, expand_state, reduce_state, steady_of_samples
 
 
 @dataclass(frozen=True)
@@ -354,9 +354,10 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     (:meth:`Protocol.max_periods_at`) unsettled. The trajectory ends at that mark; its metrics
     say whether it settled (``converged``).
 
-    Every ``jump_periods`` periods of a segment, the run continues from the periodic state its
-    period marks approach (:func:`undulate.steady.limit_state`) instead of integrating the
-    transient out; the estimate is then taken on the periods since the last such jump, once
+    Once a segment has ``jump_periods`` periods, the run continues from the periodic state its
+    period marks approach (:func:`undulate.steady.agreed_limit_state`: two extrapolations of
+    overlapping marks must agree, else it tries again a period later) instead of integrating
+    the transient out; the estimate is then taken on the periods since the last such jump, once
     there are ``settle_periods`` of them, so a run is judged by what it integrated from there.
     No jump is made that would leave fewer than ``settle_periods`` before the most periods, so
     the averaging window never straddles one, and at most ``max_jumps``: a run whose marks
@@ -396,16 +397,20 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
         length = k - segment
         checked = k >= proto.min_periods and (not jumps or length >= proto.settle_periods)
         since = q[segment * spp : done]  # the periods since the last jump
-        if checked and steady_of_samples(since, lengths, masses, experiment).settled:
-            periods, settled = k, True
-            break
-        if (
+        jump = (
             0 < proto.jump_periods <= length
             and len(jumps) < proto.max_jumps
             and k + proto.settle_periods <= n_max
-        ):
+        )
+        # a run already inside the budget is not sent anywhere
+        inside = (checked or jump) and steady_of_samples(since, lengths, masses, experiment).settled
+        if inside and checked:
+            periods, settled = k, True
+            break
+        jump = jump and not inside
+        if jump:
             marks = run.ys[(k - proto.jump_periods) * spp : done : spp]
-            y_star = limit_state(marks, experiment.body.n_links, relative=relative)
+            y_star = agreed_limit_state(marks, experiment.body.n_links, relative=relative)
             if y_star is not None:
                 run.restart(end, y_star)
                 q[end : end + 1], dq[end : end + 1], ddq[end : end + 1], tau[end : end + 1] = (

@@ -238,3 +238,34 @@ def limit_state(marks: np.ndarray, n_links: int, *, relative: bool) -> np.ndarra
     if not np.all(np.isfinite(z_star)):
         return None
     return expand_state(z_star, y[-1], float(ref[-1]), n_links, relative=relative)
+
+
+JUMP_AGREEMENT = 0.1
+"""Two limit states of overlapping marks must agree to this share of the jump (scaled norm,
+:func:`agreed_limit_state`) before a run is sent to one. Without the check, (3, 5, 4) on
+cardboard at 49.84 rad/s, still ramping up at period 12, was sent to a different, slower gait
+(30.4 mm/s, stable) than the 145.3 mm/s one it reaches from rest (docs/model.md §7)."""
+
+
+def agreed_limit_state(
+    marks: np.ndarray, n_links: int, *, relative: bool, agreement: float = JUMP_AGREEMENT
+) -> np.ndarray | None:
+    """The limit state of the marks (:func:`limit_state`) if it is settled enough to jump to:
+    the estimates from all but the last mark and from all but the first must agree within
+    ``agreement`` times the distance from the last mark to the second (each coordinate scaled
+    by its range over the marks). None when they do not: the run is not yet near its gait, so a
+    linear extrapolation may land anywhere, even in the basin of another gait."""
+    y = np.asarray(marks, dtype=float)
+    early = limit_state(y[:-1], n_links, relative=relative)
+    late = limit_state(y[1:], n_links, relative=relative)
+    if early is None or late is None:
+        return None
+    z, _ = reduce_state(y, n_links, relative=relative)
+    scale = np.ptp(z, axis=0)
+    scale[scale == 0.0] = 1.0
+    z_early = reduce_state(early, n_links, relative=relative)[0][0] / scale
+    z_late = reduce_state(late, n_links, relative=relative)[0][0] / scale
+    jump = float(np.linalg.norm(z_late - z[-1] / scale))
+    if float(np.linalg.norm(z_early - z_late)) > agreement * jump:
+        return None
+    return late
