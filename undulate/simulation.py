@@ -14,7 +14,13 @@ from undulate.errors import IntegrationError
 from undulate.physics import layout
 from undulate.physics.integrator import CompiledRun, integrate_compiled
 from undulate.physics.rhs import rhs, sample_outputs, servo_samples
-from undulate.steady import agreed_limit_state, expand_state, reduce_state, steady_of_samples
+from undulate.steady import (
+    UNSTABLE_MULTIPLIER,
+    agreed_limit_state,
+    expand_state,
+    reduce_state,
+    steady_of_samples,
+)
 
 
 @dataclass(frozen=True)
@@ -261,8 +267,9 @@ class _SegmentedSolveIvp:
         self.nfev += nfev
 
     def restart(self, mark: int, y: np.ndarray) -> None:
-        """Continue from state ``y`` at sample ``mark`` (the last one filled)."""
+        """Continue from state ``y`` at sample ``mark`` (filled, the last one or an earlier one)."""
         self.ys[mark] = y
+        self.filled = mark
 
 
 class _RestartableCompiled:
@@ -300,7 +307,7 @@ class _RestartableCompiled:
         self.filled = last
 
     def restart(self, mark: int, y: np.ndarray) -> None:
-        """Continue from state ``y`` at sample ``mark`` (the last one filled)."""
+        """Continue from state ``y`` at sample ``mark`` (filled, the last one or an earlier one)."""
         self.nfev_done += self.run.nfev
         self._start(mark, y)
 
@@ -363,7 +370,10 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     the averaging window never straddles one, and at most ``max_jumps``: a run whose marks
     approach no periodic state (an irregular gait) integrates on plainly from the last one.
     A run that settles after a jump has its gait's stability measured (:func:`gait_multiplier`):
-    the jump finds a periodic gait whether or not a body started from rest would stay on it.
+    a jump finds a periodic gait whether or not a body started from rest would stay on it. If
+    the gait is unstable, or if ``max_jumps`` jumps found none, the run goes back to the state
+    its first jump left and integrates on plainly from there, as the plain stop would: a jumped
+    run reports a stable gait it verified, or what the run from rest gives.
     """
     proto, solver = experiment.protocol, experiment.solver
     p, y0, t_eval = prepare(experiment)
@@ -381,51 +391,67 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     masses = np.asarray(experiment.body.masses_kg())
     relative = experiment.actuation.mode == "relative"
     done = 0  # samples whose outputs are computed: 0 .. done - 1
-    periods, settled = n_max, False
+    periods = n_max
     segment = 0  # the period mark the current segment started from
     jumps: list[int] = []
-    for k in range(1, n_max + 1):
+    first: tuple[int, np.ndarray] | None = None  # the first jump's mark and the state it left
+    may_jump = proto.jump_periods > 0
+    multiplier, extra_nfev = math.nan, 0
+
+    def outputs_at(sl: slice) -> None:
+        q[sl], dq[sl], ddq[sl], tau[sl] = sample_outputs(
+            t_eval[sl], np.ascontiguousarray(run.ys[sl]), p
+        )
+
+    k = 0
+    while k < n_max:
+        k += 1
         end = k * spp
         run.advance_to(end)
         if not np.all(np.isfinite(run.ys[done : end + 1])):
             raise IntegrationError(f"solver produced non-finite states ({solver.method})")
-        chunk = slice(done, end + 1)
-        q[chunk], dq[chunk], ddq[chunk], tau[chunk] = sample_outputs(
-            t_eval[chunk], np.ascontiguousarray(run.ys[chunk]), p
-        )
+        outputs_at(slice(done, end + 1))
         done = end + 1
         length = k - segment
         checked = k >= proto.min_periods and (not jumps or length >= proto.settle_periods)
         since = q[segment * spp : done]  # the periods since the last jump
-        jump = (
-            0 < proto.jump_periods <= length
-            and len(jumps) < proto.max_jumps
-            and k + proto.settle_periods <= n_max
-        )
+        jump = may_jump and proto.jump_periods <= length and k + proto.settle_periods <= n_max
         # a run already inside the budget is not sent anywhere
         inside = (checked or jump) and steady_of_samples(since, lengths, masses, experiment).settled
+        back = False
         if inside and checked:
-            periods, settled = k, True
-            break
-        jump = jump and not inside
-        if jump:
-            marks = run.ys[(k - proto.jump_periods) * spp : done : spp]
-            y_star = agreed_limit_state(marks, experiment.body.n_links, relative=relative)
-            if y_star is not None:
-                run.restart(end, y_star)
-                q[end : end + 1], dq[end : end + 1], ddq[end : end + 1], tau[end : end + 1] = (
-                    sample_outputs(t_eval[end : end + 1], run.ys[end : end + 1].copy(), p)
-                )
-                segment = k
-                jumps.append(k)
-    nfev = run.nfev
-    multiplier = math.nan
-    if jumps and settled:  # settled on a gait it was sent to: is the gait stable?
-        last = periods * spp
-        multiplier, n = gait_multiplier(
-            p, run.ys[last - spp], (t_eval[last - spp], t_eval[last]), experiment
-        )
-        nfev += n
+            if not jumps:
+                periods = k
+                break
+            # settled on a gait it was sent to: is the gait stable?
+            m, n = gait_multiplier(
+                p, run.ys[end - spp], (t_eval[end - spp], t_eval[end]), experiment
+            )
+            extra_nfev += n
+            if m <= UNSTABLE_MULTIPLIER:
+                periods, multiplier = k, m
+                break
+            back = True  # a body started from rest leaves that gait: where does it go?
+        elif jump and not inside:
+            if len(jumps) >= proto.max_jumps:
+                back = True  # the jumps found no gait: integrate the run from rest instead
+            else:
+                marks = run.ys[(k - proto.jump_periods) * spp : done : spp]
+                y_star = agreed_limit_state(marks, experiment.body.n_links, relative=relative)
+                if y_star is not None:
+                    if first is None:
+                        first = (k, run.ys[end].copy())
+                    run.restart(end, y_star)
+                    outputs_at(slice(end, end + 1))
+                    segment = k
+                    jumps.append(k)
+        if back and first is not None:
+            # continue plainly from the state the first jump left, as if it never jumped
+            k, y_first = first
+            run.restart(k * spp, y_first)
+            outputs_at(slice(k * spp, k * spp + 1))
+            done, segment, jumps, may_jump = k * spp + 1, 0, [], False
+    nfev = run.nfev + extra_nfev
     wall = time.perf_counter() - start
     n = periods * spp + 1
     return trajectory(

@@ -11,11 +11,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import undulate
 from tests.conftest import load_experiment
 from undulate.errors import ConfigError
-from undulate.metrics import compute_metrics
-from undulate.simulation import simulate
-from undulate.steady import UNSTABLE_MULTIPLIER, expand_state, limit_state, reduce_state
+from undulate.metrics import compute_metrics, not_converged_message
+from undulate.simulation import gait_multiplier, prepare, simulate
+from undulate.steady import (
+    UNSTABLE_MULTIPLIER,
+    agreed_limit_state,
+    expand_state,
+    limit_state,
+    reduce_state,
+)
 
 N_LINKS = 5
 STATE = 2 * (N_LINKS + 1)  # the ideal servo's integrated state
@@ -152,8 +159,6 @@ def test_the_multiplier_is_the_rate_at_which_a_plain_transient_dies(body):
 
 def test_the_multiplier_does_not_depend_on_where_the_body_points_in_relative_mode():
     # relative mode: turning the whole body is a symmetry, so its gait's stability is the same
-    from undulate.simulation import gait_multiplier, prepare
-
     exp = load_experiment("actuation=relative", "substrate=panel")
     traj = simulate(exp)
     p, _, _ = prepare(exp)
@@ -171,14 +176,35 @@ def test_the_multiplier_does_not_depend_on_where_the_body_points_in_relative_mod
     assert a < 1.0
 
 
-def test_an_unstable_gait_is_not_converged_and_says_why():
+def test_a_run_sent_to_an_unstable_gait_gives_what_the_run_from_rest_gives():
+    # (5, 5, 1): the jump finds a straight gait a body does not stay on (multiplier above 1);
+    # the run goes back and integrates plainly, so it reports what the plain stop reports
     exp = load_experiment("joints=[5, 5, 1]")
-    m = compute_metrics(simulate(exp), exp)
-    assert m.gait_multiplier > UNSTABLE_MULTIPLIER and not m.converged
-    from undulate.metrics import not_converged_message
-
-    text = not_converged_message(m.steady_error_mm_s, m.periods_integrated, exp, m.gait_multiplier)
-    assert "unstable gait" in text and f"{m.gait_multiplier:.4f}" in text
+    traj = simulate(exp)
+    m = compute_metrics(traj, exp)
+    plain = load_experiment("joints=[5, 5, 1]", "protocol.jump_periods=0")
+    mp = compute_metrics(simulate(plain), plain)
+    assert not traj.extrapolated_at and math.isnan(m.gait_multiplier)
+    assert not m.converged and not mp.converged
+    assert m.periods_integrated == mp.periods_integrated
+    assert m.speed_mm_s == pytest.approx(mp.speed_mm_s, abs=0.01)
+    assert traj.n_rhs_evals > simulate(plain).n_rhs_evals  # the jump's periods were spent too
+    # the gait it was sent to first: unstable
+    p, _, _ = prepare(exp)
+    spp = exp.protocol.samples_per_period
+    nf = N_LINKS + 1
+    marks = np.concatenate(
+        [traj.q[: 14 * spp + 1 : spp, :nf], traj.dq[: 14 * spp + 1 : spp, :nf]], 1
+    )
+    for last in range(13, 15):
+        y_star = agreed_limit_state(marks[last - 12 : last + 1], N_LINKS, relative=False)
+        if y_star is not None:
+            break
+    span = (float(traj.t_s[last * spp]), float(traj.t_s[(last + 1) * spp]))
+    lam, _ = gait_multiplier(p, y_star, span, exp)
+    assert lam > UNSTABLE_MULTIPLIER
+    text = not_converged_message(m.steady_error_mm_s, m.periods_integrated, exp, lam)
+    assert "unstable gait" in text and f"{lam:.4f}" in text
 
 
 def test_jump_settings_are_checked():
@@ -192,17 +218,15 @@ def test_jump_settings_are_checked():
 
 
 def test_a_jumped_run_is_stored_and_read_back_as_it_was_measured(tmp_path):
-    import undulate
-
     overrides = {"materials": [1, 5]}
     out = tmp_path / "grid"
     first = undulate.sweep_stiffness(
         overrides=overrides, substrates=["cardboard"], out_dir=out, n_jobs=1, figures=False
     )
     t = first.table
-    assert first.n_failed == 0 and (t["periods_integrated"] < 60).all()
-    unstable = t[t["combination"] == "(5,1,5)"].iloc[0]
-    assert unstable["status"] == "not_converged" and "unstable gait" in unstable["message"]
+    assert first.n_failed == 0 and (t[t["status"] == "ok"]["periods_integrated"] < 60).all()
+    unstable = t[t["combination"] == "(5,1,5)"].iloc[0]  # gives what the plain stop gives
+    assert unstable["status"] == "not_converged" and "most periods" in unstable["message"]
     stable = t[t["status"] == "ok"]
     assert len(stable) >= 4 and (stable["gait_multiplier"] < 1.0).all()
     again = undulate.sweep_stiffness(

@@ -195,9 +195,9 @@ def test_converged_stop_is_inside_the_budget_of_a_long_reference(case):
         most = exp.protocol.max_periods_at(exp.actuation.omega_rad_s)
         assert m.periods_integrated == most or m.gait_multiplier > UNSTABLE_MULTIPLIER
     if case == "(5,1,5) cardboard":
-        # it has no steady state within hundreds of periods: the straight gait the stop finds
-        # is unstable, and a run from rest drifts away from it
-        assert not m.converged and m.gait_multiplier > UNSTABLE_MULTIPLIER
+        # it has no steady state within hundreds of periods: the straight gait the jump finds
+        # is unstable, and a run from rest drifts away from it (tests/unit/test_orbit.py)
+        assert not m.converged
 
 
 def _long_reference(*overrides):
