@@ -213,7 +213,7 @@ reach: $(STAMP)
 # integrator's and the protocol's share (results/validate/summary.txt). Resumes where it stopped.
 # 33 min on 2 busy cores with the fixed protocol (measured); --quick is a 46-case subset.
 validate: $(STAMP)
-	$(BIN)/undulate validate --out results/validate --n-jobs $(N_JOBS)
+	$(BIN)/undulate validate --reference-s 120 --out results/validate --n-jobs $(N_JOBS)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py

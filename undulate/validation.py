@@ -72,6 +72,7 @@ SKIPPED_COLUMNS = frozenset(
     {
         "convergence_rel_change",  # labels and run facts, not measures of the gait
         "converged",
+        "gait_multiplier",  # measured by the converged stop on its gait; a fixed run has none
         "period_s",
         "periods_integrated",
         "steady_error_mm_s",  # an estimate of the error, checked by the stop's own tests
