@@ -218,8 +218,9 @@ validate: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
 
-# 2000 evaluations of the default body by CMA-ES on 2 workers: runs per second, share of time
-# outside integration (results/bench/optimize_rate.json)
+# 2000 evaluations of the default body by CMA-ES on 2 workers, with the shipped converged stop
+# and the old fixed 20 periods in the same invocation: runs per second, share of time outside
+# integration, new/old wall (results/bench/optimize_rate.json)
 bench-optimize: $(STAMP)
 	$(BIN)/python benchmarks/optimize_rate.py --n-jobs $(N_JOBS)
 
