@@ -1,4 +1,6 @@
-"""Integrate one run: the solve_ivp wrapper with its NaN guard and time limit -> Trajectory."""
+"""Integrate one run -> Trajectory: the solve_ivp wrapper with its NaN guard and time limit, and
+the converged stop, period by period, with its jump to the periodic gait and the gait's stability
+check (docs/model.md §7)."""
 
 from __future__ import annotations
 

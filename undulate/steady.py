@@ -29,6 +29,12 @@ then drifts away over hundreds of periods. A linear drift (no limit) has no esti
 (``error = inf``). The run is inside the budget when
 ``error <= max(rtol |A_K| / T, atol)``: the absolute floor covers a body that hardly moves.
 
+The stop also jumps: :func:`limit_state` extrapolates the state at the period marks to the
+periodic gait they approach (reduced-rank extrapolation of the drive-period map, on the part of
+the state a gait returns to, :func:`reduce_state`), :func:`agreed_limit_state` accepts it only
+when two extrapolations from overlapping marks agree, and the estimate above is then taken on
+the periods integrated after the jump (``undulate.simulation.simulate_to_steady``).
+
 Failure modes it does not see: a mode slower than the run's periods can resolve whose
 per-period change stays below the noise of the displacements (about ``solver.rtol`` relative),
 and a change of regime after the last period. ``docs/model.md`` (§7, steady state) says what
