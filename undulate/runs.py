@@ -21,7 +21,6 @@ from undulate.physics.kinematics import centre_of_mass, centres, joint_points
 from undulate.plots.run import plot_run_figures, run_title
 from undulate.provenance import describe, now_iso
 from undulate.simulation import Trajectory, simulate, warm_up
-from undulate.steady import UNSTABLE_MULTIPLIER
 
 RESULTS_ROOT = Path("results")
 COMPILE_MESSAGE = "compiling the kernel once, ~30 s (numba; later runs load it from the cache)"
@@ -149,7 +148,6 @@ class SimulationResult:
                 f"relative) of a steady {m.steady_speed_mm_s:.3f} mm/s"
                 + (
                     f"; gait's largest Floquet multiplier {m.gait_multiplier:.4f}"
-                    + (" (unstable)" if m.gait_multiplier > UNSTABLE_MULTIPLIER else "")
                     if math.isfinite(m.gait_multiplier)
                     else ""
                 ),
