@@ -96,6 +96,7 @@ class Metrics:
     steady_error_mm_s: float
     steady_rel_change: float
     gait_multiplier: float
+    bend_max_rad: float
     period_s: float
     point_arc_length_mm: tuple[float, ...]
 
@@ -192,11 +193,21 @@ def not_converged_message(
     periods: int | None,
     experiment: Experiment,
     multiplier: float | None = None,
+    bend_max_rad: float | None = None,
 ) -> str:
-    """Why a run is not ``converged``: the gait it settled on is unstable (its largest Floquet
+    """Why a run is not ``converged``: its body folded (a joint bent ``bend_max_rad`` past
+    ``body.max_bend_rad``), the gait it settled on is unstable (its largest Floquet
     multiplier ``multiplier``), or its estimated remaining error against the budget, and
     whether the ``converged`` stop gave up at its most periods."""
     proto = experiment.protocol
+    limit = experiment.body.max_bend_rad
+    if bend_max_rad is not None and bend_max_rad > limit:
+        return (
+            f"folded body: a joint bends by {bend_max_rad:.2f} rad in the averaging window, past "
+            f"{limit:.2f} rad (body.max_bend_rad), where neighbouring modules would touch; the "
+            "model has no contact between links, so this gait says nothing about a robot and "
+            f"its speed has no error bound (after {periods} periods)"
+        )
     if multiplier is not None and multiplier > steady.UNSTABLE_MULTIPLIER:
         return (
             f"unstable gait: the run settled after {periods} periods on a periodic gait whose "
@@ -469,6 +480,10 @@ def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
     est = steady_state(per_period[since:], experiment)
     multiplier = float(raw.gait_multiplier[0]) if raw.gait_multiplier is not None else math.nan
     unstable = multiplier > steady.UNSTABLE_MULTIPLIER  # False for NaN
+    # a folded body (a joint bent past body.max_bend_rad, its links crossing) is outside the
+    # model, which has no contact between links: its speed has no bound on what a robot does
+    bend_max = float(np.max(np.abs(np.diff(q[:, 2:], axis=1))))
+    folded = bend_max > experiment.body.max_bend_rad
 
     return Metrics(
         speed_mm_s=1e3 * speed,
@@ -494,12 +509,15 @@ def metrics_of(raw: RawWindow, experiment: Experiment) -> Metrics:
         **servo,
         period_displacement_mm=tuple(float(d) for d in 1e3 * per_period),
         convergence_rel_change=rel_change,
-        converged=est.settled and not unstable,
+        converged=est.settled and not unstable and not folded,
         periods_integrated=int(per_period.size),
         steady_speed_mm_s=1e3 * est.limit_m_s,
-        steady_error_mm_s=1e3 * est.error_m_s if math.isfinite(est.error_m_s) else math.nan,
+        steady_error_mm_s=(
+            1e3 * est.error_m_s if math.isfinite(est.error_m_s) and not folded else math.nan
+        ),
         steady_rel_change=est.rel_error,
         gait_multiplier=multiplier,
+        bend_max_rad=bend_max,
         period_s=period,
         point_arc_length_mm=tuple(
             float(v) for v in 1e3 * np.concatenate([[0.0], np.cumsum(lengths)])
@@ -532,7 +550,7 @@ def _core(raw: RawWindow, experiment: Experiment) -> Mapping[str, Value]:
 # The metric columns of every table, in this order. A new metric is one entry here: a re-run of
 # any study fills its column from the stored runs without simulating again.
 METRIC_SETS: dict[str, MetricSet] = {
-    "core": MetricSet(version=2, columns=flat_columns, compute=_core)
+    "core": MetricSet(version=3, columns=flat_columns, compute=_core)
 }
 
 

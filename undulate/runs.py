@@ -138,7 +138,14 @@ class SimulationResult:
                 f"stride length    {m.stride_length_mm:8.2f} mm per period;  Froude {m.froude:.4f}",
                 f"body wave        phase lag {m.phase_lag_rad:.2f} rad (tail-side joint behind "
                 f"head-side), wavelength {m.body_wavelength_mm:.0f} mm, "
-                f"{m.waves_on_body:.2f} waves on the body",
+                f"{m.waves_on_body:.2f} waves on the body; largest joint bend "
+                f"{m.bend_max_rad:.2f} rad"
+                + (
+                    f" (FOLDED: past body.max_bend_rad {self.experiment.body.max_bend_rad:.2f} "
+                    "rad, outside the model)"
+                    if m.bend_max_rad > self.experiment.body.max_bend_rad
+                    else ""
+                ),
                 f"servo            mean |tau| {1e3 * m.tau_mean_abs_N_m:.2f} mN m, "
                 f"mean positive power {1e3 * m.power_mean_positive_W:.2f} mW, "
                 f"CoT {m.cost_of_transport:.2f}",

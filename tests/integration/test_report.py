@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import time
 from pathlib import Path
 
@@ -183,7 +184,9 @@ def test_the_report_renders_in_headless_chromium_with_nothing_from_the_network(
     value = json.loads(page.value)
     if with_robustness:  # a cell per claim, each a share or "not judged", none cut off
         assert len(value["robustness"]) == 35 and "not judged" in value["robustness"]
-        assert any(t.endswith("(4 samples)") for t in value["robustness"]), value["robustness"]
+        assert any(
+            re.search(r"\(4 samples; fails in \d, open in \d\)$", t) for t in value["robustness"]
+        ), value["robustness"]
     else:
         assert value["robustness"] == []
     assert value["claims_wider"] <= 0 and value["page_wider"] <= 0, value
@@ -430,10 +433,14 @@ def test_robustness_adds_the_share_of_each_judged_claim_beside_it(paper, robust,
         assert mine["n_samples"] == row["n_samples"] and mine["n_holds"] == row["n_holds"]
         assert mine["share_holds"] == pytest.approx(row["share_holds"], abs=1e-12)
         assert (mine["share_low"], mine["share_high"]) == (row["share_low"], row["share_high"])
+        assert mine["n_fails"] == row["n_fails"]
+        n_open = row["n_samples"] - row["n_holds"] - row["n_fails"]
+        assert n_open == row["n_inconclusive"] + row["n_no_data"]
         cell = share_text(mine)
         assert cell == (
             f"{100 * row['share_holds']:.0f} % [{100 * row['share_low']:.0f}, "
-            f"{100 * row['share_high']:.0f}] (4 samples)"
+            f"{100 * row['share_high']:.0f}] (4 samples; fails in {row['n_fails']}, "
+            f"open in {n_open})"
         )
         assert cell in md and cell in html and cell in block, c["id"]
     for text in (md, block):  # the column, the header naming priors, N and seed, the others
@@ -482,6 +489,9 @@ def _damaged(robust: Path, tmp_path: Path, how: str) -> Path:
         doc["claims"][0]["test"] = "speed" if doc["claims"][0]["test"] != "speed" else "optimum"
     elif how == "more holds than samples":
         doc["claims"][0]["n_holds"] = doc["claims"][0]["n_samples"] + 1
+    elif how == "more fails than the rest":
+        first = doc["claims"][0]
+        first["n_fails"] = first["n_samples"] - first["n_holds"] + 1
     elif how == "interval beside its share":
         doc["claims"][0].update(n_holds=4, share_low=0.0, share_high=0.5)
     elif how == "a long priors text":
@@ -505,6 +515,7 @@ def _damaged(robust: Path, tmp_path: Path, how: str) -> Path:
         ("unknown claim", "claim fig10.no-such-claim is not a claim of this report"),
         ("another test", "in this report's claims file"),
         ("more holds than samples", "is above n_samples 4"),
+        ("more fails than the rest", "exceed n_samples 4"),
         ("interval beside its share", "does not hold its share 4/4"),
         ("a long priors text", "priors must be text of at most 4096 characters"),
         ("not json", "robustness.json is not a robustness result"),

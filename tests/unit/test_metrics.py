@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from tests.conftest import load_experiment
@@ -228,3 +229,41 @@ def test_servo_measures_of_a_known_lag_and_saturation(experiment):
     assert m.tracking_error_max_rad == pytest.approx(gap, rel=1e-3)
     assert m.servo_saturated_pct == pytest.approx(25.0)
     assert m.servo_amplitude_rad == ideal.servo_amplitude_rad
+
+
+def test_a_folded_body_is_outside_the_model_and_has_no_bound(experiment):
+    """A joint bent past body.max_bend_rad (links crossing) makes the run not_converged with no
+    error bound, whatever its steady-state estimate says; below the limit nothing changes."""
+    from undulate.metrics import not_converged_message
+    from undulate.sweeps.tables import error_bound_mm_s
+
+    wavelength, b = 0.2, 1.2
+    t, q, dq, k = travelling_wave(experiment, wavelength, b, 0.01)
+    bend = 2 * b * math.sin(k * LENGTHS[0] / 2)  # the joints' bending amplitude, 1.88 rad
+    assert bend > experiment.body.max_bend_rad == pytest.approx(math.pi / 2)
+    folded = compute_metrics(trajectory(t, q, dq), experiment)
+    assert folded.bend_max_rad == pytest.approx(bend, rel=1e-3)  # sampled peak of a sinusoid
+    assert folded.bend_max_rad <= bend * (1 + 1e-12)
+    assert not folded.converged and math.isnan(folded.steady_error_mm_s)
+
+    body = experiment.body.model_copy(update={"max_bend_rad": 2.0})
+    allowed = experiment.model_copy(update={"body": body})
+    kept = compute_metrics(trajectory(t, q, dq), allowed)
+    assert kept.bend_max_rad == folded.bend_max_rad
+    assert kept.converged and math.isfinite(kept.steady_error_mm_s)
+
+    text = not_converged_message(
+        folded.steady_error_mm_s, folded.periods_integrated, experiment, None, folded.bend_max_rad
+    )
+    assert text.startswith("folded body") and "body.max_bend_rad" in text
+    rows = pd.DataFrame(
+        {"status": ["not_converged", "ok"], "steady_error_mm_s": [folded.steady_error_mm_s, 0.001]}
+    )
+    assert error_bound_mm_s(rows).tolist() == [math.inf, 0.001]
+
+
+def test_the_default_bend_limit_is_not_written_and_a_set_one_is(experiment):
+    dump = experiment.model_dump(mode="json")
+    assert "max_bend_rad" not in dump["body"]  # config hashes and run keys stay as before
+    body = experiment.body.model_copy(update={"max_bend_rad": 2.0})
+    assert body.model_dump(mode="json")["max_bend_rad"] == 2.0

@@ -286,7 +286,7 @@ class RobustnessResult:
         lines = [
             f"robustness: {self.samples['sample'].nunique()} samples, {self.n_runs} runs "
             f"({self.n_computed} computed), {self.wall_time_s:.1f} s wall",
-            f"{'claim':<44} {'holds in':>9} {'95 % interval':>15}  n  decided by",
+            f"{'claim':<44} {'holds in':>9} {'95 % interval':>15}   n  hold/fail/open  decided by",
         ]
         for _, r in self.shares.iterrows():
             if not r["n_samples"]:
@@ -295,8 +295,13 @@ class RobustnessResult:
             lines.append(
                 f"{r['claim']:<44} {100 * r['share_holds']:8.1f}% "
                 f"[{100 * r['share_low']:5.1f}, {100 * r['share_high']:5.1f}] "
-                f"{int(r['n_samples']):3d}  {r['decided_by'] or '-'}"
+                f"{int(r['n_samples']):3d}  {int(r['n_holds']):4d}/{int(r['n_fails']):4d}/"
+                f"{int(r['n_inconclusive']) + int(r['n_no_data']):4d}  {r['decided_by'] or '-'}"
             )
+        lines.append(
+            "open: inconclusive (a rival's speed within its error bound, e.g. a folded body's, "
+            "which has none) or no data; an open sample counts as not holding"
+        )
         lines += [f"note: {n}" for n in self.notes]
         lines.append(f"files: {display_path(self.out_dir)}")
         return "\n".join(lines)

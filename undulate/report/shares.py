@@ -37,8 +37,8 @@ def read_robustness(folder: str | Path, claims: Sequence[Any]) -> dict[str, Any]
     Returns ``{"header": {...}, "shares": {claim id: {...}}}``: the header names the folder,
     the priors file, the number of samples (and of frequency samples), the design, the seed
     and the study's notes; each share has ``share_holds``, ``share_low``, ``share_high``,
-    ``n_samples`` and ``n_holds``. A claim of the report that the folder does not judge has
-    no entry.
+    ``n_samples`` and ``n_holds`` (and ``n_fails`` where the file has it). A claim of the
+    report that the folder does not judge has no entry.
     """
     where = Path(folder)
     shown = f"--robustness {display_path(where)}"
@@ -151,17 +151,26 @@ def _shares(records: Any, claims: Sequence[Any]) -> dict[str, dict[str, Any]]:
             "n_samples": n,
             "n_holds": k,
         }
+        if "n_fails" in r:  # the samples where it fails; the rest are open (inconclusive)
+            f = _count(r, "n_fails")
+            if k + f > n:
+                raise ValueError(f"claim {cid}: n_holds {k} and n_fails {f} exceed n_samples {n}")
+            out[cid]["n_fails"] = f
     return out
 
 
 def share_text(entry: dict[str, Any] | None) -> str:
-    """A claim's cell of the robustness column: ``62 % [45, 77] (32 samples)``, or
-    ``not judged``."""
+    """A claim's cell of the robustness column: ``62 % [45, 77] (32 samples; fails in 10,
+    open in 2)``, or ``not judged``. Open samples are inconclusive or have no data."""
     if not entry:
         return NOT_JUDGED
+    n = entry["n_samples"]
+    split = ""
+    if "n_fails" in entry:
+        split = f"; fails in {entry['n_fails']}, open in {n - entry['n_holds'] - entry['n_fails']}"
     return (
         f"{100 * entry['share_holds']:.0f} % [{100 * entry['share_low']:.0f}, "
-        f"{100 * entry['share_high']:.0f}] ({entry['n_samples']} samples)"
+        f"{100 * entry['share_high']:.0f}] ({n} samples{split})"
     )
 
 

@@ -732,6 +732,7 @@ def _row(
                     metrics.get("periods_integrated"),
                     experiment,
                     metrics.get("gait_multiplier"),
+                    metrics.get("bend_max_rad"),
                 ),
             )
     row["wall_time_s"] = run["wall_time_s"]

@@ -3,6 +3,7 @@ ground (docs/model.md §5.1)."""
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 from pydantic import Field, SerializerFunctionWrapHandler, model_serializer, model_validator
@@ -15,6 +16,9 @@ Inertia = Annotated[float, Field(ge=1e-15, le=1e3, description="[kg m^2]")]
 
 MAX_CONTACTS_PER_LINK = 8  # a module has two wheels; eight bounds the kernel's work per link
 SHARE_SUM_TOLERANCE = 1e-9  # the shares of a link sum to 1 within this (decimal fractions)
+# The bend at which neighbouring modules would touch (estimated: a right angle); a run whose
+# joints bend further is outside the model, which has no contact between links
+DEFAULT_MAX_BEND_RAD = 0.5 * math.pi
 
 
 class Contact(Model):
@@ -41,6 +45,11 @@ class Body(Model):
     one layout per link (tail first); give at most one. Without either, each link touches the
     ground at its centre with its whole weight, and neither field is written to the dump, so
     config hashes stay what they were before contact layouts existed.
+
+    ``max_bend_rad`` is the largest joint bend the model holds for: the links have no contact
+    with each other, so a run whose window bends a joint further (a folded body, its links
+    crossing) is ``not_converged`` with no error bound (docs/model.md §7). At its default it is
+    not written to the dump either.
     """
 
     n_links: int = Field(5, ge=3, le=50)
@@ -56,6 +65,15 @@ class Body(Model):
     )
     link_contacts: list[Layout] | None = Field(
         None, description="a contact layout per link, tail first"
+    )
+    max_bend_rad: float = Field(
+        DEFAULT_MAX_BEND_RAD,
+        ge=0.05,
+        le=100.0,
+        description=(
+            "largest joint bend the model holds for: beyond it neighbouring modules would touch "
+            "(a large value turns the check off) [rad]"
+        ),
     )
     provenance: Provenance = Provenance()
 
@@ -97,13 +115,15 @@ class Body(Model):
 
     @model_serializer(mode="wrap")
     def _leave_out_the_centre_contacts(self, handler: SerializerFunctionWrapHandler) -> Any:
-        # the default (one contact at each centre) is not written, so that every resolved
-        # config, hash and stored row stays what it was before contact layouts existed
+        # the defaults (one contact at each centre, the right-angle bend) are not written, so
+        # that every resolved config, hash and stored row stays what it was before they existed
         data = handler(self)
         if isinstance(data, dict):
             for name in ("contacts", "link_contacts"):
                 if data.get(name, 0) is None:
                     data.pop(name)
+            if data.get("max_bend_rad") == DEFAULT_MAX_BEND_RAD:
+                data.pop("max_bend_rad")
         return data
 
     def lengths_m(self) -> list[float]:
