@@ -44,6 +44,8 @@ from undulate.steady import steady_state, window_heading
 # Per-period displacements below this are "not moving": convergence_rel_change compares
 # changes against max(|d|, this floor) so a body at rest does not divide by zero.
 CONVERGENCE_FLOOR_M = 1e-6
+# The start of a folded run's message (a joint bent past body.max_bend_rad): tables count them.
+FOLDED_MESSAGE = "folded body"
 # A joint whose first-harmonic bending amplitude is below this does not bend: it has no phase.
 BEND_FLOOR_RAD = 1e-9
 
@@ -203,10 +205,10 @@ def not_converged_message(
     limit = experiment.body.max_bend_rad
     if bend_max_rad is not None and bend_max_rad > limit:
         return (
-            f"folded body: a joint bends by {bend_max_rad:.2f} rad in the averaging window, past "
-            f"{limit:.2f} rad (body.max_bend_rad), where neighbouring modules would touch; the "
-            "model has no contact between links, so this gait says nothing about a robot and "
-            f"its speed has no error bound (after {periods} periods)"
+            f"{FOLDED_MESSAGE}: a joint bends by {bend_max_rad:.2f} rad in the averaging "
+            f"window, past {limit:.2f} rad (body.max_bend_rad), where neighbouring modules "
+            "would touch; the model has no contact between links, so this gait says nothing "
+            f"about a robot and its speed has no error bound (after {periods} periods)"
         )
     if multiplier is not None and multiplier > steady.UNSTABLE_MULTIPLIER:
         return (

@@ -41,7 +41,7 @@ from undulate.sweeps.cache import RunCache
 from undulate.sweeps.execution import ExecutionSettings, sharing_workers
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
-from undulate.sweeps.tables import material_hash
+from undulate.sweeps.tables import material_hash, n_folded
 
 RECORD = "reproduce.json"
 ANIMATION = "animation.gif"
@@ -60,9 +60,12 @@ class StudyRun:
     n_linked: int
     wall_time_s: float
     statuses: dict[str, int] = field(default_factory=dict)
+    n_folded: int = 0  # of the not_converged points, those whose body folded
 
     def line(self) -> str:
         counts = ", ".join(f"{n} {s}" for s, n in self.statuses.items() if n)
+        if self.n_folded:
+            counts += f", {self.n_folded} of them folded"
         linked = f" ({self.n_linked} from other studies)" if self.n_linked else ""
         return (
             f"{self.study.id:<10} {self.study.kind:<16} {self.n_points:5d} points ({counts}); "
@@ -149,6 +152,7 @@ def _run_sweep_study(
         n_linked=linked,
         wall_time_s=result.wall_time_s,
         statuses=statuses,
+        n_folded=n_folded(result.table),
     )
     return run, result, sweep
 
@@ -374,6 +378,7 @@ def run_studies(
                     "n_linked": r.n_linked,
                     "wall_time_s": r.wall_time_s,
                     "statuses": r.statuses,
+                    "n_folded": r.n_folded,
                     "overrides": list(overrides or []),
                 }
                 for r in runs

@@ -27,7 +27,7 @@ from undulate.sweeps.execution import ExecutionSettings
 from undulate.sweeps.grid import Point
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
-from undulate.sweeps.tables import ORDERING_RULE, UNSETTLED_NOTE, shared_names_note
+from undulate.sweeps.tables import ORDERING_RULE, UNSETTLED_NOTE, n_folded, shared_names_note
 
 
 class PointsFailed(UndulateError):
@@ -55,6 +55,9 @@ class SweepResult:
     def report(self) -> str:
         t = self.table
         counts = ", ".join(f"{n} {s}" for s, n in status_counts(t).items())
+        folded = n_folded(t)
+        if folded:
+            counts += f" ({folded} of them folded: outside the model, no error bound)"
         lines = [
             f"{self.kind}: {len(t)} points ({counts}); computed {self.n_computed}, "
             f"reused {self.n_reused}, {self.wall_time_s:.1f} s wall"

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from undulate import config as cfg
-from undulate.metrics import metric_columns
+from undulate.metrics import FOLDED_MESSAGE, metric_columns
 
 if TYPE_CHECKING:
     from undulate.sweeps.grid import Point
@@ -111,6 +111,15 @@ def lead(used: pd.DataFrame) -> Lead:
 # when asked); every sweep table, summary and claim uses USED with the bounds.
 USED_DEFAULT = ("ok",)
 USED_WITH_UNCONVERGED = USED
+
+
+def n_folded(points: pd.DataFrame) -> int:
+    """The ``not_converged`` rows whose body folded (a joint bent past ``body.max_bend_rad``:
+    outside the model, no error bound; docs/model.md §8)."""
+    if "message" not in points:
+        return 0
+    nc = points[points["status"] == "not_converged"]
+    return int(nc["message"].fillna("").astype(str).str.startswith(FOLDED_MESSAGE).sum())
 
 
 def used_statuses(include_unconverged: bool) -> tuple[str, ...]:
