@@ -558,3 +558,23 @@ def test_shipped_frequency_grids_are_the_papers():
     bodies = [tuple(m.label for m in js) for js in sweep.joint_sets]
     assert bodies[0] == (3, 5, 4) and len(bodies) == 41
     assert all(a > b <= c for a, b, c in bodies[1:])
+
+
+def test_a_folded_rival_leaves_the_optimum_open_and_is_named_folded():
+    """A folded body (no error bound) faster than the paper's one keeps its optimum claim open,
+    however far ahead it is, and the report says it folded instead of giving a bound."""
+    rows = [
+        ("panel", (3, 5, 4), 30.0, "ok", 15.7, 0.001),
+        ("panel", (1, 1, 5), 54.0, "not_converged", 15.7, None),
+        ("panel", (1, 1, 1), 10.0, "ok", 15.7, 0.001),
+    ]
+    t = table(rows)
+    t.loc[1, "steady_error_mm_s"] = float("nan")  # as a folded run's row has it
+    t["message"] = ["", "folded body: a joint bends by 2.70 rad ...", ""]
+    r = evaluate(claim(test="optimum", substrate="panel", body=[3, 5, 4]), t)
+    assert r["verdict"] == "inconclusive" and r["our_value"] == 2
+    assert r["ours"] == "(1,1,5) (54.00 mm/s, folded)"
+    assert "left open by: (1,1,5) 54.00 folded mm/s" in r["detail"]
+    t["message"] = ""  # the same row unsettled for another reason reads as an infinite bound
+    r = evaluate(claim(test="optimum", substrate="panel", body=[3, 5, 4]), t)
+    assert r["ours"] == "(1,1,5) (54.00 mm/s)" and "(1,1,5) 54.00 ± inf" in r["detail"]

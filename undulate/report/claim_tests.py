@@ -53,7 +53,7 @@ import pandas as pd
 
 from undulate.config import body_label
 from undulate.report.spec import Claim
-from undulate.sweeps.tables import BOUND_COLUMN, faster, speed_range, used_runs
+from undulate.sweeps.tables import BOUND_COLUMN, FOLDED_MESSAGE, faster, speed_range, used_runs
 
 EPS = 1e-9  # grid frequencies are rounded sums: compare with them this loosely
 
@@ -94,13 +94,20 @@ def _interval(row: pd.Series) -> tuple[float, float]:
     return v - e, v + e
 
 
+def _folded(row: pd.Series) -> bool:
+    """Did the run's body fold (a joint bent past body.max_bend_rad: outside the model, no
+    bound)?"""
+    return str(row.get("message") or "").startswith(FOLDED_MESSAGE)
+
+
 def _open_by(holds: bool | None, rivals: pd.DataFrame, what: str, limit: int = 4) -> str:
-    """``; left open by (5,5,5) 24.31 ± 0.20, ...``: for an open verdict, the runs whose
-    bounds keep the claim from being decided, fastest first."""
+    """``; left open by (5,5,5) 24.31 ± 0.20, (1,1,5) 54.09 folded, ...``: for an open
+    verdict, the runs whose bounds keep the claim from being decided, fastest first."""
     if holds is not None or not len(rivals):
         return ""
     shown = ", ".join(
-        f"{r['combination']} {r['speed_mm_s']:.2f} ± {r[BOUND_COLUMN]:.2g}"
+        f"{r['combination']} {r['speed_mm_s']:.2f} "
+        + ("folded" if _folded(r) else f"± {r[BOUND_COLUMN]:.2g}")
         for _, r in rivals.head(limit).iterrows()
     )
     more = f" and {len(rivals) - limit} more" if len(rivals) > limit else ""
@@ -182,7 +189,7 @@ def _optimum(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
         holds, rank, detail = False, math.nan, f"{name} not among ours"
         refs = _row_refs(study, best)
     return Outcome(
-        ours=f"{ours} ({best['speed_mm_s']:.2f} mm/s)",
+        ours=f"{ours} ({best['speed_mm_s']:.2f} mm/s{', folded' if _folded(best) else ''})",
         our_value=float(rank),
         rows=refs,
         detail=detail,
@@ -329,7 +336,8 @@ def _best_uniform(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     else:
         holds, rivals = False, uniform.iloc[:0]
     return Outcome(
-        ours=f"{best['combination']} ({best['speed_mm_s']:.2f} mm/s)",
+        ours=f"{best['combination']} ({best['speed_mm_s']:.2f} mm/s"
+        f"{', folded' if _folded(best) else ''})",
         our_value=label,
         rows=_refs(study, uniform),
         detail=f"ours, fastest first: {order} (mm/s)" + _open_by(holds, rivals, "left open by"),
