@@ -25,7 +25,7 @@ from undulate.paths import display_path
 
 RESULT = "robustness.json"  # the result file of undulate robustness (report.robustness.RESULT)
 MAX_RESULT_BYTES = 16 * 1024 * 1024  # a robustness.json is ~100 KB (claims x parameters)
-COLUMN = "holds in X % of the plausible parameters [95 % interval] (n samples)"
+COLUMN = "holds in X % of the plausible parameters [95 % interval] (n samples; fails, open)"
 NOT_JUDGED = "not judged"
 MAX_TEXT = 4096  # a path or a design name, shown in the report's header
 
