@@ -356,6 +356,11 @@ def gait_multiplier(
     return float(np.max(np.abs(np.linalg.eigvals(jac)))), nfev
 
 
+def _bends_past(q: np.ndarray, limit_rad: float) -> bool:
+    """Does any joint of the samples ``q`` (samples, N + 2) bend by more than ``limit_rad``?"""
+    return bool(np.max(np.abs(np.diff(q[:, 2:], axis=1))) > limit_rad)
+
+
 def simulate_to_steady(experiment: Experiment) -> Trajectory:
     """Integrate period by period and stop at the first period mark, after ``min_periods``,
     where the estimated remaining error of the window speed is inside the budget
@@ -371,6 +376,10 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     No jump is made that would leave fewer than ``settle_periods`` before the most periods, so
     the averaging window never straddles one, and at most ``max_jumps``: a run whose marks
     approach no periodic state (an irregular gait) integrates on plainly from the last one.
+    A run from rest whose body folds (a joint bends past ``body.max_bend_rad``: the model has
+    no contact between links) stops at the first period mark after the fold that leaves a whole
+    averaging window, so its window holds the fold and its metrics say so; a jumped segment that
+    folds goes back to integrate from the first jump's state, as an unstable gait does.
     A run that settles after a jump has its gait's stability measured (:func:`gait_multiplier`):
     a jump finds a periodic gait whether or not a body started from rest would stay on it. If
     the gait is unstable, or if ``max_jumps`` jumps found none, the run goes back to the state
@@ -399,6 +408,7 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     first: tuple[int, np.ndarray] | None = None  # the first jump's mark and the state it left
     may_jump = proto.jump_periods > 0
     multiplier, extra_nfev = math.nan, 0
+    folded_at: int | None = None  # the period in which a joint first bent past the limit
 
     def outputs_at(sl: slice) -> None:
         q[sl], dq[sl], ddq[sl], tau[sl] = sample_outputs(
@@ -413,7 +423,15 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
         if not np.all(np.isfinite(run.ys[done : end + 1])):
             raise IntegrationError(f"solver produced non-finite states ({solver.method})")
         outputs_at(slice(done, end + 1))
+        bent = _bends_past(q[done : end + 1], experiment.body.max_bend_rad)
         done = end + 1
+        if bent and not jumps and folded_at is None:
+            folded_at = k  # the run from rest folded
+        if folded_at is not None and k >= proto.n_avg:
+            # the model, which has no contact between links, no longer holds: nothing after
+            # the fold is worth integrating; the window ends on it
+            periods = k
+            break
         length = k - segment
         checked = k >= proto.min_periods and (not jumps or length >= proto.settle_periods)
         since = q[segment * spp : done]  # the periods since the last jump
@@ -421,7 +439,9 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
         # a run already inside the budget is not sent anywhere
         inside = (checked or jump) and steady_of_samples(since, lengths, masses, experiment).settled
         back = False
-        if inside and checked:
+        if bent:
+            back = True  # the gait a jump found folds: what does the run from rest do?
+        elif inside and checked:
             if not jumps:
                 periods = k
                 break

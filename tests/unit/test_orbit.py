@@ -235,3 +235,25 @@ def test_a_jumped_run_is_stored_and_read_back_as_it_was_measured(tmp_path):
     assert again.n_computed == 0
     columns = [c for c in t.columns if c != "wall_time_s"]
     pd.testing.assert_frame_equal(again.table[columns], t[columns])
+
+
+def test_a_run_from_rest_that_folds_stops_with_the_fold_in_its_window():
+    """The default run bends its joints by about 0.7 rad within its first period: with a limit
+    of 0.3 rad it has folded, so the converged stop ends it after one averaging window (not 20
+    periods or more), and its metrics label it folded; the same run with a limit it never
+    reaches is the run of before, to the last bit."""
+    from undulate.simulation import simulate_to_steady
+
+    low = load_experiment("protocol.stop=converged", "body.max_bend_rad=0.3")
+    folded = simulate_to_steady(low)
+    spp = low.protocol.samples_per_period
+    assert (folded.t_s.size - 1) // spp == low.protocol.n_avg
+    m = compute_metrics(folded, low)
+    assert not m.converged and m.bend_max_rad > 0.3 and math.isnan(m.steady_error_mm_s)
+
+    plain = load_experiment("protocol.stop=converged")
+    high = load_experiment("protocol.stop=converged", "body.max_bend_rad=3.0")
+    a, b = simulate_to_steady(plain), simulate_to_steady(high)
+    assert a.t_s.size == b.t_s.size and a.t_s.size > folded.t_s.size
+    np.testing.assert_array_equal(a.q, b.q)
+    assert compute_metrics(a, plain).converged
