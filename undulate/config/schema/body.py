@@ -48,8 +48,9 @@ class Body(Model):
 
     ``max_bend_rad`` is the largest joint bend the model holds for: the links have no contact
     with each other, so a run whose window bends a joint further (a folded body, its links
-    crossing) is ``not_converged`` with no error bound (docs/model.md §7). At its default it is
-    not written to the dump either.
+    crossing) is ``not_converged`` with no error bound, and a converged run from rest stops
+    soon after it folds (docs/model.md §8). At its default it is not written to the dump
+    either.
     """
 
     n_links: int = Field(5, ge=3, le=50)
