@@ -356,6 +356,12 @@ def gait_multiplier(
     return float(np.max(np.abs(np.linalg.eigvals(jac)))), nfev
 
 
+# Periods in a row with a joint bent past body.max_bend_rad after which a run from rest is
+# folded for good and stops: a fold in the transient from rest lasts 1-3 periods and the gait
+# after it may be sound ((5,1,5) at 45-50 rad/s); a fold that lasts lasts hundreds of periods.
+FOLDED_PERIODS = 10
+
+
 def _bends_past(q: np.ndarray, limit_rad: float) -> bool:
     """Does any joint of the samples ``q`` (samples, N + 2) bend by more than ``limit_rad``?"""
     return bool(np.max(np.abs(np.diff(q[:, 2:], axis=1))) > limit_rad)
@@ -376,10 +382,11 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     No jump is made that would leave fewer than ``settle_periods`` before the most periods, so
     the averaging window never straddles one, and at most ``max_jumps``: a run whose marks
     approach no periodic state (an irregular gait) integrates on plainly from the last one.
-    A run from rest whose body folds (a joint bends past ``body.max_bend_rad``: the model has
-    no contact between links) stops at the first period mark after the fold that leaves a whole
-    averaging window, so its window holds the fold and its metrics say so; a jumped segment that
-    folds goes back to integrate from the first jump's state, as an unstable gait does.
+    A run from rest whose body stays folded (a joint bent past ``body.max_bend_rad`` in
+    :data:`FOLDED_PERIODS` periods in a row: the model has no contact between links) stops
+    there, its window folded and its metrics saying so; a brief fold in the transient does not
+    stop it. A jumped segment that folds goes back to integrate from the first jump's state, as
+    an unstable gait does.
     A run that settles after a jump has its gait's stability measured (:func:`gait_multiplier`):
     a jump finds a periodic gait whether or not a body started from rest would stay on it. If
     the gait is unstable, or if ``max_jumps`` jumps found none, the run goes back to the state
@@ -408,7 +415,7 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
     first: tuple[int, np.ndarray] | None = None  # the first jump's mark and the state it left
     may_jump = proto.jump_periods > 0
     multiplier, extra_nfev = math.nan, 0
-    folded_at: int | None = None  # the period in which a joint first bent past the limit
+    bent_periods = 0  # consecutive periods, up to this one, with a joint bent past the limit
 
     def outputs_at(sl: slice) -> None:
         q[sl], dq[sl], ddq[sl], tau[sl] = sample_outputs(
@@ -425,11 +432,10 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
         outputs_at(slice(done, end + 1))
         bent = _bends_past(q[done : end + 1], experiment.body.max_bend_rad)
         done = end + 1
-        if bent and not jumps and folded_at is None:
-            folded_at = k  # the run from rest folded
-        if folded_at is not None and k >= proto.n_avg:
-            # the model, which has no contact between links, no longer holds: nothing after
-            # the fold is worth integrating; the window ends on it
+        bent_periods = bent_periods + 1 if bent else 0
+        if bent_periods >= FOLDED_PERIODS and not jumps and k >= proto.n_avg:
+            # the run from rest stays folded: its window is folded wherever it stops, and the
+            # model, which has no contact between links, does not hold there
             periods = k
             break
         length = k - segment
@@ -439,7 +445,7 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
         # a run already inside the budget is not sent anywhere
         inside = (checked or jump) and steady_of_samples(since, lengths, masses, experiment).settled
         back = False
-        if bent:
+        if bent and jumps:
             back = True  # the gait a jump found folds: what does the run from rest do?
         elif inside and checked:
             if not jumps:
@@ -473,6 +479,7 @@ def simulate_to_steady(experiment: Experiment) -> Trajectory:
             run.restart(k * spp, y_first)
             outputs_at(slice(k * spp, k * spp + 1))
             done, segment, jumps, may_jump = k * spp + 1, 0, [], False
+            bent_periods = 0
     nfev = run.nfev + extra_nfev
     wall = time.perf_counter() - start
     n = periods * spp + 1

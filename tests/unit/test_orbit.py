@@ -237,17 +237,17 @@ def test_a_jumped_run_is_stored_and_read_back_as_it_was_measured(tmp_path):
     pd.testing.assert_frame_equal(again.table[columns], t[columns])
 
 
-def test_a_run_from_rest_that_folds_stops_with_the_fold_in_its_window():
-    """The default run bends its joints by about 0.7 rad within its first period: with a limit
-    of 0.3 rad it has folded, so the converged stop ends it after one averaging window (not 20
-    periods or more), and its metrics label it folded; the same run with a limit it never
-    reaches is the run of before, to the last bit."""
-    from undulate.simulation import simulate_to_steady
+def test_a_run_from_rest_that_stays_folded_stops_with_the_fold_in_its_window():
+    """The default run bends its joints by about 0.7 rad in every period: with a limit of
+    0.3 rad it stays folded, so the converged stop ends it after FOLDED_PERIODS periods (not
+    20 or more), and its metrics label it folded; the same run with a limit it never reaches
+    is the run of before, to the last bit."""
+    from undulate.simulation import FOLDED_PERIODS, simulate_to_steady
 
     low = load_experiment("protocol.stop=converged", "body.max_bend_rad=0.3")
     folded = simulate_to_steady(low)
     spp = low.protocol.samples_per_period
-    assert (folded.t_s.size - 1) // spp == low.protocol.n_avg
+    assert (folded.t_s.size - 1) // spp == max(FOLDED_PERIODS, low.protocol.n_avg) == 10
     m = compute_metrics(folded, low)
     assert not m.converged and m.bend_max_rad > 0.3 and math.isnan(m.steady_error_mm_s)
 
@@ -257,3 +257,19 @@ def test_a_run_from_rest_that_folds_stops_with_the_fold_in_its_window():
     assert a.t_s.size == b.t_s.size and a.t_s.size > folded.t_s.size
     np.testing.assert_array_equal(a.q, b.q)
     assert compute_metrics(a, plain).converged
+
+
+def test_a_brief_fold_in_the_transient_does_not_stop_a_run():
+    """(5,1,5) on cardboard at 46.54 rad/s bends a joint past a right angle in one period of
+    its transient from rest, then settles on a gait that does not fold: the stop goes on to
+    that gait, which its window judges (not folded)."""
+    from undulate.simulation import simulate_to_steady
+
+    e = load_experiment("substrate=cardboard", "joints=[5, 1, 5]", "actuation.omega_rad_s=46.54")
+    traj = simulate_to_steady(e)
+    spp = e.protocol.samples_per_period
+    bend = np.abs(np.diff(traj.q[:, 2:], axis=1)).max(axis=1)
+    assert bend[: 3 * spp].max() > e.body.max_bend_rad  # it folded early on
+    m = compute_metrics(traj, e)
+    assert m.periods_integrated > 50 and m.bend_max_rad < e.body.max_bend_rad
+    assert m.speed_mm_s > 20.0  # the fast gait of figure 13, not a stop at the fold
