@@ -50,8 +50,7 @@ from undulate.paths import display_path
 from undulate.plots.studies import plot_shares
 from undulate.report.claims import evaluate_claims
 from undulate.report.spec import DEFAULT_MANIFEST, OPTIMA_RUNS, load_claims, load_manifest, resolve
-from undulate.sweeps.batch import evaluate, point_of
-from undulate.sweeps.cache import RunCache
+from undulate.sweeps.batch import evaluate_counted, point_of
 from undulate.sweeps.execution import ExecutionSettings, shared_workers
 from undulate.sweeps.kinds import get_kind
 from undulate.sweeps.progress import stderr_warning
@@ -507,8 +506,7 @@ def _run_sample(
     run = [s for s in studies if with_freq or not s.frequency]
     experiments = [experiment_of(priors, sample, p) for s in run for p in s.points]
     store = out / "points"
-    before = RunCache(store).count()
-    rows = evaluate(
+    rows, n_computed = evaluate_counted(
         experiments,
         execution,
         store_dir=store,
@@ -530,7 +528,7 @@ def _run_sample(
                 "ours": rec["ours"],
             }
         )
-    return RunCache(store).count() - before
+    return n_computed
 
 
 def study_tables(

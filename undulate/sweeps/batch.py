@@ -134,6 +134,19 @@ def evaluate(
     SIGTERM keeps every finished run and raises
     :class:`SweepInterrupted`.
     """
+    return evaluate_counted(experiments, settings, store_dir=store_dir, label=label, warn=warn)[0]
+
+
+def evaluate_counted(
+    experiments: Sequence[cfg.Experiment],
+    settings: ExecutionSettings,
+    *,
+    store_dir: Path,
+    label: str = "batch",
+    warn: Callable[[str], None] = stderr_warning,
+) -> tuple[list[dict[str, Any]], int]:
+    """:func:`evaluate`, and how many runs it computed (a stale stored run computed again
+    counts; a stored one it reused does not)."""
     points = [point_of(i, exp) for i, exp in enumerate(experiments)]
     store_dir = storage.ensure_writable_dir(Path(store_dir))
     cache = RunCache(store_dir)
@@ -144,4 +157,4 @@ def evaluate(
     with resumable(store_dir, lambda: interrupted) as interrupts:
         storage.remove_stale_temporaries(store_dir)
         computed = compute_points(points, cache, interrupts, settings, label=label, warn=warn)
-    return [computed.rows[pt.run_key] for pt in points]
+    return [computed.rows[pt.run_key] for pt in points], computed.n_computed
