@@ -53,7 +53,7 @@ import pandas as pd
 
 from undulate.config import body_label
 from undulate.report.spec import Claim
-from undulate.sweeps.tables import BOUND_COLUMN, FOLDED_MESSAGE, faster, speed_range, used_runs
+from undulate.sweeps.tables import BOUND_COLUMN, faster, is_folded, speed_range, used_runs
 
 EPS = 1e-9  # grid frequencies are rounded sums: compare with them this loosely
 
@@ -94,10 +94,9 @@ def _interval(row: pd.Series) -> tuple[float, float]:
     return v - e, v + e
 
 
-def _folded(row: pd.Series) -> bool:
-    """Did the run's body fold (a joint bent past body.max_bend_rad: outside the model, no
-    bound)?"""
-    return str(row.get("message") or "").startswith(FOLDED_MESSAGE)
+def _speed_of_row(row: pd.Series) -> str:
+    """``24.43 mm/s``, or ``54.09 mm/s, folded`` for a body that folded (:func:`is_folded`)."""
+    return f"{row['speed_mm_s']:.2f} mm/s" + (", folded" if is_folded(row.get("message")) else "")
 
 
 def _open_by(holds: bool | None, rivals: pd.DataFrame, what: str, limit: int = 4) -> str:
@@ -107,7 +106,7 @@ def _open_by(holds: bool | None, rivals: pd.DataFrame, what: str, limit: int = 4
         return ""
     shown = ", ".join(
         f"{r['combination']} {r['speed_mm_s']:.2f} "
-        + ("folded" if _folded(r) else f"± {r[BOUND_COLUMN]:.2g}")
+        + ("folded" if is_folded(r.get("message")) else f"± {r[BOUND_COLUMN]:.2g}")
         for _, r in rivals.head(limit).iterrows()
     )
     more = f" and {len(rivals) - limit} more" if len(rivals) > limit else ""
@@ -189,7 +188,7 @@ def _optimum(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
         holds, rank, detail = False, math.nan, f"{name} not among ours"
         refs = _row_refs(study, best)
     return Outcome(
-        ours=f"{ours} ({best['speed_mm_s']:.2f} mm/s{', folded' if _folded(best) else ''})",
+        ours=f"{ours} ({_speed_of_row(best)})",
         our_value=float(rank),
         rows=refs,
         detail=detail,
@@ -336,8 +335,7 @@ def _best_uniform(claim: Claim, study: str, table: pd.DataFrame) -> Outcome:
     else:
         holds, rivals = False, uniform.iloc[:0]
     return Outcome(
-        ours=f"{best['combination']} ({best['speed_mm_s']:.2f} mm/s"
-        f"{', folded' if _folded(best) else ''})",
+        ours=f"{best['combination']} ({_speed_of_row(best)})",
         our_value=label,
         rows=_refs(study, uniform),
         detail=f"ours, fastest first: {order} (mm/s)" + _open_by(holds, rivals, "left open by"),

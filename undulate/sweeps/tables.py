@@ -113,13 +113,18 @@ USED_DEFAULT = ("ok",)
 USED_WITH_UNCONVERGED = USED
 
 
+def is_folded(message: object) -> bool:
+    """Does a row's ``message`` say its body folded (a joint bent past ``body.max_bend_rad``:
+    outside the model, no error bound; docs/model.md §8)? The one test of it on a table."""
+    return isinstance(message, str) and message.startswith(FOLDED_MESSAGE)
+
+
 def n_folded(points: pd.DataFrame) -> int:
-    """The ``not_converged`` rows whose body folded (a joint bent past ``body.max_bend_rad``:
-    outside the model, no error bound; docs/model.md §8)."""
+    """The ``not_converged`` rows whose body folded (:func:`is_folded`)."""
     if "message" not in points:
         return 0
     nc = points[points["status"] == "not_converged"]
-    return int(nc["message"].fillna("").astype(str).str.startswith(FOLDED_MESSAGE).sum())
+    return sum(is_folded(m) for m in nc["message"])
 
 
 def used_statuses(include_unconverged: bool) -> tuple[str, ...]:
